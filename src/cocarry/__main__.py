@@ -1,0 +1,3 @@
+from cocarry.cli import main
+
+main()

@@ -1,0 +1,459 @@
+"""The Perception-Intention-Action cycle: the one place that runs model, planning and control.
+
+``PIACycle.step(perception) -> (command, info)`` does, in order:
+
+1. guards: stale, missing or non-finite input stops the robot within its limits;
+2. intention: expiry and button presses (eq 12), the human's force in frame C (eqs 8-10);
+3. planning: the route from wherever the pair is, and a waypoint in line of sight;
+4. perception: repulsion and attraction (eqs 2-7) in the environment the intentions shape;
+5. awareness: implicit intention (eq 11), roles (Section V), desired force (eqs 13-15),
+   and, at their own lower rate, projections of each option;
+6. action: the PD task controller and the limits (Section VI).
+
+The cycle is deterministic given its inputs and parameters and keeps all its memory in
+itself; the same object runs against a simulator, a recording or a robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from cocarry.control.action import command_from_force
+from cocarry.control.limits import limit_twist
+from cocarry.control.pd import PDState
+from cocarry.control.watchdog import input_fault
+from cocarry.errors import InvalidInputError, PlanningError
+from cocarry.info import CycleInfo
+from cocarry.model.awareness import desired_force_xy, human_contribution_xy
+from cocarry.model.environment import attraction_xy, environment_force_xy, repulsion_sum_xy
+from cocarry.model.explicit import (
+    ActiveIntention,
+    Environment,
+    apply_intentions,
+    rising_edges,
+    split_expired,
+)
+from cocarry.model.intention import (
+    cos_angle_xy,
+    human_force_at_sensor_xy,
+    implicit_intention_xy,
+    point_acceleration_xy,
+    rotate_xy,
+    saturate_xy,
+    sensor_to_object_xy,
+)
+from cocarry.model.projection import project
+from cocarry.model.roles import RoleState, classify_roles, update_roles
+from cocarry.params import CycleParams
+from cocarry.planning.grid import OccupancyGrid, rasterise
+from cocarry.planning.obstacles import ObstacleMap
+from cocarry.planning.route import Route, narrow_stretch, pick_waypoint
+from cocarry.planning.search import CostField, GridPlanner
+from cocarry.types import (
+    Command,
+    Formation,
+    IntentionKind,
+    Mode,
+    Perception,
+    Projection,
+    Role,
+)
+
+_NOMINAL_DT = 0.01
+_MAX_DT = 0.2
+
+
+@dataclass
+class _State:
+    t_prev: float | None = None
+    v_cmd: float = 0.0
+    omega_cmd: float = 0.0
+    v_meas: float = 0.0
+    omega_meas: float = 0.0
+    pd: PDState = field(default_factory=PDState)
+    buttons: tuple[bool, ...] = ()
+    intentions: tuple[ActiveIntention, ...] = ()
+    env: Environment | None = None
+    cost_field: CostField | None = None
+    route: Route | None = None
+    waypoint: tuple[float, float] = (0.0, 0.0)
+    next_route_update: float = -math.inf
+    next_projection: float = -math.inf
+    projections: tuple[Projection, ...] = ()
+    roles: RoleState = field(default_factory=RoleState)
+    replans: int = 0
+    route_switches: int = 0
+    button_presses: int = 0
+    goal_reached: bool = False
+
+
+class PIACycle:
+    """The robot's decision cycle for one map and one task goal.
+
+    ``obstacles`` is the static map; ``goal`` the task's goal (m, map frame) for the
+    pair's reference point, the bar's midpoint. Raises :class:`GoalBlockedError` when the
+    goal cannot be stood on by the side-by-side pair.
+    """
+
+    def __init__(
+        self,
+        obstacles: ObstacleMap,
+        goal: tuple[float, float],
+        params: CycleParams | None = None,
+        grid: OccupancyGrid | None = None,
+    ) -> None:
+        self.params = params or CycleParams()
+        p = self.params
+        if not all(math.isfinite(v) for v in goal):
+            raise InvalidInputError(f"goal must be finite, got {goal}")
+        reach = p.force.d_max_m + p.geometry.bar_length_m + p.geometry.robot_radius_m + 0.5
+        if obstacles.reach_m < reach:
+            obstacles = ObstacleMap(obstacles.bounds, obstacles.polygons, reach_m=reach)
+        self.obstacles = obstacles
+        self.goal = (float(goal[0]), float(goal[1]))
+        self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
+        self.planner = GridPlanner(self.grid, p.planner)
+        self._fields: dict[tuple[object, ...], CostField] = {}
+        self._field_for(apply_intentions((), self.goal))  # fails early on a bad goal
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything about the episode so far (the map and plans stay cached)."""
+        self._s = _State()
+
+    # --- planning -----------------------------------------------------------------------
+
+    def _field_for(self, env: Environment) -> CostField:
+        inflation = self.params.geometry.inflation_m(env.formation)
+        key = (env.goal, inflation, env.discs)
+        if key not in self._fields:
+            if len(self._fields) > 16:
+                self._fields.clear()
+            self._fields[key] = self.planner.plan(env.goal, inflation, env.discs)
+        return self._fields[key]
+
+    def _set_environment(self, env: Environment, events: list[str]) -> None:
+        s = self._s
+        if s.env == env:
+            return
+        s.cost_field = self._field_for(env)
+        if s.env is not None:
+            s.replans += 1
+            events.append("replanned")
+        s.env = env
+        s.next_route_update = -math.inf
+
+    def _update_route(self, t: float, cx: float, cy: float, events: list[str]) -> None:
+        s = self._s
+        assert s.cost_field is not None
+        new = Route.from_points(s.cost_field.route_from(cx, cy))
+        old = s.route
+        if old is not None and old.goal == new.goal:
+            ahead = self.params.planner.route_switch_m
+            px, py = new.point_at(min(new.length_m, 2 * ahead))
+            if old.distance_to(px, py) > ahead:
+                s.route_switches += 1
+                events.append("route switched")
+        s.route = new
+        wx, wy, _ = pick_waypoint(
+            new, cx, cy, s.cost_field.blocked, self.grid, self.params.planner.waypoint_max_ahead_m
+        )
+        s.waypoint = (wx, wy)
+        s.next_route_update = t + self.params.planner.update_period_s
+
+    # --- explicit intentions ------------------------------------------------------------
+
+    def _press(self, kind: IntentionKind, t: float, cx: float, cy: float, events: list[str]) -> None:
+        s = self._s
+        ip = self.params.intention
+        t_end = t + ip.validity(kind)
+        others = tuple(i for i in s.intentions if i.kind is not kind
+                       or kind is IntentionKind.ROUTE_NOT_ALLOWED)
+        if kind is IntentionKind.TAKE_CONTROL:
+            s.intentions = (*others, ActiveIntention(kind, t, t_end))
+            events.append("accepted take_control")
+            return
+        if kind is IntentionKind.NARROW_PASSAGE:
+            in_line = replace(apply_intentions(others, self.goal), formation=Formation.IN_LINE,
+                              goal=self.goal)
+            try:
+                route = Route.from_points(self._field_for(in_line).route_from(cx, cy))
+            except PlanningError as err:
+                events.append(f"rejected narrow_passage: {err}")
+                return
+            stretch = narrow_stretch(
+                route, self.grid, self.params.geometry.side_by_side_inflation_m,
+                route.progress(cx, cy), ip.passage_search_m,
+            )
+            if stretch is None:
+                events.append(f"rejected narrow_passage: no passage within {ip.passage_search_m} m ahead")
+                return
+            subgoal = route.point_at(stretch[1] + ip.subgoal_beyond_m)
+            s.intentions = (*others, ActiveIntention(kind, t, t_end, subgoal=subgoal))
+            events.append(f"accepted narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})")
+            return
+        # route not allowed: a virtual obstacle on the current route ahead of the pair
+        route = s.route
+        if route is None:
+            events.append("rejected route_not_allowed: no route yet")
+            return
+        s_ahead = route.progress(cx, cy) + ip.virtual_obstacle_ahead_m
+        if s_ahead + ip.virtual_obstacle_radius_m >= route.length_m:
+            events.append("rejected route_not_allowed: the goal is closer than the blocked point")
+            return
+        vx, vy = route.point_at(s_ahead)
+        candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
+        env = apply_intentions((*others, candidate), self.goal)
+        try:
+            field_ = self._field_for(env)
+            field_.route_from(cx, cy)
+        except PlanningError as err:
+            events.append(f"rejected route_not_allowed: {err}")
+            return
+        s.intentions = (*others, candidate)
+        events.append(f"accepted route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})")
+
+    def _handle_intentions(self, p: Perception, cx: float, cy: float, events: list[str]) -> None:
+        s = self._s
+        kept, expired = split_expired(s.intentions, p.t)
+        for gone in expired:
+            events.append(f"expired {gone.kind.value}")
+        # a narrow passage is done once its sub-goal is reached
+        done = tuple(i for i in kept if i.kind is IntentionKind.NARROW_PASSAGE and i.subgoal
+                     and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy)
+                     < 2 * self.params.planner.goal_tolerance_m)
+        for finished in done:
+            events.append("completed narrow_passage")
+        s.intentions = tuple(i for i in kept if i not in done)
+        mapping = self.params.intention.buttons
+        for index in rising_edges(s.buttons, p.buttons):
+            s.button_presses += 1
+            kind = mapping[index] if index < len(mapping) else None
+            if kind is None:
+                events.append(f"button {index + 1} is unassigned: ignored")
+            elif self.params.mode is not Mode.PIA:
+                events.append(f"button {index + 1} ({kind.value}) ignored in mode {self.params.mode.value}")
+            else:
+                self._press(kind, p.t, cx, cy, events)
+        s.buttons = tuple(p.buttons)
+
+    # --- forces -------------------------------------------------------------------------
+
+    def _body_points(
+        self, x: float, y: float, th: float, formation: Formation
+    ) -> tuple[tuple[float, float], list[tuple[float, float, float]]]:
+        """Frame C's origin and the pair's body points (x, y, radius) for a robot pose."""
+        g = self.params.geometry
+        ox, oy = self._c_offset(formation)
+        cx, cy = rotate_xy(ox, oy, th)
+        hx, hy = rotate_xy(2 * ox - g.grasp_x_m, 2 * oy - g.grasp_y_m, th)
+        return (x + cx, y + cy), [(x, y, g.robot_radius_m), (x + cx, y + cy, 0.05),
+                                  (x + hx, y + hy, g.human_radius_m)]
+
+    def _c_offset(self, formation: Formation) -> tuple[float, float]:
+        g = self.params.geometry
+        yaw = g.bar_yaw(formation)
+        half = g.bar_length_m / 2
+        return g.grasp_x_m + half * math.cos(yaw), g.grasp_y_m + half * math.sin(yaw)
+
+    def _env_forces(
+        self, points: list[tuple[float, float, float]], c: tuple[float, float], th: float,
+        target: tuple[float, float], env: Environment,
+    ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """``(repulsion, goal force, F_E^norm)`` in frame C."""
+        fp = self.params.force
+        borders = self.obstacles.border_vectors(points, fp.d_max_m, near=c)
+        for dx, dy, radius in env.discs:
+            best = math.inf
+            vec = (0.0, 0.0)
+            for px, py, rad in points:
+                rx, ry = dx - px, dy - py
+                dist = math.hypot(rx, ry)
+                gap = dist - radius - rad
+                if gap < best and dist > 0:
+                    best, vec = gap, (rx / dist, ry / dist)
+            if best < fp.d_max_m:
+                length = max(best, 1e-6)
+                borders.append((vec[0] * length, vec[1] * length))
+        rotated = [rotate_xy(bx, by, -th) for bx, by in borders]
+        rep = repulsion_sum_xy(rotated, fp.f_rep_max_N, fp.d_max_m, fp.obstacle_weighting)
+        gx, gy = rotate_xy(target[0] - c[0], target[1] - c[1], -th)
+        goal = attraction_xy(gx, gy, fp.f_att_max_N, fp.d_goal_m)
+        att = goal if env.attraction and self.params.mode is not Mode.SLAVE else (0.0, 0.0)
+        return rep, goal, environment_force_xy(rep, att, fp.w_rep, fp.w_att)
+
+    def _human_force(self, p: Perception, dt: float, formation: Formation) -> tuple[float, float]:
+        """Eqs 8-10: the human's force in frame C, inertia discounted, saturated at f_max."""
+        s = self._s
+        g = self.params.geometry
+        v, omega = p.robot_twist.v, p.robot_twist.omega
+        if s.t_prev is not None and dt > 0:
+            dv, domega = (v - s.v_meas) / dt, (omega - s.omega_meas) / dt
+        else:
+            dv = domega = 0.0
+        ox, oy = self._c_offset(formation)
+        ax, ay = point_acceleration_xy(v, omega, dv, domega, ox, oy)
+        ax, ay = rotate_xy(ax, ay, -p.sensor_yaw)  # into the sensor frame
+        hx, hy = human_force_at_sensor_xy(p.wrench.fx, p.wrench.fy, g.bar_mass_kg, ax, ay)
+        hx, hy = sensor_to_object_xy(hx, hy, p.sensor_yaw)
+        return saturate_xy(hx, hy, self.params.force.f_max_N)
+
+    # --- the tick -----------------------------------------------------------------------
+
+    def step(self, perception: Perception) -> tuple[Command, CycleInfo]:
+        """Run one tick of the cycle on ``perception``."""
+        p = perception
+        s = self._s
+        params = self.params
+        events: list[str] = []
+        t = p.t
+        if s.t_prev is None:
+            dt = _NOMINAL_DT
+        elif math.isfinite(t) and t > s.t_prev:
+            dt = min(t - s.t_prev, _MAX_DT)
+        else:
+            dt = 0.0
+        fault = input_fault(p, params.stale_timeout_s)
+        if fault:
+            return self._stop(p, dt, fault, events)
+
+        x, y, th = p.robot.x, p.robot.y, p.robot.theta
+        env = s.env or apply_intentions(s.intentions, self.goal)
+        if p.handle is not None:
+            g = params.geometry
+            gx, gy = rotate_xy(g.grasp_x_m, g.grasp_y_m, th)
+            c = ((x + gx + p.handle[0]) / 2, (y + gy + p.handle[1]) / 2)
+        else:
+            c = self._body_points(x, y, th, env.formation)[0]
+        self._handle_intentions(p, c[0], c[1], events)
+        env = apply_intentions(s.intentions, self.goal)
+        try:
+            self._set_environment(env, events)
+            if t >= s.next_route_update or events:
+                self._update_route(t, c[0], c[1], events)
+        except PlanningError as err:
+            return self._stop(p, dt, f"no route: {err}", events)
+
+        g = params.geometry
+        points = [(x, y, g.robot_radius_m), (c[0], c[1], 0.05),
+                  (p.human.x, p.human.y, g.human_radius_m)]
+        f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, env)
+        f_h = self._human_force(p, dt, env.formation)
+        force = math.hypot(*f_h)
+        cos_phi = cos_angle_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
+
+        suggested, immediate = classify_roles(params.mode, env.kinds, force, cos_phi, params.roles)
+        s.roles = update_roles(s.roles, suggested, immediate, t, params.roles.min_dwell_s)
+        roles = s.roles.current
+
+        aw = params.awareness
+        w_e, w_h = aw.w_e, aw.w_h
+        i_im = implicit_intention_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
+        if roles.human is Role.ADVERSARIAL:
+            w_e *= aw.adversarial_w_e_gain  # situation D: the robot favours the task
+            i_im = 0.0
+        f_human_term = f_h if params.mode is not Mode.TEACHER else (0.0, 0.0)
+        f_des = desired_force_xy(f_env[0], f_env[1], f_human_term[0], f_human_term[1],
+                                 i_im, w_e, w_h)
+
+        goal_dist = math.hypot(self.goal[0] - c[0], self.goal[1] - c[1])
+        if not s.goal_reached and goal_dist < params.planner.goal_tolerance_m \
+                and IntentionKind.NARROW_PASSAGE not in env.kinds and params.mode is not Mode.SLAVE:
+            s.goal_reached = True
+            events.append("goal reached")
+        if s.goal_reached:
+            v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, params.limits)
+            ux = uy = 0.0
+            reason = "goal reached"
+        else:
+            v, omega, s.pd, ux, uy = command_from_force(
+                f_des[0], f_des[1], s.pd, s.v_cmd, s.omega_cmd, dt, params.force.f_max_N,
+                params.controller, params.limits,
+            )
+            reason = ""
+
+        if aw.projections_enabled and t >= s.next_projection:
+            s.projections = self._project(x, y, th, v, omega, f_h, env, (w_e, w_h))
+            s.next_projection = t + aw.projection_period_s
+
+        s.t_prev = t
+        s.v_cmd, s.omega_cmd = v, omega
+        s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
+        command = Command(v, omega, env.formation, stopping=s.goal_reached, reason=reason)
+        info = CycleInfo(
+            t=t, dt=dt, mode=params.mode, fault="", goal_reached=s.goal_reached,
+            formation=env.formation, c_origin=c, waypoint=s.waypoint, f_rep=f_rep,
+            f_goal=f_goal, f_env=f_env, f_h=f_h, i_im=i_im, cos_phi=cos_phi,
+            f_human_contribution=human_contribution_xy(f_h[0], f_h[1], i_im), f_des=f_des,
+            w_e=w_e, w_h=w_h, effort=(ux, uy), roles=roles, suggested_roles=suggested,
+            intentions=s.intentions, events=tuple(events), route=s.route, replans=s.replans,
+            route_switches=s.route_switches, button_presses=s.button_presses,
+            role_switches=s.roles.switches, projections=s.projections,
+        )
+        return command, info
+
+    def _stop(self, p: Perception, dt: float, reason: str, events: list[str]) -> tuple[Command, CycleInfo]:
+        """Decelerate to rest within the limits, and say why."""
+        s = self._s
+        v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, self.params.limits)
+        if math.isfinite(p.t) and (s.t_prev is None or p.t > s.t_prev):
+            s.t_prev = p.t
+        s.v_cmd, s.omega_cmd = v, omega
+        s.pd = PDState()
+        formation = s.env.formation if s.env else Formation.SIDE_BY_SIDE
+        events.append(f"safe stop: {reason}")
+        zero = (0.0, 0.0)
+        info = CycleInfo(
+            t=p.t, dt=dt, mode=self.params.mode, fault=reason, goal_reached=s.goal_reached,
+            formation=formation, c_origin=zero, waypoint=s.waypoint, f_rep=zero, f_goal=zero,
+            f_env=zero, f_h=zero, i_im=0.0, cos_phi=0.0, f_human_contribution=zero,
+            f_des=zero, w_e=self.params.awareness.w_e, w_h=self.params.awareness.w_h,
+            effort=zero, roles=s.roles.current, suggested_roles=s.roles.current,
+            intentions=s.intentions, events=tuple(events), route=s.route, replans=s.replans,
+            route_switches=s.route_switches, button_presses=s.button_presses,
+            role_switches=s.roles.switches, projections=s.projections,
+        )
+        return Command(v, omega, formation, stopping=True, reason=reason), info
+
+    # --- projections --------------------------------------------------------------------
+
+    def _project(
+        self, x: float, y: float, th: float, v: float, omega: float, f_h: tuple[float, float],
+        acting: Environment, weights: tuple[float, float],
+    ) -> tuple[Projection, ...]:
+        """Roll out "none" and each active intention's environment over the horizon."""
+        s = self._s
+        params = self.params
+        aw = params.awareness
+        f_h_map = rotate_xy(f_h[0], f_h[1], th)
+        if params.mode is Mode.TEACHER:
+            f_h_map = (0.0, 0.0)
+        options: list[tuple[str, Environment, tuple[float, float]]] = []
+        base = apply_intentions((), self.goal)
+        try:
+            base_route = Route.from_points(self._field_for(base).route_from(*self._body_points(
+                x, y, th, base.formation)[0]))
+            cx, cy = self._body_points(x, y, th, base.formation)[0]
+            bx, by, _ = pick_waypoint(base_route, cx, cy, self._field_for(base).blocked, self.grid,
+                                      params.planner.waypoint_max_ahead_m)
+            options.append(("none", base, (bx, by)))
+        except PlanningError:
+            pass
+        for intention in s.intentions:
+            env = apply_intentions((intention,), self.goal)
+            target = intention.subgoal if intention.subgoal is not None else s.waypoint
+            options.append((intention.kind.value, env, target))
+        out = []
+        for name, env, target in options:
+            def env_force(px: float, py: float, pth: float, env: Environment = env,
+                          target: tuple[float, float] = target):
+                c, points = self._body_points(px, py, pth, env.formation)
+                _, goal, f_env = self._env_forces(points, c, pth, target, env)
+                return f_env, goal
+            out.append(project(
+                name, (x, y, th), (v, omega), s.pd, f_h_map, env_force,
+                self._c_offset(env.formation), weights, params.force.f_max_N,
+                params.controller, params.limits, aw.horizon_s, aw.projection_dt_s,
+            ))
+        return tuple(out)

@@ -1,0 +1,83 @@
+"""What one tick of the PIA cycle computed: every intermediate quantity, for logs and figures.
+
+Forces are in the object frame C (origin at the bar's midpoint, axes of the robot base:
+x forward, y left), in newtons. Positions are in the map frame, in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cocarry.model.explicit import ActiveIntention
+from cocarry.planning.route import Route
+from cocarry.types import Formation, Mode, Projection, Roles
+
+XY = tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class CycleInfo:
+    """One tick's intermediate quantities (see the module doc for frames and units)."""
+
+    t: float
+    dt: float
+    mode: Mode
+    fault: str
+    goal_reached: bool
+    formation: Formation
+    c_origin: XY
+    waypoint: XY
+    f_rep: XY  # weighted repulsion, the bracket of eq 5
+    f_goal: XY  # attraction of eq 4 (even when an intention drops it from F_E)
+    f_env: XY  # F_E^norm, eq 7, of the environment the robot acts in
+    f_h: XY  # the human's force in C, eq 10, saturated at f_max
+    i_im: float
+    cos_phi: float
+    f_human_contribution: XY  # F_H, eq 13
+    f_des: XY  # F_Des^norm, eq 15
+    w_e: float
+    w_h: float
+    effort: XY  # PD output (N)
+    roles: Roles
+    suggested_roles: Roles
+    intentions: tuple[ActiveIntention, ...]
+    events: tuple[str, ...]
+    route: Route | None
+    replans: int
+    route_switches: int
+    button_presses: int
+    role_switches: int
+    projections: tuple[Projection, ...]
+
+    def row(self) -> dict[str, float | int | str | bool]:
+        """A flat record of the scalar quantities, for a trace file."""
+        return {
+            "t": self.t,
+            "fault": self.fault,
+            "goal_reached": self.goal_reached,
+            "formation": self.formation.value,
+            "c_x": self.c_origin[0],
+            "c_y": self.c_origin[1],
+            "waypoint_x": self.waypoint[0],
+            "waypoint_y": self.waypoint[1],
+            "f_rep_x": self.f_rep[0],
+            "f_rep_y": self.f_rep[1],
+            "f_goal_x": self.f_goal[0],
+            "f_goal_y": self.f_goal[1],
+            "f_env_x": self.f_env[0],
+            "f_env_y": self.f_env[1],
+            "f_h_x": self.f_h[0],
+            "f_h_y": self.f_h[1],
+            "i_im": self.i_im,
+            "cos_phi": self.cos_phi,
+            "f_des_x": self.f_des[0],
+            "f_des_y": self.f_des[1],
+            "w_e": self.w_e,
+            "role_human": self.roles.human.value,
+            "role_robot": self.roles.robot.value,
+            "intentions": "+".join(sorted(i.kind.value for i in self.intentions)),
+            "events": " | ".join(self.events),
+            "replans": self.replans,
+            "route_switches": self.route_switches,
+            "button_presses": self.button_presses,
+        }

@@ -1,0 +1,65 @@
+"""Projections: where each option's desired force takes the pair (situation awareness, level 3).
+
+Each option (no explicit intention, or one of the active ones) is rolled ``horizon_s``
+ahead through the same controller and limits the robot uses and a kinematic model of the
+pair: the robot as a unicycle, frame C rigidly at ``c_offset`` in the robot frame, the
+person's force held constant in the map frame (they keep pulling the way they pull now).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from cocarry.control.action import command_from_force
+from cocarry.control.pd import PDState
+from cocarry.model.awareness import desired_force_xy
+from cocarry.model.intention import implicit_intention_xy, rotate_xy
+from cocarry.params import ControllerParams, LimitParams
+from cocarry.types import Projection
+
+# (robot x, y, theta) -> (F_E^norm in C, goal force in C)
+EnvForce = Callable[[float, float, float], tuple[tuple[float, float], tuple[float, float]]]
+
+
+def project(
+    option: str,
+    robot: tuple[float, float, float],
+    twist: tuple[float, float],
+    pd_state: PDState,
+    human_force_map: tuple[float, float],
+    env_force: EnvForce,
+    c_offset: tuple[float, float],
+    weights: tuple[float, float],
+    f_max: float,
+    controller: ControllerParams,
+    limits: LimitParams,
+    horizon_s: float,
+    dt_s: float,
+) -> Projection:
+    """Roll one option forward and return the path of frame C."""
+    x, y, th = robot
+    v, omega = twist
+    w_e, w_h = weights
+    state = pd_state
+    path = []
+    steps = max(1, int(round(horizon_s / dt_s)))
+    for _ in range(steps):
+        (ex, ey), (gx, gy) = env_force(x, y, th)
+        hx, hy = rotate_xy(human_force_map[0], human_force_map[1], -th)
+        i_im = implicit_intention_xy(hx, hy, gx, gy)
+        fx, fy = desired_force_xy(ex, ey, hx, hy, i_im, w_e, w_h)
+        v, omega, state, _, _ = command_from_force(
+            fx, fy, state, v, omega, dt_s, f_max, controller, limits
+        )
+        # exact unicycle step
+        if abs(omega) > 1e-9:
+            x += v / omega * (math.sin(th + omega * dt_s) - math.sin(th))
+            y -= v / omega * (math.cos(th + omega * dt_s) - math.cos(th))
+        else:
+            x += v * dt_s * math.cos(th)
+            y += v * dt_s * math.sin(th)
+        th += omega * dt_s
+        ox, oy = rotate_xy(c_offset[0], c_offset[1], th)
+        path.append((x + ox, y + oy, th))
+    return Projection(option=option, dt_s=dt_s, path=tuple(path))

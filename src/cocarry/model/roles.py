@@ -1,0 +1,82 @@
+"""Roles of both agents, Section V of the paper.
+
+The rule, for the robot's mode ``pia`` (the cycle itself):
+
+1. "take control" accepted: the human is master, the robot slave (the human leads).
+2. "narrow passage" accepted: both collaborative, as crossing in line needs both.
+3. A human force weaker than ``weak_force_N`` neither helps nor opposes: human neutral,
+   robot master (it carries the task on its own).
+4. Otherwise the angle ``phi`` between the human's force and the goal force decides:
+   ``cos(phi) >= collaborative_cos`` helps the task (situation B): both collaborative and
+   the human's force is potentiated by ``i_im``; ``cos(phi) <= adversarial_cos`` opposes it
+   (situation D): human adversarial, robot master, ``i_im = 0`` and ``w_E`` favoured;
+   anything between is sideways: human neutral, robot master.
+
+In mode ``teacher`` the robot is master throughout and the human a slave who follows, or
+adversarial when they oppose it; in mode ``slave`` the human is master throughout.
+A new role must persist for ``min_dwell_s`` before it is reported; roles that follow from a
+mode or an explicit command switch at once, since they are not a noisy reading.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cocarry.params import RoleParams
+from cocarry.types import IntentionKind, Mode, Role, Roles
+
+
+def classify_roles(
+    mode: Mode,
+    explicit: frozenset[IntentionKind],
+    force_N: float,
+    cos_phi: float,
+    params: RoleParams,
+) -> tuple[Roles, bool]:
+    """The roles the current tick suggests, and whether they follow from a command or mode.
+
+    ``force_N`` is the magnitude of the human's force, ``cos_phi`` the cosine of its angle
+    to the goal force (0 when either is zero).
+    """
+    strong = force_N >= params.weak_force_N
+    opposing = strong and cos_phi <= params.adversarial_cos
+    if mode is Mode.SLAVE:
+        return Roles(Role.MASTER, Role.SLAVE), True
+    if mode is Mode.TEACHER:
+        return Roles(Role.ADVERSARIAL if opposing else Role.SLAVE, Role.MASTER), not opposing
+    if IntentionKind.TAKE_CONTROL in explicit:
+        return Roles(Role.MASTER, Role.SLAVE), True
+    if IntentionKind.NARROW_PASSAGE in explicit:
+        return Roles(Role.COLLABORATIVE, Role.COLLABORATIVE), True
+    if not strong:
+        return Roles(Role.NEUTRAL, Role.MASTER), False
+    if cos_phi >= params.collaborative_cos:
+        return Roles(Role.COLLABORATIVE, Role.COLLABORATIVE), False
+    if opposing:
+        return Roles(Role.ADVERSARIAL, Role.MASTER), False
+    return Roles(Role.NEUTRAL, Role.MASTER), False
+
+
+@dataclass(frozen=True, slots=True)
+class RoleState:
+    """Reported roles, and a candidate waiting out its dwell time."""
+
+    current: Roles = Roles(Role.NEUTRAL, Role.MASTER)
+    candidate: Roles = Roles(Role.NEUTRAL, Role.MASTER)
+    candidate_since_s: float = 0.0
+    switches: int = 0
+
+
+def update_roles(
+    state: RoleState, suggested: Roles, immediate: bool, t: float, min_dwell_s: float
+) -> RoleState:
+    """Apply the dwell rule: report ``suggested`` once it has lasted ``min_dwell_s``."""
+    if suggested == state.current:
+        return RoleState(state.current, suggested, t, state.switches)
+    if immediate:
+        return RoleState(suggested, suggested, t, state.switches + 1)
+    if suggested != state.candidate:
+        return RoleState(state.current, suggested, t, state.switches)
+    if t - state.candidate_since_s >= min_dwell_s:
+        return RoleState(suggested, suggested, t, state.switches + 1)
+    return state

@@ -1,0 +1,293 @@
+"""Parameters of the PIA cycle, with the paper's defaults.
+
+Every group is a frozen dataclass; units are in the field names or the docs. Values the
+paper gives (Section VII) are marked *paper*; the rest are documented choices for a
+TIAGo++-like base carrying a ~1.2 m bar with a person.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+from cocarry.errors import ParameterError
+from cocarry.types import Formation, IntentionKind, Mode
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {value!r}")
+
+
+def _finite(obj: object) -> None:
+    for f in fields(obj):  # type: ignore[arg-type]
+        value = getattr(obj, f.name)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"{type(obj).__name__}.{f.name} must be finite, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ForceParams:
+    """Environment forces, eqs 3-7.
+
+    ``w_rep`` and ``w_att`` are the weights of eq 5 (*paper*: 0.99 and 1.01).
+    ``w_rep_norm`` and ``w_att_norm`` are the normalising weights of eq 6 that give each
+    raw force its maximum from the single ``f_max_N``: ``f_rep_max = f_max / w_rep_norm``.
+    With both at 1 the raw maxima equal ``f_max`` and, because ``w_rep < w_att``, the
+    attraction always outweighs the repulsion (the paper's condition against oscillation),
+    while ``|F_E^norm| <= f_max`` (eq 7). ``f_max_N`` is the person's maximum force.
+    ``obstacle_weighting`` chooses the ``w_obs`` of eq 5, see
+    :func:`cocarry.model.environment.obstacle_weights`.
+    """
+
+    f_max_N: float = 60.0
+    w_rep: float = 0.99
+    w_att: float = 1.01
+    w_rep_norm: float = 1.0
+    w_att_norm: float = 1.0
+    d_max_m: float = 1.0
+    d_goal_m: float = 1.0
+    obstacle_weighting: str = "magnitude"
+
+    def __post_init__(self) -> None:
+        _positive(self, "f_max_N", "w_rep", "w_att", "w_rep_norm", "w_att_norm", "d_max_m", "d_goal_m")
+        if self.obstacle_weighting not in ("magnitude", "equal"):
+            raise ParameterError(
+                "ForceParams.obstacle_weighting must be 'magnitude' or 'equal', "
+                f"got {self.obstacle_weighting!r}"
+            )
+
+    @property
+    def f_rep_max_N(self) -> float:
+        """Maximum repulsive force of one obstacle, eq 6."""
+        return self.f_max_N / self.w_rep_norm
+
+    @property
+    def f_att_max_N(self) -> float:
+        """Maximum attractive force of the goal, eq 6."""
+        return self.f_max_N / self.w_att_norm
+
+
+@dataclass(frozen=True)
+class PairGeometry:
+    """The robot, the bar and the person as the cycle sees them (robot frame, metres).
+
+    The gripper holds the bar at ``grasp_x_m, grasp_y_m``; the bar points at
+    ``+90°`` (to the robot's left, person beside it) side by side and at ``180°``
+    (backwards, person behind) in line. ``inflation_*`` are the radii the planner grows
+    obstacles by for each formation: about half the pair's width across its direction of
+    travel, plus a margin.
+    """
+
+    bar_length_m: float = 1.2
+    bar_mass_kg: float = 2.5
+    grasp_x_m: float = 0.25
+    grasp_y_m: float = 0.15
+    robot_radius_m: float = 0.28
+    human_radius_m: float = 0.25
+    side_by_side_inflation_m: float = 1.0
+    in_line_inflation_m: float = 0.45
+
+    def __post_init__(self) -> None:
+        _positive(
+            self, "bar_length_m", "bar_mass_kg", "robot_radius_m", "human_radius_m",
+            "side_by_side_inflation_m", "in_line_inflation_m",
+        )
+        _finite(self)
+
+    def bar_yaw(self, formation: Formation) -> float:
+        """Commanded yaw of the bar relative to the robot heading (rad)."""
+        return math.pi / 2 if formation is Formation.SIDE_BY_SIDE else math.pi
+
+    def inflation_m(self, formation: Formation) -> float:
+        if formation is Formation.SIDE_BY_SIDE:
+            return self.side_by_side_inflation_m
+        return self.in_line_inflation_m
+
+
+@dataclass(frozen=True)
+class IntentionParams:
+    """Implicit (eqs 8-11) and explicit (eq 12) intention.
+
+    ``buttons`` maps the handle's buttons, in order, to explicit intentions (*paper*:
+    1 take control, 2 narrow passage, 3 route not allowed, 4 and 5 unassigned; ``None``
+    marks an unassigned button, whose presses are ignored and logged). ``validity_s``
+    is how long each accepted intention lasts before it expires by itself (eq 12).
+    A "route not allowed" places a virtual obstacle of ``virtual_obstacle_radius_m`` on
+    the route ``virtual_obstacle_ahead_m`` ahead of the pair; a "narrow passage" looks for
+    a passage within ``passage_search_m`` along the route and puts the sub-goal
+    ``subgoal_beyond_m`` past its far end.
+    """
+
+    buttons: tuple[IntentionKind | None, ...] = (
+        IntentionKind.TAKE_CONTROL,
+        IntentionKind.NARROW_PASSAGE,
+        IntentionKind.ROUTE_NOT_ALLOWED,
+        None,
+        None,
+    )
+    validity_s: tuple[tuple[IntentionKind, float], ...] = (
+        (IntentionKind.TAKE_CONTROL, 8.0),
+        (IntentionKind.NARROW_PASSAGE, 25.0),
+        (IntentionKind.ROUTE_NOT_ALLOWED, 60.0),
+    )
+    virtual_obstacle_radius_m: float = 0.3
+    virtual_obstacle_ahead_m: float = 2.0
+    passage_search_m: float = 6.0
+    subgoal_beyond_m: float = 0.9
+
+    def __post_init__(self) -> None:
+        _positive(
+            self, "virtual_obstacle_radius_m", "virtual_obstacle_ahead_m",
+            "passage_search_m", "subgoal_beyond_m",
+        )
+        kinds = {kind for kind, _ in self.validity_s}
+        for kind in IntentionKind:
+            if kind not in kinds:
+                raise ParameterError(f"IntentionParams.validity_s has no entry for {kind.value!r}")
+        for kind, seconds in self.validity_s:
+            if not (math.isfinite(seconds) and seconds > 0):
+                raise ParameterError(f"IntentionParams.validity_s[{kind.value}] must be > 0")
+
+    def validity(self, kind: IntentionKind) -> float:
+        return dict(self.validity_s)[kind]
+
+
+@dataclass(frozen=True)
+class AwarenessParams:
+    """Situation awareness, eqs 13-15, and projections.
+
+    ``w_e`` and ``w_h`` are eq 14's weights (*paper*: 1.0 and 1.0). When the person is
+    adversarial the robot favours the environment by multiplying ``w_e`` by
+    ``adversarial_w_e_gain`` (Section V, situation D). Projections roll each option
+    ``horizon_s`` ahead in steps of ``projection_dt_s`` and are refreshed every
+    ``projection_period_s`` (``projections_enabled=False`` turns them off).
+    """
+
+    w_e: float = 1.0
+    w_h: float = 1.0
+    adversarial_w_e_gain: float = 1.25
+    horizon_s: float = 2.0
+    projection_dt_s: float = 0.1
+    projection_period_s: float = 0.2
+    projections_enabled: bool = True
+
+    def __post_init__(self) -> None:
+        _positive(self, "w_e", "w_h", "adversarial_w_e_gain", "horizon_s", "projection_dt_s",
+                  "projection_period_s")
+
+
+@dataclass(frozen=True)
+class RoleParams:
+    """Thresholds of the role rule (see ``docs/roles.md``).
+
+    A human force weaker than ``weak_force_N`` neither helps nor opposes (neutral).
+    Otherwise the cosine of the angle between the force and the task's goal force decides:
+    at or above ``collaborative_cos`` (60° by default) collaborative, at or below
+    ``adversarial_cos`` (120°) adversarial, neutral between. A new role must persist for
+    ``min_dwell_s`` before it is reported, so roles do not chatter.
+    """
+
+    weak_force_N: float = 5.0
+    collaborative_cos: float = 0.5
+    adversarial_cos: float = -0.5
+    min_dwell_s: float = 0.4
+
+    def __post_init__(self) -> None:
+        _positive(self, "weak_force_N")
+        _finite(self)
+        if not -1.0 <= self.adversarial_cos < self.collaborative_cos <= 1.0:
+            raise ParameterError(
+                "RoleParams needs -1 <= adversarial_cos < collaborative_cos <= 1"
+            )
+        if self.min_dwell_s < 0:
+            raise ParameterError("RoleParams.min_dwell_s must be >= 0")
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """PD task controller of Section VI (*paper*: ``k_p = -2.0``, ``k_d = -0.35``).
+
+    The set-point is 0 and the desired force the perturbation, so the control effort is
+    ``u = k_p·(0 - F) + k_d·d(0 - F)/dt`` (N). It becomes base velocity by
+    ``v = linear_gain_mps · u_x / f_max`` and ``omega = angular_gain_radps · u_y / f_max``:
+    a control effort equal to the person's maximum force asks for ``linear_gain_mps``.
+    ``derivative_tau_s`` low-passes the derivative so sensor noise is not amplified.
+    """
+
+    k_p: float = -2.0
+    k_d: float = -0.35
+    linear_gain_mps: float = 1.0
+    angular_gain_radps: float = 2.0
+    derivative_tau_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        _finite(self)
+        _positive(self, "linear_gain_mps", "angular_gain_radps", "derivative_tau_s")
+
+
+@dataclass(frozen=True)
+class LimitParams:
+    """Velocity and acceleration limits of a TIAGo++-like base; no command exceeds them."""
+
+    v_max_mps: float = 1.0
+    v_min_mps: float = -0.5
+    omega_max_radps: float = 1.0
+    accel_max_mps2: float = 0.8
+    alpha_max_radps2: float = 1.5
+
+    def __post_init__(self) -> None:
+        _positive(self, "v_max_mps", "omega_max_radps", "accel_max_mps2", "alpha_max_radps2")
+        if not (math.isfinite(self.v_min_mps) and self.v_min_mps <= 0):
+            raise ParameterError("LimitParams.v_min_mps must be finite and <= 0")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Global planner on an occupancy grid.
+
+    Cells closer than the formation's inflation radius to an obstacle are blocked; past it
+    the cost of a cell grows by up to ``clearance_weight`` over the next
+    ``clearance_band_m``, so routes keep their distance where they can. The waypoint is
+    the farthest route point with free line of sight, at most ``waypoint_max_ahead_m``
+    along the route, refreshed every ``update_period_s``. The goal counts as reached
+    within ``goal_tolerance_m``. A new route whose point ``route_switch_m`` ahead lies
+    farther than that from the old route counts as a route switch.
+    """
+
+    resolution_m: float = 0.05
+    clearance_weight: float = 2.0
+    clearance_band_m: float = 0.5
+    waypoint_max_ahead_m: float = 2.5
+    update_period_s: float = 0.1
+    goal_tolerance_m: float = 0.25
+    route_switch_m: float = 0.75
+
+    def __post_init__(self) -> None:
+        _positive(self, "resolution_m", "clearance_band_m", "waypoint_max_ahead_m",
+                  "update_period_s", "goal_tolerance_m", "route_switch_m")
+        if not (math.isfinite(self.clearance_weight) and self.clearance_weight >= 0):
+            raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
+
+
+@dataclass(frozen=True)
+class CycleParams:
+    """Everything the PIA cycle needs; ``stale_timeout_s`` is the input watchdog's limit."""
+
+    mode: Mode = Mode.PIA
+    force: ForceParams = field(default_factory=ForceParams)
+    geometry: PairGeometry = field(default_factory=PairGeometry)
+    intention: IntentionParams = field(default_factory=IntentionParams)
+    awareness: AwarenessParams = field(default_factory=AwarenessParams)
+    roles: RoleParams = field(default_factory=RoleParams)
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    limits: LimitParams = field(default_factory=LimitParams)
+    planner: PlannerParams = field(default_factory=PlannerParams)
+    stale_timeout_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        _positive(self, "stale_timeout_s")
+        if not isinstance(self.mode, Mode):
+            raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")

@@ -1,0 +1,87 @@
+"""Occupancy grid and clearance map built once per obstacle map.
+
+Cell ``(row, col)`` covers ``x in [x0 + col·res, x0 + (col+1)·res)`` and likewise for y,
+so rows run along +y. ``clearance_m`` is the distance from a cell's centre to the nearest
+occupied cell or wall (0 in an occupied cell), accurate to about one cell.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from cocarry.errors import InvalidInputError
+from cocarry.planning.obstacles import ObstacleMap
+
+
+@dataclass(frozen=True)
+class OccupancyGrid:
+    """A rasterised obstacle map with its clearance."""
+
+    x0: float
+    y0: float
+    resolution_m: float
+    occupied: NDArray[np.bool_]
+    clearance_m: NDArray[np.float32]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupied.shape  # type: ignore[return-value]
+
+    def cell_of(self, x: float, y: float) -> tuple[int, int]:
+        """The (row, col) holding ``(x, y)``, clipped to the grid."""
+        rows, cols = self.shape
+        col = int(math.floor((x - self.x0) / self.resolution_m))
+        row = int(math.floor((y - self.y0) / self.resolution_m))
+        return min(max(row, 0), rows - 1), min(max(col, 0), cols - 1)
+
+    def centre_of(self, row: int, col: int) -> tuple[float, float]:
+        return (self.x0 + (col + 0.5) * self.resolution_m,
+                self.y0 + (row + 0.5) * self.resolution_m)
+
+    def centres(self, flat_index: NDArray[np.int64]) -> NDArray[np.float64]:
+        """World coordinates (n, 2) of cells given by flat index."""
+        rows, cols = np.divmod(flat_index, self.shape[1])
+        return np.column_stack((self.x0 + (cols + 0.5) * self.resolution_m,
+                                self.y0 + (rows + 0.5) * self.resolution_m))
+
+
+def rasterise(obstacles: ObstacleMap, resolution_m: float) -> OccupancyGrid:
+    """Rasterise ``obstacles`` at ``resolution_m``; a cell any obstacle touches is occupied."""
+    if not (math.isfinite(resolution_m) and resolution_m > 0):
+        raise InvalidInputError(f"grid resolution must be > 0, got {resolution_m}")
+    xmin, ymin, xmax, ymax = obstacles.bounds
+    cols = math.ceil((xmax - xmin) / resolution_m - 1e-9)
+    rows = math.ceil((ymax - ymin) / resolution_m - 1e-9)
+    if rows * cols > 64_000_000:
+        raise InvalidInputError(
+            f"a {rows}×{cols} grid is too large; use a coarser resolution than {resolution_m} m"
+        )
+    occupied = np.zeros((rows, cols), dtype=bool)
+    half = resolution_m / 2
+    for poly in obstacles.polygons:
+        # every cell whose square the polygon touches: centres within half a cell (∞-norm)
+        grown = shapely.buffer(poly, half, cap_style="square", join_style="mitre")
+        bx0, by0, bx1, by1 = grown.bounds
+        c0 = max(0, int(math.floor((bx0 - xmin) / resolution_m)))
+        c1 = min(cols, int(math.ceil((bx1 - xmin) / resolution_m)) + 1)
+        r0 = max(0, int(math.floor((by0 - ymin) / resolution_m)))
+        r1 = min(rows, int(math.ceil((by1 - ymin) / resolution_m)) + 1)
+        if c0 >= c1 or r0 >= r1:
+            continue
+        xs = xmin + (np.arange(c0, c1) + 0.5) * resolution_m
+        ys = ymin + (np.arange(r0, r1) + 0.5) * resolution_m
+        gx, gy = np.meshgrid(xs, ys)
+        shapely.prepare(grown)
+        occupied[r0:r1, c0:c1] |= shapely.contains_xy(grown, gx, gy)
+    # distance from each free centre to the nearest occupied centre or the wall ring around
+    padded = np.pad(~occupied, 1, constant_values=False)
+    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+    clearance = np.maximum(dist * resolution_m - half, 0.0).astype(np.float32)
+    clearance[occupied] = 0.0
+    return OccupancyGrid(xmin, ymin, resolution_m, occupied, clearance)

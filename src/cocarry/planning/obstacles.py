@@ -1,0 +1,223 @@
+"""The obstacle map: polygons in a rectangular arena, and fast nearest-border look-ups.
+
+Obstacles are shapely 2 polygons (kept for rasterising and validation). For the per-tick
+force computation each polygon is also kept as plain-float edges, and a bucket index
+(a uniform grid of cells about ``reach`` wide) lists the obstacles that can be within
+``reach`` of any point in a cell, so a query touches only nearby obstacles however many
+the map holds. The arena's four walls are obstacles too, one per side, so that a corner
+pushes from both walls.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from cocarry.errors import InvalidInputError
+
+Edge = tuple[float, float, float, float, float]  # ax, ay, dx, dy, 1/|d|²
+
+
+def box(cx: float, cy: float, width: float, height: float, yaw: float = 0.0) -> Polygon:
+    """A rectangle centred on ``(cx, cy)`` (m), rotated by ``yaw`` (rad)."""
+    if not (width > 0 and height > 0):
+        raise InvalidInputError(f"a box needs width and height > 0, got {width}, {height}")
+    c, s = math.cos(yaw), math.sin(yaw)
+    hw, hh = width / 2, height / 2
+    corners = [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)]
+    return Polygon([(cx + c * x - s * y, cy + s * x + c * y) for x, y in corners])
+
+
+def disc(cx: float, cy: float, radius: float, segments: int = 24) -> Polygon:
+    """A circle of ``radius`` (m) as a regular polygon whose edges touch the circle from outside."""
+    if not radius > 0:
+        raise InvalidInputError(f"a circle needs radius > 0, got {radius}")
+    r = radius / math.cos(math.pi / segments)
+    return Polygon(
+        [(cx + r * math.cos(2 * math.pi * (k + 0.5) / segments),
+          cy + r * math.sin(2 * math.pi * (k + 0.5) / segments)) for k in range(segments)]
+    )
+
+
+def _edges_of(coords: Sequence[tuple[float, float]]) -> tuple[Edge, ...]:
+    edges = []
+    for (ax, ay), (bx, by) in zip(coords[:-1], coords[1:], strict=True):
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        if length2 > 0:
+            edges.append((ax, ay, dx, dy, 1.0 / length2))
+    return tuple(edges)
+
+
+def _inside(x: float, y: float, ring: Sequence[tuple[float, float]]) -> bool:
+    inside = False
+    for (ax, ay), (bx, by) in zip(ring[:-1], ring[1:], strict=True):
+        if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+    return inside
+
+
+class ObstacleMap:
+    """Polygonal obstacles in the arena ``bounds = (xmin, ymin, xmax, ymax)`` (m).
+
+    ``reach_m`` is the largest distance a query needs (the force range ``d_max`` plus the
+    pair's size); obstacles farther than that from a point are never looked at.
+    """
+
+    def __init__(
+        self,
+        bounds: tuple[float, float, float, float],
+        obstacles: Iterable[Polygon] = (),
+        reach_m: float = 2.5,
+    ) -> None:
+        xmin, ymin, xmax, ymax = (float(v) for v in bounds)
+        if not all(math.isfinite(v) for v in (xmin, ymin, xmax, ymax)):
+            raise InvalidInputError(f"arena bounds must be finite, got {bounds}")
+        if not (xmax > xmin and ymax > ymin):
+            raise InvalidInputError(f"arena bounds must have xmax > xmin and ymax > ymin, got {bounds}")
+        if not (math.isfinite(reach_m) and reach_m > 0):
+            raise InvalidInputError(f"reach_m must be > 0, got {reach_m}")
+        self.bounds = (xmin, ymin, xmax, ymax)
+        self.reach_m = float(reach_m)
+        polygons = []
+        for i, poly in enumerate(obstacles):
+            if not isinstance(poly, Polygon):
+                raise InvalidInputError(f"obstacle {i} is not a polygon: {type(poly).__name__}")
+            coords = np.asarray(poly.exterior.coords, dtype=float)
+            if poly.is_empty or not np.all(np.isfinite(coords)):
+                raise InvalidInputError(f"obstacle {i} is empty or has non-finite coordinates")
+            if not poly.is_valid or poly.area <= 0:
+                raise InvalidInputError(f"obstacle {i} is not a valid polygon with positive area")
+            polygons.append(poly)
+        self.polygons: tuple[Polygon, ...] = tuple(polygons)
+        self.arena = shapely.box(xmin, ymin, xmax, ymax)
+        self.union = shapely.union_all(self.polygons) if polygons else shapely.Polygon()
+        shapely.prepare(self.union)
+
+        # Plain-float copies for the hot path: per obstacle its edges, closed ring, bbox.
+        rings: list[tuple[tuple[float, float], ...]] = []
+        edges: list[tuple[Edge, ...]] = []
+        bboxes: list[tuple[float, float, float, float]] = []
+        for poly in polygons:
+            ring = tuple((float(x), float(y)) for x, y in poly.exterior.coords)
+            rings.append(ring)
+            edges.append(_edges_of(ring))
+            bboxes.append(tuple(float(v) for v in poly.bounds))  # type: ignore[arg-type]
+        walls = [((xmin, ymin), (xmax, ymin)), ((xmax, ymin), (xmax, ymax)),
+                 ((xmax, ymax), (xmin, ymax)), ((xmin, ymax), (xmin, ymin))]
+        for a, b in walls:
+            rings.append(())  # a wall has no inside
+            edges.append(_edges_of((a, b)))
+            bboxes.append((min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1])))
+        self._rings = tuple(rings)
+        self._edges = tuple(edges)
+        self._bboxes = tuple(bboxes)
+        self._build_buckets()
+
+    @property
+    def n_obstacles(self) -> int:
+        """Number of polygon obstacles (the walls not counted)."""
+        return len(self.polygons)
+
+    def _build_buckets(self) -> None:
+        xmin, ymin, xmax, ymax = self.bounds
+        size = self.reach_m
+        self._bucket_size = size
+        self._nx = max(1, math.ceil((xmax - xmin) / size))
+        self._ny = max(1, math.ceil((ymax - ymin) / size))
+        buckets: dict[tuple[int, int], list[int]] = {}
+        r = self.reach_m
+        for k, (bx0, by0, bx1, by1) in enumerate(self._bboxes):
+            i0, i1 = self._cell_x(bx0 - r), self._cell_x(bx1 + r)
+            j0, j1 = self._cell_y(by0 - r), self._cell_y(by1 + r)
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    buckets.setdefault((i, j), []).append(k)
+        self._buckets = {key: tuple(ids) for key, ids in buckets.items()}
+
+    def _cell_x(self, x: float) -> int:
+        return min(self._nx - 1, max(0, int((x - self.bounds[0]) // self._bucket_size)))
+
+    def _cell_y(self, y: float) -> int:
+        return min(self._ny - 1, max(0, int((y - self.bounds[1]) // self._bucket_size)))
+
+    def candidates(self, x: float, y: float) -> tuple[int, ...]:
+        """Indices of the obstacles (walls last) that may lie within ``reach_m`` of ``(x, y)``."""
+        return self._buckets.get((self._cell_x(x), self._cell_y(y)), ())
+
+    def border_vectors(
+        self, points: Sequence[tuple[float, float, float]], within_m: float,
+        near: tuple[float, float] | None = None,
+    ) -> list[tuple[float, float]]:
+        """Vectors from the pair to the nearest border of each obstacle in range.
+
+        ``points`` are body points ``(x, y, radius)`` of the pair; for each obstacle the
+        closest point wins, and its vector is shortened by that point's radius, so the
+        length is the clearance of the body's surface (at least 1 µm, keeping the
+        direction). A body point inside an obstacle gets a vector pointing into it, so that
+        the repulsion pushes it out. Only obstacles whose clearance is below ``within_m``
+        are returned. ``near`` picks the bucket (default: the first point); it must be
+        within ``reach_m - within_m`` of every point.
+        """
+        cx, cy = near if near is not None else (points[0][0], points[0][1])
+        out: list[tuple[float, float]] = []
+        for k in self.candidates(cx, cy):
+            bx0, by0, bx1, by1 = self._bboxes[k]
+            best = math.inf
+            best_v = (0.0, 0.0)
+            for px, py, rad in points:
+                # a cheap lower bound from the bounding box first
+                gx = bx0 - px if px < bx0 else px - bx1 if px > bx1 else 0.0
+                gy = by0 - py if py < by0 else py - by1 if py > by1 else 0.0
+                if math.hypot(gx, gy) - rad >= min(best, within_m):
+                    continue
+                dist, vx, vy = self._nearest_on(k, px, py)
+                if dist - rad < best:
+                    best = dist - rad
+                    best_v = (vx, vy)
+            if best < within_m:
+                vx, vy = best_v
+                norm = math.hypot(vx, vy)
+                if norm == 0.0:
+                    continue
+                length = max(best, 1e-6)
+                out.append((vx / norm * length, vy / norm * length))
+        return out
+
+    def _nearest_on(self, k: int, px: float, py: float) -> tuple[float, float, float]:
+        """Distance to obstacle ``k``'s border and the vector from the point to it."""
+        best2 = math.inf
+        vx = vy = 0.0
+        for ax, ay, dx, dy, inv in self._edges[k]:
+            t = ((px - ax) * dx + (py - ay) * dy) * inv
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            qx, qy = ax + t * dx - px, ay + t * dy - py
+            d2 = qx * qx + qy * qy
+            if d2 < best2:
+                best2, vx, vy = d2, qx, qy
+        ring = self._rings[k]
+        if ring and _inside(px, py, ring):
+            # inside: the way out is towards the border, so report the vector reversed
+            return 0.0, -vx, -vy
+        return math.sqrt(best2), vx, vy
+
+    def contains(self, x: float, y: float) -> bool:
+        """True when ``(x, y)`` lies inside an obstacle or outside the arena."""
+        xmin, ymin, xmax, ymax = self.bounds
+        if not (xmin <= x <= xmax and ymin <= y <= ymax):
+            return True
+        return bool(shapely.contains_xy(self.union, x, y)) if self.polygons else False
+
+    def clearance(self, x: float, y: float) -> float:
+        """Distance (m) from ``(x, y)`` to the nearest obstacle or wall; 0 inside one."""
+        if self.contains(x, y):
+            return 0.0
+        xmin, ymin, xmax, ymax = self.bounds
+        wall = min(x - xmin, xmax - x, y - ymin, ymax - y)
+        if not self.polygons:
+            return wall
+        return min(wall, float(shapely.distance(self.union, shapely.Point(x, y))))

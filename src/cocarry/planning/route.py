@@ -1,0 +1,126 @@
+"""A route as a polyline: progress along it, waypoints with line of sight, narrow stretches."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cocarry.planning.grid import OccupancyGrid
+
+
+@dataclass(frozen=True)
+class Route:
+    """Route points (k, 2) in the map frame, from the pair to the goal, and their arc length."""
+
+    points: NDArray[np.float64]
+    s: NDArray[np.float64]
+
+    @classmethod
+    def from_points(cls, points: NDArray[np.float64]) -> Route:
+        pts = np.asarray(points, dtype=float)
+        steps = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
+        return cls(pts, np.concatenate([[0.0], np.cumsum(steps)]))
+
+    @property
+    def length_m(self) -> float:
+        return float(self.s[-1])
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return float(self.points[-1, 0]), float(self.points[-1, 1])
+
+    def progress(self, x: float, y: float) -> float:
+        """Arc length (m) of the route point nearest to ``(x, y)``."""
+        d2 = (self.points[:, 0] - x) ** 2 + (self.points[:, 1] - y) ** 2
+        return float(self.s[int(np.argmin(d2))])
+
+    def point_at(self, s: float) -> tuple[float, float]:
+        """The point at arc length ``s``, clipped to the route."""
+        s = min(max(s, 0.0), self.length_m)
+        x = float(np.interp(s, self.s, self.points[:, 0]))
+        y = float(np.interp(s, self.s, self.points[:, 1]))
+        return x, y
+
+    def distance_to(self, x: float, y: float) -> float:
+        """Distance (m) from ``(x, y)`` to the nearest route point."""
+        return float(np.min(np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)))
+
+
+def line_of_sight(
+    blocked: NDArray[np.bool_], occupied: NDArray[np.bool_], grid: OccupancyGrid,
+    a: tuple[float, float], b: tuple[float, float],
+) -> bool:
+    """True when the straight segment from ``a`` to ``b`` crosses no blocked cell.
+
+    A start that is already inside the blocked band (the pair close to a wall) may leave it
+    along the segment, as long as it crosses no occupied cell while doing so.
+    """
+    length = math.hypot(b[0] - a[0], b[1] - a[1])
+    n = max(2, int(math.ceil(length / (0.5 * grid.resolution_m))) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    xs = a[0] + t * (b[0] - a[0])
+    ys = a[1] + t * (b[1] - a[1])
+    rows, cols = grid.shape
+    c = np.clip(((xs - grid.x0) / grid.resolution_m).astype(np.int64), 0, cols - 1)
+    r = np.clip(((ys - grid.y0) / grid.resolution_m).astype(np.int64), 0, rows - 1)
+    hit = blocked[r, c]
+    if not hit.any():
+        return True
+    if occupied[r, c].any():
+        return False
+    # tolerate only a leading blocked stretch (the start's own band)
+    first_free = int(np.argmin(hit))
+    if hit[first_free]:
+        return False
+    return not hit[first_free:].any()
+
+
+def pick_waypoint(
+    route: Route, x: float, y: float, blocked: NDArray[np.bool_], grid: OccupancyGrid,
+    max_ahead_m: float, step_m: float = 0.25,
+) -> tuple[float, float, float]:
+    """The farthest route point within ``max_ahead_m`` that ``(x, y)`` can see.
+
+    Returns ``(wx, wy, s)``. The paper's condition for eq 5 is that no obstacle stands
+    between the pair and its next goal; when none is visible the nearest candidate ahead
+    is used.
+    """
+    s0 = route.progress(x, y)
+    end = min(route.length_m, s0 + max_ahead_m)
+    candidates = np.arange(end, s0, -step_m)
+    for s in candidates:
+        wx, wy = route.point_at(float(s))
+        if line_of_sight(blocked, grid.occupied, grid, (x, y), (wx, wy)):
+            return wx, wy, float(s)
+    s = min(route.length_m, s0 + step_m)
+    wx, wy = route.point_at(s)
+    return wx, wy, s
+
+
+def narrow_stretch(
+    route: Route, grid: OccupancyGrid, clearance_needed_m: float, from_s: float, within_m: float
+) -> tuple[float, float] | None:
+    """The first stretch ``(s_start, s_end)`` ahead of ``from_s`` where clearance is too small.
+
+    Looks ``within_m`` along the route from ``from_s`` for route points whose clearance is
+    below ``clearance_needed_m`` (where the side-by-side pair would not fit) and returns the
+    arc lengths where that stretch begins and ends, or ``None``.
+    """
+    rows, cols = grid.shape
+    sel = (route.s >= from_s) & (route.s <= from_s + within_m)
+    idx = np.flatnonzero(sel)
+    if idx.size == 0:
+        return None
+    pts = route.points[idx]
+    c = np.clip(((pts[:, 0] - grid.x0) / grid.resolution_m).astype(np.int64), 0, cols - 1)
+    r = np.clip(((pts[:, 1] - grid.y0) / grid.resolution_m).astype(np.int64), 0, rows - 1)
+    tight = grid.clearance_m[r, c] < clearance_needed_m
+    if not tight.any():
+        return None
+    first = int(np.argmax(tight))
+    rest = tight[first:]
+    last = first + (int(np.argmin(rest)) - 1 if not rest.all() else rest.size - 1)
+    return float(route.s[idx[first]]), float(route.s[idx[last]])

@@ -1,0 +1,232 @@
+"""Optimal grid search: a cost-to-go field from the goal over an 8-connected grid.
+
+A query runs Dijkstra from the goal (scipy's compiled implementation) over an octile
+graph — straight steps cost one cell, diagonal steps √2 cells, and a diagonal step may not
+cut the corner of a blocked cell — with each step's length weighted by the mean cell cost
+of its two ends. The result is a field: the optimal route from *any* start follows its
+predecessors, so the robot gets a new route from wherever it has been pushed to without a
+new search, and only a changed goal, formation or virtual obstacle needs one.
+
+A cell is blocked when its clearance is below the formation's inflation radius or it lies
+within a virtual obstacle grown by that radius. Past the inflation the cost grows towards
+the obstacles: ``1 + clearance_weight·(1 - (clearance - inflation)/band)²`` inside the band.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from cocarry.errors import GoalBlockedError, StartBlockedError, UnreachableGoalError
+from cocarry.params import PlannerParams
+from cocarry.planning.grid import OccupancyGrid
+
+Disc = tuple[float, float, float]  # x, y, radius (m)
+
+_STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+_NO_PRED = -9999
+
+
+@dataclass(frozen=True)
+class CostField:
+    """Cost-to-go (m, weighted) from every cell to ``goal``, and each cell's next step."""
+
+    grid: OccupancyGrid
+    goal: tuple[float, float]
+    inflation_m: float
+    discs: tuple[Disc, ...]
+    blocked: NDArray[np.bool_]
+    cost_to_go: NDArray[np.float64]
+    next_cell: NDArray[np.int32]
+
+    def reachable(self, x: float, y: float) -> bool:
+        row, col = self.grid.cell_of(x, y)
+        return bool(np.isfinite(self.cost_to_go[row * self.grid.shape[1] + col]))
+
+    def route_from(self, x: float, y: float, search_radius_m: float = 1.5) -> NDArray[np.float64]:
+        """The optimal route (k, 2) from ``(x, y)`` to the goal, both ends exact.
+
+        A start in a blocked cell (inside the inflation, say) leaves through the nearest
+        cell that reaches the goal, within ``search_radius_m``.
+        """
+        grid = self.grid
+        cols = grid.shape[1]
+        row, col = grid.cell_of(x, y)
+        start = row * cols + col
+        if not np.isfinite(self.cost_to_go[start]):
+            start = self._nearest_reachable(row, col, search_radius_m)
+            if start < 0:
+                if grid.occupied[row, col]:
+                    raise StartBlockedError(
+                        f"start ({x:.2f}, {y:.2f}) is inside an obstacle with no free cell "
+                        f"within {search_radius_m} m"
+                    )
+                raise UnreachableGoalError(
+                    f"no collision-free route from ({x:.2f}, {y:.2f}) to goal "
+                    f"({self.goal[0]:.2f}, {self.goal[1]:.2f}) for a pair needing "
+                    f"{self.inflation_m:.2f} m of clearance"
+                )
+        cells = [start]
+        nxt = self.next_cell
+        node = start
+        for _ in range(self.cost_to_go.size):
+            node = int(nxt[node])
+            if node == _NO_PRED:
+                break
+            cells.append(node)
+        points = grid.centres(np.asarray(cells, dtype=np.int64))
+        points[0] = (x, y)
+        if len(points) == 1:
+            points = np.vstack([points, self.goal])
+        else:
+            points[-1] = self.goal
+        return points
+
+    def _nearest_reachable(self, row: int, col: int, radius_m: float) -> int:
+        grid = self.grid
+        rows, cols = grid.shape
+        k = max(1, int(math.ceil(radius_m / grid.resolution_m)))
+        r0, r1 = max(0, row - k), min(rows, row + k + 1)
+        c0, c1 = max(0, col - k), min(cols, col + k + 1)
+        window = self.cost_to_go.reshape(rows, cols)[r0:r1, c0:c1]
+        rr, cc = np.nonzero(np.isfinite(window))
+        if rr.size == 0:
+            return -1
+        d2 = (rr + r0 - row) ** 2 + (cc + c0 - col) ** 2
+        best = int(np.argmin(d2))
+        if d2[best] > k * k:
+            return -1
+        return int((rr[best] + r0) * cols + cc[best] + c0)
+
+
+class GridPlanner:
+    """Plans routes on one occupancy grid; the graph's topology is built once."""
+
+    def __init__(self, grid: OccupancyGrid, params: PlannerParams | None = None) -> None:
+        self.grid = grid
+        self.params = params or PlannerParams()
+        rows, cols = grid.shape
+        n = rows * cols
+        index = np.arange(n, dtype=np.int64).reshape(rows, cols)
+        neighbours = np.empty((n, 8), dtype=np.int32)
+        valid = np.zeros((n, 8), dtype=bool)
+        for k, (dr, dc) in enumerate(_STEPS):
+            target = np.full((rows, cols), -1, dtype=np.int64)
+            rs = slice(max(0, -dr), rows - max(0, dr))
+            rt = slice(max(0, dr), rows - max(0, -dr))
+            cs = slice(max(0, -dc), cols - max(0, dc))
+            ct = slice(max(0, dc), cols - max(0, -dc))
+            target[rs, cs] = index[rt, ct]
+            ok = target >= 0
+            valid[:, k] = ok.ravel()
+            neighbours[:, k] = np.where(ok, target, index).ravel()
+        self._neighbours = neighbours
+        self._valid = valid
+        self._lengths = np.array([math.hypot(dr, dc) for dr, dc in _STEPS]) * grid.resolution_m
+        self._diagonal = np.array([dr != 0 and dc != 0 for dr, dc in _STEPS])
+        # for a diagonal step, the two orthogonal steps whose cells it must not cut
+        lookup = {step: k for k, step in enumerate(_STEPS)}
+        self._corners = {k: (lookup[(dr, 0)], lookup[(0, dc)])
+                         for k, (dr, dc) in enumerate(_STEPS) if dr and dc}
+        self._indptr = np.arange(0, 8 * n + 1, 8, dtype=np.int64)
+        self._base: dict[float, tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]] = {}
+
+    def blocked_mask(self, inflation_m: float, discs: Sequence[Disc] = ()) -> NDArray[np.bool_]:
+        """Cells the pair's reference point may not enter for this inflation and these discs."""
+        blocked = self.grid.clearance_m < inflation_m
+        blocked |= self.grid.occupied
+        for x, y, r in discs:
+            self._mark_disc(blocked, x, y, r + inflation_m)
+        return blocked
+
+    def _mark_disc(self, mask: NDArray[np.bool_], x: float, y: float, radius: float) -> None:
+        g = self.grid
+        rows, cols = g.shape
+        c0 = max(0, int((x - radius - g.x0) // g.resolution_m))
+        c1 = min(cols, int((x + radius - g.x0) // g.resolution_m) + 2)
+        r0 = max(0, int((y - radius - g.y0) // g.resolution_m))
+        r1 = min(rows, int((y + radius - g.y0) // g.resolution_m) + 2)
+        if c0 >= c1 or r0 >= r1:
+            return
+        xs = g.x0 + (np.arange(c0, c1) + 0.5) * g.resolution_m
+        ys = g.y0 + (np.arange(r0, r1) + 0.5) * g.resolution_m
+        inside = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2 <= radius * radius
+        mask[r0:r1, c0:c1] |= inside
+
+    def _cell_cost(self, inflation_m: float) -> NDArray[np.float64]:
+        p = self.params
+        extra = np.clip(1.0 - (self.grid.clearance_m - inflation_m) / p.clearance_band_m, 0.0, 1.0)
+        return (1.0 + p.clearance_weight * extra**2).astype(np.float64).ravel()
+
+    def _weights(
+        self, rows_idx: NDArray[np.int64] | slice, blocked: NDArray[np.bool_], cost: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        nb = self._neighbours[rows_idx]
+        flat_blocked = blocked.ravel()
+        own = np.arange(blocked.size)[rows_idx]
+        bad = ~self._valid[rows_idx] | flat_blocked[nb] | flat_blocked[own][:, None]
+        for k, (ka, kb) in self._corners.items():
+            bad[:, k] |= flat_blocked[nb[:, ka]] | flat_blocked[nb[:, kb]]
+        w = self._lengths[None, :] * 0.5 * (cost[own][:, None] + cost[nb])
+        w[bad] = np.inf
+        return w
+
+    def _base_for(self, inflation_m: float) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+        key = round(float(inflation_m), 6)
+        if key not in self._base:
+            blocked = self.blocked_mask(inflation_m)
+            cost = self._cell_cost(inflation_m)
+            weights = self._weights(slice(None), blocked, cost)
+            self._base[key] = (blocked, cost, weights)
+        return self._base[key]
+
+    def plan(self, goal: tuple[float, float], inflation_m: float, discs: Sequence[Disc] = ()) -> CostField:
+        """The cost-to-go field towards ``goal`` for a pair needing ``inflation_m`` of clearance.
+
+        Raises :class:`GoalBlockedError` when the goal is outside the arena, inside an
+        obstacle or a virtual obstacle, or closer to one than the inflation allows.
+        """
+        g = self.grid
+        gx, gy = goal
+        xmin, ymin = g.x0, g.y0
+        rows, cols = g.shape
+        if not (math.isfinite(gx) and math.isfinite(gy)):
+            raise GoalBlockedError(f"goal ({gx}, {gy}) is not finite")
+        if not (xmin <= gx <= xmin + cols * g.resolution_m and ymin <= gy <= ymin + rows * g.resolution_m):
+            raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is outside the arena")
+        blocked_base, cost, weights = self._base_for(inflation_m)
+        if discs:
+            blocked = blocked_base.copy()
+            for x, y, r in discs:
+                self._mark_disc(blocked, x, y, r + inflation_m)
+            changed = np.flatnonzero(blocked.ravel() != blocked_base.ravel())
+            if changed.size:
+                weights = weights.copy()
+                touched = np.unique(np.concatenate([changed, self._neighbours[changed].ravel()]))
+                weights[touched] = self._weights(touched, blocked, cost)
+        else:
+            blocked = blocked_base
+        row, col = g.cell_of(gx, gy)
+        if blocked[row, col]:
+            clearance = float(g.clearance_m[row, col])
+            if g.occupied[row, col]:
+                why = "inside an obstacle"
+            elif clearance < inflation_m:
+                why = (f"{clearance:.2f} m from the nearest obstacle or wall, but the pair "
+                       f"needs {inflation_m:.2f} m of clearance")
+            else:
+                why = "inside a virtual obstacle"
+            raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is {why}")
+        n = rows * cols
+        graph = csr_matrix((weights.ravel(), self._neighbours.ravel(), self._indptr), shape=(n, n))
+        dist, pred = dijkstra(graph, directed=True, indices=row * cols + col, return_predecessors=True)
+        return CostField(
+            grid=g, goal=(float(gx), float(gy)), inflation_m=float(inflation_m),
+            discs=tuple(discs), blocked=blocked, cost_to_go=dist, next_cell=pred.astype(np.int32),
+        )

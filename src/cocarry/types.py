@@ -1,0 +1,143 @@
+"""Value types that flow through the PIA cycle.
+
+All quantities are SI (metres, seconds, radians, newtons) and all frames follow REP-103:
+x forward, y left, angles counter-clockwise. World-frame quantities are in the map frame
+(REP-105 ``map``); ``Wrench2D`` is in the wrist-sensor frame unless a name says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+
+class Role(StrEnum):
+    """Action roles of Section V of the paper."""
+
+    MASTER = "master"
+    SLAVE = "slave"
+    COLLABORATIVE = "collaborative"
+    NEUTRAL = "neutral"
+    ADVERSARIAL = "adversarial"
+
+
+class Mode(StrEnum):
+    """How the robot behaves: the full cycle, or one of the paper's two training modes."""
+
+    PIA = "pia"
+    TEACHER = "teacher"  # robot is master, the human's force is ignored (experiment 1)
+    SLAVE = "slave"  # robot follows the human and only avoids obstacles (experiment 2)
+
+
+class Formation(StrEnum):
+    """How the pair holds the bar relative to the robot's heading."""
+
+    SIDE_BY_SIDE = "side_by_side"  # bar across the heading, person beside the robot
+    IN_LINE = "in_line"  # bar along the heading, person behind the robot
+
+
+class IntentionKind(StrEnum):
+    """Explicit intentions a person can give with the handle's buttons (Section VII)."""
+
+    TAKE_CONTROL = "take_control"
+    NARROW_PASSAGE = "narrow_passage"
+    ROUTE_NOT_ALLOWED = "route_not_allowed"
+
+
+@dataclass(frozen=True, slots=True)
+class Pose2D:
+    """A planar pose: position in metres, heading ``theta`` in radians (CCW from +x)."""
+
+    x: float
+    y: float
+    theta: float = 0.0
+
+    def is_finite(self) -> bool:
+        return math.isfinite(self.x) and math.isfinite(self.y) and math.isfinite(self.theta)
+
+
+@dataclass(frozen=True, slots=True)
+class Twist2D:
+    """Base velocity in the robot frame: forward speed ``v`` (m/s), yaw rate ``omega`` (rad/s)."""
+
+    v: float = 0.0
+    omega: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Wrench2D:
+    """Planar force (N) and torque about z (N·m) in the frame the reading names."""
+
+    fx: float = 0.0
+    fy: float = 0.0
+    tz: float = 0.0
+
+    def is_finite(self) -> bool:
+        return math.isfinite(self.fx) and math.isfinite(self.fy) and math.isfinite(self.tz)
+
+
+@dataclass(frozen=True, slots=True)
+class Perception:
+    """What the robot knows at one control tick.
+
+    ``wrench`` is the reading of the wrist sensor: the force the bar exerts on the robot,
+    in the sensor frame, whose yaw relative to the robot base is ``sensor_yaw`` (rad).
+    ``buttons`` holds the pressed state of each handle button (index 0 is button 1).
+    ``wrench_stamp`` and ``pose_stamp`` are the times (s) the latest wrench and the
+    latest poses were measured; the cycle stops the robot when they go stale.
+    ``handle`` is the person's grasp point in the map frame; when it is ``None`` the
+    person's own position stands in for it.
+    """
+
+    t: float
+    robot: Pose2D
+    human: Pose2D
+    wrench: Wrench2D
+    robot_twist: Twist2D = Twist2D()
+    sensor_yaw: float = 0.0
+    buttons: tuple[bool, ...] = ()
+    wrench_stamp: float | None = None
+    pose_stamp: float | None = None
+    handle: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """What the cycle asks of the robot's base and arm at one tick.
+
+    ``v`` (m/s) and ``omega`` (rad/s) are the base velocity in the robot frame, always
+    within the configured limits. ``formation`` is the grasp the arm should hold.
+    ``stopping`` is true while a guard (stale or bad input, goal reached) brings the robot
+    to rest; ``reason`` says which.
+    """
+
+    v: float
+    omega: float
+    formation: Formation = Formation.SIDE_BY_SIDE
+    stopping: bool = False
+    reason: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Roles:
+    """The role of each agent at one tick."""
+
+    human: Role
+    robot: Role
+
+
+@dataclass(frozen=True, slots=True)
+class Projection:
+    """Where one option (an explicit intention, or none) takes the pair.
+
+    ``path`` holds (x, y, theta) of the object frame C at each step of ``dt_s``.
+    """
+
+    option: str
+    dt_s: float
+    path: tuple[tuple[float, float, float], ...] = field(default=())
+
+    @property
+    def end(self) -> tuple[float, float, float] | None:
+        return self.path[-1] if self.path else None
