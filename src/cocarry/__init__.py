@@ -4,7 +4,17 @@ from importlib.metadata import PackageNotFoundError, version
 
 from cocarry.cycle import PIACycle
 from cocarry.params import CycleParams
-from cocarry.types import Command, Formation, IntentionKind, Mode, Perception, Pose2D, Role, Twist2D, Wrench2D
+from cocarry.types import (
+    Command,
+    Formation,
+    IntentionKind,
+    Mode,
+    Perception,
+    Pose2D,
+    Role,
+    Twist2D,
+    Wrench2D,
+)
 
 try:
     __version__ = version("cocarry")

@@ -164,30 +164,39 @@ class PIACycle:
 
     # --- explicit intentions ------------------------------------------------------------
 
-    def _press(self, kind: IntentionKind, t: float, cx: float, cy: float, events: list[str]) -> None:
+    def _press(
+        self, kind: IntentionKind, t: float, cx: float, cy: float, events: list[str]
+    ) -> None:
         s = self._s
         ip = self.params.intention
         t_end = t + ip.validity(kind)
-        others = tuple(i for i in s.intentions if i.kind is not kind
-                       or kind is IntentionKind.ROUTE_NOT_ALLOWED)
+        others = tuple(
+            i for i in s.intentions if i.kind is not kind or kind is IntentionKind.ROUTE_NOT_ALLOWED
+        )
         if kind is IntentionKind.TAKE_CONTROL:
             s.intentions = (*others, ActiveIntention(kind, t, t_end))
             events.append("accepted take_control")
             return
         if kind is IntentionKind.NARROW_PASSAGE:
-            in_line = replace(apply_intentions(others, self.goal), formation=Formation.IN_LINE,
-                              goal=self.goal)
+            in_line = replace(
+                apply_intentions(others, self.goal), formation=Formation.IN_LINE, goal=self.goal
+            )
             try:
                 route = Route.from_points(self._field_for(in_line).route_from(cx, cy))
             except PlanningError as err:
                 events.append(f"rejected narrow_passage: {err}")
                 return
             stretch = narrow_stretch(
-                route, self.grid, self.params.geometry.side_by_side_inflation_m,
-                route.progress(cx, cy), ip.passage_search_m,
+                route,
+                self.grid,
+                self.params.geometry.side_by_side_inflation_m,
+                route.progress(cx, cy),
+                ip.passage_search_m,
             )
             if stretch is None:
-                events.append(f"rejected narrow_passage: no passage within {ip.passage_search_m} m ahead")
+                events.append(
+                    f"rejected narrow_passage: no passage within {ip.passage_search_m} m ahead"
+                )
                 return
             subgoal = route.point_at(stretch[1] + ip.subgoal_beyond_m)
             s.intentions = (*others, ActiveIntention(kind, t, t_end, subgoal=subgoal))
@@ -220,11 +229,15 @@ class PIACycle:
         for gone in expired:
             events.append(f"expired {gone.kind.value}")
         # a narrow passage is done once its sub-goal is reached
-        done = tuple(i for i in kept if i.kind is IntentionKind.NARROW_PASSAGE and i.subgoal
-                     and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy)
-                     < 2 * self.params.planner.goal_tolerance_m)
-        for finished in done:
-            events.append("completed narrow_passage")
+        done = tuple(
+            i
+            for i in kept
+            if i.kind is IntentionKind.NARROW_PASSAGE
+            and i.subgoal
+            and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy)
+            < 2 * self.params.planner.goal_tolerance_m
+        )
+        events.extend("completed narrow_passage" for _ in done)
         s.intentions = tuple(i for i in kept if i not in done)
         mapping = self.params.intention.buttons
         for index in rising_edges(s.buttons, p.buttons):
@@ -233,7 +246,9 @@ class PIACycle:
             if kind is None:
                 events.append(f"button {index + 1} is unassigned: ignored")
             elif self.params.mode is not Mode.PIA:
-                events.append(f"button {index + 1} ({kind.value}) ignored in mode {self.params.mode.value}")
+                events.append(
+                    f"button {index + 1} ({kind.value}) ignored in mode {self.params.mode.value}"
+                )
             else:
                 self._press(kind, p.t, cx, cy, events)
         s.buttons = tuple(p.buttons)
@@ -248,8 +263,11 @@ class PIACycle:
         ox, oy = self._c_offset(formation)
         cx, cy = rotate_xy(ox, oy, th)
         hx, hy = rotate_xy(2 * ox - g.grasp_x_m, 2 * oy - g.grasp_y_m, th)
-        return (x + cx, y + cy), [(x, y, g.robot_radius_m), (x + cx, y + cy, 0.05),
-                                  (x + hx, y + hy, g.human_radius_m)]
+        return (x + cx, y + cy), [
+            (x, y, g.robot_radius_m),
+            (x + cx, y + cy, 0.05),
+            (x + hx, y + hy, g.human_radius_m),
+        ]
 
     def _c_offset(self, formation: Formation) -> tuple[float, float]:
         g = self.params.geometry
@@ -258,8 +276,12 @@ class PIACycle:
         return g.grasp_x_m + half * math.cos(yaw), g.grasp_y_m + half * math.sin(yaw)
 
     def _env_forces(
-        self, points: list[tuple[float, float, float]], c: tuple[float, float], th: float,
-        target: tuple[float, float], env: Environment,
+        self,
+        points: list[tuple[float, float, float]],
+        c: tuple[float, float],
+        th: float,
+        target: tuple[float, float],
+        env: Environment,
     ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         """``(repulsion, goal force, F_E^norm)`` in frame C."""
         fp = self.params.force
@@ -336,8 +358,11 @@ class PIACycle:
             return self._stop(p, dt, f"no route: {err}", events)
 
         g = params.geometry
-        points = [(x, y, g.robot_radius_m), (c[0], c[1], 0.05),
-                  (p.human.x, p.human.y, g.human_radius_m)]
+        points = [
+            (x, y, g.robot_radius_m),
+            (c[0], c[1], 0.05),
+            (p.human.x, p.human.y, g.human_radius_m),
+        ]
         f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, env)
         f_h = self._human_force(p, dt, env.formation)
         force = math.hypot(*f_h)
@@ -354,12 +379,17 @@ class PIACycle:
             w_e *= aw.adversarial_w_e_gain  # situation D: the robot favours the task
             i_im = 0.0
         f_human_term = f_h if params.mode is not Mode.TEACHER else (0.0, 0.0)
-        f_des = desired_force_xy(f_env[0], f_env[1], f_human_term[0], f_human_term[1],
-                                 i_im, w_e, w_h)
+        f_des = desired_force_xy(
+            f_env[0], f_env[1], f_human_term[0], f_human_term[1], i_im, w_e, w_h
+        )
 
         goal_dist = math.hypot(self.goal[0] - c[0], self.goal[1] - c[1])
-        if not s.goal_reached and goal_dist < params.planner.goal_tolerance_m \
-                and IntentionKind.NARROW_PASSAGE not in env.kinds and params.mode is not Mode.SLAVE:
+        if (
+            not s.goal_reached
+            and goal_dist < params.planner.goal_tolerance_m
+            and IntentionKind.NARROW_PASSAGE not in env.kinds
+            and params.mode is not Mode.SLAVE
+        ):
             s.goal_reached = True
             events.append("goal reached")
         if s.goal_reached:
@@ -368,8 +398,15 @@ class PIACycle:
             reason = "goal reached"
         else:
             v, omega, s.pd, ux, uy = command_from_force(
-                f_des[0], f_des[1], s.pd, s.v_cmd, s.omega_cmd, dt, params.force.f_max_N,
-                params.controller, params.limits,
+                f_des[0],
+                f_des[1],
+                s.pd,
+                s.v_cmd,
+                s.omega_cmd,
+                dt,
+                params.force.f_max_N,
+                params.controller,
+                params.limits,
             )
             reason = ""
 
@@ -382,18 +419,41 @@ class PIACycle:
         s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
         command = Command(v, omega, env.formation, stopping=s.goal_reached, reason=reason)
         info = CycleInfo(
-            t=t, dt=dt, mode=params.mode, fault="", goal_reached=s.goal_reached,
-            formation=env.formation, c_origin=c, waypoint=s.waypoint, f_rep=f_rep,
-            f_goal=f_goal, f_env=f_env, f_h=f_h, i_im=i_im, cos_phi=cos_phi,
-            f_human_contribution=human_contribution_xy(f_h[0], f_h[1], i_im), f_des=f_des,
-            w_e=w_e, w_h=w_h, effort=(ux, uy), roles=roles, suggested_roles=suggested,
-            intentions=s.intentions, events=tuple(events), route=s.route, replans=s.replans,
-            route_switches=s.route_switches, button_presses=s.button_presses,
-            role_switches=s.roles.switches, projections=s.projections,
+            t=t,
+            dt=dt,
+            mode=params.mode,
+            fault="",
+            goal_reached=s.goal_reached,
+            formation=env.formation,
+            c_origin=c,
+            waypoint=s.waypoint,
+            f_rep=f_rep,
+            f_goal=f_goal,
+            f_env=f_env,
+            f_h=f_h,
+            i_im=i_im,
+            cos_phi=cos_phi,
+            f_human_contribution=human_contribution_xy(f_h[0], f_h[1], i_im),
+            f_des=f_des,
+            w_e=w_e,
+            w_h=w_h,
+            effort=(ux, uy),
+            roles=roles,
+            suggested_roles=suggested,
+            intentions=s.intentions,
+            events=tuple(events),
+            route=s.route,
+            replans=s.replans,
+            route_switches=s.route_switches,
+            button_presses=s.button_presses,
+            role_switches=s.roles.switches,
+            projections=s.projections,
         )
         return command, info
 
-    def _stop(self, p: Perception, dt: float, reason: str, events: list[str]) -> tuple[Command, CycleInfo]:
+    def _stop(
+        self, p: Perception, dt: float, reason: str, events: list[str]
+    ) -> tuple[Command, CycleInfo]:
         """Decelerate to rest within the limits, and say why."""
         s = self._s
         v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, self.params.limits)
@@ -405,22 +465,50 @@ class PIACycle:
         events.append(f"safe stop: {reason}")
         zero = (0.0, 0.0)
         info = CycleInfo(
-            t=p.t, dt=dt, mode=self.params.mode, fault=reason, goal_reached=s.goal_reached,
-            formation=formation, c_origin=zero, waypoint=s.waypoint, f_rep=zero, f_goal=zero,
-            f_env=zero, f_h=zero, i_im=0.0, cos_phi=0.0, f_human_contribution=zero,
-            f_des=zero, w_e=self.params.awareness.w_e, w_h=self.params.awareness.w_h,
-            effort=zero, roles=s.roles.current, suggested_roles=s.roles.current,
-            intentions=s.intentions, events=tuple(events), route=s.route, replans=s.replans,
-            route_switches=s.route_switches, button_presses=s.button_presses,
-            role_switches=s.roles.switches, projections=s.projections,
+            t=p.t,
+            dt=dt,
+            mode=self.params.mode,
+            fault=reason,
+            goal_reached=s.goal_reached,
+            formation=formation,
+            c_origin=zero,
+            waypoint=s.waypoint,
+            f_rep=zero,
+            f_goal=zero,
+            f_env=zero,
+            f_h=zero,
+            i_im=0.0,
+            cos_phi=0.0,
+            f_human_contribution=zero,
+            f_des=zero,
+            w_e=self.params.awareness.w_e,
+            w_h=self.params.awareness.w_h,
+            effort=zero,
+            roles=s.roles.current,
+            suggested_roles=s.roles.current,
+            intentions=s.intentions,
+            events=tuple(events),
+            route=s.route,
+            replans=s.replans,
+            route_switches=s.route_switches,
+            button_presses=s.button_presses,
+            role_switches=s.roles.switches,
+            projections=s.projections,
         )
         return Command(v, omega, formation, stopping=True, reason=reason), info
 
     # --- projections --------------------------------------------------------------------
 
     def _project(
-        self, x: float, y: float, th: float, v: float, omega: float, f_h: tuple[float, float],
-        acting: Environment, weights: tuple[float, float],
+        self,
+        x: float,
+        y: float,
+        th: float,
+        v: float,
+        omega: float,
+        f_h: tuple[float, float],
+        acting: Environment,
+        weights: tuple[float, float],
     ) -> tuple[Projection, ...]:
         """Roll out "none" and each active intention's environment over the horizon."""
         s = self._s
@@ -432,11 +520,18 @@ class PIACycle:
         options: list[tuple[str, Environment, tuple[float, float]]] = []
         base = apply_intentions((), self.goal)
         try:
-            base_route = Route.from_points(self._field_for(base).route_from(*self._body_points(
-                x, y, th, base.formation)[0]))
+            base_route = Route.from_points(
+                self._field_for(base).route_from(*self._body_points(x, y, th, base.formation)[0])
+            )
             cx, cy = self._body_points(x, y, th, base.formation)[0]
-            bx, by, _ = pick_waypoint(base_route, cx, cy, self._field_for(base).blocked, self.grid,
-                                      params.planner.waypoint_max_ahead_m)
+            bx, by, _ = pick_waypoint(
+                base_route,
+                cx,
+                cy,
+                self._field_for(base).blocked,
+                self.grid,
+                params.planner.waypoint_max_ahead_m,
+            )
             options.append(("none", base, (bx, by)))
         except PlanningError:
             pass
@@ -446,14 +541,33 @@ class PIACycle:
             options.append((intention.kind.value, env, target))
         out = []
         for name, env, target in options:
-            def env_force(px: float, py: float, pth: float, env: Environment = env,
-                          target: tuple[float, float] = target):
+
+            def env_force(
+                px: float,
+                py: float,
+                pth: float,
+                env: Environment = env,
+                target: tuple[float, float] = target,
+            ):
                 c, points = self._body_points(px, py, pth, env.formation)
                 _, goal, f_env = self._env_forces(points, c, pth, target, env)
                 return f_env, goal
-            out.append(project(
-                name, (x, y, th), (v, omega), s.pd, f_h_map, env_force,
-                self._c_offset(env.formation), weights, params.force.f_max_N,
-                params.controller, params.limits, aw.horizon_s, aw.projection_dt_s,
-            ))
+
+            out.append(
+                project(
+                    name,
+                    (x, y, th),
+                    (v, omega),
+                    s.pd,
+                    f_h_map,
+                    env_force,
+                    self._c_offset(env.formation),
+                    weights,
+                    params.force.f_max_N,
+                    params.controller,
+                    params.limits,
+                    aw.horizon_s,
+                    aw.projection_dt_s,
+                )
+            )
         return tuple(out)

@@ -18,7 +18,9 @@ def _positive(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise ParameterError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {value!r}")
+            raise ParameterError(
+                f"{type(obj).__name__}.{name} must be a finite number > 0, got {value!r}"
+            )
 
 
 def _finite(obj: object) -> None:
@@ -52,7 +54,9 @@ class ForceParams:
     obstacle_weighting: str = "magnitude"
 
     def __post_init__(self) -> None:
-        _positive(self, "f_max_N", "w_rep", "w_att", "w_rep_norm", "w_att_norm", "d_max_m", "d_goal_m")
+        _positive(
+            self, "f_max_N", "w_rep", "w_att", "w_rep_norm", "w_att_norm", "d_max_m", "d_goal_m"
+        )
         if self.obstacle_weighting not in ("magnitude", "equal"):
             raise ParameterError(
                 "ForceParams.obstacle_weighting must be 'magnitude' or 'equal', "
@@ -92,8 +96,13 @@ class PairGeometry:
 
     def __post_init__(self) -> None:
         _positive(
-            self, "bar_length_m", "bar_mass_kg", "robot_radius_m", "human_radius_m",
-            "side_by_side_inflation_m", "in_line_inflation_m",
+            self,
+            "bar_length_m",
+            "bar_mass_kg",
+            "robot_radius_m",
+            "human_radius_m",
+            "side_by_side_inflation_m",
+            "in_line_inflation_m",
         )
         _finite(self)
 
@@ -140,8 +149,11 @@ class IntentionParams:
 
     def __post_init__(self) -> None:
         _positive(
-            self, "virtual_obstacle_radius_m", "virtual_obstacle_ahead_m",
-            "passage_search_m", "subgoal_beyond_m",
+            self,
+            "virtual_obstacle_radius_m",
+            "virtual_obstacle_ahead_m",
+            "passage_search_m",
+            "subgoal_beyond_m",
         )
         kinds = {kind for kind, _ in self.validity_s}
         for kind in IntentionKind:
@@ -175,8 +187,15 @@ class AwarenessParams:
     projections_enabled: bool = True
 
     def __post_init__(self) -> None:
-        _positive(self, "w_e", "w_h", "adversarial_w_e_gain", "horizon_s", "projection_dt_s",
-                  "projection_period_s")
+        _positive(
+            self,
+            "w_e",
+            "w_h",
+            "adversarial_w_e_gain",
+            "horizon_s",
+            "projection_dt_s",
+            "projection_period_s",
+        )
 
 
 @dataclass(frozen=True)
@@ -199,9 +218,7 @@ class RoleParams:
         _positive(self, "weak_force_N")
         _finite(self)
         if not -1.0 <= self.adversarial_cos < self.collaborative_cos <= 1.0:
-            raise ParameterError(
-                "RoleParams needs -1 <= adversarial_cos < collaborative_cos <= 1"
-            )
+            raise ParameterError("RoleParams needs -1 <= adversarial_cos < collaborative_cos <= 1")
         if self.min_dwell_s < 0:
             raise ParameterError("RoleParams.min_dwell_s must be >= 0")
 
@@ -266,8 +283,15 @@ class PlannerParams:
     route_switch_m: float = 0.75
 
     def __post_init__(self) -> None:
-        _positive(self, "resolution_m", "clearance_band_m", "waypoint_max_ahead_m",
-                  "update_period_s", "goal_tolerance_m", "route_switch_m")
+        _positive(
+            self,
+            "resolution_m",
+            "clearance_band_m",
+            "waypoint_max_ahead_m",
+            "update_period_s",
+            "goal_tolerance_m",
+            "route_switch_m",
+        )
         if not (math.isfinite(self.clearance_weight) and self.clearance_weight >= 0):
             raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
 

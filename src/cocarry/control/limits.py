@@ -12,7 +12,11 @@ def _clamp(value: float, low: float, high: float) -> float:
 
 
 def limit_twist(
-    v_target: float, omega_target: float, v_prev: float, omega_prev: float, dt: float,
+    v_target: float,
+    omega_target: float,
+    v_prev: float,
+    omega_prev: float,
+    dt: float,
     limits: LimitParams,
 ) -> tuple[float, float]:
     """The command closest to the target that respects velocity and acceleration limits.
@@ -37,7 +41,12 @@ def limit_twist(
 
 
 def within_limits(
-    v: float, omega: float, v_prev: float, omega_prev: float, dt: float, limits: LimitParams,
+    v: float,
+    omega: float,
+    v_prev: float,
+    omega_prev: float,
+    dt: float,
+    limits: LimitParams,
     tol: float = 1e-9,
 ) -> bool:
     """True when ``(v, omega)`` respects every limit relative to the previous command."""

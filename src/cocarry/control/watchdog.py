@@ -20,9 +20,11 @@ def input_fault(perception: Perception, timeout_s: float) -> str:
         return "wrist wrench is not finite"
     if not (perception.robot.is_finite() and perception.human.is_finite()):
         return "pose is not finite"
-    if not (math.isfinite(perception.sensor_yaw)
-            and math.isfinite(perception.robot_twist.v)
-            and math.isfinite(perception.robot_twist.omega)):
+    if not (
+        math.isfinite(perception.sensor_yaw)
+        and math.isfinite(perception.robot_twist.v)
+        and math.isfinite(perception.robot_twist.omega)
+    ):
         return "odometry or grasp angle is not finite"
     if perception.handle is not None and not all(math.isfinite(c) for c in perception.handle):
         return "handle position is not finite"

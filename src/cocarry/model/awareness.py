@@ -26,9 +26,7 @@ def desired_force_xy(
     return (w_e * ex + k * hx) / s, (w_e * ey + k * hy) / s
 
 
-def desired_force(
-    f_env: ArrayLike, f_h: ArrayLike, i_im: float, w_e: float, w_h: float
-) -> Vector:
+def desired_force(f_env: ArrayLike, f_h: ArrayLike, i_im: float, w_e: float, w_h: float) -> Vector:
     """Normalised desired force ``F_Des,e^norm``, eqs 14 and 15, shape (2,).
 
     ``f_env`` is the (possibly intention-modified) normalised environment force

@@ -44,8 +44,9 @@ class Environment:
 
 def rising_edges(previous: Sequence[bool], now: Sequence[bool]) -> list[int]:
     """Indices of buttons pressed since the previous reading."""
-    return [i for i, pressed in enumerate(now)
-            if pressed and not (i < len(previous) and previous[i])]
+    return [
+        i for i, pressed in enumerate(now) if pressed and not (i < len(previous) and previous[i])
+    ]
 
 
 def split_expired(
@@ -73,5 +74,6 @@ def apply_intentions(
             formation = Formation.IN_LINE
         elif intention.kind is IntentionKind.TAKE_CONTROL:
             attraction = False
-    return Environment(goal, formation, tuple(discs), attraction,
-                       frozenset(i.kind for i in intentions))
+    return Environment(
+        goal, formation, tuple(discs), attraction, frozenset(i.kind for i in intentions)
+    )

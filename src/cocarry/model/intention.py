@@ -70,7 +70,7 @@ def implicit_intention_xy(hx: float, hy: float, gx: float, gy: float) -> float:
     ng = math.hypot(gx, gy)
     if nh == 0.0 or ng == 0.0:
         return 0.0
-    cos_phi = (hx * gx + hy * gy) / (nh * ng)
+    cos_phi = (hx / nh) * (gx / ng) + (hy / nh) * (gy / ng)  # no underflow of nh·ng
     return min(cos_phi, 1.0) if cos_phi > 0.0 else 0.0
 
 
@@ -80,7 +80,7 @@ def cos_angle_xy(hx: float, hy: float, gx: float, gy: float) -> float:
     ng = math.hypot(gx, gy)
     if nh == 0.0 or ng == 0.0:
         return 0.0
-    return max(-1.0, min(1.0, (hx * gx + hy * gy) / (nh * ng)))
+    return max(-1.0, min(1.0, (hx / nh) * (gx / ng) + (hy / nh) * (gy / ng)))
 
 
 def implicit_intention(f_h: ArrayLike, f_goal: ArrayLike) -> float:

@@ -43,7 +43,7 @@ def project(
     w_e, w_h = weights
     state = pd_state
     path = []
-    steps = max(1, int(round(horizon_s / dt_s)))
+    steps = max(1, round(horizon_s / dt_s))
     for _ in range(steps):
         (ex, ey), (gx, gy) = env_force(x, y, th)
         hx, hy = rotate_xy(human_force_map[0], human_force_map[1], -th)

@@ -57,24 +57,31 @@ def classify_roles(
     return Roles(Role.NEUTRAL, Role.MASTER), False
 
 
+_START = Roles(Role.NEUTRAL, Role.MASTER)
+
+
 @dataclass(frozen=True, slots=True)
 class RoleState:
     """Reported roles, and a candidate waiting out its dwell time."""
 
-    current: Roles = Roles(Role.NEUTRAL, Role.MASTER)
-    candidate: Roles = Roles(Role.NEUTRAL, Role.MASTER)
+    current: Roles = _START
+    candidate: Roles = _START
     candidate_since_s: float = 0.0
     switches: int = 0
+    from_command: bool = False
 
 
 def update_roles(
     state: RoleState, suggested: Roles, immediate: bool, t: float, min_dwell_s: float
 ) -> RoleState:
-    """Apply the dwell rule: report ``suggested`` once it has lasted ``min_dwell_s``."""
+    """Apply the dwell rule: report ``suggested`` once it has lasted ``min_dwell_s``.
+
+    Roles that a command set (``immediate``) switch at once, and so does the end of one.
+    """
     if suggested == state.current:
-        return RoleState(state.current, suggested, t, state.switches)
-    if immediate:
-        return RoleState(suggested, suggested, t, state.switches + 1)
+        return RoleState(state.current, suggested, t, state.switches, immediate)
+    if immediate or state.from_command:
+        return RoleState(suggested, suggested, t, state.switches + 1, immediate)
     if suggested != state.candidate:
         return RoleState(state.current, suggested, t, state.switches)
     if t - state.candidate_since_s >= min_dwell_s:

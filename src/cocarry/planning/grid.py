@@ -36,19 +36,22 @@ class OccupancyGrid:
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """The (row, col) holding ``(x, y)``, clipped to the grid."""
         rows, cols = self.shape
-        col = int(math.floor((x - self.x0) / self.resolution_m))
-        row = int(math.floor((y - self.y0) / self.resolution_m))
+        col = math.floor((x - self.x0) / self.resolution_m)
+        row = math.floor((y - self.y0) / self.resolution_m)
         return min(max(row, 0), rows - 1), min(max(col, 0), cols - 1)
 
     def centre_of(self, row: int, col: int) -> tuple[float, float]:
-        return (self.x0 + (col + 0.5) * self.resolution_m,
-                self.y0 + (row + 0.5) * self.resolution_m)
+        return (
+            self.x0 + (col + 0.5) * self.resolution_m,
+            self.y0 + (row + 0.5) * self.resolution_m,
+        )
 
     def centres(self, flat_index: NDArray[np.int64]) -> NDArray[np.float64]:
         """World coordinates (n, 2) of cells given by flat index."""
         rows, cols = np.divmod(flat_index, self.shape[1])
-        return np.column_stack((self.x0 + (cols + 0.5) * self.resolution_m,
-                                self.y0 + (rows + 0.5) * self.resolution_m))
+        return np.column_stack(
+            (self.x0 + (cols + 0.5) * self.resolution_m, self.y0 + (rows + 0.5) * self.resolution_m)
+        )
 
 
 def rasterise(obstacles: ObstacleMap, resolution_m: float) -> OccupancyGrid:
@@ -68,10 +71,10 @@ def rasterise(obstacles: ObstacleMap, resolution_m: float) -> OccupancyGrid:
         # every cell whose square the polygon touches: centres within half a cell (∞-norm)
         grown = shapely.buffer(poly, half, cap_style="square", join_style="mitre")
         bx0, by0, bx1, by1 = grown.bounds
-        c0 = max(0, int(math.floor((bx0 - xmin) / resolution_m)))
-        c1 = min(cols, int(math.ceil((bx1 - xmin) / resolution_m)) + 1)
-        r0 = max(0, int(math.floor((by0 - ymin) / resolution_m)))
-        r1 = min(rows, int(math.ceil((by1 - ymin) / resolution_m)) + 1)
+        c0 = max(0, math.floor((bx0 - xmin) / resolution_m))
+        c1 = min(cols, math.ceil((bx1 - xmin) / resolution_m) + 1)
+        r0 = max(0, math.floor((by0 - ymin) / resolution_m))
+        r1 = min(rows, math.ceil((by1 - ymin) / resolution_m) + 1)
         if c0 >= c1 or r0 >= r1:
             continue
         xs = xmin + (np.arange(c0, c1) + 0.5) * resolution_m

@@ -10,6 +10,7 @@ pushes from both walls.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 
@@ -38,14 +39,19 @@ def disc(cx: float, cy: float, radius: float, segments: int = 24) -> Polygon:
         raise InvalidInputError(f"a circle needs radius > 0, got {radius}")
     r = radius / math.cos(math.pi / segments)
     return Polygon(
-        [(cx + r * math.cos(2 * math.pi * (k + 0.5) / segments),
-          cy + r * math.sin(2 * math.pi * (k + 0.5) / segments)) for k in range(segments)]
+        [
+            (
+                cx + r * math.cos(2 * math.pi * (k + 0.5) / segments),
+                cy + r * math.sin(2 * math.pi * (k + 0.5) / segments),
+            )
+            for k in range(segments)
+        ]
     )
 
 
 def _edges_of(coords: Sequence[tuple[float, float]]) -> tuple[Edge, ...]:
     edges = []
-    for (ax, ay), (bx, by) in zip(coords[:-1], coords[1:], strict=True):
+    for (ax, ay), (bx, by) in itertools.pairwise(coords):
         dx, dy = bx - ax, by - ay
         length2 = dx * dx + dy * dy
         if length2 > 0:
@@ -55,7 +61,7 @@ def _edges_of(coords: Sequence[tuple[float, float]]) -> tuple[Edge, ...]:
 
 def _inside(x: float, y: float, ring: Sequence[tuple[float, float]]) -> bool:
     inside = False
-    for (ax, ay), (bx, by) in zip(ring[:-1], ring[1:], strict=True):
+    for (ax, ay), (bx, by) in itertools.pairwise(ring):
         if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
             inside = not inside
     return inside
@@ -78,7 +84,9 @@ class ObstacleMap:
         if not all(math.isfinite(v) for v in (xmin, ymin, xmax, ymax)):
             raise InvalidInputError(f"arena bounds must be finite, got {bounds}")
         if not (xmax > xmin and ymax > ymin):
-            raise InvalidInputError(f"arena bounds must have xmax > xmin and ymax > ymin, got {bounds}")
+            raise InvalidInputError(
+                f"arena bounds must have xmax > xmin and ymax > ymin, got {bounds}"
+            )
         if not (math.isfinite(reach_m) and reach_m > 0):
             raise InvalidInputError(f"reach_m must be > 0, got {reach_m}")
         self.bounds = (xmin, ymin, xmax, ymax)
@@ -107,8 +115,12 @@ class ObstacleMap:
             rings.append(ring)
             edges.append(_edges_of(ring))
             bboxes.append(tuple(float(v) for v in poly.bounds))  # type: ignore[arg-type]
-        walls = [((xmin, ymin), (xmax, ymin)), ((xmax, ymin), (xmax, ymax)),
-                 ((xmax, ymax), (xmin, ymax)), ((xmin, ymax), (xmin, ymin))]
+        walls = [
+            ((xmin, ymin), (xmax, ymin)),
+            ((xmax, ymin), (xmax, ymax)),
+            ((xmax, ymax), (xmin, ymax)),
+            ((xmin, ymax), (xmin, ymin)),
+        ]
         for a, b in walls:
             rings.append(())  # a wall has no inside
             edges.append(_edges_of((a, b)))
@@ -150,7 +162,9 @@ class ObstacleMap:
         return self._buckets.get((self._cell_x(x), self._cell_y(y)), ())
 
     def border_vectors(
-        self, points: Sequence[tuple[float, float, float]], within_m: float,
+        self,
+        points: Sequence[tuple[float, float, float]],
+        within_m: float,
         near: tuple[float, float] | None = None,
     ) -> list[tuple[float, float]]:
         """Vectors from the pair to the nearest border of each obstacle in range.

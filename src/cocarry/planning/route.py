@@ -50,8 +50,11 @@ class Route:
 
 
 def line_of_sight(
-    blocked: NDArray[np.bool_], occupied: NDArray[np.bool_], grid: OccupancyGrid,
-    a: tuple[float, float], b: tuple[float, float],
+    blocked: NDArray[np.bool_],
+    occupied: NDArray[np.bool_],
+    grid: OccupancyGrid,
+    a: tuple[float, float],
+    b: tuple[float, float],
 ) -> bool:
     """True when the straight segment from ``a`` to ``b`` crosses no blocked cell.
 
@@ -59,7 +62,7 @@ def line_of_sight(
     along the segment, as long as it crosses no occupied cell while doing so.
     """
     length = math.hypot(b[0] - a[0], b[1] - a[1])
-    n = max(2, int(math.ceil(length / (0.5 * grid.resolution_m))) + 1)
+    n = max(2, math.ceil(length / (0.5 * grid.resolution_m)) + 1)
     t = np.linspace(0.0, 1.0, n)
     xs = a[0] + t * (b[0] - a[0])
     ys = a[1] + t * (b[1] - a[1])
@@ -79,8 +82,13 @@ def line_of_sight(
 
 
 def pick_waypoint(
-    route: Route, x: float, y: float, blocked: NDArray[np.bool_], grid: OccupancyGrid,
-    max_ahead_m: float, step_m: float = 0.25,
+    route: Route,
+    x: float,
+    y: float,
+    blocked: NDArray[np.bool_],
+    grid: OccupancyGrid,
+    max_ahead_m: float,
+    step_m: float = 0.25,
 ) -> tuple[float, float, float]:
     """The farthest route point within ``max_ahead_m`` that ``(x, y)`` can see.
 

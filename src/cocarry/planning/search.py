@@ -91,7 +91,7 @@ class CostField:
     def _nearest_reachable(self, row: int, col: int, radius_m: float) -> int:
         grid = self.grid
         rows, cols = grid.shape
-        k = max(1, int(math.ceil(radius_m / grid.resolution_m)))
+        k = max(1, math.ceil(radius_m / grid.resolution_m))
         r0, r1 = max(0, row - k), min(rows, row + k + 1)
         c0, c1 = max(0, col - k), min(cols, col + k + 1)
         window = self.cost_to_go.reshape(rows, cols)[r0:r1, c0:c1]
@@ -132,10 +132,13 @@ class GridPlanner:
         self._diagonal = np.array([dr != 0 and dc != 0 for dr, dc in _STEPS])
         # for a diagonal step, the two orthogonal steps whose cells it must not cut
         lookup = {step: k for k, step in enumerate(_STEPS)}
-        self._corners = {k: (lookup[(dr, 0)], lookup[(0, dc)])
-                         for k, (dr, dc) in enumerate(_STEPS) if dr and dc}
+        self._corners = {
+            k: (lookup[(dr, 0)], lookup[(0, dc)]) for k, (dr, dc) in enumerate(_STEPS) if dr and dc
+        }
         self._indptr = np.arange(0, 8 * n + 1, 8, dtype=np.int64)
-        self._base: dict[float, tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]] = {}
+        self._base: dict[
+            float, tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]
+        ] = {}
 
     def blocked_mask(self, inflation_m: float, discs: Sequence[Disc] = ()) -> NDArray[np.bool_]:
         """Cells the pair's reference point may not enter for this inflation and these discs."""
@@ -165,7 +168,10 @@ class GridPlanner:
         return (1.0 + p.clearance_weight * extra**2).astype(np.float64).ravel()
 
     def _weights(
-        self, rows_idx: NDArray[np.int64] | slice, blocked: NDArray[np.bool_], cost: NDArray[np.float64]
+        self,
+        rows_idx: NDArray[np.int64] | slice,
+        blocked: NDArray[np.bool_],
+        cost: NDArray[np.float64],
     ) -> NDArray[np.float64]:
         nb = self._neighbours[rows_idx]
         flat_blocked = blocked.ravel()
@@ -177,7 +183,9 @@ class GridPlanner:
         w[bad] = np.inf
         return w
 
-    def _base_for(self, inflation_m: float) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    def _base_for(
+        self, inflation_m: float
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
         key = round(float(inflation_m), 6)
         if key not in self._base:
             blocked = self.blocked_mask(inflation_m)
@@ -186,7 +194,9 @@ class GridPlanner:
             self._base[key] = (blocked, cost, weights)
         return self._base[key]
 
-    def plan(self, goal: tuple[float, float], inflation_m: float, discs: Sequence[Disc] = ()) -> CostField:
+    def plan(
+        self, goal: tuple[float, float], inflation_m: float, discs: Sequence[Disc] = ()
+    ) -> CostField:
         """The cost-to-go field towards ``goal`` for a pair needing ``inflation_m`` of clearance.
 
         Raises :class:`GoalBlockedError` when the goal is outside the arena, inside an
@@ -198,7 +208,10 @@ class GridPlanner:
         rows, cols = g.shape
         if not (math.isfinite(gx) and math.isfinite(gy)):
             raise GoalBlockedError(f"goal ({gx}, {gy}) is not finite")
-        if not (xmin <= gx <= xmin + cols * g.resolution_m and ymin <= gy <= ymin + rows * g.resolution_m):
+        if not (
+            xmin <= gx <= xmin + cols * g.resolution_m
+            and ymin <= gy <= ymin + rows * g.resolution_m
+        ):
             raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is outside the arena")
         blocked_base, cost, weights = self._base_for(inflation_m)
         if discs:
@@ -218,15 +231,24 @@ class GridPlanner:
             if g.occupied[row, col]:
                 why = "inside an obstacle"
             elif clearance < inflation_m:
-                why = (f"{clearance:.2f} m from the nearest obstacle or wall, but the pair "
-                       f"needs {inflation_m:.2f} m of clearance")
+                why = (
+                    f"{clearance:.2f} m from the nearest obstacle or wall, but the pair "
+                    f"needs {inflation_m:.2f} m of clearance"
+                )
             else:
                 why = "inside a virtual obstacle"
             raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is {why}")
         n = rows * cols
         graph = csr_matrix((weights.ravel(), self._neighbours.ravel(), self._indptr), shape=(n, n))
-        dist, pred = dijkstra(graph, directed=True, indices=row * cols + col, return_predecessors=True)
+        dist, pred = dijkstra(
+            graph, directed=True, indices=row * cols + col, return_predecessors=True
+        )
         return CostField(
-            grid=g, goal=(float(gx), float(gy)), inflation_m=float(inflation_m),
-            discs=tuple(discs), blocked=blocked, cost_to_go=dist, next_cell=pred.astype(np.int32),
+            grid=g,
+            goal=(float(gx), float(gy)),
+            inflation_m=float(inflation_m),
+            discs=tuple(discs),
+            blocked=blocked,
+            cost_to_go=dist,
+            next_cell=pred.astype(np.int32),
         )

@@ -1,0 +1,56 @@
+"""Velocity and acceleration limits and the input watchdog."""
+
+import math
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from cocarry.control.limits import limit_twist, within_limits
+from cocarry.control.watchdog import input_fault
+from cocarry.params import LimitParams
+from cocarry.types import Perception, Pose2D, Wrench2D
+
+L = LimitParams()
+anything = st.floats(allow_nan=True, allow_infinity=True)
+
+
+def test_velocity_is_clamped_and_ramped():
+    # from rest, 0.01 s at 0.8 m/s² allows 0.008 m/s
+    v, w = limit_twist(5.0, -5.0, 0.0, 0.0, 0.01, L)
+    assert v == 0.008
+    assert w == -0.015
+
+
+def test_reverse_limit():
+    v = 0.0
+    for _ in range(500):
+        v, _ = limit_twist(-3.0, 0.0, v, 0.0, 0.01, L)
+    assert v == L.v_min_mps
+
+
+@given(st.lists(st.tuples(anything, anything, st.floats(0.0, 0.5)), min_size=1, max_size=40))
+def test_any_target_sequence_stays_within_limits(targets):
+    v = w = 0.0
+    for vt, wt, dt in targets:
+        nv, nw = limit_twist(vt, wt, v, w, dt, L)
+        assert math.isfinite(nv) and math.isfinite(nw)
+        assert within_limits(nv, nw, v, w, dt, L)
+        v, w = nv, nw
+
+
+def _p(**kw):
+    base = dict(t=1.0, robot=Pose2D(0, 0, 0), human=Pose2D(0, 1, 0), wrench=Wrench2D(1, 2, 0))
+    base.update(kw)
+    return Perception(**base)
+
+
+def test_watchdog_passes_fresh_finite_input():
+    assert input_fault(_p(wrench_stamp=0.95, pose_stamp=1.0), 0.1) == ""
+
+
+def test_watchdog_flags_nan_and_stale_input():
+    assert "wrench" in input_fault(_p(wrench=Wrench2D(math.nan, 0, 0)), 0.1)
+    assert "pose" in input_fault(_p(robot=Pose2D(0, math.inf, 0)), 0.1)
+    assert input_fault(_p(wrench_stamp=0.85), 0.1) == "wrench is stale"
+    assert input_fault(_p(pose_stamp=0.5), 0.1) == "pose is stale"
+    assert "time" in input_fault(_p(t=math.nan), 0.1)

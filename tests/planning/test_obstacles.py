@@ -1,0 +1,72 @@
+"""Nearest-border look-ups of the obstacle map."""
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Polygon
+
+from cocarry.errors import InvalidInputError
+from cocarry.planning import ObstacleMap, box, disc
+
+
+def same(vectors, expected):
+    return np.allclose(sorted(vectors), sorted(expected), atol=1e-9)
+
+
+def test_nearest_border_of_a_box_and_of_the_walls():
+    m = ObstacleMap((0, 0, 10, 10), [box(5, 5, 2, 2)], reach_m=3.0)
+    # from (2.5, 5): the box's left face is 1.5 m to the right; the left wall 2.5 m away
+    vecs = m.border_vectors([(2.5, 5.0, 0.0)], within_m=3.0)
+    assert same(vecs, [(1.5, 0.0), (-2.5, 0.0)])
+
+
+def test_body_radius_shortens_the_vector():
+    m = ObstacleMap((0, 0, 10, 10), [box(5, 5, 2, 2)], reach_m=3.0)
+    vecs = m.border_vectors([(2.5, 5.0, 0.5)], within_m=1.5)
+    assert same(vecs, [(1.0, 0.0)])
+
+
+def test_closest_body_point_wins():
+    m = ObstacleMap((0, 0, 10, 10), [box(5, 5, 2, 2)], reach_m=3.0)
+    points = [(2.0, 5.0, 0.0), (3.5, 4.0, 0.0)]  # second is 0.5 m from the left face
+    vecs = m.border_vectors(points, within_m=1.0, near=(2.5, 5.0))
+    assert same(vecs, [(0.5, 0.0)])
+
+
+def test_point_inside_gets_a_vector_pointing_into_the_obstacle():
+    m = ObstacleMap((0, 0, 10, 10), [box(5, 5, 2, 2)], reach_m=3.0)
+    ((vx, vy),) = [v for v in m.border_vectors([(4.2, 5.0, 0.0)], within_m=0.5)]
+    # nearest border is 0.2 m to the left; the reported vector points right (inwards),
+    # so -r, the direction of repulsion, pushes left and out
+    assert vx > 0 and abs(vy) < 1e-12
+    assert math.hypot(vx, vy) == pytest.approx(1e-6)
+
+
+def test_far_obstacles_are_never_touched():
+    obstacles = [box(x + 0.5, y + 0.5, 0.3, 0.3) for x in range(0, 40, 2) for y in range(0, 40, 2)]
+    m = ObstacleMap((0, 0, 40, 40), obstacles, reach_m=2.5)
+    assert m.n_obstacles == 400
+    assert len(m.candidates(20.0, 20.0)) < 40
+
+
+def test_clearance_and_contains():
+    m = ObstacleMap((0, 0, 10, 10), [disc(5, 5, 1.0)])
+    assert m.contains(5, 5) and m.contains(-1, 5)
+    assert not m.contains(2, 5)
+    assert m.clearance(2.0, 5.0) == pytest.approx(2.0, abs=0.01)
+    assert m.clearance(5.0, 9.5) == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("bounds", "obstacles", "match"),
+    [
+        ((0, 0, -1, 5), [], "xmax > xmin"),
+        ((0, 0, math.nan, 5), [], "finite"),
+        ((0, 0, 5, 5), [Polygon([(0, 0), (1, 1), (0, 1), (1, 0)])], "obstacle 0 is not a valid"),
+        ((0, 0, 5, 5), ["box"], "obstacle 0 is not a polygon"),
+    ],
+)
+def test_bad_maps_are_refused(bounds, obstacles, match):
+    with pytest.raises(InvalidInputError, match=match):
+        ObstacleMap(bounds, obstacles)

@@ -1,0 +1,375 @@
+"""The PIA cycle end to end, on a kinematic pair."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cocarry import CycleParams, Mode, Perception, PIACycle, Pose2D, Role, Twist2D, Wrench2D
+from cocarry.control.limits import within_limits
+from cocarry.errors import GoalBlockedError
+from cocarry.model import desired_force
+from cocarry.params import IntentionParams
+from cocarry.planning import ObstacleMap, box
+from cocarry.types import Formation, IntentionKind, Roles
+from tests.kinematic import KinematicPair
+
+OPEN = ObstacleMap((0, 0, 20, 10), [])
+TWO_ROUTES = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 2.85, 1.6, 1.2)])
+# a wall across the arena: a 1.1 m gap on the straight line, a 2.4 m gap at the top
+PASSAGE = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 0.725, 0.2, 1.45), box(3.9, 2.925, 0.2, 0.75)])
+
+
+def pair_on_open_floor(mode: Mode = Mode.PIA) -> KinematicPair:
+    cycle = PIACycle(OPEN, goal=(18.0, 5.75), params=CycleParams(mode=mode))
+    return KinematicPair(cycle, x=2.0, y=5.0)
+
+
+def constant(fx: float, fy: float):
+    return lambda t, pair: (fx, fy)
+
+
+def at_angle(deg: float, magnitude: float):
+    a = math.radians(deg)
+    return constant(magnitude * math.cos(a), magnitude * math.sin(a))
+
+
+# --- direction of response --------------------------------------------------------------
+
+
+def test_in_slave_mode_the_robot_waits_for_the_human():
+    pair = pair_on_open_floor(Mode.SLAVE)
+    pair.run(1.0)
+    assert abs(pair.v) < 1e-9 and abs(pair.omega) < 1e-9
+
+
+def test_pushing_the_bar_forward_makes_the_robot_go_forward():
+    pair = pair_on_open_floor(Mode.SLAVE)
+    pair.run(1.5, constant(20.0, 0.0))
+    assert pair.v > 0.2
+    assert abs(pair.omega) < 1e-6
+
+
+def test_pulling_left_turns_the_robot_left():
+    pair = pair_on_open_floor(Mode.SLAVE)
+    pair.run(1.0, constant(0.0, 20.0))
+    assert pair.omega > 0.2
+    right = pair_on_open_floor(Mode.SLAVE)
+    right.run(1.0, constant(0.0, -20.0))
+    assert right.omega < -0.2
+
+
+def test_a_helping_push_speeds_the_robot_up():
+    alone, pushed = pair_on_open_floor(), pair_on_open_floor()
+    alone.run(2.0)
+    pushed.run(2.0, constant(20.0, 0.0))
+    assert pushed.v > alone.v + 0.1
+
+
+def test_the_robot_discounts_its_own_acceleration():
+    pair = pair_on_open_floor()
+    pair.run(1.0)  # accelerating from rest, nobody pulls: the sensor reads only inertia
+    accel = (
+        max(abs(b.v - a.v) for a, b in zip(pair.commands, pair.commands[1:], strict=False))
+        / pair.dt
+    )
+    assert accel > 0.5
+    assert max(math.hypot(*i.f_h) for i in pair.infos[2:]) < 1e-6
+
+
+# --- roles in the paper's situations (Fig. 3) --------------------------------------------
+
+
+def test_situation_b_helping_force_is_collaborative_and_potentiated():
+    pair = pair_on_open_floor()
+    info = pair.run(1.0, at_angle(30, 20.0))
+    assert info.roles == Roles(Role.COLLABORATIVE, Role.COLLABORATIVE)
+    assert info.i_im == pytest.approx(info.cos_phi) and info.i_im >= 0.5
+    assert info.f_des == pytest.approx(
+        tuple(desired_force(info.f_env, info.f_h, info.i_im, 1.0, 1.0))
+    )
+
+
+def test_situation_d_opposing_force_is_adversarial_and_not_potentiated():
+    pair = pair_on_open_floor()
+    info = pair.run(1.0, at_angle(160, 30.0))
+    assert info.roles == Roles(Role.ADVERSARIAL, Role.MASTER)
+    assert info.i_im == 0.0
+    assert info.w_e == pytest.approx(1.25)  # w_E favoured
+    expected = desired_force(info.f_env, info.f_h, 0.0, 1.25, 1.0)
+    assert info.f_des == pytest.approx(tuple(expected))
+
+
+def test_situation_c_accepted_narrow_passage_is_collaborative():
+    pair = KinematicPair(PIACycle(PASSAGE, goal=(6.6, 2.0)), x=0.95, y=1.25)
+    pair.run(0.3)
+    info = pair.press(2)
+    assert any(e.startswith("accepted narrow_passage") for e in info.events)
+    info = pair.run(0.5, at_angle(100, 15.0))  # pulling sideways to get behind the robot
+    assert info.roles == Roles(Role.COLLABORATIVE, Role.COLLABORATIVE)
+
+
+def test_weak_force_is_neutral():
+    info = pair_on_open_floor().run(1.0, at_angle(0, 2.0))
+    assert info.roles.human is Role.NEUTRAL
+
+
+def test_teacher_mode_ignores_the_human():
+    alone = pair_on_open_floor(Mode.TEACHER)
+    pushed = pair_on_open_floor(Mode.TEACHER)
+    alone.run(1.5)
+    info = pushed.run(1.5, constant(0.0, 30.0))
+    assert pushed.omega == pytest.approx(alone.omega, abs=1e-9)
+    assert info.roles.robot is Role.MASTER
+
+
+# --- explicit intentions --------------------------------------------------------------
+
+
+def _mean_side(points: np.ndarray) -> float:
+    return float(np.sign(np.mean(points[:, 1]) - 2.85))
+
+
+def test_route_not_allowed_puts_a_virtual_obstacle_ahead_and_replans():
+    pair = KinematicPair(PIACycle(TWO_ROUTES, goal=(6.6, 2.85)), x=0.7, y=2.1)
+    info = pair.run(1.0)
+    side = _mean_side(info.route.points)
+    info = pair.press(3)
+    accepted = [e for e in info.events if e.startswith("accepted route_not_allowed")]
+    assert accepted and "replanned" in info.events
+    (intention,) = info.intentions
+    vx, vy, radius = intention.disc
+    assert _mean_side(info.route.points) == -side  # the other way round the block
+    assert min(math.hypot(x - vx, y - vy) for x, y in info.route.points) > radius + 0.9
+    final = pair.run(40.0, until_goal=True)
+    assert final.goal_reached
+    assert final.replans == 1
+    passing = np.array([y for x, y, _ in pair.poses if 3.1 < x < 4.7])
+    assert passing.size and np.all(np.sign(passing - 2.85) == -side)
+
+
+def test_explicit_intentions_expire_on_time():
+    params = CycleParams(
+        intention=IntentionParams(
+            validity_s=(
+                (IntentionKind.TAKE_CONTROL, 2.0),
+                (IntentionKind.NARROW_PASSAGE, 3.0),
+                (IntentionKind.ROUTE_NOT_ALLOWED, 4.0),
+            )
+        )
+    )
+    pair = KinematicPair(PIACycle(TWO_ROUTES, goal=(6.6, 2.85), params=params), x=0.7, y=2.1)
+    pair.run(0.5)
+    pressed_at = pair.t
+    pair.press(3)
+    pair.run(4.0 - 2 * pair.dt)
+    assert pair.infos[-1].intentions
+    info = pair.run(2 * pair.dt)
+    events = [e for i in pair.infos[-2:] for e in i.events]
+    assert "expired route_not_allowed" in events
+    assert not info.intentions
+    expiry_tick = next(i for i in pair.infos if "expired route_not_allowed" in i.events)
+    assert expiry_tick.t == pytest.approx(pressed_at + 4.0, abs=1e-6)
+    assert "replanned" in expiry_tick.events
+
+
+def test_take_control_hands_the_lead_to_the_human_until_it_expires():
+    params = CycleParams(
+        intention=IntentionParams(
+            validity_s=(
+                (IntentionKind.TAKE_CONTROL, 2.0),
+                (IntentionKind.NARROW_PASSAGE, 3.0),
+                (IntentionKind.ROUTE_NOT_ALLOWED, 4.0),
+            )
+        )
+    )
+    pair = KinematicPair(PIACycle(OPEN, goal=(18.0, 5.75), params=params), x=2.0, y=5.0)
+    pair.run(0.5)
+    info = pair.press(1)
+    assert info.roles == Roles(Role.MASTER, Role.SLAVE)
+    # in free space the environment force is now zero: the goal no longer pulls
+    assert info.f_env == pytest.approx((0.0, 0.0), abs=1e-9)
+    assert math.hypot(*info.f_goal) > 1.0
+    pair.run(1.5, constant(0.0, 15.0))
+    assert pair.omega > 0.2  # the human steers
+    info = pair.run(0.5)
+    assert not info.intentions and info.roles.human is not Role.MASTER
+    assert info.f_env[0] > 1.0
+
+
+def test_narrow_passage_goes_through_the_gap_in_line():
+    pair = KinematicPair(PIACycle(PASSAGE, goal=(6.6, 2.0)), x=0.95, y=1.25)
+    info = pair.run(0.3)
+    assert info.route.points[:, 1].max() > 3.3  # side by side, only the wide gap fits
+    info = pair.press(2)
+    (intention,) = info.intentions
+    assert intention.subgoal[0] > 4.0  # past the far end of the gap
+    assert info.formation is Formation.IN_LINE
+    through = info.route.points[np.abs(info.route.points[:, 0] - 3.9) < 0.05]
+    assert np.all(np.abs(through[:, 1] - 2.0) < 0.55)
+    info = pair.run(25.0, until_goal=True)
+    events = [e for i in pair.infos for e in i.events]
+    assert "completed narrow_passage" in events
+    assert info.goal_reached and info.formation is Formation.SIDE_BY_SIDE
+    xs = np.array([p[0] for p in pair.poses])
+    ys = np.array([p[1] for p in pair.poses])
+    crossing = np.abs(xs - 3.9) < 0.1
+    assert crossing.any() and np.all(
+        ys[crossing] < 2.6
+    )  # the robot itself went through the narrow gap
+
+
+def test_a_narrow_passage_press_with_no_passage_is_rejected():
+    pair = pair_on_open_floor()
+    info = pair.press(2)
+    assert any(e.startswith("rejected narrow_passage") for e in info.events)
+    assert not info.intentions
+
+
+def test_unassigned_buttons_are_ignored_and_logged():
+    pair = pair_on_open_floor()
+    info = pair.press(4)
+    assert "button 4 is unassigned: ignored" in info.events
+    assert not info.intentions and info.button_presses == 1
+
+
+# --- reaching the goal, safety, bad input --------------------------------------------
+
+
+def test_the_pair_goes_round_the_block_to_the_goal_and_stops():
+    pair = KinematicPair(PIACycle(TWO_ROUTES, goal=(6.6, 2.85)), x=0.7, y=2.1)
+    info = pair.run(40.0, until_goal=True)
+    assert info.goal_reached
+    assert pair.commands[-1].v == 0.0 and pair.commands[-1].omega == 0.0
+    block = TWO_ROUTES.polygons[0]
+    import shapely
+
+    assert min(shapely.distance(block, shapely.Point(x, y)) for x, y, _ in pair.poses) > 0.28
+
+
+def test_same_inputs_give_same_commands():
+    runs = []
+    for _ in range(2):
+        pair = KinematicPair(PIACycle(TWO_ROUTES, goal=(6.6, 2.85)), x=0.7, y=2.1)
+        pair.run(3.0, at_angle(20, 8.0))
+        runs.append([(c.v, c.omega) for c in pair.commands])
+    assert runs[0] == runs[1]
+
+
+def _perception(t, wrench=None, stamp=None):
+    wrench = wrench or Wrench2D(0.0, 0.0, 0.0)
+    return Perception(
+        t=t,
+        robot=Pose2D(2.0, 5.0, 0.0),
+        human=Pose2D(2.25, 6.35, 0.0),
+        wrench=wrench,
+        robot_twist=Twist2D(0.0, 0.0),
+        sensor_yaw=math.pi / 2,
+        wrench_stamp=stamp if stamp is not None else t,
+        pose_stamp=t,
+    )
+
+
+def test_stale_wrench_stops_the_robot_within_limits_and_it_resumes():
+    cycle = PIACycle(OPEN, goal=(18.0, 5.75))
+    t, v = 0.0, 0.0
+    for _ in range(200):
+        cmd, _ = cycle.step(_perception(t))
+        v, t = cmd.v, t + 0.01
+    assert v > 0.5
+    last_fresh = t - 0.01
+    speeds = []
+    for _ in range(200):
+        cmd, info = cycle.step(_perception(t, stamp=last_fresh))
+        speeds.append(cmd.v)
+        t += 0.01
+    assert info.fault == "wrench is stale" and cmd.stopping
+    assert speeds[-1] == 0.0
+    # decelerates no faster than the limit, and only once the reading is 0.1 s old
+    steps = np.diff([v, *speeds])
+    assert np.all(steps >= -cycle.params.limits.accel_max_mps2 * 0.01 - 1e-12)
+    assert speeds[8] > 0.5
+    cmd, info = cycle.step(_perception(t))
+    assert not cmd.stopping and info.fault == ""
+
+
+def test_nan_wrench_is_a_safe_stop_not_a_nan_command():
+    cycle = PIACycle(OPEN, goal=(18.0, 5.75))
+    cycle.step(_perception(0.0))
+    cmd, info = cycle.step(_perception(0.01, Wrench2D(math.nan, 0.0, 0.0)))
+    assert cmd.stopping and "not finite" in info.fault
+    assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
+
+
+def test_goal_inside_an_obstacle_is_refused_at_construction():
+    with pytest.raises(GoalBlockedError, match="inside an obstacle"):
+        PIACycle(TWO_ROUTES, goal=(3.9, 2.85))
+
+
+def test_unreachable_goal_gives_a_safe_stop_with_the_reason():
+    walled = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 2.85, 0.2, 5.7)])
+    cycle = PIACycle(walled, goal=(6.6, 2.85))
+    cmd, info = cycle.step(_perception(0.0))
+    assert cmd.stopping and cmd.v == 0.0
+    assert info.fault.startswith("no route") and "no collision-free route" in info.fault
+
+
+def test_projections_cover_each_option_over_the_horizon():
+    pair = KinematicPair(PIACycle(TWO_ROUTES, goal=(6.6, 2.85)), x=0.7, y=2.1)
+    pair.run(1.0)
+    info = pair.press(3)
+    info = pair.run(0.3)
+    options = {p.option: p for p in info.projections}
+    assert set(options) == {"none", "route_not_allowed"}
+    for proj in options.values():
+        assert len(proj.path) == 20 and proj.dt_s == pytest.approx(0.1)
+    start = np.array(info.c_origin)
+    assert all(np.hypot(*(np.array(p.end[:2]) - start)) > 0.3 for p in options.values())
+    ends = [np.array(p.end[:2]) for p in options.values()]
+    assert np.hypot(*(ends[0] - ends[1])) > 0.05  # the options lead to different places
+
+
+anything = st.floats(allow_nan=True, allow_infinity=True, width=32)
+sane = st.floats(-100.0, 100.0)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.tuples(sane, sane, anything, st.floats(0.001, 0.3), st.booleans(), st.floats(-0.3, 0.3)),
+        min_size=1,
+        max_size=30,
+    )
+)
+def test_any_input_gives_commands_within_limits_and_bounded_forces(ticks):
+    cycle = PIACycle(TWO_ROUTES, goal=(6.6, 2.85))
+    limits = cycle.params.limits
+    f_max = cycle.params.force.f_max_N
+    t, v, w = 0.0, 0.0, 0.0
+    x, y, th = 1.2, 1.2, 0.3
+    for fx, fy, junk, dt, use_junk, dth in ticks:
+        wrench = Wrench2D(junk if use_junk else fx, fy, 0.0)
+        p = Perception(
+            t=t,
+            robot=Pose2D(x, y, th),
+            human=Pose2D(x, y + 1.3, th),
+            wrench=wrench,
+            robot_twist=Twist2D(v, w),
+            sensor_yaw=math.pi / 2 + dth,
+            buttons=(use_junk, False, dth > 0.25),
+            wrench_stamp=t,
+            pose_stamp=t,
+        )
+        cmd, info = cycle.step(p)
+        assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
+        assert within_limits(cmd.v, cmd.omega, v, w, info.dt, limits)
+        assert math.hypot(*info.f_env) <= f_max + 1e-9
+        assert math.hypot(*info.f_des) <= 1.5 * f_max * (1.25 + 2) / (1.25 + 1) + 1e-9
+        assert all(math.isfinite(c) for c in (*info.f_des, *info.f_h, info.i_im))
+        v, w = cmd.v, cmd.omega
+        x += v * dt * math.cos(th)
+        y += v * dt * math.sin(th)
+        th += w * dt
+        t += dt
