@@ -61,6 +61,17 @@ def test_pulling_left_turns_the_robot_left():
     assert right.omega < -0.2
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.floats(8.0, 60.0), st.floats(-40.0, 40.0))
+def test_any_forward_push_drives_forward_and_any_left_pull_turns_left(magnitude, deg):
+    forward = pair_on_open_floor(Mode.SLAVE)
+    forward.run(1.0, at_angle(deg, magnitude))
+    assert forward.v > 0.05
+    left = pair_on_open_floor(Mode.SLAVE)
+    left.run(0.5, at_angle(90 + deg, magnitude))
+    assert left.omega > 0.05
+
+
 def test_a_helping_push_speeds_the_robot_up():
     alone, pushed = pair_on_open_floor(), pair_on_open_floor()
     alone.run(2.0)

@@ -75,6 +75,11 @@ def test_environment_force_with_no_obstacles_is_the_weighted_goal():
     assert f == pytest.approx([30.3, 0.0])
 
 
+def test_an_empty_obstacle_list_gives_no_repulsion():
+    assert repulsive_forces([], 60.0, 1.0).shape == (0, 2)
+    assert environment_force([], [10.0, 0.0], 0.99, 1.01) == pytest.approx([5.05, 0.0])
+
+
 def test_eq6_shares_one_maximum():
     f_rep, f_att = force_maxima(60.0, 0.99, 1.01)
     assert f_rep == pytest.approx(60.60606, abs=1e-5)

@@ -21,6 +21,8 @@ Vector = NDArray[np.float64]
 
 def _as_vectors(value: ArrayLike, name: str) -> Vector:
     array = np.asarray(value, dtype=float)
+    if array.size == 0:
+        return np.zeros((0, 2))
     if array.ndim == 1 and array.shape == (2,):
         array = array.reshape(1, 2)
     if array.ndim != 2 or array.shape[1] != 2:
@@ -110,8 +112,7 @@ def environment_force(f_obs: ArrayLike, f_goal: ArrayLike, w_rep: float, w_att: 
     empty; ``f_goal`` the goal force of :func:`attractive_force`. Returns
     ``(w_rep·sum f_obs + w_att·f_goal) / (w_rep + w_att)``.
     """
-    obs = np.asarray(f_obs, dtype=float)
-    obs = np.zeros((0, 2)) if obs.size == 0 else _as_vectors(obs, "f_obs")
+    obs = _as_vectors(f_obs, "f_obs")
     goal = _as_vector(f_goal, "f_goal")
     _positive(w_rep, "w_rep")
     _positive(w_att, "w_att")
