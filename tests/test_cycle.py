@@ -11,13 +11,13 @@ from cocarry import CycleParams, Mode, Perception, PIACycle, Pose2D, Role, Twist
 from cocarry.control.limits import within_limits
 from cocarry.errors import GoalBlockedError
 from cocarry.model import desired_force
-from cocarry.params import IntentionParams
+from cocarry.params import AwarenessParams, IntentionParams
 from cocarry.planning import ObstacleMap, box
 from cocarry.types import Formation, IntentionKind, Roles
 from tests.kinematic import KinematicPair
 
 OPEN = ObstacleMap((0, 0, 20, 10), [])
-TWO_ROUTES = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 2.85, 1.6, 1.2)])
+TWO_ROUTES = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 2.85, 1.6, 1.0)])
 # a wall across the arena: a 1.1 m gap on the straight line, a 2.4 m gap at the top
 PASSAGE = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 0.725, 0.2, 1.45), box(3.9, 2.925, 0.2, 0.75)])
 
@@ -104,7 +104,8 @@ def test_situation_b_helping_force_is_collaborative_and_potentiated():
 
 
 def test_situation_d_opposing_force_is_adversarial_and_not_potentiated():
-    pair = pair_on_open_floor()
+    params = CycleParams(awareness=AwarenessParams(adversarial_w_e_gain=1.25))
+    pair = KinematicPair(PIACycle(OPEN, goal=(18.0, 5.75), params=params), x=2.0, y=5.0)
     info = pair.run(1.0, at_angle(160, 30.0))
     assert info.roles == Roles(Role.ADVERSARIAL, Role.MASTER)
     assert info.i_im == 0.0

@@ -91,7 +91,7 @@ class PairGeometry:
     grasp_y_m: float = 0.15
     robot_radius_m: float = 0.28
     human_radius_m: float = 0.25
-    side_by_side_inflation_m: float = 1.0
+    side_by_side_inflation_m: float = 1.1
     in_line_inflation_m: float = 0.45
 
     def __post_init__(self) -> None:
@@ -172,15 +172,16 @@ class AwarenessParams:
     """Situation awareness, eqs 13-15, and projections.
 
     ``w_e`` and ``w_h`` are eq 14's weights (*paper*: 1.0 and 1.0). When the person is
-    adversarial the robot favours the environment by multiplying ``w_e`` by
-    ``adversarial_w_e_gain`` (Section V, situation D). Projections roll each option
+    adversarial the robot stops taking their intention into account (``i_im = 0``), which
+    is how the paper potentiates ``w_E`` (Section V, situation D); ``adversarial_w_e_gain``
+    multiplies ``w_e`` on top of that (1.0, the paper's strategy, by default). Projections roll each option
     ``horizon_s`` ahead in steps of ``projection_dt_s`` and are refreshed every
     ``projection_period_s`` (``projections_enabled=False`` turns them off).
     """
 
     w_e: float = 1.0
     w_h: float = 1.0
-    adversarial_w_e_gain: float = 1.25
+    adversarial_w_e_gain: float = 1.0
     horizon_s: float = 2.0
     projection_dt_s: float = 0.1
     projection_period_s: float = 0.2

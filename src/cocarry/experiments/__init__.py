@@ -1,0 +1,1 @@
+"""Episodes, metrics, figures and the paper's protocol."""

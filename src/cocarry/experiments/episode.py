@@ -1,0 +1,197 @@
+"""One episode: the simulated world, a simulated person and the unchanged PIA cycle.
+
+The runner owns the clock and the random generator. Each tick the person acts on the
+world as they see it, the robot's sensors read the same world, the cycle decides, and the
+world advances under both. Every tick becomes one row of the trace; the metrics and the
+figures are computed from the trace alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cocarry.cycle import PIACycle
+from cocarry.experiments.metrics import episode_metrics
+from cocarry.humans.person import SimulatedPerson, Task
+from cocarry.humans.profiles import HumanProfile
+from cocarry.info import CycleInfo
+from cocarry.scenarios.loader import LoadedScenario
+from cocarry.sim.sensor import ForceSensor
+from cocarry.sim.world import ArmParams, HumanAction, World, WorldState
+from cocarry.types import Command, Mode, Perception
+
+Progress = Callable[[float, float], None]  # (simulated seconds so far, time limit)
+
+_SETTLE_SPEED = 0.05  # m/s: the pair has stopped at the goal
+
+
+@dataclass
+class EpisodeResult:
+    """Everything one episode produced: metadata, per-tick trace, routes, events, metrics."""
+
+    scenario: str
+    human: str
+    seed: int
+    trace: list[dict[str, Any]] = field(default_factory=list)
+    routes: list[dict[str, Any]] = field(default_factory=list)  # {t, reason, points}
+    events: list[dict[str, Any]] = field(default_factory=list)  # {t, source, text}
+    contacts: list[dict[str, Any]] = field(default_factory=list)
+    end_reason: str = ""
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([row[name] for row in self.trace])
+
+
+def _row(
+    state: WorldState, info: CycleInfo, command: Command, action: HumanAction
+) -> dict[str, Any]:
+    fx, fy = state.human_force
+    row: dict[str, Any] = {
+        "t": round(state.t, 6),
+        "robot_x": state.robot.x,
+        "robot_y": state.robot.y,
+        "robot_theta": state.robot.theta,
+        "v": state.robot_twist.v,
+        "omega": state.robot_twist.omega,
+        "v_cmd": command.v,
+        "omega_cmd": command.omega,
+        "stopping": command.stopping,
+        "human_x": state.human.x,
+        "human_y": state.human.y,
+        "grasp_x": state.grasp[0],
+        "grasp_y": state.grasp[1],
+        "handle_x": state.handle[0],
+        "handle_y": state.handle[1],
+        "bar_angle": state.bar_angle,
+        "arm_yaw": state.arm_yaw,
+        "human_fx": fx,
+        "human_fy": fy,
+        "human_force_N": math.hypot(fx, fy),
+        "wrench_fx": state.wrench.fx,
+        "wrench_fy": state.wrench.fy,
+        "wrench_tz": state.wrench.tz,
+        "buttons": "".join("1" if b else "0" for b in action.buttons),
+        "contacts": state.contacts,
+        "clearance_m": state.clearance_m,
+    }
+    row.update(info.row())
+    return row
+
+
+def run_episode(
+    loaded: LoadedScenario,
+    profile: HumanProfile,
+    seed: int,
+    progress: Progress | None = None,
+) -> EpisodeResult:
+    """Run one episode of ``loaded`` with the person ``profile``; same seed, same result."""
+    s = loaded.scenario
+    params = loaded.cycle_params
+    sim = loaded.sim_params
+    sensor_seed, person_seed = np.random.SeedSequence(seed).spawn(2)
+    arm = ArmParams(
+        profile.arm_stiffness_N_per_m, profile.arm_damping_N_s_per_m, profile.max_force_N
+    )
+    world = World(
+        loaded.obstacles, loaded.grid, params.geometry, sim, loaded.start, loaded.formation, arm
+    )
+    sensor = ForceSensor(sim.sensor, np.random.default_rng(sensor_seed))
+    buttons = tuple(None if k is None else k.value for k in params.intention.buttons)
+    task = Task(
+        goal=tuple(s.goal),
+        buttons_enabled=s.buttons_enabled,
+        mode=Mode(s.robot_mode),
+        signs=loaded.signs,
+        passages=loaded.passages,
+        buttons=buttons,
+    )
+    person = SimulatedPerson(
+        profile,
+        task,
+        loaded.obstacles,
+        loaded.grid,
+        params.geometry,
+        params.planner,
+        np.random.default_rng(person_seed),
+        sim.dt,
+    )
+    cycle = PIACycle(loaded.obstacles, tuple(s.goal), params, grid=loaded.grid)
+    result = EpisodeResult(scenario=loaded.origin, human=profile.name, seed=seed)
+
+    state = world.state()
+    n_ticks = int(math.ceil(s.time_limit_s / sim.dt))
+    tolerance = params.planner.goal_tolerance_m
+    last_route_id = None
+    person_log_seen = 0
+    reason = "time limit"
+    for tick in range(n_ticks + 1):
+        action = person.act(state)
+        wrench, stamp = sensor.read(state.t, state.wrench)
+        perception = Perception(
+            t=state.t,
+            robot=state.robot,
+            human=state.human,
+            wrench=wrench,
+            robot_twist=state.robot_twist,
+            sensor_yaw=state.arm_yaw,
+            buttons=action.buttons,
+            wrench_stamp=stamp,
+            pose_stamp=state.t,
+            handle=state.handle,
+        )
+        command, info = cycle.step(perception)
+        result.trace.append(_row(state, info, command, action))
+        for text in info.events:
+            result.events.append({"t": state.t, "source": "robot", "text": text})
+        for t_log, text in person.log[person_log_seen:]:
+            result.events.append({"t": t_log, "source": "person", "text": text})
+        person_log_seen = len(person.log)
+        if (
+            info.route is not None
+            and id(info.route) != last_route_id
+            and (
+                last_route_id is None
+                or "replanned" in info.events
+                or "route switched" in info.events
+            )
+        ):
+            why = (
+                "start"
+                if last_route_id is None
+                else ("replan" if "replanned" in info.events else "switch")
+            )
+            result.routes.append(
+                {"t": state.t, "reason": why, "points": info.route.points.tolist()}
+            )
+        if info.route is not None:
+            last_route_id = id(info.route)
+
+        c = ((state.grasp[0] + state.handle[0]) / 2, (state.grasp[1] + state.handle[1]) / 2)
+        at_goal = math.hypot(s.goal[0] - c[0], s.goal[1] - c[1]) < tolerance
+        if (
+            at_goal
+            and abs(state.robot_twist.v) < _SETTLE_SPEED
+            and abs(state.robot_twist.omega) < 0.1
+        ):
+            reason = "goal reached"
+            break
+        if s.collision_policy == "end" and world.contacts:
+            reason = "collision"
+            break
+        if tick == n_ticks:
+            break
+        state = world.step(command, action)
+        if progress is not None and tick % 50 == 0:
+            progress(state.t, s.time_limit_s)
+    result.end_reason = reason
+    result.contacts = [{"t": c.t, "body": c.body, "x": c.x, "y": c.y} for c in world.contacts]
+    result.metrics = episode_metrics(result, loaded, sim.dt)
+    if progress is not None:
+        progress(state.t, s.time_limit_s)
+    return result

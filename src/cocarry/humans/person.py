@@ -1,0 +1,337 @@
+"""A simulated person carrying the bar with the robot.
+
+The person sees what a person would — their own body, the bar, the robot and how it moves,
+signs within sight — and wants to get the bar to the shared goal by the way they think
+right. They never see the robot's roles, forces or plans. Each tick they:
+
+1. plan their own route (which avoids every forbidden region they have read a sign for,
+   and goes through a narrow passage in line if they prefer one) and take the direction
+   it leaves the pair's centre in;
+2. compare it with where the pair is actually heading;
+3. push: gently along their way while they agree; harder, growing with the disagreement
+   and with their impatience, when they do not; steadily when they lead (robot as slave);
+   hardly at all when they follow (robot as teacher);
+4. press the handle's buttons, when the scenario enables them, after their reaction time:
+   "route not allowed" when the robot keeps heading for a route they know is forbidden,
+   "narrow passage" when the passage they prefer comes near, "take control" if they are
+   the kind who does when a button did not help;
+5. walk to keep their place at the bar's end (beside the robot or, once the bar has turned
+   in line, behind it), stepping out of the way of walls, within their speed and
+   acceleration.
+
+The arm force comes from where they hold their hand, through the spring-damper arm the
+world simulates, so it is bounded by their strength and physically consistent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from cocarry.humans.knowledge import Passage, PersonalPlanner, Sign, can_see, direction_along
+from cocarry.humans.profiles import HumanProfile
+from cocarry.params import PairGeometry, PlannerParams
+from cocarry.planning.grid import OccupancyGrid
+from cocarry.planning.obstacles import ObstacleMap
+from cocarry.planning.route import Route
+from cocarry.sim.world import HumanAction, WorldState, standing_slot
+from cocarry.types import Mode
+
+_PLAN_PERIOD_S = 0.2
+_HOLD_BUTTON_S = 0.15
+_AGREE_COS = 0.5
+_TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
+_WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
+
+
+@dataclass(frozen=True)
+class Task:
+    """What the person is told about the task: goal, buttons, the robot's training mode."""
+
+    goal: tuple[float, float]
+    buttons_enabled: bool
+    mode: Mode
+    signs: tuple[Sign, ...] = ()
+    passages: tuple[Passage, ...] = ()
+    buttons: tuple[str | None, ...] = (
+        "take_control",
+        "narrow_passage",
+        "route_not_allowed",
+        None,
+        None,
+    )
+
+
+class SimulatedPerson:
+    """One person's behaviour; randomness only through ``rng``."""
+
+    def __init__(
+        self,
+        profile: HumanProfile,
+        task: Task,
+        obstacles: ObstacleMap,
+        grid: OccupancyGrid,
+        geometry: PairGeometry,
+        planner_params: PlannerParams,
+        rng: np.random.Generator,
+        dt: float,
+    ) -> None:
+        self.profile = profile
+        self.task = task
+        self.geometry = geometry
+        self._obstacles = obstacles
+        self._rng = rng
+        self._dt = dt
+        self._planner = PersonalPlanner(obstacles, planner_params)
+        self._grid = grid
+        self._inflation = (
+            geometry.in_line_inflation_m if task.passages else geometry.side_by_side_inflation_m
+        )
+        self._seen: set[int] = set()
+        self._route: Route | None = None
+        self._next_plan = -math.inf
+        self._plan_dir = (0.0, 0.0)
+        self._pair_velocity = (0.0, 0.0)
+        self._last_c: tuple[float, float] | None = None
+        self._impatience_s = 0.0
+        self._disagree_since: float | None = None
+        self._quiet_until = -math.inf
+        self._noise = np.zeros(2)
+        self._walk = (0.0, 0.0)
+        self._press_at: dict[int, float] = {}
+        self._presses: dict[int, int] = {}
+        self._holding: dict[int, float] = {}
+        self._passage_pressed = False
+        self.log: list[tuple[float, str]] = []
+
+    # --- what they know and want --------------------------------------------------------
+
+    def _look(self, t: float, eye: tuple[float, float]) -> None:
+        for i, sign in enumerate(self.task.signs):
+            if i not in self._seen and can_see(eye, sign, self._obstacles):
+                self._seen.add(i)
+                self._planner.forbid(sign.forbidden)
+                self._next_plan = -math.inf
+                self.log.append((t, f"saw sign {i + 1}"))
+
+    def _plan(self, t: float, c: tuple[float, float]) -> None:
+        if t < self._next_plan:
+            return
+        route = self._planner.route(c, self.task.goal, self._inflation)
+        if route is not None:
+            self._route = route
+        if self._route is not None:
+            self._plan_dir = direction_along(self._route, c[0], c[1], 1.0)
+        self._next_plan = t + _PLAN_PERIOD_S
+
+    def _watch_pair(self, c: tuple[float, float]) -> None:
+        """Low-pass the pair's velocity: where it is heading, as the person sees it."""
+        if self._last_c is not None:
+            vx, vy = (c[0] - self._last_c[0]) / self._dt, (c[1] - self._last_c[1]) / self._dt
+            a = min(1.0, self._dt / 0.3)
+            px, py = self._pair_velocity
+            self._pair_velocity = (px + a * (vx - px), py + a * (vy - py))
+        self._last_c = c
+
+    # --- buttons ------------------------------------------------------------------------
+
+    def _button_index(self, name: str) -> int | None:
+        try:
+            return self.task.buttons.index(name)
+        except ValueError:
+            return None
+
+    def _schedule(self, t: float, name: str, max_presses: int, gap_s: float) -> None:
+        index = self._button_index(name)
+        if index is None or index in self._press_at:
+            return
+        if self._presses.get(index, 0) >= max_presses:
+            return
+        last = self._holding.get(index, -math.inf)
+        if t - last < gap_s:
+            return
+        self._press_at[index] = t + self.profile.reaction_s
+
+    def _buttons(self, t: float) -> tuple[bool, ...]:
+        pressed = [False] * max(5, len(self.task.buttons))
+        for index, when in list(self._press_at.items()):
+            if t >= when:
+                del self._press_at[index]
+                self._holding[index] = t
+                self._presses[index] = self._presses.get(index, 0) + 1
+                self._quiet_until = t + 1.5  # give the robot time to act on it
+                self._impatience_s = 0.0
+                self.log.append((t, f"pressed button {index + 1} ({self.task.buttons[index]})"))
+        for index, since in self._holding.items():
+            if t - since < _HOLD_BUTTON_S:
+                pressed[index] = True
+        return tuple(pressed)
+
+    def _decide_buttons(
+        self, t: float, c: tuple[float, float], agree: bool, bar_in_line: bool
+    ) -> None:
+        if not self.task.buttons_enabled or self.task.mode is not Mode.PIA:
+            return
+        p = self.profile
+        if (
+            self._seen
+            and not agree
+            and self._disagree_since is not None
+            and t - self._disagree_since >= 0.3
+        ):
+            self._schedule(t, "route_not_allowed", max_presses=3, gap_s=2.5 * p.patience_s)
+            route_index = self._button_index("route_not_allowed")
+            if (
+                p.takes_control
+                and route_index is not None
+                and self._presses.get(route_index, 0)
+                and t - self._holding.get(route_index, t) > 2 * p.patience_s
+            ):
+                self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
+        for passage in self.task.passages:
+            near = passage.region.distance(shapely.Point(c)) < 3.5
+            if near and not bar_in_line and not self._passage_pressed:
+                self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
+                self._passage_pressed = True
+            if self._passage_pressed and not bar_in_line and near:
+                index = self._button_index("narrow_passage")
+                if index is not None and t - self._holding.get(index, t) > 5.0:
+                    self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
+
+    # --- the tick -----------------------------------------------------------------------
+
+    def act(self, s: WorldState) -> HumanAction:
+        """Decide this tick's walking, hand position and buttons from the visible world."""
+        p = self.profile
+        t = s.t
+        dt = self._dt
+        c = ((s.grasp[0] + s.handle[0]) / 2, (s.grasp[1] + s.handle[1]) / 2)
+        self._look(t, (s.human.x, s.human.y))
+        self._plan(t, c)
+        self._watch_pair(c)
+        speed = math.hypot(*self._pair_velocity)
+        moving = speed >= 0.08
+        if moving:  # hardly moving: read the robot's intent from its heading instead
+            pair_dir = (self._pair_velocity[0] / speed, self._pair_velocity[1] / speed)
+        else:
+            pair_dir = (math.cos(s.robot.theta), math.sin(s.robot.theta))
+        plan = self._plan_dir
+        cos_agree = pair_dir[0] * plan[0] + pair_dir[1] * plan[1]
+        agree = cos_agree >= _AGREE_COS or plan == (0.0, 0.0)
+        if agree:
+            self._disagree_since = None
+            self._impatience_s = max(0.0, self._impatience_s - 2 * dt)
+        else:
+            if self._disagree_since is None:
+                self._disagree_since = t
+            if t >= self._quiet_until:
+                self._impatience_s += dt
+        bar_in_line = abs(s.arm_yaw) > 2.4
+        self._decide_buttons(t, c, agree, bar_in_line)
+        buttons = self._buttons(t)
+
+        goal_dist = math.hypot(self.task.goal[0] - c[0], self.task.goal[1] - c[1])
+        taper = min(1.0, goal_dist / 0.8)
+        heading = (math.cos(s.robot.theta), math.sin(s.robot.theta))
+        force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving, heading)
+        # noise: an Ornstein-Uhlenbeck process per axis
+        k = dt / p.noise_tau_s
+        self._noise += -self._noise * k + p.noise_N * math.sqrt(2 * k) * self._rng.normal(
+            0.0, 1.0, 2
+        )
+        fx, fy = force[0] + self._noise[0], force[1] + self._noise[1]
+        norm = math.hypot(fx, fy)
+        if norm > p.max_force_N:
+            fx, fy = fx * p.max_force_N / norm, fy * p.max_force_N / norm
+
+        # walk to keep their place at the bar's end; hold the hand where the force needs it
+        slot = self._clear_of_obstacles(standing_slot(s.handle, s.bar_angle, s.robot.theta))
+        wx = s.handle_velocity[0] + _TRACK_GAIN * (slot[0] - s.human.x)
+        wy = s.handle_velocity[1] + _TRACK_GAIN * (slot[1] - s.human.y)
+        wx, wy = _limit(wx, wy, p.walk_speed_mps)
+        ax, ay = _limit((wx - self._walk[0]) / dt, (wy - self._walk[1]) / dt, p.walk_accel_mps2)
+        self._walk = (self._walk[0] + ax * dt, self._walk[1] + ay * dt)
+        hand = (
+            s.handle[0] + fx / p.arm_stiffness_N_per_m,
+            s.handle[1] + fy / p.arm_stiffness_N_per_m,
+        )
+        return HumanAction(
+            walk_velocity=self._walk,
+            hand_offset=(hand[0] - s.human.x, hand[1] - s.human.y),
+            buttons=buttons,
+        )
+
+    def _clear_of_obstacles(self, slot: tuple[float, float]) -> tuple[float, float]:
+        """Step a standing place out of walls and obstacles, along the clearance gradient."""
+        grid = self._grid
+        need = self.geometry.human_radius_m + 0.08
+        x, y = slot
+        for _ in range(3):
+            row, col = grid.cell_of(x, y)
+            clearance = float(grid.clearance_m[row, col])
+            if clearance >= need:
+                break
+            rows, cols = grid.shape
+            c = grid.clearance_m
+            gx = float(c[row, min(col + 1, cols - 1)] - c[row, max(col - 1, 0)])
+            gy = float(c[min(row + 1, rows - 1), col] - c[max(row - 1, 0), col])
+            n = math.hypot(gx, gy)
+            if n == 0.0:
+                break
+            x += gx / n * (need - clearance)
+            y += gy / n * (need - clearance)
+        return x, y
+
+    def _intent(
+        self,
+        plan: tuple[float, float],
+        pair_dir: tuple[float, float],
+        cos_agree: float,
+        agree: bool,
+        taper: float,
+        moving: bool,
+        heading: tuple[float, float],
+    ) -> tuple[float, float]:
+        """The force (N, map frame) the person means to apply.
+
+        Agreeing, they push gently along their own way. Disagreeing, they add a force,
+        growing with the disagreement and with how long it has lasted against their
+        patience: when the robot faces away from where they want to go they drag it back,
+        straight against its heading; otherwise they steer the pair's velocity towards the
+        one they want, along ``v_wanted - v_pair``.
+        """
+        p = self.profile
+        mode = self.task.mode
+        if p.archetype == "adversary":
+            if not moving:
+                return 0.0, 0.0
+            f = p.dissent_fraction * p.max_force_N
+            return -pair_dir[0] * f, -pair_dir[1] * f
+        if mode is Mode.TEACHER or p.archetype == "follower":
+            return 0.0, 0.0
+        if mode is Mode.SLAVE:
+            f = p.lead_N * taper
+            return plan[0] * f, plan[1] * f
+        if agree or p.archetype == "leader":
+            f = (p.lead_N if p.archetype == "leader" else p.push_N) * taper
+            return plan[0] * f, plan[1] * f
+        level = min(1.0, self._impatience_s / p.patience_s)
+        dissent = min(1.0, (1.0 - cos_agree) / 1.5)
+        f = (p.dissent_fraction * p.max_force_N - p.push_N) * level * dissent
+        hx, hy = heading
+        if hx * plan[0] + hy * plan[1] < 0.0:
+            ux, uy = -hx, -hy  # drag the robot back
+        else:
+            vx, vy = self._pair_velocity
+            ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
+            n = math.hypot(ex, ey)
+            ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
+        return plan[0] * p.push_N + ux * f, plan[1] * p.push_N + uy * f
+
+
+def _limit(x: float, y: float, limit: float) -> tuple[float, float]:
+    n = math.hypot(x, y)
+    return (x, y) if n <= limit else (x * limit / n, y * limit / n)

@@ -1,0 +1,13 @@
+name: paper1
+description: >-
+  Experiment 1, the robot as teacher: it ignores the person's force and leads through
+  the obstacles, so the person learns how the robot navigates.
+arena: {width: 7.8, height: 5.7}
+obstacles:
+  - {type: rectangle, center: [2.6, 4.2], size: [1.0, 1.0]}
+  - {type: rectangle, center: [5.2, 1.4], size: [1.0, 1.0]}
+start: {robot: [0.85, 0.75, 0.0], formation: side_by_side}
+goal: [6.6, 4.1]
+buttons_enabled: false
+robot_mode: teacher
+time_limit_s: 60

@@ -1,0 +1,13 @@
+name: paper2
+description: >-
+  Experiment 2, the robot as slave: it drops the goal's attraction and only avoids
+  obstacles, so the person leads and learns how the robot responds.
+arena: {width: 7.8, height: 5.7}
+obstacles:
+  - {type: rectangle, center: [2.6, 4.2], size: [1.0, 1.0]}
+  - {type: rectangle, center: [5.2, 1.4], size: [1.0, 1.0]}
+start: {robot: [0.85, 0.75, 0.0], formation: side_by_side}
+goal: [6.6, 4.1]
+buttons_enabled: false
+robot_mode: slave
+time_limit_s: 60

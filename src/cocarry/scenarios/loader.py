@@ -1,0 +1,405 @@
+"""The one strict loader from scenario YAML to a ready-to-run scenario.
+
+Every error is a :class:`ScenarioError` whose one-line message names the file, the field
+path and, where the YAML parser knows it, the line: ``paper3.yaml: obstacles[1].size
+(line 14): Input should be greater than 0``. Unknown keys suggest the near miss. YAML is
+read with safe loading only. Geometry that cannot work — a start inside an obstacle, a
+goal outside the arena, no route at all — is refused here, before anything runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import enum
+import math
+import types
+import typing
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from cocarry.errors import CocarryError, ParameterError, PlanningError
+from cocarry.humans.knowledge import Passage, Sign
+from cocarry.params import CycleParams
+from cocarry.planning.grid import OccupancyGrid, rasterise
+from cocarry.planning.obstacles import ObstacleMap
+from cocarry.planning.search import GridPlanner
+from cocarry.scenarios.schema import Scenario, polygon_is_valid
+from cocarry.sim.params import SensorParams, SimParams
+from cocarry.types import Formation, IntentionKind, Mode, Pose2D
+
+BUILTIN = ("paper1", "paper2", "paper3", "paper4", "paper5")
+
+
+class ScenarioError(CocarryError, ValueError):
+    """A scenario file is unreadable, malformed or describes a world that cannot work."""
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario with everything derived from it, ready to run."""
+
+    scenario: Scenario
+    origin: str  # built-in id or file path
+    text: str  # the YAML it came from
+    cycle_params: CycleParams
+    sim_params: SimParams
+    obstacles: ObstacleMap
+    grid: OccupancyGrid
+    signs: tuple[Sign, ...]
+    passages: tuple[Passage, ...]
+
+    @property
+    def start(self) -> Pose2D:
+        x, y, th = self.scenario.start.robot
+        return Pose2D(x, y, th)
+
+    @property
+    def formation(self) -> Formation:
+        return Formation(self.scenario.start.formation)
+
+    def resolved(self) -> dict[str, Any]:
+        """The scenario with every default filled in, plus the resolved parameters."""
+        data = self.scenario.model_dump(mode="json")
+        data["resolved_params"] = _jsonable(dataclasses.asdict(self.cycle_params))
+        data["resolved_sim"] = _jsonable(dataclasses.asdict(self.sim_params))
+        return data
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, enum.Enum):
+        return value.value
+    return value
+
+
+# --- locating errors in the YAML ------------------------------------------------------------
+
+
+def _lines(node: yaml.Node | None, path: tuple[Any, ...] = (), out: dict | None = None) -> dict:
+    out = {} if out is None else out
+    if node is None:
+        return out
+    out.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            out[(*path, key.value)] = key.start_mark.line + 1
+            _lines(value, (*path, key.value), out)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, value in enumerate(node.value):
+            _lines(value, (*path, i), out)
+    return out
+
+
+def _display(path: tuple[Any, ...]) -> str:
+    text = ""
+    for part in path:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "(top level)"
+
+
+class _Locator:
+    def __init__(self, origin: str, lines: dict) -> None:
+        self.origin = origin
+        self.lines = lines
+
+    def error(self, path: tuple[Any, ...], message: str) -> ScenarioError:
+        line = None
+        for k in range(len(path), -1, -1):
+            line = self.lines.get(tuple(path[:k]))
+            if line is not None:
+                break
+        where = _display(path) + (f" (line {line})" if line is not None else "")
+        return ScenarioError(f"{self.origin}: {where}: {message}")
+
+
+# --- unknown keys with a suggestion --------------------------------------------------------
+
+
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    origin = typing.get_origin(annotation)
+    if origin is typing.Annotated:
+        return _models_in(typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType):
+        return [m for arg in typing.get_args(annotation) for m in _models_in(arg)]
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return []
+
+
+def _check_keys(model: type[BaseModel], data: Any, path: tuple[Any, ...], loc: _Locator) -> None:
+    if not isinstance(data, dict):
+        return
+    fields = model.model_fields
+    for key, value in data.items():
+        if key not in fields:
+            close = difflib.get_close_matches(str(key), list(fields), n=1, cutoff=0.6)
+            hint = (
+                f"; did you mean {close[0]!r}?"
+                if close
+                else f"; expected one of: {', '.join(fields)}"
+            )
+            raise loc.error((*path, key), f"unknown key {key!r}{hint}")
+        annotation = fields[key].annotation
+        if typing.get_origin(annotation) is list:
+            (item,) = typing.get_args(annotation)
+            if isinstance(value, list):
+                for i, element in enumerate(value):
+                    _check_model(item, element, (*path, key, i), loc)
+        else:
+            _check_model(annotation, value, (*path, key), loc)
+
+
+def _check_model(annotation: Any, value: Any, path: tuple[Any, ...], loc: _Locator) -> None:
+    candidates = _models_in(annotation)
+    if not candidates or not isinstance(value, dict):
+        return
+    if len(candidates) > 1:
+        tag = value.get("type")
+        chosen = [
+            m for m in candidates if tag in typing.get_args(m.model_fields["type"].annotation)
+        ]
+        if not chosen:
+            return  # pydantic names the bad tag
+        candidates = chosen
+    _check_keys(candidates[0], value, path, loc)
+
+
+def _pydantic_path(raw: Any, loc: tuple[Any, ...]) -> tuple[Any, ...]:
+    """The YAML path of a pydantic error location (dropping union tags it adds)."""
+    path: list[Any] = []
+    node = raw
+    for part in loc:
+        if (isinstance(node, dict) and part in node) or (isinstance(node, list) and isinstance(part, int) and part < len(node)):
+            path.append(part)
+            node = node[part]
+        elif isinstance(node, dict) and node.get("type") == part:
+            continue
+        else:
+            path.append(part)
+            node = None
+    return tuple(path)
+
+
+# --- parameter overrides ---------------------------------------------------------------
+
+
+def _coerce(value: Any, default: Any, where: str) -> Any:
+    if isinstance(default, enum.Enum):
+        try:
+            return type(default)(value)
+        except ValueError:
+            options = ", ".join(repr(m.value) for m in type(default))
+            raise ParameterError(f"{where} must be one of {options}, got {value!r}") from None
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ParameterError(f"{where} must be true or false, got {value!r}")
+        return value
+    if isinstance(default, int | float):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(f"{where} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParameterError(f"{where} must be finite, got {value!r}")
+        return type(default)(value) if isinstance(default, float) else value
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ParameterError(f"{where} must be a string, got {value!r}")
+        return value
+    return value
+
+
+def _override(obj: Any, changes: dict[str, Any], path: tuple[Any, ...], loc: _Locator) -> Any:
+    names = [f.name for f in dataclasses.fields(obj)]
+    updates = {}
+    for key, value in changes.items():
+        if key not in names:
+            close = difflib.get_close_matches(str(key), names, n=1, cutoff=0.6)
+            hint = (
+                f"; did you mean {close[0]!r}?"
+                if close
+                else f"; expected one of: {', '.join(names)}"
+            )
+            raise loc.error((*path, key), f"unknown parameter {key!r}{hint}")
+        default = getattr(obj, key)
+        try:
+            if key == "validity_s" and isinstance(value, dict):
+                updates[key] = tuple((IntentionKind(k), float(v)) for k, v in value.items())
+            elif key == "buttons" and isinstance(value, list):
+                updates[key] = tuple(None if v is None else IntentionKind(v) for v in value)
+            elif dataclasses.is_dataclass(default):
+                if not isinstance(value, dict):
+                    raise ParameterError(f"{key} must be a mapping")
+                updates[key] = _override(default, value, (*path, key), loc)
+            elif isinstance(default, tuple) and isinstance(value, list):
+                updates[key] = tuple(value)
+            else:
+                updates[key] = _coerce(value, default, key)
+        except (ParameterError, ValueError, TypeError) as err:
+            raise loc.error((*path, key), str(err)) from None
+    try:
+        return dataclasses.replace(obj, **updates)
+    except (ParameterError, ValueError, TypeError) as err:
+        raise loc.error(path, str(err)) from None
+
+
+def _cycle_params(s: Scenario, loc: _Locator) -> CycleParams:
+    base = CycleParams(mode=Mode(s.robot_mode))
+    groups = [
+        f.name for f in dataclasses.fields(base) if dataclasses.is_dataclass(getattr(base, f.name))
+    ]
+    for group in s.params:
+        if group not in groups:
+            close = difflib.get_close_matches(group, groups, n=1, cutoff=0.6)
+            hint = (
+                f"; did you mean {close[0]!r}?"
+                if close
+                else f"; expected one of: {', '.join(groups)}"
+            )
+            raise loc.error(("params", group), f"unknown parameter group {group!r}{hint}")
+    return _override(base, dict(s.params), ("params",), loc)
+
+
+def _sim_params(s: Scenario, loc: _Locator) -> SimParams:
+    sensor = SensorParams(
+        noise_N=s.sensor.noise_N,
+        bias_N=tuple(s.sensor.bias_N),
+        saturation_N=s.sensor.saturation_N,
+        rate_hz=s.sensor.rate_hz,
+    )
+    return _override(SimParams(sensor=sensor), dict(s.sim), ("sim",), loc)
+
+
+# --- geometry --------------------------------------------------------------------------
+
+
+def _check_geometry(
+    s: Scenario, params: CycleParams, loc: _Locator
+) -> tuple[ObstacleMap, OccupancyGrid]:
+    import shapely
+
+    polygons = s.obstacle_polygons()
+    for i, poly in enumerate(polygons):
+        if not polygon_is_valid(poly):
+            raise loc.error(
+                ("obstacles", i), "the polygon is not valid (self-intersecting or no area)"
+            )
+    for i, sign in enumerate(s.signs):
+        if not polygon_is_valid(sign.forbidden.polygon()):
+            raise loc.error(("signs", i, "forbidden"), "the region is not a valid polygon")
+    obstacles = ObstacleMap(s.bounds(), polygons)
+    w, h = s.arena.width, s.arena.height
+    gx, gy = s.goal
+    if not (0 < gx < w and 0 < gy < h):
+        raise loc.error(("goal",), f"goal ({gx}, {gy}) is outside the {w} × {h} m arena")
+    for i, poly in enumerate(polygons):
+        if poly.contains(shapely.Point(gx, gy)):
+            raise loc.error(("goal",), f"goal ({gx}, {gy}) is inside obstacle {i}")
+    g = params.geometry
+    x, y, th = s.start.robot
+    robot = shapely.Point(x, y).buffer(g.robot_radius_m)
+    arena = shapely.box(0, 0, w, h)
+    if not arena.contains(robot):
+        raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) is not inside the arena")
+    for i, poly in enumerate(polygons):
+        if poly.intersects(robot):
+            raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) overlaps obstacle {i}")
+    formation = Formation(s.start.formation)
+    yaw = th + g.bar_yaw(formation)
+    c, sn = math.cos(th), math.sin(th)
+    hx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m * math.cos(yaw)
+    hy = y + sn * g.grasp_x_m + c * g.grasp_y_m + g.bar_length_m * math.sin(yaw)
+    person = shapely.Point(hx, hy).buffer(g.human_radius_m)
+    if not arena.contains(person):
+        raise loc.error(("start",), f"the person's place ({hx:.2f}, {hy:.2f}) is outside the arena")
+    for i, poly in enumerate(polygons):
+        if poly.intersects(person):
+            raise loc.error(
+                ("start",), f"the person's place ({hx:.2f}, {hy:.2f}) overlaps obstacle {i}"
+            )
+    grid = rasterise(obstacles, params.planner.resolution_m)
+    planner = GridPlanner(grid, params.planner)
+    cx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m / 2 * math.cos(yaw)
+    cy = y + sn * g.grasp_x_m + c * g.grasp_y_m + g.bar_length_m / 2 * math.sin(yaw)
+    try:
+        planner.plan(s.goal, g.side_by_side_inflation_m)
+    except PlanningError as err:
+        raise loc.error(("goal",), str(err)) from None
+    try:
+        planner.plan(s.goal, g.in_line_inflation_m).route_from(cx, cy)
+    except PlanningError as err:
+        raise loc.error(("goal",), f"no route at all from the start: {err}") from None
+    return obstacles, grid
+
+
+# --- entry points ------------------------------------------------------------------------
+
+
+def builtin_text(name: str) -> str:
+    return (
+        resources.files("cocarry.scenarios").joinpath("builtin", f"{name}.yaml").read_text("utf-8")
+    )
+
+
+def load_scenario(source: str | Path) -> LoadedScenario:
+    """Load a built-in scenario by id (``paper1`` … ``paper5``) or a scenario YAML file."""
+    name = str(source)
+    if name in BUILTIN:
+        return parse_scenario(builtin_text(name), name)
+    path = Path(name)
+    if not path.exists():
+        hint = f" (built-in: {', '.join(BUILTIN)})" if path.suffix == "" else ""
+        raise ScenarioError(f"{name}: no such scenario file{hint}")
+    if not path.is_file():
+        raise ScenarioError(f"{name}: not a file")
+    try:
+        text = path.read_text("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{name}: not a text file (cannot decode as UTF-8)") from None
+    except OSError as err:
+        raise ScenarioError(f"{name}: cannot read: {err.strerror}") from None
+    return parse_scenario(text, name)
+
+
+def parse_scenario(text: str, origin: str) -> LoadedScenario:
+    """Validate scenario YAML ``text``; ``origin`` names it in error messages."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ScenarioError(f"{origin}: not valid YAML{where}: {problem}") from None
+    loc = _Locator(origin, _lines(node))
+    if raw is None:
+        raise ScenarioError(f"{origin}: the file is empty")
+    if not isinstance(raw, dict):
+        raise ScenarioError(
+            f"{origin}: the top level must be a mapping of keys, got {type(raw).__name__}"
+        )
+    _check_keys(Scenario, raw, (), loc)
+    try:
+        scenario = Scenario.model_validate(raw)
+    except ValidationError as err:
+        first = err.errors()[0]
+        path = _pydantic_path(raw, tuple(first["loc"]))
+        message = first["msg"]
+        if "input" in first and first["type"] != "missing":
+            message += f", got {first['input']!r}"
+        raise loc.error(path, message) from None
+    params = _cycle_params(scenario, loc)
+    sim = _sim_params(scenario, loc)
+    obstacles, grid = _check_geometry(scenario, params, loc)
+    signs = tuple(
+        Sign(tuple(s.position), s.sight_range, s.forbidden.polygon()) for s in scenario.signs
+    )
+    passages = tuple(Passage(p.region.polygon()) for p in scenario.passages)
+    return LoadedScenario(scenario, origin, text, params, sim, obstacles, grid, signs, passages)

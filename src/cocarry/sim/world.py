@@ -1,0 +1,353 @@
+"""The physical world: a differential-drive robot, a bar and a person on a plane (pymunk).
+
+Top-down, no gravity. The robot base is a kinematic body following the commanded twist
+through its wheel controller's first-order lag. The bar is a dynamic rod. The gripper
+holds the bar's near end through a stiff spring-damper (the wrist's compliance: the wrist
+sensor reads the force in it, as a vector in the sensor frame) and the arm turns the bar
+towards the commanded grasp yaw through a rotational spring-damper. The person is a
+kinematic body that walks as their model decides; their arm is a spring-damper from their
+hand to the bar's far end whose force saturates at their personal maximum. Walls and
+obstacles are static shapes; contacts of bar, robot and person with them are counted.
+
+The sensor frame rotates with the gripper: its x axis runs along the bar, from the
+gripper towards the person, so its yaw in the base frame is the bar's yaw relative to the
+robot (+π/2 side by side, π in line).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import pymunk
+import shapely
+
+from cocarry.params import PairGeometry
+from cocarry.planning.grid import OccupancyGrid
+from cocarry.planning.obstacles import ObstacleMap
+from cocarry.sim.params import SimParams
+from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D
+
+_WALL, _ROBOT, _BAR, _HUMAN = 1, 2, 3, 4
+_PAIR_GROUP = 1
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def standing_slot(hand: tuple[float, float], bar_yaw: float, heading: float) -> tuple[float, float]:
+    """Where a person holding the bar's end at ``hand`` stands: 0.1 m past it, 0.15 m back."""
+    return (
+        hand[0] + 0.1 * math.cos(bar_yaw) - 0.15 * math.cos(heading),
+        hand[1] + 0.1 * math.sin(bar_yaw) - 0.15 * math.sin(heading),
+    )
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """A person's arm: stiffness (N/m), damping (N·s/m), and the force it can give (N)."""
+
+    stiffness_N_per_m: float = 400.0
+    damping_N_s_per_m: float = 40.0
+    max_force_N: float = 60.0
+
+
+@dataclass(frozen=True, slots=True)
+class HumanAction:
+    """What the person does this tick: walk, hold their hand, press buttons.
+
+    ``walk_velocity`` is the body's velocity (m/s, map frame); ``hand_offset`` is where
+    they hold their hand relative to their body (m, map frame) — the arm pulls the bar's
+    end towards that point.
+    """
+
+    walk_velocity: tuple[float, float] = (0.0, 0.0)
+    hand_offset: tuple[float, float] = (0.0, 0.0)
+    buttons: tuple[bool, ...] = (False,) * 5
+
+
+@dataclass(frozen=True, slots=True)
+class Contact:
+    """A contact that began: when, which body (``bar``, ``robot``, ``human``), where."""
+
+    t: float
+    body: str
+    x: float
+    y: float
+
+
+@dataclass(frozen=True, slots=True)
+class WorldState:
+    """The true state of the world after a tick (map frame, SI)."""
+
+    t: float
+    robot: Pose2D
+    robot_twist: Twist2D
+    human: Pose2D
+    human_velocity: tuple[float, float]
+    bar_angle: float
+    grasp: tuple[float, float]  # the bar's near end, in the gripper
+    handle: tuple[float, float]  # the bar's far end, in the person's hand
+    handle_velocity: tuple[float, float]
+    human_force: tuple[float, float]  # the person's arm force on the bar
+    wrench: Wrench2D  # true force the bar exerts on the robot, sensor frame
+    arm_yaw: float  # bar yaw relative to the robot heading (the arm's joint reading)
+    clearance_m: float  # smallest clearance of robot, bar and person this tick
+    contacts: int
+
+
+@dataclass
+class _Touching:
+    shapes: set[pymunk.Shape] = field(default_factory=set)
+
+
+class World:
+    """The physical world of one episode."""
+
+    def __init__(
+        self,
+        obstacles: ObstacleMap,
+        grid: OccupancyGrid,
+        geometry: PairGeometry,
+        params: SimParams,
+        start: Pose2D,
+        formation: Formation,
+        arm: ArmParams,
+    ) -> None:
+        self.params = params
+        self.geometry = geometry
+        self.grid = grid
+        self.arm = arm
+        self.t = 0.0
+        self.contacts: list[Contact] = []
+        self._space = space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        self._add_static(obstacles)
+
+        g = geometry
+        self._robot = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self._robot.position = (start.x, start.y)
+        self._robot.angle = start.theta
+        robot_shape = pymunk.Circle(self._robot, g.robot_radius_m)
+        robot_shape.collision_type = _ROBOT
+        robot_shape.filter = pymunk.ShapeFilter(group=_PAIR_GROUP)
+        self._robot_shape = robot_shape
+
+        self._arm_yaw_cmd = g.bar_yaw(formation)
+        yaw = start.theta + self._arm_yaw_cmd
+        length = g.bar_length_m
+        gx, gy = self._grasp_point()
+        bar_moment = pymunk.moment_for_segment(
+            params.bar_mass_kg, (-length / 2, 0), (length / 2, 0), params.bar_radius_m
+        )
+        self._bar = pymunk.Body(params.bar_mass_kg, bar_moment)
+        self._bar.position = (gx + length / 2 * math.cos(yaw), gy + length / 2 * math.sin(yaw))
+        self._bar.angle = yaw
+        bar_shape = pymunk.Segment(
+            self._bar, (-length / 2, 0), (length / 2, 0), params.bar_radius_m
+        )
+        bar_shape.collision_type = _BAR
+        bar_shape.filter = pymunk.ShapeFilter(group=_PAIR_GROUP)
+        bar_shape.friction = 0.3
+
+        hx, hy = self._bar.local_to_world((length / 2, 0))
+        bx, by = standing_slot((hx, hy), yaw, start.theta)
+        self._human = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self._human.position = (bx, by)
+        human_shape = pymunk.Circle(self._human, g.human_radius_m)
+        human_shape.collision_type = _HUMAN
+        human_shape.filter = pymunk.ShapeFilter(group=_PAIR_GROUP)
+        self._human_shape = human_shape
+        self._hand_offset = (hx - bx, hy - by)
+        space.add(self._robot, robot_shape, self._bar, bar_shape, self._human, human_shape)
+
+        self._v = 0.0
+        self._omega = 0.0
+        self._v_cmd = 0.0
+        self._omega_cmd = 0.0
+        self._grip_force = (0.0, 0.0)
+        self._arm_torque = 0.0
+        self._human_force = (0.0, 0.0)
+        self._touching = {name: _Touching() for name in ("robot", "human", "bar")}
+        space.on_collision(_BAR, _WALL, begin=self._bar_begin, separate=self._bar_separate)
+        self._state = self._make_state()
+
+    # --- construction ---------------------------------------------------------------------
+
+    def _add_static(self, obstacles: ObstacleMap) -> None:
+        space = self._space
+        xmin, ymin, xmax, ymax = obstacles.bounds
+        r = 0.05  # walls are 10 cm thick, centred just outside the arena
+        corners = [
+            (xmin - r, ymin - r),
+            (xmax + r, ymin - r),
+            (xmax + r, ymax + r),
+            (xmin - r, ymax + r),
+        ]
+        shapes: list[pymunk.Shape] = []
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            shapes.append(pymunk.Segment(space.static_body, a, b, r))
+        for poly in obstacles.polygons:
+            for tri in shapely.constrained_delaunay_triangles(poly).geoms:
+                pts = list(tri.exterior.coords)[:-1]
+                shapes.append(pymunk.Poly(space.static_body, pts))
+        for shape in shapes:
+            shape.collision_type = _WALL
+            shape.friction = 0.5
+        space.add(*shapes)
+
+    def _grasp_point(self) -> tuple[float, float]:
+        g = self.geometry
+        x, y = self._robot.position
+        c, s = math.cos(self._robot.angle), math.sin(self._robot.angle)
+        return x + c * g.grasp_x_m - s * g.grasp_y_m, y + s * g.grasp_x_m + c * g.grasp_y_m
+
+    # --- contacts -----------------------------------------------------------------------
+
+    def _bar_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        wall = arbiter.shapes[1]
+        touching = self._touching["bar"].shapes
+        if wall not in touching:
+            touching.add(wall)
+            point = (
+                arbiter.contact_point_set.points[0].point_a
+                if arbiter.contact_point_set.points
+                else self._bar.position
+            )
+            self.contacts.append(Contact(self.t, "bar", float(point[0]), float(point[1])))
+
+    def _bar_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        self._touching["bar"].shapes.discard(arbiter.shapes[1])
+
+    def _query_contacts(self, name: str, shape: pymunk.Shape) -> None:
+        now = {
+            info.shape
+            for info in self._space.shape_query(shape)
+            if info.shape is not None and info.shape.collision_type == _WALL
+        }
+        touching = self._touching[name].shapes
+        for new in now - touching:
+            x, y = shape.body.position
+            self.contacts.append(Contact(self.t, name, float(x), float(y)))
+        self._touching[name].shapes = now
+
+    # --- stepping -------------------------------------------------------------------------
+
+    def step(self, command: Command, action: HumanAction) -> WorldState:
+        """Advance one control period under the robot's command and the person's action."""
+        p = self.params
+        g = self.geometry
+        h = p.dt / p.substeps
+        self._v_cmd, self._omega_cmd = command.v, command.omega
+        target_yaw = g.bar_yaw(command.formation)
+        self._human.velocity = action.walk_velocity
+        self._hand_offset = action.hand_offset
+        lag = min(1.0, h / p.wheel_lag_s)
+        m = p.bar_mass_kg
+        k_grip = p.grip_stiffness_N_per_m
+        c_grip = 2 * p.grip_damping_ratio * math.sqrt(k_grip * m)
+        inertia_end = m * g.bar_length_m**2 / 3  # about the gripper
+        k_arm = p.arm_stiffness_Nm_per_rad
+        c_arm = 2 * p.arm_damping_ratio * math.sqrt(k_arm * inertia_end)
+        half = g.bar_length_m / 2
+        for _ in range(p.substeps):
+            self._v += (self._v_cmd - self._v) * lag
+            self._omega += (self._omega_cmd - self._omega) * lag
+            th = self._robot.angle
+            self._robot.velocity = (self._v * math.cos(th), self._v * math.sin(th))
+            self._robot.angular_velocity = self._omega
+            step_yaw = p.arm_turn_rate_radps * h
+            self._arm_yaw_cmd += max(
+                -step_yaw, min(step_yaw, _wrap(target_yaw - self._arm_yaw_cmd))
+            )
+
+            bar = self._bar
+            # the wrist: a stiff spring-damper from the gripper to the bar's near end
+            gx, gy = self._grasp_point()
+            gv = self._robot.velocity_at_world_point((gx, gy))
+            rx, ry = bar.local_to_world((-half, 0.0))
+            rv = bar.velocity_at_world_point((rx, ry))
+            fgx = k_grip * (gx - rx) + c_grip * (gv[0] - rv[0])
+            fgy = k_grip * (gy - ry) + c_grip * (gv[1] - rv[1])
+            bar.apply_force_at_world_point((fgx, fgy), (rx, ry))
+            # the arm's impedance about the commanded grasp yaw
+            yaw_rel = _wrap(bar.angle - th)
+            torque = k_arm * _wrap(self._arm_yaw_cmd - yaw_rel) + c_arm * (
+                self._omega - bar.angular_velocity
+            )
+            bar.torque += torque
+            # the person's arm on the far end, saturated at their strength
+            ex, ey = bar.local_to_world((half, 0.0))
+            ev = bar.velocity_at_world_point((ex, ey))
+            bx, by = self._human.position
+            hvx, hvy = self._human.velocity
+            fhx = self.arm.stiffness_N_per_m * (
+                bx + self._hand_offset[0] - ex
+            ) + self.arm.damping_N_s_per_m * (hvx - ev[0])
+            fhy = self.arm.stiffness_N_per_m * (
+                by + self._hand_offset[1] - ey
+            ) + self.arm.damping_N_s_per_m * (hvy - ev[1])
+            norm = math.hypot(fhx, fhy)
+            if norm > self.arm.max_force_N:
+                fhx, fhy = fhx * self.arm.max_force_N / norm, fhy * self.arm.max_force_N / norm
+            bar.apply_force_at_world_point((fhx, fhy), (ex, ey))
+            self._space.step(h)
+            self._grip_force = (fgx, fgy)
+            self._arm_torque = torque
+            self._human_force = (fhx, fhy)
+            self.t += h
+        self.t = round(self.t, 9)
+        self._query_contacts("robot", self._robot_shape)
+        self._query_contacts("human", self._human_shape)
+        self._state = self._make_state()
+        return self._state
+
+    def state(self) -> WorldState:
+        return self._state
+
+    def _clearance(self, x: float, y: float) -> float:
+        row, col = self.grid.cell_of(x, y)
+        return float(self.grid.clearance_m[row, col])
+
+    def _make_state(self) -> WorldState:
+        g = self.geometry
+        half = g.bar_length_m / 2
+        rx, ry = self._robot.position
+        th = self._robot.angle
+        bar = self._bar
+        hx, hy = bar.local_to_world((half, 0.0))
+        nx, ny = bar.local_to_world((-half, 0.0))
+        ev = bar.velocity_at_world_point((hx, hy))
+        bx, by = self._human.position
+        hv = self._human.velocity
+        heading = math.atan2(hv[1], hv[0]) if math.hypot(*hv) > 0.05 else th
+        # the bar pushes the robot with minus the force the wrist applies to it
+        fx, fy = -self._grip_force[0], -self._grip_force[1]
+        c, s = math.cos(bar.angle), math.sin(bar.angle)
+        wrench = Wrench2D(c * fx + s * fy, -s * fx + c * fy, -self._arm_torque)
+        clearance = min(
+            self._clearance(rx, ry) - g.robot_radius_m,
+            self._clearance(bx, by) - g.human_radius_m,
+            *(
+                self._clearance(nx + k / 4 * (hx - nx), ny + k / 4 * (hy - ny))
+                - self.params.bar_radius_m
+                for k in range(5)
+            ),
+        )
+        return WorldState(
+            t=self.t,
+            robot=Pose2D(rx, ry, th),
+            robot_twist=Twist2D(self._v, self._omega),
+            human=Pose2D(bx, by, heading),
+            human_velocity=(hv[0], hv[1]),
+            bar_angle=bar.angle,
+            grasp=(nx, ny),
+            handle=(hx, hy),
+            handle_velocity=(ev[0], ev[1]),
+            human_force=self._human_force,
+            wrench=wrench,
+            arm_yaw=_wrap(bar.angle - th),
+            clearance_m=clearance,
+            contacts=len(self.contacts),
+        )
