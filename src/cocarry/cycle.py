@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from cocarry.control.action import command_from_force
 from cocarry.control.limits import limit_twist
 from cocarry.control.pd import PDState
@@ -78,6 +80,7 @@ class _State:
     cost_field: CostField | None = None
     route: Route | None = None
     waypoint: tuple[float, float] = (0.0, 0.0)
+    waypoint_heading: float = 0.0
     next_route_update: float = -math.inf
     next_projection: float = -math.inf
     projections: tuple[Projection, ...] = ()
@@ -115,6 +118,8 @@ class PIACycle:
         self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
         self.planner = GridPlanner(self.grid, p.planner)
         self._fields: dict[tuple[object, ...], CostField] = {}
+        self._sight_key: int | None = None
+        self._sight = np.zeros(self.grid.shape, dtype=bool)
         self._field_for(apply_intentions((), self.goal))  # fails early on a bad goal
         self.reset()
 
@@ -132,6 +137,15 @@ class PIACycle:
                 self._fields.clear()
             self._fields[key] = self.planner.plan(env.goal, inflation, env.discs)
         return self._fields[key]
+
+    def _sight_mask(self, field_: CostField) -> np.ndarray:
+        """Cells a line of sight may not cross: the field's blocked cells plus a margin."""
+        key = id(field_)
+        if self._sight_key != key:
+            margin = self.params.planner.sight_margin_m
+            self._sight = field_.blocked | (self.grid.clearance_m < field_.inflation_m + margin)
+            self._sight_key = key
+        return self._sight
 
     def _set_environment(self, env: Environment, events: list[str]) -> None:
         s = self._s
@@ -156,10 +170,16 @@ class PIACycle:
                 s.route_switches += 1
                 events.append("route switched")
         s.route = new
-        wx, wy, _ = pick_waypoint(
-            new, cx, cy, s.cost_field.blocked, self.grid, self.params.planner.waypoint_max_ahead_m
+        wx, wy, arc = pick_waypoint(
+            new,
+            cx,
+            cy,
+            self._sight_mask(s.cost_field),
+            self.grid,
+            self.params.planner.waypoint_max_ahead_m,
         )
         s.waypoint = (wx, wy)
+        s.waypoint_heading = new.heading_at(arc)
         s.next_route_update = t + self.params.planner.update_period_s
 
     # --- explicit intentions ------------------------------------------------------------
@@ -281,9 +301,17 @@ class PIACycle:
         c: tuple[float, float],
         th: float,
         target: tuple[float, float],
+        heading: float,
         env: Environment,
     ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
-        """``(repulsion, goal force, F_E^norm)`` in frame C."""
+        """``(repulsion, goal force, F_E^norm)`` in frame C.
+
+        Repulsion comes from the nearest border of each obstacle to any of the pair's
+        ``points`` (robot first). The goal pulls the robot's base towards where it must
+        stand for the bar's midpoint to be at ``target`` with the pair travelling along
+        the route (``heading``, the route's direction there): the base turns about its own
+        centre, so aiming the midpoint itself would make the pair orbit the goal.
+        """
         fp = self.params.force
         borders = self.obstacles.border_vectors(points, fp.d_max_m, near=c)
         for dx, dy, radius in env.discs:
@@ -300,7 +328,9 @@ class PIACycle:
                 borders.append((vec[0] * length, vec[1] * length))
         rotated = [rotate_xy(bx, by, -th) for bx, by in borders]
         rep = repulsion_sum_xy(rotated, fp.f_rep_max_N, fp.d_max_m, fp.obstacle_weighting)
-        gx, gy = rotate_xy(target[0] - c[0], target[1] - c[1], -th)
+        ox, oy = rotate_xy(*self._c_offset(env.formation), heading)
+        rx, ry = points[0][0], points[0][1]
+        gx, gy = rotate_xy(target[0] - ox - rx, target[1] - oy - ry, -th)
         goal = attraction_xy(gx, gy, fp.f_att_max_N, fp.d_goal_m)
         att = goal if env.attraction and self.params.mode is not Mode.SLAVE else (0.0, 0.0)
         return rep, goal, environment_force_xy(rep, att, fp.w_rep, fp.w_att)
@@ -363,7 +393,7 @@ class PIACycle:
             (c[0], c[1], 0.05),
             (p.human.x, p.human.y, g.human_radius_m),
         ]
-        f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, env)
+        f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, s.waypoint_heading, env)
         f_h = self._human_force(p, dt, env.formation)
         force = math.hypot(*f_h)
         cos_phi = cos_angle_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
@@ -517,30 +547,29 @@ class PIACycle:
         f_h_map = rotate_xy(f_h[0], f_h[1], th)
         if params.mode is Mode.TEACHER:
             f_h_map = (0.0, 0.0)
-        options: list[tuple[str, Environment, tuple[float, float]]] = []
+        options: list[tuple[str, Environment, tuple[float, float], float]] = []
         base = apply_intentions((), self.goal)
         try:
-            base_route = Route.from_points(
-                self._field_for(base).route_from(*self._body_points(x, y, th, base.formation)[0])
-            )
+            field_ = self._field_for(base)
             cx, cy = self._body_points(x, y, th, base.formation)[0]
-            bx, by, _ = pick_waypoint(
-                base_route,
+            route = Route.from_points(field_.route_from(cx, cy))
+            bx, by, arc = pick_waypoint(
+                route,
                 cx,
                 cy,
-                self._field_for(base).blocked,
+                self._sight_mask(field_),
                 self.grid,
                 params.planner.waypoint_max_ahead_m,
             )
-            options.append(("none", base, (bx, by)))
+            options.append(("none", base, (bx, by), route.heading_at(arc)))
         except PlanningError:
             pass
         for intention in s.intentions:
             env = apply_intentions((intention,), self.goal)
             target = intention.subgoal if intention.subgoal is not None else s.waypoint
-            options.append((intention.kind.value, env, target))
+            options.append((intention.kind.value, env, target, s.waypoint_heading))
         out = []
-        for name, env, target in options:
+        for name, env, target, heading in options:
 
             def env_force(
                 px: float,
@@ -548,9 +577,10 @@ class PIACycle:
                 pth: float,
                 env: Environment = env,
                 target: tuple[float, float] = target,
+                heading: float = heading,
             ):
                 c, points = self._body_points(px, py, pth, env.formation)
-                _, goal, f_env = self._env_forces(points, c, pth, target, env)
+                _, goal, f_env = self._env_forces(points, c, pth, target, heading, env)
                 return f_env, goal
 
             out.append(

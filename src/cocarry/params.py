@@ -270,7 +270,9 @@ class PlannerParams:
     the cost of a cell grows by up to ``clearance_weight`` over the next
     ``clearance_band_m``, so routes keep their distance where they can. The waypoint is
     the farthest route point with free line of sight, at most ``waypoint_max_ahead_m``
-    along the route, refreshed every ``update_period_s``. The goal counts as reached
+    along the route, refreshed every ``update_period_s``; line of sight asks for
+    ``sight_margin_m`` more clearance than the inflation, because the pair's bodies swing
+    about the robot's centre when it turns. The goal counts as reached
     within ``goal_tolerance_m``. A new route whose point ``route_switch_m`` ahead lies
     farther than that from the old route counts as a route switch.
     """
@@ -278,7 +280,8 @@ class PlannerParams:
     resolution_m: float = 0.05
     clearance_weight: float = 2.0
     clearance_band_m: float = 0.5
-    waypoint_max_ahead_m: float = 2.5
+    waypoint_max_ahead_m: float = 1.5
+    sight_margin_m: float = 0.15
     update_period_s: float = 0.1
     goal_tolerance_m: float = 0.25
     route_switch_m: float = 0.75
@@ -293,6 +296,8 @@ class PlannerParams:
             "goal_tolerance_m",
             "route_switch_m",
         )
+        if not (math.isfinite(self.sight_margin_m) and self.sight_margin_m >= 0):
+            raise ParameterError("PlannerParams.sight_margin_m must be finite and >= 0")
         if not (math.isfinite(self.clearance_weight) and self.clearance_weight >= 0):
             raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
 

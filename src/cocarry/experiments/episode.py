@@ -173,7 +173,7 @@ def run_episode(
             last_route_id = id(info.route)
 
         c = ((state.grasp[0] + state.handle[0]) / 2, (state.grasp[1] + state.handle[1]) / 2)
-        at_goal = math.hypot(s.goal[0] - c[0], s.goal[1] - c[1]) < tolerance
+        at_goal = info.goal_reached or math.hypot(s.goal[0] - c[0], s.goal[1] - c[1]) < tolerance
         if (
             at_goal
             and abs(state.robot_twist.v) < _SETTLE_SPEED

@@ -42,7 +42,8 @@ from cocarry.types import Mode
 
 _PLAN_PERIOD_S = 0.2
 _HOLD_BUTTON_S = 0.15
-_AGREE_COS = 0.5
+_AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their way
+_LOOK_AHEAD_M = 2.5  # how far ahead they judge where the pair is heading
 _TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
 _WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
 
@@ -126,6 +127,17 @@ class SimulatedPerson:
         if self._route is not None:
             self._plan_dir = direction_along(self._route, c[0], c[1], 1.0)
         self._next_plan = t + _PLAN_PERIOD_S
+
+    def _heading_into_forbidden(
+        self, c: tuple[float, float], direction: tuple[float, float]
+    ) -> bool:
+        """True when the pair is heading for a region they have read a sign for."""
+        if not self._seen:
+            return False
+        ray = shapely.LineString(
+            [c, (c[0] + _LOOK_AHEAD_M * direction[0], c[1] + _LOOK_AHEAD_M * direction[1])]
+        )
+        return any(bool(shapely.intersects(self.task.signs[i].forbidden, ray)) for i in self._seen)
 
     def _watch_pair(self, c: tuple[float, float]) -> None:
         """Low-pass the pair's velocity: where it is heading, as the person sees it."""
@@ -220,7 +232,9 @@ class SimulatedPerson:
             pair_dir = (math.cos(s.robot.theta), math.sin(s.robot.theta))
         plan = self._plan_dir
         cos_agree = pair_dir[0] * plan[0] + pair_dir[1] * plan[1]
-        agree = cos_agree >= _AGREE_COS or plan == (0.0, 0.0)
+        agree = (
+            cos_agree >= _AGREE_COS or plan == (0.0, 0.0)
+        ) and not self._heading_into_forbidden(c, pair_dir)
         if agree:
             self._disagree_since = None
             self._impatience_s = max(0.0, self._impatience_s - 2 * dt)

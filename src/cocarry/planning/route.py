@@ -44,6 +44,14 @@ class Route:
         y = float(np.interp(s, self.s, self.points[:, 1]))
         return x, y
 
+    def heading_at(self, s: float, span_m: float = 0.3) -> float:
+        """Direction (rad) the route runs in around arc length ``s``."""
+        ax, ay = self.point_at(s - span_m)
+        bx, by = self.point_at(s + span_m)
+        if math.hypot(bx - ax, by - ay) < 1e-9:
+            return 0.0
+        return math.atan2(by - ay, bx - ax)
+
     def distance_to(self, x: float, y: float) -> float:
         """Distance (m) from ``(x, y)`` to the nearest route point."""
         return float(np.min(np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)))
