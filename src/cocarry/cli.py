@@ -1,16 +1,25 @@
-"""The command line: thin verbs over the library (``cocarry --help``)."""
+"""The command line: thin verbs over the library (``cocarry --help``).
+
+Exit codes: 0 on success, 2 on bad input with a one-line message naming the file and the
+field, 1 on an internal error.
+"""
 
 from __future__ import annotations
+
+import sys
+from pathlib import Path
 
 import typer
 
 from cocarry import __version__
+from cocarry.errors import CocarryError
 
 app = typer.Typer(
     name="cocarry",
     help="Human-robot collaborative transport with the Perception-Intention-Action cycle.",
     no_args_is_help=True,
     add_completion=False,
+    pretty_exceptions_enable=False,
 )
 
 
@@ -18,6 +27,11 @@ def _version(value: bool) -> None:
     if value:
         typer.echo(f"cocarry {__version__}")
         raise typer.Exit()
+
+
+def _fail(message: str, code: int) -> None:
+    typer.echo(f"cocarry: {message}", err=True)
+    raise typer.Exit(code)
 
 
 @app.callback()
@@ -29,5 +43,88 @@ def root(
     """Human-robot collaborative transport with the Perception-Intention-Action cycle."""
 
 
+@app.command()
+def scenarios(
+    show: str = typer.Option(
+        None, "--show", metavar="ID", help="Print one built-in scenario as YAML."
+    ),
+) -> None:
+    """List the built-in scenarios, one line each, or print one as scenario YAML."""
+    from cocarry.scenarios.loader import BUILTIN, builtin_text, load_scenario
+
+    if show is not None:
+        if show not in BUILTIN:
+            _fail(f"unknown scenario {show!r}; built-in: {', '.join(BUILTIN)}", 2)
+        typer.echo(builtin_text(show), nl=False)
+        return
+    for name in BUILTIN:
+        s = load_scenario(name).scenario
+        summary = s.description.split(":")[0].strip()
+        buttons = "buttons on " if s.buttons_enabled else "buttons off"
+        typer.echo(f"{name:8s} {s.robot_mode:8s} {buttons}  {summary}")
+
+
+@app.command()
+def simulate(
+    scenario: str = typer.Argument(
+        ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
+    ),
+    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
+    seed: int = typer.Option(
+        0, "--seed", help="Random seed: the same seed gives the same episode."
+    ),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-results/SCENARIO-HUMAN-sSEED]."
+    ),
+    gif: bool = typer.Option(False, "--gif", help="Also write an animation with the force arrows."),
+) -> None:
+    """Run one episode and write episode.json, trace.csv and trajectory.png."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.humans.profiles import get_profile
+    from cocarry.scenarios.loader import load_scenario
+
+    try:
+        loaded = load_scenario(scenario)
+        profile = get_profile(human)
+    except CocarryError as err:
+        _fail(str(err), 2)
+    name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
+    out = out or Path("cocarry-results") / f"{name}-{human}-s{seed}"
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} s simulated"),
+        TimeElapsedColumn(),
+        transient=True,
+        disable=not sys.stderr.isatty(),
+    ) as bar:
+        task = bar.add_task(f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s)
+        result = run_episode(
+            loaded, profile, seed, progress=lambda t, total: bar.update(task, completed=t)
+        )
+    try:
+        write_episode(result, loaded, out, gif=gif)
+    except OSError as err:
+        _fail(f"{out}: cannot write results: {err.strerror}", 2)
+    m = result.metrics
+    typer.echo(
+        f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
+        f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+        f"peak force {m['peak_human_force_N']:.0f} N, human "
+        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+        + f" → {out}"
+    )
+
+
 def main() -> None:
-    app()
+    try:
+        app()
+    except CocarryError as err:  # bad input that slipped past a verb's own handling
+        typer.echo(f"cocarry: {err}", err=True)
+        sys.exit(2)
+    except Exception as err:  # noqa: BLE001 — an internal error: say so, exit 1
+        typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
+        sys.exit(1)

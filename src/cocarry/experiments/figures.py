@@ -181,3 +181,64 @@ def force_arrow(row: dict, name: str) -> tuple[float, float]:
     th = row["robot_theta"]
     fx, fy = row[f"{name}_x"], row[f"{name}_y"]
     return fx * math.cos(th) - fy * math.sin(th), fx * math.sin(th) + fy * math.cos(th)
+
+
+def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps: int = 8) -> None:
+    """An animation of the episode with the force arrows F_E, f_h and F_Des (normalised)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    g = loaded.cycle_params.geometry
+    f_max = loaded.cycle_params.force.f_max_N
+    t = result.column("t")
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.01
+    step = max(1, int(round(1.0 / (fps * dt))))
+    frames = list(range(0, len(result.trace), step))
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    draw_map(ax, loaded)
+    (bar,) = ax.plot([], [], color="#444444", lw=3)
+    robot = Circle((0, 0), g.robot_radius_m, fc="#cccccc", ec="black")
+    human = Circle((0, 0), g.human_radius_m, fc="#f4c69a", ec="#b15928")
+    ax.add_patch(robot)
+    ax.add_patch(human)
+    scale = 1.0 / f_max  # an arrow of f_max is 1 m long
+    arrows = {
+        name: ax.quiver(
+            [0],
+            [0],
+            [0],
+            [0],
+            color=colour,
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            width=0.006,
+            label=label,
+        )
+        for name, colour, label in (
+            ("f_env", "#1f78b4", "F_E (environment)"),
+            ("f_h", "#e31a1c", "f_h (person)"),
+            ("f_des", "#33a02c", "F_Des (desired)"),
+        )
+    }
+    ax.legend(
+        loc="upper right", fontsize=7, title=f"arrow of 1 m = {f_max:.0f} N", title_fontsize=7
+    )
+    title = ax.set_title("")
+
+    def update(i: int):
+        row = result.trace[i]
+        bar.set_data([row["grasp_x"], row["handle_x"]], [row["grasp_y"], row["handle_y"]])
+        robot.center = (row["robot_x"], row["robot_y"])
+        human.center = (row["human_x"], row["human_y"])
+        for name, quiver in arrows.items():
+            fx, fy = force_arrow(row, name)
+            quiver.set_offsets([[row["c_x"], row["c_y"]]])
+            quiver.set_UVC([fx * scale], [fy * scale])
+        title.set_text(
+            f"{result.scenario} · {result.human} · t = {row['t']:.1f} s · human {row['role_human']}"
+        )
+        return [bar, robot, human, title, *arrows.values()]
+
+    anim = FuncAnimation(fig, update, frames=frames, blit=False)
+    anim.save(path, writer=PillowWriter(fps=fps), dpi=70)
+    plt.close(fig)
