@@ -63,10 +63,14 @@ def test_pulling_left_turns_the_robot_left():
 
 @settings(max_examples=15, deadline=None)
 @given(st.floats(8.0, 60.0), st.floats(-40.0, 40.0))
-def test_any_forward_push_drives_forward_and_any_left_pull_turns_left(magnitude, deg):
+def test_any_forward_push_carries_the_bar_forward_and_any_left_pull_turns_left(magnitude, deg):
+    # the push acts on the bar: the bar's midpoint (frame C) goes forward, however the
+    # base itself moves to turn the pair about it
     forward = pair_on_open_floor(Mode.SLAVE)
     forward.run(1.0, at_angle(deg, magnitude))
-    assert forward.v > 0.05
+    start = forward.infos[0].c_origin
+    end = forward.infos[-1].c_origin
+    assert end[0] - start[0] > 0.02
     left = pair_on_open_floor(Mode.SLAVE)
     left.run(0.5, at_angle(90 + deg, magnitude))
     assert left.omega > 0.05

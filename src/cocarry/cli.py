@@ -125,6 +125,6 @@ def main() -> None:
     except CocarryError as err:  # bad input that slipped past a verb's own handling
         typer.echo(f"cocarry: {err}", err=True)
         sys.exit(2)
-    except Exception as err:  # noqa: BLE001 — an internal error: say so, exit 1
+    except Exception as err:
         typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
         sys.exit(1)

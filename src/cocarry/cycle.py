@@ -80,7 +80,6 @@ class _State:
     cost_field: CostField | None = None
     route: Route | None = None
     waypoint: tuple[float, float] = (0.0, 0.0)
-    waypoint_heading: float = 0.0
     next_route_update: float = -math.inf
     next_projection: float = -math.inf
     projections: tuple[Projection, ...] = ()
@@ -89,6 +88,7 @@ class _State:
     route_switches: int = 0
     button_presses: int = 0
     goal_reached: bool = False
+    settled_since: float | None = None
 
 
 class PIACycle:
@@ -170,16 +170,16 @@ class PIACycle:
                 s.route_switches += 1
                 events.append("route switched")
         s.route = new
-        wx, wy, arc = pick_waypoint(
+        wx, wy, _ = pick_waypoint(
             new,
             cx,
             cy,
             self._sight_mask(s.cost_field),
             self.grid,
             self.params.planner.waypoint_max_ahead_m,
+            goal_blocked=s.cost_field.blocked,
         )
         s.waypoint = (wx, wy)
-        s.waypoint_heading = new.heading_at(arc)
         s.next_route_update = t + self.params.planner.update_period_s
 
     # --- explicit intentions ------------------------------------------------------------
@@ -301,16 +301,12 @@ class PIACycle:
         c: tuple[float, float],
         th: float,
         target: tuple[float, float],
-        heading: float,
         env: Environment,
     ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         """``(repulsion, goal force, F_E^norm)`` in frame C.
 
         Repulsion comes from the nearest border of each obstacle to any of the pair's
-        ``points`` (robot first). The goal pulls the robot's base towards where it must
-        stand for the bar's midpoint to be at ``target`` with the pair travelling along
-        the route (``heading``, the route's direction there): the base turns about its own
-        centre, so aiming the midpoint itself would make the pair orbit the goal.
+        ``points``; the goal pulls the bar's midpoint ``c`` towards ``target``.
         """
         fp = self.params.force
         borders = self.obstacles.border_vectors(points, fp.d_max_m, near=c)
@@ -328,9 +324,7 @@ class PIACycle:
                 borders.append((vec[0] * length, vec[1] * length))
         rotated = [rotate_xy(bx, by, -th) for bx, by in borders]
         rep = repulsion_sum_xy(rotated, fp.f_rep_max_N, fp.d_max_m, fp.obstacle_weighting)
-        ox, oy = rotate_xy(*self._c_offset(env.formation), heading)
-        rx, ry = points[0][0], points[0][1]
-        gx, gy = rotate_xy(target[0] - ox - rx, target[1] - oy - ry, -th)
+        gx, gy = rotate_xy(target[0] - c[0], target[1] - c[1], -th)
         goal = attraction_xy(gx, gy, fp.f_att_max_N, fp.d_goal_m)
         att = goal if env.attraction and self.params.mode is not Mode.SLAVE else (0.0, 0.0)
         return rep, goal, environment_force_xy(rep, att, fp.w_rep, fp.w_att)
@@ -393,7 +387,7 @@ class PIACycle:
             (c[0], c[1], 0.05),
             (p.human.x, p.human.y, g.human_radius_m),
         ]
-        f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, s.waypoint_heading, env)
+        f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, env)
         f_h = self._human_force(p, dt, env.formation)
         force = math.hypot(*f_h)
         cos_phi = cos_angle_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
@@ -413,13 +407,8 @@ class PIACycle:
             f_env[0], f_env[1], f_human_term[0], f_human_term[1], i_im, w_e, w_h
         )
 
-        goal_dist = math.hypot(self.goal[0] - c[0], self.goal[1] - c[1])
-        if (
-            not s.goal_reached
-            and goal_dist < params.planner.goal_tolerance_m
-            and IntentionKind.NARROW_PASSAGE not in env.kinds
-            and params.mode is not Mode.SLAVE
-        ):
+        if not s.goal_reached and IntentionKind.NARROW_PASSAGE not in env.kinds \
+                and self._at_goal(t, c, f_des):
             s.goal_reached = True
             events.append("goal reached")
         if s.goal_reached:
@@ -428,15 +417,8 @@ class PIACycle:
             reason = "goal reached"
         else:
             v, omega, s.pd, ux, uy = command_from_force(
-                f_des[0],
-                f_des[1],
-                s.pd,
-                s.v_cmd,
-                s.omega_cmd,
-                dt,
-                params.force.f_max_N,
-                params.controller,
-                params.limits,
+                f_des[0], f_des[1], s.pd, s.v_cmd, s.omega_cmd, dt, params.force.f_max_N,
+                params.controller, params.limits, self._c_offset(env.formation),
             )
             reason = ""
 
@@ -480,6 +462,25 @@ class PIACycle:
             projections=s.projections,
         )
         return command, info
+
+    def _at_goal(self, t: float, c: tuple[float, float], f_des: tuple[float, float]) -> bool:
+        """Within the goal tolerance, or settled in the equilibrium just short of it.
+
+        The paper notes that obstacles near the goal move the pair's equilibrium to some
+        distance short of it; resting there (``|F_Des|`` under ``settle_force_N`` for
+        ``settle_s``) within ``settle_radius_m`` counts as arriving.
+        """
+        pp = self.params.planner
+        s = self._s
+        dist = math.hypot(self.goal[0] - c[0], self.goal[1] - c[1])
+        if dist < pp.goal_tolerance_m:
+            return True
+        if dist < pp.settle_radius_m and math.hypot(*f_des) < pp.settle_force_N:
+            if s.settled_since is None:
+                s.settled_since = t
+            return t - s.settled_since >= pp.settle_s
+        s.settled_since = None
+        return False
 
     def _stop(
         self, p: Perception, dt: float, reason: str, events: list[str]
@@ -530,15 +531,8 @@ class PIACycle:
     # --- projections --------------------------------------------------------------------
 
     def _project(
-        self,
-        x: float,
-        y: float,
-        th: float,
-        v: float,
-        omega: float,
-        f_h: tuple[float, float],
-        acting: Environment,
-        weights: tuple[float, float],
+        self, x: float, y: float, th: float, v: float, omega: float, f_h: tuple[float, float],
+        acting: Environment, weights: tuple[float, float],
     ) -> tuple[Projection, ...]:
         """Roll out "none" and each active intention's environment over the horizon."""
         s = self._s
@@ -547,57 +541,34 @@ class PIACycle:
         f_h_map = rotate_xy(f_h[0], f_h[1], th)
         if params.mode is Mode.TEACHER:
             f_h_map = (0.0, 0.0)
-        options: list[tuple[str, Environment, tuple[float, float], float]] = []
+        options: list[tuple[str, Environment, tuple[float, float]]] = []
         base = apply_intentions((), self.goal)
         try:
             field_ = self._field_for(base)
             cx, cy = self._body_points(x, y, th, base.formation)[0]
             route = Route.from_points(field_.route_from(cx, cy))
-            bx, by, arc = pick_waypoint(
-                route,
-                cx,
-                cy,
-                self._sight_mask(field_),
-                self.grid,
-                params.planner.waypoint_max_ahead_m,
-            )
-            options.append(("none", base, (bx, by), route.heading_at(arc)))
+            bx, by, _ = pick_waypoint(route, cx, cy, self._sight_mask(field_), self.grid,
+                                      params.planner.waypoint_max_ahead_m,
+                                      goal_blocked=field_.blocked)
+            options.append(("none", base, (bx, by)))
         except PlanningError:
             pass
         for intention in s.intentions:
             env = apply_intentions((intention,), self.goal)
             target = intention.subgoal if intention.subgoal is not None else s.waypoint
-            options.append((intention.kind.value, env, target, s.waypoint_heading))
+            options.append((intention.kind.value, env, target))
         out = []
-        for name, env, target, heading in options:
+        for name, env, target in options:
 
-            def env_force(
-                px: float,
-                py: float,
-                pth: float,
-                env: Environment = env,
-                target: tuple[float, float] = target,
-                heading: float = heading,
-            ):
+            def env_force(px: float, py: float, pth: float, env: Environment = env,
+                          target: tuple[float, float] = target):
                 c, points = self._body_points(px, py, pth, env.formation)
-                _, goal, f_env = self._env_forces(points, c, pth, target, heading, env)
+                _, goal, f_env = self._env_forces(points, c, pth, target, env)
                 return f_env, goal
 
-            out.append(
-                project(
-                    name,
-                    (x, y, th),
-                    (v, omega),
-                    s.pd,
-                    f_h_map,
-                    env_force,
-                    self._c_offset(env.formation),
-                    weights,
-                    params.force.f_max_N,
-                    params.controller,
-                    params.limits,
-                    aw.horizon_s,
-                    aw.projection_dt_s,
-                )
-            )
+            out.append(project(
+                name, (x, y, th), (v, omega), s.pd, f_h_map, env_force,
+                self._c_offset(env.formation), weights, params.force.f_max_N,
+                params.controller, params.limits, aw.horizon_s, aw.projection_dt_s,
+            ))
         return tuple(out)

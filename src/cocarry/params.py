@@ -49,7 +49,7 @@ class ForceParams:
     w_att: float = 1.01
     w_rep_norm: float = 1.0
     w_att_norm: float = 1.0
-    d_max_m: float = 1.0
+    d_max_m: float = 1.3
     d_goal_m: float = 1.0
     obstacle_weighting: str = "magnitude"
 
@@ -233,6 +233,8 @@ class ControllerParams:
     ``v = linear_gain_mps · u_x / f_max`` and ``omega = angular_gain_radps · u_y / f_max``:
     a control effort equal to the person's maximum force asks for ``linear_gain_mps``.
     ``derivative_tau_s`` low-passes the derivative so sensor noise is not amplified.
+    ``pivot_compensation`` makes the pair turn about frame C (the bar) rather than about
+    the robot's centre (see :func:`cocarry.control.pd.effort_to_twist`).
     """
 
     k_p: float = -2.0
@@ -240,6 +242,7 @@ class ControllerParams:
     linear_gain_mps: float = 1.0
     angular_gain_radps: float = 2.0
     derivative_tau_s: float = 0.1
+    pivot_compensation: bool = True
 
     def __post_init__(self) -> None:
         _finite(self)
@@ -272,18 +275,23 @@ class PlannerParams:
     the farthest route point with free line of sight, at most ``waypoint_max_ahead_m``
     along the route, refreshed every ``update_period_s``; line of sight asks for
     ``sight_margin_m`` more clearance than the inflation, because the pair's bodies swing
-    about the robot's centre when it turns. The goal counts as reached
-    within ``goal_tolerance_m``. A new route whose point ``route_switch_m`` ahead lies
-    farther than that from the old route counts as a route switch.
+    about the robot's centre when it turns. The goal counts as reached within
+    ``goal_tolerance_m``, or when the pair has rested (desired force under
+    ``settle_force_N`` for ``settle_s``) within ``settle_radius_m`` of it. A new route
+    whose point ``route_switch_m`` ahead lies farther than that from the old route counts
+    as a route switch.
     """
 
     resolution_m: float = 0.05
     clearance_weight: float = 2.0
     clearance_band_m: float = 0.5
     waypoint_max_ahead_m: float = 1.5
-    sight_margin_m: float = 0.15
+    sight_margin_m: float = 0.0
     update_period_s: float = 0.1
     goal_tolerance_m: float = 0.25
+    settle_radius_m: float = 0.5
+    settle_force_N: float = 5.0
+    settle_s: float = 1.0
     route_switch_m: float = 0.75
 
     def __post_init__(self) -> None:

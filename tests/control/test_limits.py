@@ -2,6 +2,7 @@
 
 import math
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -14,11 +15,14 @@ L = LimitParams()
 anything = st.floats(allow_nan=True, allow_infinity=True)
 
 
-def test_velocity_is_clamped_and_ramped():
-    # from rest, 0.01 s at 0.8 m/s² allows 0.008 m/s
+def test_velocity_is_clamped_and_ramped_keeping_the_turn_ratio():
+    # targets clamp to (1.0, -1.0); from rest, 0.01 s allows 0.008 m/s and 0.015 rad/s:
+    # the linear limit binds at 0.8 % of the change, and the turn moves by the same share
     v, w = limit_twist(5.0, -5.0, 0.0, 0.0, 0.01, L)
-    assert v == 0.008
-    assert w == -0.015
+    assert v == pytest.approx(0.008)
+    assert w == pytest.approx(-0.008)
+    # a pure turn is limited by the angular acceleration alone
+    assert limit_twist(0.0, 3.0, 0.0, 0.0, 0.01, L) == pytest.approx((0.0, 0.015))
 
 
 def test_reverse_limit():

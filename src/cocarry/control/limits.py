@@ -12,32 +12,31 @@ def _clamp(value: float, low: float, high: float) -> float:
 
 
 def limit_twist(
-    v_target: float,
-    omega_target: float,
-    v_prev: float,
-    omega_prev: float,
-    dt: float,
+    v_target: float, omega_target: float, v_prev: float, omega_prev: float, dt: float,
     limits: LimitParams,
 ) -> tuple[float, float]:
     """The command closest to the target that respects velocity and acceleration limits.
 
-    The previous command is assumed to be within the velocity limits (it came from here),
-    so moving from it by at most ``accel·dt`` towards the clamped target stays inside both.
-    A non-finite target is read as a stop.
+    Velocities are clamped first; then, if the change from the previous command would
+    exceed an acceleration limit, both components move by the same fraction of their
+    change, so the base keeps the ratio of turning to driving that it was asked for (the
+    path the bar's midpoint takes depends on that ratio). The previous command is within
+    the velocity limits (it came from here), so the result is inside both. A non-finite
+    target is read as a stop.
     """
     if not (math.isfinite(v_target) and math.isfinite(omega_target)):
         v_target = omega_target = 0.0
     dt = max(dt, 0.0)
     v_prev = _clamp(v_prev, limits.v_min_mps, limits.v_max_mps)
     omega_prev = _clamp(omega_prev, -limits.omega_max_radps, limits.omega_max_radps)
-    v_goal = _clamp(v_target, limits.v_min_mps, limits.v_max_mps)
-    w_goal = _clamp(omega_target, -limits.omega_max_radps, limits.omega_max_radps)
-    dv = limits.accel_max_mps2 * dt
-    dw = limits.alpha_max_radps2 * dt
-    return (
-        _clamp(v_goal, v_prev - dv, v_prev + dv),
-        _clamp(w_goal, omega_prev - dw, omega_prev + dw),
-    )
+    dv = _clamp(v_target, limits.v_min_mps, limits.v_max_mps) - v_prev
+    dw = _clamp(omega_target, -limits.omega_max_radps, limits.omega_max_radps) - omega_prev
+    fraction = 1.0
+    if abs(dv) > limits.accel_max_mps2 * dt:
+        fraction = min(fraction, limits.accel_max_mps2 * dt / abs(dv))
+    if abs(dw) > limits.alpha_max_radps2 * dt:
+        fraction = min(fraction, limits.alpha_max_radps2 * dt / abs(dw))
+    return v_prev + fraction * dv, omega_prev + fraction * dw
 
 
 def within_limits(

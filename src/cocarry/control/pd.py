@@ -40,7 +40,20 @@ def pd_step(
 
 
 def effort_to_twist(
-    ux: float, uy: float, f_max: float, params: ControllerParams
+    ux: float, uy: float, f_max: float, params: ControllerParams,
+    pivot: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[float, float]:
-    """Control effort (N, frame C) to base velocity: forward part drives, lateral part turns."""
-    return params.linear_gain_mps * ux / f_max, params.angular_gain_radps * uy / f_max
+    """Control effort (N, frame C) to base velocity: the forward part drives, the lateral
+    part turns (Section VI).
+
+    The effort acts at frame C's origin, ``pivot`` (m, robot frame), not at the base's
+    centre. A base turning at ``omega`` moves a point ``pivot_y`` to its left backwards at
+    ``omega·pivot_y``; with ``pivot_compensation`` the base adds that to ``v``, so the
+    pair turns about the bar instead of dragging it round the robot. With pivot (0, 0)
+    this is the paper's plain mapping.
+    """
+    omega = params.angular_gain_radps * uy / f_max
+    v = params.linear_gain_mps * ux / f_max
+    if params.pivot_compensation:
+        v += omega * pivot[1]
+    return v, omega

@@ -50,7 +50,7 @@ def project(
         i_im = implicit_intention_xy(hx, hy, gx, gy)
         fx, fy = desired_force_xy(ex, ey, hx, hy, i_im, w_e, w_h)
         v, omega, state, _, _ = command_from_force(
-            fx, fy, state, v, omega, dt_s, f_max, controller, limits
+            fx, fy, state, v, omega, dt_s, f_max, controller, limits, c_offset
         )
         # exact unicycle step
         if abs(omega) > 1e-9:

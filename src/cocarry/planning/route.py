@@ -44,14 +44,6 @@ class Route:
         y = float(np.interp(s, self.s, self.points[:, 1]))
         return x, y
 
-    def heading_at(self, s: float, span_m: float = 0.3) -> float:
-        """Direction (rad) the route runs in around arc length ``s``."""
-        ax, ay = self.point_at(s - span_m)
-        bx, by = self.point_at(s + span_m)
-        if math.hypot(bx - ax, by - ay) < 1e-9:
-            return 0.0
-        return math.atan2(by - ay, bx - ax)
-
     def distance_to(self, x: float, y: float) -> float:
         """Distance (m) from ``(x, y)`` to the nearest route point."""
         return float(np.min(np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)))
@@ -90,22 +82,22 @@ def line_of_sight(
 
 
 def pick_waypoint(
-    route: Route,
-    x: float,
-    y: float,
-    blocked: NDArray[np.bool_],
-    grid: OccupancyGrid,
-    max_ahead_m: float,
-    step_m: float = 0.25,
+    route: Route, x: float, y: float, blocked: NDArray[np.bool_], grid: OccupancyGrid,
+    max_ahead_m: float, step_m: float = 0.25, goal_blocked: NDArray[np.bool_] | None = None,
 ) -> tuple[float, float, float]:
     """The farthest route point within ``max_ahead_m`` that ``(x, y)`` can see.
 
     Returns ``(wx, wy, s)``. The paper's condition for eq 5 is that no obstacle stands
     between the pair and its next goal; when none is visible the nearest candidate ahead
-    is used.
+    is used. The route's last point, the goal, is checked against ``goal_blocked`` when
+    given (a goal may sit closer to a wall than a line of sight's safety margin).
     """
     s0 = route.progress(x, y)
     end = min(route.length_m, s0 + max_ahead_m)
+    if goal_blocked is not None and end >= route.length_m:
+        gx, gy = route.goal
+        if line_of_sight(goal_blocked, grid.occupied, grid, (x, y), (gx, gy)):
+            return gx, gy, route.length_m
     candidates = np.arange(end, s0, -step_m)
     for s in candidates:
         wx, wy = route.point_at(float(s))

@@ -1,0 +1,128 @@
+"""The strict scenario loader and the CLI's answer to bad scenario files."""
+
+import math
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from cocarry.cli import app
+from cocarry.scenarios import BUILTIN, ScenarioError, load_scenario, parse_scenario
+from cocarry.scenarios.loader import builtin_text
+from cocarry.types import Mode
+
+GOOD = """\
+name: tiny
+arena: {width: 5.0, height: 4.0}
+obstacles:
+  - {type: rectangle, center: [2.5, 2.0], size: [0.4, 0.4]}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]
+"""
+
+
+def test_every_builtin_scenario_loads_with_its_mode():
+    modes = {name: load_scenario(name).cycle_params.mode for name in BUILTIN}
+    assert modes == {"paper1": Mode.TEACHER, "paper2": Mode.SLAVE, "paper3": Mode.PIA,
+                     "paper4": Mode.PIA, "paper5": Mode.PIA}
+    assert not load_scenario("paper3").scenario.buttons_enabled
+    assert load_scenario("paper4").scenario.buttons_enabled
+    assert load_scenario("paper3").signs and load_scenario("paper5").passages
+
+
+def test_paper_maps_are_the_arena_of_the_paper():
+    for name in BUILTIN:
+        arena = load_scenario(name).scenario.arena
+        assert (arena.width, arena.height) == (7.8, 5.7)
+
+
+def test_a_good_file_loads_and_overrides_apply(tmp_path):
+    text = GOOD + "params:\n  force: {f_max_N: 50}\n  roles: {min_dwell_s: 0.2}\nsim: {substeps: 4}\n"
+    loaded = parse_scenario(text, "tiny.yaml")
+    assert loaded.cycle_params.force.f_max_N == 50.0
+    assert loaded.cycle_params.roles.min_dwell_s == 0.2
+    assert loaded.sim_params.substeps == 4
+
+
+def _replace(text: str, old: str, new: str) -> str:
+    assert old in text
+    return text.replace(old, new)
+
+
+BAD = [
+    ("not yaml", "name: [unclosed\n", "not valid YAML"),
+    ("empty", "", "the file is empty"),
+    ("a list", "- 1\n- 2\n", "top level must be a mapping"),
+    ("unknown key", GOOD + "buttons_enable: true\n", "unknown key 'buttons_enable'; did you mean 'buttons_enabled'?"),
+    ("nested unknown key", _replace(GOOD, "size: [0.4, 0.4]", "size: [0.4, 0.4], yaww: 1"), "obstacles[0].yaww"),
+    ("wrong type", _replace(GOOD, "width: 5.0", "width: wide"), "arena.width"),
+    ("NaN", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [.nan, 2.8]"), "goal[0]"),
+    ("negative size", _replace(GOOD, "size: [0.4, 0.4]", "size: [-0.4, 0.4]"), "obstacles[0].size[0]"),
+    ("unknown shape", _replace(GOOD, "type: rectangle", "type: hexagon"), "obstacles[0]"),
+    ("missing goal", GOOD.replace("goal: [3.8, 2.8]\n", ""), "goal"),
+    ("start inside an obstacle", _replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [2.5, 2.0, 0.0]"), "start.robot"),
+    ("goal outside the arena", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [7.0, 2.8]"), "outside"),
+    ("goal inside an obstacle", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [2.5, 2.0]"), "inside obstacle 0"),
+    ("unreachable goal",
+     _replace(GOOD, "{type: rectangle, center: [2.5, 2.0], size: [0.4, 0.4]}",
+              "{type: rectangle, center: [2.5, 2.0], size: [0.2, 4.0]}"), "no route at all"),
+    ("unknown parameter", GOOD + "params:\n  force: {f_maxN: 3}\n", "did you mean 'f_max_N'?"),
+    ("bad parameter value", GOOD + "params:\n  force: {f_max_N: -3}\n", "f_max_N"),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "expected"), BAD, ids=[b[0] for b in BAD])
+def test_bad_scenarios_name_the_file_and_the_field(case, text, expected):
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(text, "bad.yaml")
+    message = str(err.value)
+    assert message.startswith("bad.yaml: ")
+    assert expected in message
+    assert "\n" not in message
+
+
+def test_errors_give_the_line_where_the_parser_knows_it():
+    text = _replace(GOOD, "size: [0.4, 0.4]", "size: [-0.4, 0.4]")
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]\.size\[0\] \(line 4\)"):
+        parse_scenario(text, "bad.yaml")
+
+
+@pytest.mark.parametrize(("case", "text", "expected"), BAD, ids=[b[0] for b in BAD])
+def test_simulate_exits_2_with_one_line_for_bad_files(tmp_path, case, text, expected):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    result = CliRunner().invoke(app, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and expected in lines[0]
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_simulate_refuses_a_missing_file_and_an_unknown_person(tmp_path):
+    result = CliRunner().invoke(app, ["simulate", str(tmp_path / "none.yaml")])
+    assert result.exit_code == 2 and "no such scenario file" in result.stderr
+    result = CliRunner().invoke(app, ["simulate", "paper1", "--human", "volunteer9"])
+    assert result.exit_code == 2 and "unknown human profile 'volunteer9'" in result.stderr
+
+
+def test_scenarios_lists_and_shows_builtins():
+    result = CliRunner().invoke(app, ["scenarios"])
+    assert result.exit_code == 0
+    lines = result.stdout.strip().splitlines()
+    assert [line.split()[0] for line in lines] == list(BUILTIN)
+    shown = CliRunner().invoke(app, ["scenarios", "--show", "paper3"])
+    assert shown.exit_code == 0 and yaml.safe_load(shown.stdout) == yaml.safe_load(builtin_text("paper3"))
+    bad = CliRunner().invoke(app, ["scenarios", "--show", "paper9"])
+    assert bad.exit_code == 2
+
+
+def test_yaml_tags_are_refused():
+    with pytest.raises(ScenarioError, match="not valid YAML"):
+        parse_scenario("name: !!python/object/apply:os.system ['true']\n", "evil.yaml")
+
+
+def test_nan_is_refused_in_nested_numbers():
+    assert math.isnan(yaml.safe_load("x: .nan")["x"])  # YAML can say NaN; the loader must not accept it
+    with pytest.raises(ScenarioError, match=r"start\.robot\[2\]"):
+        parse_scenario(_replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [0.6, 0.6, .inf]"), "x.yaml")
