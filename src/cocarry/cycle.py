@@ -295,6 +295,19 @@ class PIACycle:
         half = g.bar_length_m / 2
         return g.grasp_x_m + half * math.cos(yaw), g.grasp_y_m + half * math.sin(yaw)
 
+    def _control_offset(self, formation: Formation) -> tuple[float, float]:
+        """The point (robot frame) the goal pulls and the controller steers.
+
+        Side by side it is frame C's origin, the bar's midpoint beside the robot; the
+        controller turns the pair about it. In line the bar's midpoint trails behind the
+        base, and steering a point behind the wheels is unstable (like reversing a
+        trailer), so the gripper, just ahead of them, leads instead.
+        """
+        if formation is Formation.IN_LINE:
+            g = self.params.geometry
+            return g.grasp_x_m, g.grasp_y_m
+        return self._c_offset(formation)
+
     def _env_forces(
         self,
         points: list[tuple[float, float, float]],
@@ -306,7 +319,8 @@ class PIACycle:
         """``(repulsion, goal force, F_E^norm)`` in frame C.
 
         Repulsion comes from the nearest border of each obstacle to any of the pair's
-        ``points``; the goal pulls the bar's midpoint ``c`` towards ``target``.
+        ``points`` (the robot's base first). The goal pulls the control point towards
+        ``target`` (see :meth:`_control_offset`).
         """
         fp = self.params.force
         borders = self.obstacles.border_vectors(points, fp.d_max_m, near=c)
@@ -324,7 +338,9 @@ class PIACycle:
                 borders.append((vec[0] * length, vec[1] * length))
         rotated = [rotate_xy(bx, by, -th) for bx, by in borders]
         rep = repulsion_sum_xy(rotated, fp.f_rep_max_N, fp.d_max_m, fp.obstacle_weighting)
-        gx, gy = rotate_xy(target[0] - c[0], target[1] - c[1], -th)
+        ox, oy = rotate_xy(*self._control_offset(env.formation), th)
+        px, py = points[0][0] + ox, points[0][1] + oy
+        gx, gy = rotate_xy(target[0] - px, target[1] - py, -th)
         goal = attraction_xy(gx, gy, fp.f_att_max_N, fp.d_goal_m)
         att = goal if env.attraction and self.params.mode is not Mode.SLAVE else (0.0, 0.0)
         return rep, goal, environment_force_xy(rep, att, fp.w_rep, fp.w_att)
@@ -418,7 +434,7 @@ class PIACycle:
         else:
             v, omega, s.pd, ux, uy = command_from_force(
                 f_des[0], f_des[1], s.pd, s.v_cmd, s.omega_cmd, dt, params.force.f_max_N,
-                params.controller, params.limits, self._c_offset(env.formation),
+                params.controller, params.limits, self._control_offset(env.formation),
             )
             reason = ""
 
@@ -570,5 +586,6 @@ class PIACycle:
                 name, (x, y, th), (v, omega), s.pd, f_h_map, env_force,
                 self._c_offset(env.formation), weights, params.force.f_max_N,
                 params.controller, params.limits, aw.horizon_s, aw.projection_dt_s,
+                pivot=self._control_offset(env.formation),
             ))
         return tuple(out)

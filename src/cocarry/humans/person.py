@@ -106,6 +106,8 @@ class SimulatedPerson:
         self._presses: dict[int, int] = {}
         self._holding: dict[int, float] = {}
         self._passage_pressed = False
+        self._was_in_line = False
+        self._passage_done = False
         self.log: list[tuple[float, str]] = []
 
     # --- what they know and want --------------------------------------------------------
@@ -205,6 +207,12 @@ class SimulatedPerson:
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
         for passage in self.task.passages:
             near = passage.region.distance(shapely.Point(c)) < 3.5
+            if bar_in_line:
+                self._was_in_line = True
+            elif self._was_in_line:
+                self._passage_done = True  # through it, and back side by side
+            if self._passage_done:
+                continue
             if near and not bar_in_line and not self._passage_pressed:
                 self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
                 self._passage_pressed = True
@@ -250,6 +258,10 @@ class SimulatedPerson:
         goal_dist = math.hypot(self.task.goal[0] - c[0], self.task.goal[1] - c[1])
         taper = min(1.0, goal_dist / 0.8)
         heading = (math.cos(s.robot.theta), math.sin(s.robot.theta))
+        if abs(s.arm_yaw) > 1.9:
+            # the bar is turning in line or is in line: the robot has taken up their
+            # intention, so they walk round behind it and only push gently along
+            agree = True
         force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving, heading)
         # noise: an Ornstein-Uhlenbeck process per axis
         k = dt / p.noise_tau_s
@@ -276,6 +288,7 @@ class SimulatedPerson:
             walk_velocity=self._walk,
             hand_offset=(hand[0] - s.human.x, hand[1] - s.human.y),
             buttons=buttons,
+            hand_velocity=s.handle_velocity,  # the arm moves the hand along with the bar
         )
 
     def _clear_of_obstacles(self, slot: tuple[float, float]) -> tuple[float, float]:

@@ -36,8 +36,10 @@ def project(
     limits: LimitParams,
     horizon_s: float,
     dt_s: float,
+    pivot: tuple[float, float] = (0.0, 0.0),
 ) -> Projection:
-    """Roll one option forward and return the path of frame C."""
+    """Roll one option forward and return the path of frame C (``c_offset`` in the robot
+    frame); ``pivot`` is the controller's steering point."""
     x, y, th = robot
     v, omega = twist
     w_e, w_h = weights
@@ -50,7 +52,7 @@ def project(
         i_im = implicit_intention_xy(hx, hy, gx, gy)
         fx, fy = desired_force_xy(ex, ey, hx, hy, i_im, w_e, w_h)
         v, omega, state, _, _ = command_from_force(
-            fx, fy, state, v, omega, dt_s, f_max, controller, limits, c_offset
+            fx, fy, state, v, omega, dt_s, f_max, controller, limits, pivot
         )
         # exact unicycle step
         if abs(omega) > 1e-9:

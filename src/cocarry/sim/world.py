@@ -51,6 +51,7 @@ class ArmParams:
     stiffness_N_per_m: float = 400.0
     damping_N_s_per_m: float = 40.0
     max_force_N: float = 60.0
+    reach_m: float = 0.8
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,13 +59,15 @@ class HumanAction:
     """What the person does this tick: walk, hold their hand, press buttons.
 
     ``walk_velocity`` is the body's velocity (m/s, map frame); ``hand_offset`` is where
-    they hold their hand relative to their body (m, map frame) — the arm pulls the bar's
-    end towards that point.
+    they hold their hand relative to their body at the start of the tick (m, map frame),
+    and ``hand_velocity`` how it moves during the tick. The arm, a spring-damper, pulls the
+    bar's end towards the hand; the hand stays within the arm's reach of the body.
     """
 
     walk_velocity: tuple[float, float] = (0.0, 0.0)
     hand_offset: tuple[float, float] = (0.0, 0.0)
     buttons: tuple[bool, ...] = (False,) * 5
+    hand_velocity: tuple[float, float] | None = None  # None: the hand moves with the body
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,7 +162,6 @@ class World:
         human_shape.collision_type = _HUMAN
         human_shape.filter = pymunk.ShapeFilter(group=_PAIR_GROUP)
         self._human_shape = human_shape
-        self._hand_offset = (hx - bx, hy - by)
         space.add(self._robot, robot_shape, self._bar, bar_shape, self._human, human_shape)
 
         self._v = 0.0
@@ -242,7 +244,9 @@ class World:
         self._v_cmd, self._omega_cmd = command.v, command.omega
         target_yaw = g.bar_yaw(command.formation)
         self._human.velocity = action.walk_velocity
-        self._hand_offset = action.hand_offset
+        bx0, by0 = self._human.position
+        hand_x, hand_y = bx0 + action.hand_offset[0], by0 + action.hand_offset[1]
+        hand_v = action.hand_velocity if action.hand_velocity is not None else action.walk_velocity
         lag = min(1.0, h / p.wheel_lag_s)
         m = p.bar_mass_kg
         k_grip = p.grip_stiffness_N_per_m
@@ -281,13 +285,16 @@ class World:
             ex, ey = bar.local_to_world((half, 0.0))
             ev = bar.velocity_at_world_point((ex, ey))
             bx, by = self._human.position
-            hvx, hvy = self._human.velocity
-            fhx = self.arm.stiffness_N_per_m * (
-                bx + self._hand_offset[0] - ex
-            ) + self.arm.damping_N_s_per_m * (hvx - ev[0])
-            fhy = self.arm.stiffness_N_per_m * (
-                by + self._hand_offset[1] - ey
-            ) + self.arm.damping_N_s_per_m * (hvy - ev[1])
+            # the hand, within the arm's reach of the body
+            ax, ay = hand_x - bx, hand_y - by
+            reach = math.hypot(ax, ay)
+            if reach > self.arm.reach_m:
+                ax, ay = ax * self.arm.reach_m / reach, ay * self.arm.reach_m / reach
+            k_h, c_h = self.arm.stiffness_N_per_m, self.arm.damping_N_s_per_m
+            fhx = k_h * (bx + ax - ex) + c_h * (hand_v[0] - ev[0])
+            fhy = k_h * (by + ay - ey) + c_h * (hand_v[1] - ev[1])
+            hand_x += hand_v[0] * h
+            hand_y += hand_v[1] * h
             norm = math.hypot(fhx, fhy)
             if norm > self.arm.max_force_N:
                 fhx, fhy = fhx * self.arm.max_force_N / norm, fhy * self.arm.max_force_N / norm
