@@ -245,7 +245,7 @@ class SimulatedPerson:
         ) and not self._heading_into_forbidden(c, pair_dir)
         if agree:
             self._disagree_since = None
-            self._impatience_s = max(0.0, self._impatience_s - 2 * dt)
+            self._impatience_s = max(0.0, self._impatience_s - dt)
         else:
             if self._disagree_since is None:
                 self._disagree_since = t
@@ -257,12 +257,11 @@ class SimulatedPerson:
 
         goal_dist = math.hypot(self.task.goal[0] - c[0], self.task.goal[1] - c[1])
         taper = min(1.0, goal_dist / 0.8)
-        heading = (math.cos(s.robot.theta), math.sin(s.robot.theta))
         if abs(s.arm_yaw) > 1.9:
             # the bar is turning in line or is in line: the robot has taken up their
             # intention, so they walk round behind it and only push gently along
             agree = True
-        force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving, heading)
+        force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving)
         # noise: an Ornstein-Uhlenbeck process per axis
         k = dt / p.noise_tau_s
         self._noise += -self._noise * k + p.noise_N * math.sqrt(2 * k) * self._rng.normal(
@@ -320,15 +319,13 @@ class SimulatedPerson:
         agree: bool,
         taper: float,
         moving: bool,
-        heading: tuple[float, float],
     ) -> tuple[float, float]:
         """The force (N, map frame) the person means to apply.
 
-        Agreeing, they push gently along their own way. Disagreeing, they add a force,
-        growing with the disagreement and with how long it has lasted against their
-        patience: when the robot faces away from where they want to go they drag it back,
-        straight against its heading; otherwise they steer the pair's velocity towards the
-        one they want, along ``v_wanted - v_pair``.
+        Agreeing, they push gently along their own way. Disagreeing, they add a force
+        that steers the pair's velocity towards the one they want, along
+        ``v_wanted - v_pair`` (so a pair heading the wrong way is first held back), growing
+        with the disagreement and with how long it has lasted against their patience.
         """
         p = self.profile
         mode = self.task.mode
@@ -346,16 +343,12 @@ class SimulatedPerson:
             f = (p.lead_N if p.archetype == "leader" else p.push_N) * taper
             return plan[0] * f, plan[1] * f
         level = min(1.0, self._impatience_s / p.patience_s)
-        dissent = min(1.0, (1.0 - cos_agree) / 1.5)
+        dissent = min(1.0, 1.0 - cos_agree)
         f = (p.dissent_fraction * p.max_force_N - p.push_N) * level * dissent
-        hx, hy = heading
-        if hx * plan[0] + hy * plan[1] < 0.0:
-            ux, uy = -hx, -hy  # drag the robot back
-        else:
-            vx, vy = self._pair_velocity
-            ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
-            n = math.hypot(ex, ey)
-            ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
+        vx, vy = self._pair_velocity
+        ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
+        n = math.hypot(ex, ey)
+        ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
         return plan[0] * p.push_N + ux * f, plan[1] * p.push_N + uy * f
 
 

@@ -6,7 +6,7 @@ description: >-
 arena: {width: 7.8, height: 5.7}
 obstacles:
   - {type: rectangle, center: [3.9, 2.85], size: [1.4, 0.9]}
-start: {robot: [0.85, 2.0, 0.0], formation: side_by_side}
+start: {robot: [1.3, 2.0, 0.0], formation: side_by_side}
 goal: [6.6, 2.65]
 signs:
   - position: [3.25, 2.3]

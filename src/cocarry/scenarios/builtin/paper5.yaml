@@ -7,7 +7,7 @@ arena: {width: 7.8, height: 5.7}
 obstacles:
   - {type: rectangle, center: [3.9, 0.725], size: [0.2, 1.45]}
   - {type: rectangle, center: [3.9, 2.925], size: [0.2, 0.75]}
-start: {robot: [0.85, 1.25, 0.0], formation: side_by_side}
+start: {robot: [1.3, 1.25, 0.0], formation: side_by_side}
 goal: [6.6, 2.0]
 passages:
   - region: {type: rectangle, center: [3.9, 2.0], size: [0.2, 1.1]}
