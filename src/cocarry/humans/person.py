@@ -43,6 +43,7 @@ from cocarry.types import Mode
 _PLAN_PERIOD_S = 0.2
 _HOLD_BUTTON_S = 0.15
 _AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their way
+_CONVINCED_S = 1.0  # how long the pair must go their way before they stop insisting
 _LOOK_AHEAD_M = 2.5  # how far ahead they judge where the pair is heading
 _TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
 _WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
@@ -99,6 +100,7 @@ class SimulatedPerson:
         self._last_c: tuple[float, float] | None = None
         self._impatience_s = 0.0
         self._disagree_since: float | None = None
+        self._convinced_since: float | None = None
         self._quiet_until = -math.inf
         self._noise = np.zeros(2)
         self._walk = (0.0, 0.0)
@@ -140,6 +142,35 @@ class SimulatedPerson:
             [c, (c[0] + _LOOK_AHEAD_M * direction[0], c[1] + _LOOK_AHEAD_M * direction[1])]
         )
         return any(bool(shapely.intersects(self.task.signs[i].forbidden, ray)) for i in self._seen)
+
+    def _agreement(
+        self, t: float, cos_agree: float, plan: tuple[float, float], moving: bool,
+        into_forbidden: bool,
+    ) -> bool:
+        """Whether they agree with where the pair goes, with some stubbornness.
+
+        They start to disagree as soon as the pair heads more than 90° off their way, or
+        for a region they know is forbidden; once disagreeing, they are satisfied only
+        after the pair has actually moved their way (within 60°) for ``_CONVINCED_S``.
+        """
+        if plan == (0.0, 0.0):
+            self._disagree_since = None
+            return True
+        if self._disagree_since is None:
+            if cos_agree >= _AGREE_COS and not into_forbidden:
+                return True
+            self._disagree_since = t
+            self._convinced_since = None
+            return False
+        if moving and cos_agree >= 0.5 and not into_forbidden:
+            if self._convinced_since is None:
+                self._convinced_since = t
+            if t - self._convinced_since >= _CONVINCED_S:
+                self._disagree_since = None
+                return True
+        else:
+            self._convinced_since = None
+        return False
 
     def _watch_pair(self, c: tuple[float, float]) -> None:
         """Low-pass the pair's velocity: where it is heading, as the person sees it."""
@@ -240,17 +271,12 @@ class SimulatedPerson:
             pair_dir = (math.cos(s.robot.theta), math.sin(s.robot.theta))
         plan = self._plan_dir
         cos_agree = pair_dir[0] * plan[0] + pair_dir[1] * plan[1]
-        agree = (
-            cos_agree >= _AGREE_COS or plan == (0.0, 0.0)
-        ) and not self._heading_into_forbidden(c, pair_dir)
+        agree = self._agreement(t, cos_agree, plan, moving,
+                                self._heading_into_forbidden(c, pair_dir))
         if agree:
-            self._disagree_since = None
             self._impatience_s = max(0.0, self._impatience_s - dt)
-        else:
-            if self._disagree_since is None:
-                self._disagree_since = t
-            if t >= self._quiet_until:
-                self._impatience_s += dt
+        elif t >= self._quiet_until:
+            self._impatience_s += dt
         bar_in_line = abs(s.arm_yaw) > 2.4
         self._decide_buttons(t, c, agree, bar_in_line)
         buttons = self._buttons(t)
@@ -325,7 +351,8 @@ class SimulatedPerson:
         Agreeing, they push gently along their own way. Disagreeing, they add a force
         that steers the pair's velocity towards the one they want, along
         ``v_wanted - v_pair`` (so a pair heading the wrong way is first held back), growing
-        with the disagreement and with how long it has lasted against their patience.
+        with that velocity error and with how long the disagreement has lasted against
+        their patience.
         """
         p = self.profile
         mode = self.task.mode
@@ -343,12 +370,12 @@ class SimulatedPerson:
             f = (p.lead_N if p.archetype == "leader" else p.push_N) * taper
             return plan[0] * f, plan[1] * f
         level = min(1.0, self._impatience_s / p.patience_s)
-        dissent = min(1.0, 1.0 - cos_agree)
-        f = (p.dissent_fraction * p.max_force_N - p.push_N) * level * dissent
         vx, vy = self._pair_velocity
         ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
         n = math.hypot(ex, ey)
         ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
+        miss = min(1.0, n / _WANTED_SPEED)  # 1 when stopped or going the wrong way
+        f = (p.dissent_fraction * p.max_force_N - p.push_N) * level * miss
         return plan[0] * p.push_N + ux * f, plan[1] * p.push_N + uy * f
 
 
