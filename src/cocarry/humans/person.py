@@ -45,6 +45,7 @@ _HOLD_BUTTON_S = 0.15
 _AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their way
 _CONVINCED_S = 1.0  # how long the pair must go their way before they stop insisting
 _LOOK_AHEAD_M = 2.5  # how far ahead they judge where the pair is heading
+_PASSAGE_NOTICE_M = 3.5  # how near a preferred passage must be before they ask for it
 _TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
 _WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
 
@@ -237,7 +238,7 @@ class SimulatedPerson:
             ):
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
         for passage in self.task.passages:
-            near = passage.region.distance(shapely.Point(c)) < 3.5
+            near = passage.region.distance(shapely.Point(c)) < _PASSAGE_NOTICE_M
             if bar_in_line:
                 self._was_in_line = True
             elif self._was_in_line:

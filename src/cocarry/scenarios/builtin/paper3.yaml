@@ -10,7 +10,7 @@ start: {robot: [1.3, 2.0, 0.0], formation: side_by_side}
 goal: [6.6, 2.65]
 signs:
   - position: [3.25, 2.3]
-    sight_range: 2.2
+    sight_range: 1.6
     forbidden: {type: rectangle, center: [3.9, 1.2], size: [1.4, 2.4]}
 buttons_enabled: false
 robot_mode: pia
