@@ -423,8 +423,11 @@ class PIACycle:
             f_env[0], f_env[1], f_human_term[0], f_human_term[1], i_im, w_e, w_h
         )
 
-        if not s.goal_reached and IntentionKind.NARROW_PASSAGE not in env.kinds \
-                and self._at_goal(t, c, f_des):
+        if (
+            not s.goal_reached
+            and IntentionKind.NARROW_PASSAGE not in env.kinds
+            and self._at_goal(t, c, f_des)
+        ):
             s.goal_reached = True
             events.append("goal reached")
         if s.goal_reached:
@@ -433,8 +436,16 @@ class PIACycle:
             reason = "goal reached"
         else:
             v, omega, s.pd, ux, uy = command_from_force(
-                f_des[0], f_des[1], s.pd, s.v_cmd, s.omega_cmd, dt, params.force.f_max_N,
-                params.controller, params.limits, self._control_offset(env.formation),
+                f_des[0],
+                f_des[1],
+                s.pd,
+                s.v_cmd,
+                s.omega_cmd,
+                dt,
+                params.force.f_max_N,
+                params.controller,
+                params.limits,
+                self._control_offset(env.formation),
             )
             reason = ""
 
@@ -547,8 +558,15 @@ class PIACycle:
     # --- projections --------------------------------------------------------------------
 
     def _project(
-        self, x: float, y: float, th: float, v: float, omega: float, f_h: tuple[float, float],
-        acting: Environment, weights: tuple[float, float],
+        self,
+        x: float,
+        y: float,
+        th: float,
+        v: float,
+        omega: float,
+        f_h: tuple[float, float],
+        acting: Environment,
+        weights: tuple[float, float],
     ) -> tuple[Projection, ...]:
         """Roll out "none" and each active intention's environment over the horizon."""
         s = self._s
@@ -563,9 +581,15 @@ class PIACycle:
             field_ = self._field_for(base)
             cx, cy = self._body_points(x, y, th, base.formation)[0]
             route = Route.from_points(field_.route_from(cx, cy))
-            bx, by, _ = pick_waypoint(route, cx, cy, self._sight_mask(field_), self.grid,
-                                      params.planner.waypoint_max_ahead_m,
-                                      goal_blocked=field_.blocked)
+            bx, by, _ = pick_waypoint(
+                route,
+                cx,
+                cy,
+                self._sight_mask(field_),
+                self.grid,
+                params.planner.waypoint_max_ahead_m,
+                goal_blocked=field_.blocked,
+            )
             options.append(("none", base, (bx, by)))
         except PlanningError:
             pass
@@ -576,16 +600,33 @@ class PIACycle:
         out = []
         for name, env, target in options:
 
-            def env_force(px: float, py: float, pth: float, env: Environment = env,
-                          target: tuple[float, float] = target):
+            def env_force(
+                px: float,
+                py: float,
+                pth: float,
+                env: Environment = env,
+                target: tuple[float, float] = target,
+            ):
                 c, points = self._body_points(px, py, pth, env.formation)
                 _, goal, f_env = self._env_forces(points, c, pth, target, env)
                 return f_env, goal
 
-            out.append(project(
-                name, (x, y, th), (v, omega), s.pd, f_h_map, env_force,
-                self._c_offset(env.formation), weights, params.force.f_max_N,
-                params.controller, params.limits, aw.horizon_s, aw.projection_dt_s,
-                pivot=self._control_offset(env.formation),
-            ))
+            out.append(
+                project(
+                    name,
+                    (x, y, th),
+                    (v, omega),
+                    s.pd,
+                    f_h_map,
+                    env_force,
+                    self._c_offset(env.formation),
+                    weights,
+                    params.force.f_max_N,
+                    params.controller,
+                    params.limits,
+                    aw.horizon_s,
+                    aw.projection_dt_s,
+                    pivot=self._control_offset(env.formation),
+                )
+            )
         return tuple(out)

@@ -174,8 +174,9 @@ class AwarenessParams:
     ``w_e`` and ``w_h`` are eq 14's weights (*paper*: 1.0 and 1.0). When the person is
     adversarial the robot stops taking their intention into account (``i_im = 0``), which
     is how the paper potentiates ``w_E`` (Section V, situation D); ``adversarial_w_e_gain``
-    multiplies ``w_e`` on top of that (1.0, the paper's strategy, by default). Projections roll each option
-    ``horizon_s`` ahead in steps of ``projection_dt_s`` and are refreshed every
+    multiplies ``w_e`` on top of that (1.0, the paper's strategy, by default).
+    Projections roll each option ``horizon_s`` ahead in steps of ``projection_dt_s`` and
+    are refreshed every
     ``projection_period_s`` (``projections_enabled=False`` turns them off).
     """
 

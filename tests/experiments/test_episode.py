@@ -12,9 +12,22 @@ from cocarry.experiments.outputs import episode_json
 from cocarry.humans import get_profile
 from cocarry.scenarios import load_scenario
 
-CONTRACT = {"scenario", "human", "seed", "success", "time_s", "path_length_m", "collisions",
-            "min_clearance_m", "human_effort_Ns", "mean_human_force_N", "peak_human_force_N",
-            "roles", "button_presses", "replans"}
+CONTRACT = {
+    "scenario",
+    "human",
+    "seed",
+    "success",
+    "time_s",
+    "path_length_m",
+    "collisions",
+    "min_clearance_m",
+    "human_effort_Ns",
+    "mean_human_force_N",
+    "peak_human_force_N",
+    "roles",
+    "button_presses",
+    "replans",
+}
 ROLES = {"master", "slave", "collaborative", "neutral", "adversarial"}
 
 
@@ -36,7 +49,9 @@ def test_episode_json_has_the_contract_fields(episode):
     assert isinstance(m["success"], bool) and isinstance(m["collisions"], int)
     assert m["scenario"] == "paper4" and m["human"] == "volunteer1" and m["seed"] == 3
     # effort is the integral of the person's force over the episode
-    assert m["human_effort_Ns"] == pytest.approx(m["mean_human_force_N"] * len(episode.trace) * 0.01)
+    assert m["human_effort_Ns"] == pytest.approx(
+        m["mean_human_force_N"] * len(episode.trace) * 0.01
+    )
     assert m["peak_human_force_N"] >= m["mean_human_force_N"] > 0
 
 
@@ -49,8 +64,9 @@ def test_same_seed_same_episode_json_and_other_seeds_differ(paper4, episode):
 
 def test_simulate_writes_the_three_files_and_what_reproduces_them(tmp_path):
     out = tmp_path / "run"
-    result = CliRunner().invoke(app, ["simulate", "paper2", "--human", "volunteer2", "--seed", "1",
-                                      "--out", str(out)])
+    result = CliRunner().invoke(
+        app, ["simulate", "paper2", "--human", "volunteer2", "--seed", "1", "--out", str(out)]
+    )
     assert result.exit_code == 0, result.output
     data = json.loads((out / "episode.json").read_text())
     assert set(data) >= CONTRACT and data["seed"] == 1 and data["human"] == "volunteer2"
@@ -60,5 +76,7 @@ def test_simulate_writes_the_three_files_and_what_reproduces_them(tmp_path):
     assert {"t", "robot_x", "f_h_x", "i_im", "role_human", "f_des_x"} <= set(rows[0])
     assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     run = json.loads((out / "run.json").read_text())
-    assert run["seed"] == 1 and run["cocarry_version"] and run["resolved_scenario"]["name"] == "paper2"
+    assert (
+        run["seed"] == 1 and run["cocarry_version"] and run["resolved_scenario"]["name"] == "paper2"
+    )
     assert (out / "scenario.yaml").read_text().startswith("name: paper2")

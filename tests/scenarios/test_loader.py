@@ -23,8 +23,13 @@ goal: [3.8, 2.8]
 
 def test_every_builtin_scenario_loads_with_its_mode():
     modes = {name: load_scenario(name).cycle_params.mode for name in BUILTIN}
-    assert modes == {"paper1": Mode.TEACHER, "paper2": Mode.SLAVE, "paper3": Mode.PIA,
-                     "paper4": Mode.PIA, "paper5": Mode.PIA}
+    assert modes == {
+        "paper1": Mode.TEACHER,
+        "paper2": Mode.SLAVE,
+        "paper3": Mode.PIA,
+        "paper4": Mode.PIA,
+        "paper5": Mode.PIA,
+    }
     assert not load_scenario("paper3").scenario.buttons_enabled
     assert load_scenario("paper4").scenario.buttons_enabled
     assert load_scenario("paper3").signs and load_scenario("paper5").passages
@@ -37,7 +42,9 @@ def test_paper_maps_are_the_arena_of_the_paper():
 
 
 def test_a_good_file_loads_and_overrides_apply(tmp_path):
-    text = GOOD + "params:\n  force: {f_max_N: 50}\n  roles: {min_dwell_s: 0.2}\nsim: {substeps: 4}\n"
+    text = (
+        GOOD + "params:\n  force: {f_max_N: 50}\n  roles: {min_dwell_s: 0.2}\nsim: {substeps: 4}\n"
+    )
     loaded = parse_scenario(text, "tiny.yaml")
     assert loaded.cycle_params.force.f_max_N == 50.0
     assert loaded.cycle_params.roles.min_dwell_s == 0.2
@@ -53,19 +60,45 @@ BAD = [
     ("not yaml", "name: [unclosed\n", "not valid YAML"),
     ("empty", "", "the file is empty"),
     ("a list", "- 1\n- 2\n", "top level must be a mapping"),
-    ("unknown key", GOOD + "buttons_enable: true\n", "unknown key 'buttons_enable'; did you mean 'buttons_enabled'?"),
-    ("nested unknown key", _replace(GOOD, "size: [0.4, 0.4]", "size: [0.4, 0.4], yaww: 1"), "obstacles[0].yaww"),
+    (
+        "unknown key",
+        GOOD + "buttons_enable: true\n",
+        "unknown key 'buttons_enable'; did you mean 'buttons_enabled'?",
+    ),
+    (
+        "nested unknown key",
+        _replace(GOOD, "size: [0.4, 0.4]", "size: [0.4, 0.4], yaww: 1"),
+        "obstacles[0].yaww",
+    ),
     ("wrong type", _replace(GOOD, "width: 5.0", "width: wide"), "arena.width"),
     ("NaN", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [.nan, 2.8]"), "goal[0]"),
-    ("negative size", _replace(GOOD, "size: [0.4, 0.4]", "size: [-0.4, 0.4]"), "obstacles[0].size[0]"),
+    (
+        "negative size",
+        _replace(GOOD, "size: [0.4, 0.4]", "size: [-0.4, 0.4]"),
+        "obstacles[0].size[0]",
+    ),
     ("unknown shape", _replace(GOOD, "type: rectangle", "type: hexagon"), "obstacles[0]"),
     ("missing goal", GOOD.replace("goal: [3.8, 2.8]\n", ""), "goal"),
-    ("start inside an obstacle", _replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [2.5, 2.0, 0.0]"), "start.robot"),
+    (
+        "start inside an obstacle",
+        _replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [2.5, 2.0, 0.0]"),
+        "start.robot",
+    ),
     ("goal outside the arena", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [7.0, 2.8]"), "outside"),
-    ("goal inside an obstacle", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [2.5, 2.0]"), "inside obstacle 0"),
-    ("unreachable goal",
-     _replace(GOOD, "{type: rectangle, center: [2.5, 2.0], size: [0.4, 0.4]}",
-              "{type: rectangle, center: [2.5, 2.0], size: [0.2, 4.0]}"), "no route at all"),
+    (
+        "goal inside an obstacle",
+        _replace(GOOD, "goal: [3.8, 2.8]", "goal: [2.5, 2.0]"),
+        "inside obstacle 0",
+    ),
+    (
+        "unreachable goal",
+        _replace(
+            GOOD,
+            "{type: rectangle, center: [2.5, 2.0], size: [0.4, 0.4]}",
+            "{type: rectangle, center: [2.5, 2.0], size: [0.2, 4.0]}",
+        ),
+        "no route at all",
+    ),
     ("unknown parameter", GOOD + "params:\n  force: {f_maxN: 3}\n", "did you mean 'f_max_N'?"),
     ("bad parameter value", GOOD + "params:\n  force: {f_max_N: -3}\n", "f_max_N"),
 ]
@@ -112,7 +145,9 @@ def test_scenarios_lists_and_shows_builtins():
     lines = result.stdout.strip().splitlines()
     assert [line.split()[0] for line in lines] == list(BUILTIN)
     shown = CliRunner().invoke(app, ["scenarios", "--show", "paper3"])
-    assert shown.exit_code == 0 and yaml.safe_load(shown.stdout) == yaml.safe_load(builtin_text("paper3"))
+    assert shown.exit_code == 0 and yaml.safe_load(shown.stdout) == yaml.safe_load(
+        builtin_text("paper3")
+    )
     bad = CliRunner().invoke(app, ["scenarios", "--show", "paper9"])
     assert bad.exit_code == 2
 
@@ -123,6 +158,10 @@ def test_yaml_tags_are_refused():
 
 
 def test_nan_is_refused_in_nested_numbers():
-    assert math.isnan(yaml.safe_load("x: .nan")["x"])  # YAML can say NaN; the loader must not accept it
+    assert math.isnan(
+        yaml.safe_load("x: .nan")["x"]
+    )  # YAML can say NaN; the loader must not accept it
     with pytest.raises(ScenarioError, match=r"start\.robot\[2\]"):
-        parse_scenario(_replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [0.6, 0.6, .inf]"), "x.yaml")
+        parse_scenario(
+            _replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [0.6, 0.6, .inf]"), "x.yaml"
+        )

@@ -14,16 +14,23 @@ from cocarry.types import Command, Formation, Pose2D, Wrench2D
 GEOMETRY = PairGeometry()
 
 
-def make_world(obstacles=(), arm=ArmParams(400.0, 40.0, 200.0), start=Pose2D(2.0, 1.0, 0.0)):
+STRONG_ARM = ArmParams(400.0, 40.0, 200.0)
+START = Pose2D(2.0, 1.0, 0.0)
+STILL = Command(0.0, 0.0)
+
+
+def make_world(obstacles=(), arm=STRONG_ARM, start=START):
     m = ObstacleMap((0, 0, 8, 6), list(obstacles))
     return World(m, rasterise(m, 0.05), GEOMETRY, SimParams(), start, Formation.SIDE_BY_SIDE, arm)
 
 
-def hold(world, offset, seconds=2.0, command=Command(0.0, 0.0)):
+def hold(world, offset, seconds=2.0, command=STILL):
     state = world.state()
     base = (state.handle[0] - state.human.x, state.handle[1] - state.human.y)
     for _ in range(int(seconds * 100)):
-        state = world.step(command, HumanAction((0.0, 0.0), (base[0] + offset[0], base[1] + offset[1])))
+        state = world.step(
+            command, HumanAction((0.0, 0.0), (base[0] + offset[0], base[1] + offset[1]))
+        )
     return state
 
 
@@ -57,8 +64,9 @@ def test_a_push_across_the_bar_reads_forward_and_turns_the_arm():
 
 
 def test_the_sensor_adds_bias_noise_and_saturates():
-    sensor = ForceSensor(SensorParams(noise_N=0.0, bias_N=(1.0, -2.0), saturation_N=50.0),
-                         np.random.default_rng(0))
+    sensor = ForceSensor(
+        SensorParams(noise_N=0.0, bias_N=(1.0, -2.0), saturation_N=50.0), np.random.default_rng(0)
+    )
     reading, stamp = sensor.read(0.0, Wrench2D(10.0, -80.0, 0.0))
     assert (reading.fx, reading.fy) == (11.0, -50.0)
     assert stamp == 0.0

@@ -8,8 +8,15 @@ from cocarry.params import ControllerParams, LimitParams
 
 
 def command_from_force(
-    fx: float, fy: float, state: PDState, v_prev: float, omega_prev: float, dt: float,
-    f_max: float, controller: ControllerParams, limits: LimitParams,
+    fx: float,
+    fy: float,
+    state: PDState,
+    v_prev: float,
+    omega_prev: float,
+    dt: float,
+    f_max: float,
+    controller: ControllerParams,
+    limits: LimitParams,
     pivot: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[float, float, PDState, float, float]:
     """``(v, omega, new PD state, u_x, u_y)`` for the desired force ``(fx, fy)`` in frame C.

@@ -12,7 +12,11 @@ def _clamp(value: float, low: float, high: float) -> float:
 
 
 def limit_twist(
-    v_target: float, omega_target: float, v_prev: float, omega_prev: float, dt: float,
+    v_target: float,
+    omega_target: float,
+    v_prev: float,
+    omega_prev: float,
+    dt: float,
     limits: LimitParams,
 ) -> tuple[float, float]:
     """The command closest to the target that respects velocity and acceleration limits.

@@ -40,7 +40,10 @@ def pd_step(
 
 
 def effort_to_twist(
-    ux: float, uy: float, f_max: float, params: ControllerParams,
+    ux: float,
+    uy: float,
+    f_max: float,
+    params: ControllerParams,
     pivot: tuple[float, float] = (0.0, 0.0),
 ) -> tuple[float, float]:
     """Control effort (N, frame C) to base velocity: the forward part drives, the lateral

@@ -125,7 +125,7 @@ def run_episode(
     result = EpisodeResult(scenario=loaded.origin, human=profile.name, seed=seed)
 
     state = world.state()
-    n_ticks = int(math.ceil(s.time_limit_s / sim.dt))
+    n_ticks = math.ceil(s.time_limit_s / sim.dt)
     tolerance = params.planner.goal_tolerance_m
     last_route_id = None
     person_log_seen = 0

@@ -103,7 +103,7 @@ def trajectory_figure(result: EpisodeResult, loaded: LoadedScenario, path: Path)
     ax.plot(hx, hy, color="#b15928", lw=0.8, ls=":", alpha=0.9, label="person")
     t = result.column("t")
     g = loaded.cycle_params.geometry
-    step = max(1, int(round(2.0 / max(t[1] - t[0], 1e-6)))) if len(t) > 1 else 1
+    step = max(1, round(2.0 / max(t[1] - t[0], 1e-6))) if len(t) > 1 else 1
     for i in [*range(0, len(t), step), len(t) - 1]:
         row = result.trace[i]
         ax.plot(
@@ -191,7 +191,7 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
     f_max = loaded.cycle_params.force.f_max_N
     t = result.column("t")
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.01
-    step = max(1, int(round(1.0 / (fps * dt))))
+    step = max(1, round(1.0 / (fps * dt)))
     frames = list(range(0, len(result.trace), step))
     fig, ax = plt.subplots(figsize=(7, 5.5))
     draw_map(ax, loaded)

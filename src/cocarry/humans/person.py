@@ -145,7 +145,11 @@ class SimulatedPerson:
         return any(bool(shapely.intersects(self.task.signs[i].forbidden, ray)) for i in self._seen)
 
     def _agreement(
-        self, t: float, cos_agree: float, plan: tuple[float, float], moving: bool,
+        self,
+        t: float,
+        cos_agree: float,
+        plan: tuple[float, float],
+        moving: bool,
         into_forbidden: bool,
     ) -> bool:
         """Whether they agree with where the pair goes, with some stubbornness.
@@ -272,8 +276,9 @@ class SimulatedPerson:
             pair_dir = (math.cos(s.robot.theta), math.sin(s.robot.theta))
         plan = self._plan_dir
         cos_agree = pair_dir[0] * plan[0] + pair_dir[1] * plan[1]
-        agree = self._agreement(t, cos_agree, plan, moving,
-                                self._heading_into_forbidden(c, pair_dir))
+        agree = self._agreement(
+            t, cos_agree, plan, moving, self._heading_into_forbidden(c, pair_dir)
+        )
         if agree:
             self._impatience_s = max(0.0, self._impatience_s - dt)
         elif t >= self._quiet_until:

@@ -82,8 +82,14 @@ def line_of_sight(
 
 
 def pick_waypoint(
-    route: Route, x: float, y: float, blocked: NDArray[np.bool_], grid: OccupancyGrid,
-    max_ahead_m: float, step_m: float = 0.25, goal_blocked: NDArray[np.bool_] | None = None,
+    route: Route,
+    x: float,
+    y: float,
+    blocked: NDArray[np.bool_],
+    grid: OccupancyGrid,
+    max_ahead_m: float,
+    step_m: float = 0.25,
+    goal_blocked: NDArray[np.bool_] | None = None,
 ) -> tuple[float, float, float]:
     """The farthest route point within ``max_ahead_m`` that ``(x, y)`` can see.
 

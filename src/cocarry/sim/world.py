@@ -229,9 +229,8 @@ class World:
             if info.shape is not None and info.shape.collision_type == _WALL
         }
         touching = self._touching[name].shapes
-        for new in now - touching:
-            x, y = shape.body.position
-            self.contacts.append(Contact(self.t, name, float(x), float(y)))
+        x, y = shape.body.position
+        self.contacts.extend(Contact(self.t, name, float(x), float(y)) for _ in now - touching)
         self._touching[name].shapes = now
 
     # --- stepping -------------------------------------------------------------------------
