@@ -80,3 +80,24 @@ def test_simulate_writes_the_three_files_and_what_reproduces_them(tmp_path):
         run["seed"] == 1 and run["cocarry_version"] and run["resolved_scenario"]["name"] == "paper2"
     )
     assert (out / "scenario.yaml").read_text().startswith("name: paper2")
+
+
+def test_gif_animates_the_episode(tmp_path):
+    from PIL import Image
+
+    from cocarry.scenarios.loader import builtin_text
+
+    short = tmp_path / "short.yaml"
+    short.write_text(builtin_text("paper2").replace("time_limit_s: 60", "time_limit_s: 1.5"))
+    out = tmp_path / "gif"
+    result = CliRunner().invoke(app, ["simulate", str(short), "--out", str(out), "--gif"])
+    assert result.exit_code == 0, result.output
+    with Image.open(out / "episode.gif") as gif:
+        assert gif.n_frames >= 10  # 1.5 s at 8 frames per simulated second
+    assert json.loads((out / "episode.json").read_text())["end_reason"] == "time limit"
+
+
+@pytest.mark.parametrize(("human", "role"), [("adversary", "adversarial"), ("follower", "neutral")])
+def test_archetypes_show_their_character(paper4, human, role):
+    m = run_episode(paper4, get_profile(human), seed=0).metrics
+    assert max(m["roles"], key=m["roles"].get) == role

@@ -124,6 +124,8 @@ class World:
         self.arm = arm
         self.t = 0.0
         self.contacts: list[Contact] = []
+        self._walls = obstacles.arena.exterior
+        self._union = obstacles.union if obstacles.polygons else None
         self._space = space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         self._add_static(obstacles)
@@ -312,6 +314,30 @@ class World:
     def state(self) -> WorldState:
         return self._state
 
+    def _exact_clearance(
+        self,
+        robot: tuple[float, float],
+        human: tuple[float, float],
+        near: tuple[float, float],
+        far: tuple[float, float],
+    ) -> float:
+        """Smallest distance (m) from robot, person and bar to any obstacle or wall."""
+        g = self.geometry
+        bar = shapely.LineString([near, far])
+        walls = self._walls
+        values = [
+            float(shapely.distance(walls, shapely.Point(robot))) - g.robot_radius_m,
+            float(shapely.distance(walls, shapely.Point(human))) - g.human_radius_m,
+            float(shapely.distance(walls, bar)) - self.params.bar_radius_m,
+        ]
+        if self._union is not None:
+            values += [
+                float(shapely.distance(self._union, shapely.Point(robot))) - g.robot_radius_m,
+                float(shapely.distance(self._union, shapely.Point(human))) - g.human_radius_m,
+                float(shapely.distance(self._union, bar)) - self.params.bar_radius_m,
+            ]
+        return min(values)
+
     def _clearance(self, x: float, y: float) -> float:
         row, col = self.grid.cell_of(x, y)
         return float(self.grid.clearance_m[row, col])
@@ -341,6 +367,8 @@ class World:
                 for k in range(5)
             ),
         )
+        if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
+            clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
         return WorldState(
             t=self.t,
             robot=Pose2D(rx, ry, th),
