@@ -119,6 +119,78 @@ def simulate(
     )
 
 
+def _progress_bar(total_label: str):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        disable=not sys.stderr.isatty(),
+    )
+
+
+@app.command()
+def run(
+    out: Path = typer.Option(Path("cocarry-results"), "--out", help="Output folder."),
+    seeds: int = typer.Option(3, "--seeds", help="Seeds per experiment and volunteer."),
+    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    dask: str = typer.Option(
+        None,
+        "--dask",
+        metavar="ADDRESS",
+        help="Run on an existing Dask scheduler (tcp://host:port).",
+    ),
+    resume: bool = typer.Option(False, "--resume", help="Skip episodes already finished in --out."),
+) -> None:
+    """Run the paper's experiments (paper1 … paper5 × volunteer1..3 × seeds) and write
+    summary.json, metrics.csv, the figures and report.md / report.html."""
+    import os
+
+    from cocarry.experiments.protocol import run_protocol
+
+    jobs = jobs or os.cpu_count() or 1
+    with _progress_bar("episodes") as bar:
+        task = bar.add_task("cocarry run", total=None, last="")
+
+        def progress(done: int, total: int, episode: dict | None) -> None:
+            last = (
+                ""
+                if episode is None
+                else (
+                    f"{episode['scenario']} · {episode['human']} · seed {episode['seed']}: "
+                    f"{'ok' if episode['success'] else 'no success'}"
+                )
+            )
+            bar.update(task, completed=done, total=total, last=last)
+
+        try:
+            summary = run_protocol(
+                out, seeds=seeds, jobs=jobs, dask=dask, resume=resume, progress=progress
+            )
+        except KeyboardInterrupt:
+            bar.stop()
+            typer.echo(
+                f"cocarry: interrupted; every finished episode is kept in {out}; "
+                "run again with --resume to finish the rest",
+                err=True,
+            )
+            raise typer.Exit(130) from None
+        except CocarryError as err:
+            bar.stop()
+            _fail(str(err), 2)
+    episodes = summary["episodes"]
+    ok = sum(e["success"] for e in episodes)
+    typer.echo(f"{ok}/{len(episodes)} episodes succeeded → {out}/report.html")
+    for check in summary["paper_checks"]:
+        typer.echo(
+            f"  [{'agrees' if check['holds'] else 'does not agree'}] {check['claim']}: "
+            f"{check['measured']}"
+        )
+
+
 def main() -> None:
     try:
         app()

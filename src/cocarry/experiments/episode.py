@@ -68,6 +68,8 @@ def _row(
         "grasp_y": state.grasp[1],
         "handle_x": state.handle[0],
         "handle_y": state.handle[1],
+        "handle_vx": state.handle_velocity[0],
+        "handle_vy": state.handle_velocity[1],
         "bar_angle": state.bar_angle,
         "arm_yaw": state.arm_yaw,
         "human_fx": fx,

@@ -1,7 +1,8 @@
-"""Episode metrics, computed from the trace alone."""
+"""Episode metrics, computed from the trace alone (one row per control tick)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -14,23 +15,86 @@ if TYPE_CHECKING:
     from cocarry.scenarios.loader import LoadedScenario
 
 
-def role_fractions(roles: list[str]) -> dict[str, float]:
+def role_fractions(roles: Sequence[str]) -> dict[str, float]:
     """Fraction of ticks in each role (sums to 1 when there are ticks)."""
     n = len(roles)
     return {r.value: (sum(1 for x in roles if x == r.value) / n if n else 0.0) for r in Role}
 
 
+def role_segments(roles: Sequence[str], dt: float) -> tuple[int, float]:
+    """``(switches, mean dwell in s)`` of a role sequence sampled every ``dt``."""
+    if not roles:
+        return 0, 0.0
+    switches = sum(1 for a, b in zip(roles[:-1], roles[1:], strict=True) if a != b)
+    return switches, len(roles) * dt / (switches + 1)
+
+
+def effort(force_N: np.ndarray, dt: float) -> float:
+    """Human effort ``∫|f_h| dt`` (N·s) by the rectangle rule over ticks."""
+    return float(np.sum(force_N) * dt)
+
+
+def work(
+    fx: np.ndarray, fy: np.ndarray, vx: np.ndarray, vy: np.ndarray, dt: float
+) -> tuple[float, float]:
+    """``(positive, negative)`` work ``∫ f·v dt`` (J) of a force on a moving point."""
+    power = fx * vx + fy * vy
+    return float(np.sum(np.maximum(power, 0.0)) * dt), float(np.sum(np.minimum(power, 0.0)) * dt)
+
+
+def rms_jerk(v: np.ndarray, dt: float) -> float:
+    """Root-mean-square of the second derivative of a velocity signal (m/s³ or rad/s³)."""
+    if len(v) < 3:
+        return 0.0
+    jerk = np.diff(v, n=2) / dt**2
+    return float(np.sqrt(np.mean(jerk**2)))
+
+
+def along_bar(fx: np.ndarray, fy: np.ndarray, bar_angle: np.ndarray) -> np.ndarray:
+    """The component of a force along the bar (N): + pulls the bar away from the robot."""
+    return fx * np.cos(bar_angle) + fy * np.sin(bar_angle)
+
+
+def press_latencies(buttons: Sequence[str], events: Sequence[str], t: np.ndarray) -> list[float]:
+    """Seconds from each button press (a rising edge) to the robot's next replan."""
+    out = []
+    previous = "0" * len(buttons[0]) if buttons else ""
+    pending: list[float] = []
+    for now, evs, time in zip(buttons, events, t, strict=True):
+        if any(b == "1" and (i >= len(previous) or previous[i] == "0") for i, b in enumerate(now)):
+            pending.append(float(time))
+        if pending and "replanned" in evs.split(" | "):
+            out += [float(time) - p for p in pending]
+            pending = []
+        previous = now
+    return out
+
+
 def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) -> dict[str, Any]:
-    """The contract fields of ``episode.json`` (DESIGN.md) and a few more."""
+    """The contract fields of ``episode.json`` (DESIGN.md) and the rest of the protocol's."""
     trace = result.trace
-    t = result.column("t")
-    force = result.column("human_force_N")
-    x, y = result.column("robot_x"), result.column("robot_y")
+    col = result.column
+    t = col("t")
+    force = col("human_force_N")
+    x, y = col("robot_x"), col("robot_y")
     path = float(np.sum(np.hypot(np.diff(x), np.diff(y)))) if len(x) > 1 else 0.0
     last = trace[-1]
     collisions = len(result.contacts)
     reached = result.end_reason == "goal reached"
     time_s = float(t[-1]) if len(t) else 0.0
+    fx, fy = col("human_fx"), col("human_fy")
+    positive, negative = work(fx, fy, col("handle_vx"), col("handle_vy"), dt)
+    axial = along_bar(fx, fy, col("bar_angle"))
+    human_roles = [row["role_human"] for row in trace]
+    switches, dwell = role_segments(human_roles, dt)
+    latencies = press_latencies(
+        [row["buttons"] for row in trace], [row["events"] for row in trace], t
+    )
+    sign_seen = [
+        e["t"]
+        for e in result.events
+        if e["source"] == "person" and e["text"].startswith("saw sign")
+    ]
     return {
         "scenario": result.scenario,
         "human": result.human,
@@ -43,19 +107,29 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "collisions_by_body": {
             b: sum(1 for c in result.contacts if c["body"] == b) for b in ("robot", "bar", "human")
         },
-        "min_clearance_m": float(np.min(result.column("clearance_m"))),
-        "human_effort_Ns": float(np.sum(force) * dt),
+        "min_clearance_m": float(np.min(col("clearance_m"))),
+        "human_effort_Ns": effort(force, dt),
         "mean_human_force_N": float(np.mean(force)),
         "peak_human_force_N": float(np.max(force)),
-        "roles": role_fractions([row["role_human"] for row in trace]),
+        "human_positive_work_J": positive,
+        "human_negative_work_J": negative,
+        "mean_bar_force_N": float(np.mean(np.abs(axial))),
+        "peak_bar_force_N": float(np.max(np.abs(axial))),
+        "rms_jerk_mps3": rms_jerk(col("v"), dt),
+        "rms_angular_jerk_radps3": rms_jerk(col("omega"), dt),
+        "roles": role_fractions(human_roles),
         "robot_roles": role_fractions([row["role_robot"] for row in trace]),
+        "role_switches": switches,
+        "mean_role_dwell_s": dwell,
         "button_presses": int(last["button_presses"]),
+        "press_to_replan_s": float(np.mean(latencies)) if latencies else None,
         "replans": int(last["replans"]),
         "route_switches": int(last["route_switches"]),
         "intentions_accepted": sum(
             1 for e in result.events if e["source"] == "robot" and e["text"].startswith("accepted")
         ),
         "safety_stops": sum(1 for e in result.events if e["text"].startswith("safe stop")),
+        "sign_seen_s": sign_seen[0] if sign_seen else None,
         "robot_mode": loaded.scenario.robot_mode,
         "buttons_enabled": loaded.scenario.buttons_enabled,
         "cocarry_version": __version__,

@@ -54,10 +54,19 @@ def episode_json(result: EpisodeResult) -> bytes:
 
 
 def write_episode(
-    result: EpisodeResult, loaded: LoadedScenario, out: Path, gif: bool = False
+    result: EpisodeResult,
+    loaded: LoadedScenario,
+    out: Path,
+    gif: bool = False,
+    figure: bool = True,
+    extra_run: dict | None = None,
 ) -> list[Path]:
-    """Write ``episode.json``, ``trace.csv``, ``trajectory.png``, the scenario as run and,
-    with ``gif``, ``episode.gif`` into ``out``; return the paths written."""
+    """Write ``episode.json``, ``trace.csv``, ``trajectory.png`` (unless not ``figure``),
+    the scenario as run and, with ``gif``, ``episode.gif`` into ``out``; return the paths.
+
+    ``run.json``, which says what reproduces the episode, is written last, so a folder
+    with a ``run.json`` holds a finished episode.
+    """
     from cocarry.experiments.figures import animation_gif, trajectory_figure
 
     out.mkdir(parents=True, exist_ok=True)
@@ -66,29 +75,13 @@ def write_episode(
         ("episode.json", episode_json(result)),
         ("trace.csv", trace_csv(result)),
         ("scenario.yaml", loaded.text.encode("utf-8")),
-        (
-            "run.json",
-            (
-                json.dumps(
-                    {
-                        "cocarry_version": __version__,
-                        "scenario": result.scenario,
-                        "human": result.human,
-                        "seed": result.seed,
-                        "resolved_scenario": loaded.resolved(),
-                    },
-                    indent=2,
-                )
-                + "\n"
-            ).encode("utf-8"),
-        ),
     ):
         write_atomic(out / name, data)
         written.append(out / name)
-    for name, draw in (
-        ("trajectory.png", trajectory_figure),
-        *((("episode.gif", animation_gif),) if gif else ()),
-    ):
+    drawings = [("trajectory.png", trajectory_figure)] if figure else []
+    if gif:
+        drawings.append(("episode.gif", animation_gif))
+    for name, draw in drawings:
         fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=Path(name).suffix)
         os.close(fd)
         try:
@@ -98,4 +91,14 @@ def write_episode(
         finally:
             Path(tmp).unlink(missing_ok=True)
         written.append(out / name)
+    run = {
+        "cocarry_version": __version__,
+        "scenario": result.scenario,
+        "human": result.human,
+        "seed": result.seed,
+        **(extra_run or {}),
+        "resolved_scenario": loaded.resolved(),
+    }
+    write_atomic(out / "run.json", (json.dumps(run, indent=2, default=str) + "\n").encode("utf-8"))
+    written.append(out / "run.json")
     return written

@@ -15,6 +15,7 @@ import enum
 import math
 import types
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -405,3 +406,27 @@ def parse_scenario(text: str, origin: str) -> LoadedScenario:
     )
     passages = tuple(Passage(p.region.polygon()) for p in scenario.passages)
     return LoadedScenario(scenario, origin, text, params, sim, obstacles, grid, signs, passages)
+
+
+def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]]) -> LoadedScenario:
+    """``loaded`` with parameters changed by dotted paths: ``awareness.w_h``, ``sim.substeps``.
+
+    The result is validated exactly like a scenario file that said so; a bad path or value
+    is a :class:`ScenarioError` naming it.
+    """
+    data = loaded.scenario.model_dump(mode="json")
+    for path, value in overrides:
+        parts = path.split(".")
+        if len(parts) == 2 and parts[0] == "sim":
+            data["sim"][parts[1]] = value
+        elif len(parts) == 2:
+            data["params"].setdefault(parts[0], {})[parts[1]] = value
+        else:
+            raise ScenarioError(f"--set {path}: a parameter path is GROUP.NAME, e.g. awareness.w_h")
+    text = yaml.safe_dump(data, sort_keys=False)
+    try:
+        return parse_scenario(text, f"{loaded.origin} with --set")
+    except ScenarioError as err:
+        raise ScenarioError(
+            str(err).replace("params.", "--set ").replace("sim.", "--set sim.")
+        ) from None

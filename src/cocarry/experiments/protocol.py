@@ -1,0 +1,213 @@
+"""The paper's protocol: every experiment for every volunteer and seed, in parallel.
+
+Each episode is one :class:`EpisodeSpec`; it is run in a worker (a local process, or a
+Dask worker), written to disk as soon as it finishes, and skipped by ``resume`` when its
+results are already there with the same resolved inputs. The results do not depend on
+how many workers ran them: every episode owns its seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from cocarry import __version__
+from cocarry.errors import CocarryError
+from cocarry.scenarios.loader import BUILTIN
+
+VOLUNTEERS = ("volunteer1", "volunteer2", "volunteer3")
+DEFAULT_SEEDS = 3
+
+Progress = Callable[[int, int, dict[str, Any] | None], None]  # (done, total, finished episode)
+
+
+class ProtocolError(CocarryError, ValueError):
+    """Bad arguments to a protocol run (seeds, jobs, a cluster that cannot be reached)."""
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode to run: a scenario (id or YAML text), a person, a seed, overrides."""
+
+    scenario: str
+    human: str
+    seed: int
+    overrides: tuple[tuple[str, Any], ...] = ()  # (dotted parameter path, value)
+    label: str = ""  # where the episode goes under the output folder
+
+    @property
+    def folder(self) -> str:
+        return self.label or f"episodes/{self.scenario}/{self.human}/seed{self.seed}"
+
+
+def paper_specs(seeds: int) -> list[EpisodeSpec]:
+    """The default protocol: ``paper1`` … ``paper5`` × ``volunteer1..3`` × ``seeds``."""
+    if seeds < 1:
+        raise ProtocolError(f"--seeds must be at least 1, got {seeds}")
+    return [EpisodeSpec(s, h, k) for s in BUILTIN for h in VOLUNTEERS for k in range(seeds)]
+
+
+@functools.cache
+def _load(scenario: str, overrides: tuple[tuple[str, Any], ...]):
+    from cocarry.scenarios.loader import load_scenario, with_overrides
+
+    loaded = load_scenario(scenario)
+    return with_overrides(loaded, overrides) if overrides else loaded
+
+
+def inputs_hash(spec: EpisodeSpec) -> str:
+    """A digest of everything that determines an episode's results."""
+    from cocarry.humans.profiles import get_profile
+
+    loaded = _load(spec.scenario, spec.overrides)
+    data = {
+        "scenario": loaded.resolved(),
+        "human": dataclasses.asdict(get_profile(spec.human)),
+        "seed": spec.seed,
+        "version": __version__,
+    }
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def run_spec(spec: EpisodeSpec, out: str, figures: bool = True) -> dict[str, Any]:
+    """Run one episode and write its files under ``out``; return its metrics.
+
+    A top-level function, so process pools and Dask workers can call it.
+    """
+    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.humans.profiles import get_profile
+
+    loaded = _load(spec.scenario, spec.overrides)
+    result = run_episode(loaded, get_profile(spec.human), spec.seed)
+    folder = Path(out) / spec.folder
+    write_episode(
+        result,
+        loaded,
+        folder,
+        figure=figures,
+        extra_run={"inputs_hash": inputs_hash(spec), "overrides": list(spec.overrides)},
+    )
+    return result.metrics
+
+
+def finished(spec: EpisodeSpec, out: Path) -> dict[str, Any] | None:
+    """The stored metrics of ``spec`` if its results are on disk with the same inputs."""
+    folder = out / spec.folder
+    try:
+        run = json.loads((folder / "run.json").read_text())
+        if run.get("inputs_hash") != inputs_hash(spec):
+            return None
+        return json.loads((folder / "episode.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _without_events(metrics: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in metrics.items() if k not in ("events", "contacts")}
+
+
+def run_specs(
+    specs: Sequence[EpisodeSpec],
+    out: Path,
+    jobs: int = 1,
+    dask: str | None = None,
+    resume: bool = False,
+    progress: Progress | None = None,
+    figures: bool = True,
+) -> list[dict[str, Any]]:
+    """Run ``specs`` (skipping finished ones with ``resume``); metrics in ``specs`` order.
+
+    Interrupting (Ctrl-C) stops the remaining work; every finished episode is on disk.
+    """
+    if jobs < 1:
+        raise ProtocolError(f"--jobs must be at least 1, got {jobs}")
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[int, dict[str, Any]] = {}
+    todo = []
+    for i, spec in enumerate(specs):
+        done = finished(spec, out) if resume else None
+        if done is not None:
+            results[i] = _without_events(done)
+        else:
+            todo.append(i)
+    total = len(specs)
+    if progress is not None:
+        progress(len(results), total, None)
+
+    def record(i: int, metrics: dict[str, Any]) -> None:
+        results[i] = _without_events(metrics)
+        if progress is not None:
+            progress(len(results), total, metrics)
+
+    if dask is not None:
+        _run_dask(specs, todo, out, dask, record, figures)
+    elif jobs == 1 or len(todo) <= 1:
+        for i in todo:
+            record(i, run_spec(specs[i], str(out), figures))
+    else:
+        _run_pool(specs, todo, out, jobs, record, figures)
+    return [results[i] for i in range(total)]
+
+
+def _run_pool(specs, todo: Iterable[int], out: Path, jobs: int, record, figures: bool) -> None:
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        futures: dict[Future, int] = {
+            pool.submit(run_spec, specs[i], str(out), figures): i for i in todo
+        }
+        try:
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    record(futures[future], future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+
+
+def _run_dask(specs, todo: Sequence[int], out: Path, address: str, record, figures: bool) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ProtocolError("--dask needs the dask extra: pip install 'cocarry[dask]'") from None
+    try:
+        client = Client(address, timeout="5s")
+    except (OSError, TimeoutError) as err:
+        raise ProtocolError(f"cannot reach the Dask scheduler at {address}: {err}") from None
+    try:
+        futures = {
+            client.submit(run_spec, specs[i], str(out), figures, pure=False): i for i in todo
+        }
+        for future in as_completed(futures):
+            record(futures[future], future.result())
+    finally:
+        client.close()
+
+
+def run_protocol(
+    out: Path,
+    seeds: int = DEFAULT_SEEDS,
+    jobs: int = 1,
+    dask: str | None = None,
+    resume: bool = False,
+    progress: Progress | None = None,
+) -> dict[str, Any]:
+    """Run the paper's protocol into ``out`` and write the summary, figures and report."""
+    from cocarry.experiments.summary import write_summary
+
+    specs = paper_specs(seeds)
+    metrics = run_specs(specs, out, jobs=jobs, dask=dask, resume=resume, progress=progress)
+    protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}
+    return write_summary(out, metrics, [out / s.folder for s in specs], protocol)

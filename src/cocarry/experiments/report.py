@@ -1,0 +1,169 @@
+"""The report a person reads: ``report.md`` and a self-contained ``report.html``."""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+from typing import Any
+
+from cocarry.experiments.outputs import write_atomic
+
+_INTRO = (
+    "This report reproduces the validation of Section VII of *Perception-Intention-Action "
+    "Cycle in Human-Robot Collaborative Tasks* in simulation: the five experiments in the "
+    "7.8 × 5.7 m arena, carried out by three simulated volunteers who, like the paper's, can "
+    "read a forbidden-route sign the robot cannot see. It puts the paper's claims beside what "
+    "was measured and says where they agree."
+)
+
+_CAVEATS = [
+    "The people are simulated (see docs/simulation.md): their behaviour follows from what "
+    "they see and want, but it is a model, not the paper's three volunteers.",
+    "The paper does not give its maps; the layouts here follow its description (a hidden "
+    "sign on the shortest route, a narrow passage on the shortest route).",
+    "The paper reports its volunteers' questionnaires too; nothing here measures how easy "
+    "the buttons felt.",
+]
+
+
+def _rows(summary: dict[str, Any]) -> list[list[str]]:
+    rows = []
+    for name, s in summary["by_scenario"].items():
+        roles = s["roles"]
+        rows.append(
+            [
+                name,
+                f"{s['success_rate']:.0%}",
+                f"{s['time_s']['mean']:.1f} ± {s['time_s']['std']:.1f}",
+                f"{s['mean_human_force_N']['mean']:.1f}",
+                f"{s['peak_human_force_N']['mean']:.0f}",
+                f"{s['human_effort_Ns']['mean']:.0f}",
+                " / ".join(
+                    f"{roles[r]['mean']:.0%}"
+                    for r in ("collaborative", "master", "slave", "neutral", "adversarial")
+                ),
+                f"{s['button_presses']['mean']:.1f}",
+            ]
+        )
+    return rows
+
+
+_HEAD = [
+    "experiment",
+    "success",
+    "time (s)",
+    "mean force (N)",
+    "peak force (N)",
+    "effort (N·s)",
+    "roles coll / master / slave / neutral / adv",
+    "presses",
+]
+
+_CAPTIONS = {
+    "roles_map3_vs_map4.png": "Roles of the person, map 3 beside map 4 (the paper's Fig. 4).",
+    "force_map3_vs_map4.png": "The person's force over time, map 3 and map 4, dashed when the "
+    "sign was seen (the paper's Fig. 5).",
+    "trajectories.png": "Paths of the bar's midpoint in each experiment.",
+    "role_timelines.png": "The person's role over time in each experiment.",
+}
+
+
+def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
+    p = summary["protocol"]
+    lines = [
+        "# cocarry: the paper's experiments in simulation",
+        "",
+        _INTRO,
+        "",
+        f"cocarry {summary['cocarry_version']} · {len(summary['episodes'])} episodes: "
+        f"{', '.join(p['scenarios'])} × {', '.join(p['volunteers'])} × {p['seeds']} seeds.",
+        "",
+        "## The paper's claims and what was measured",
+        "",
+        "| claim (Section VII-B) | measured | verdict |",
+        "|---|---|---|",
+    ]
+    for check in summary["paper_checks"]:
+        verdict = "agrees" if check["holds"] else "**does not agree**"
+        lines.append(f"| {check['claim']} | {check['measured']} | {verdict} |")
+    disagree = [c for c in summary["paper_checks"] if not c["holds"]]
+    lines += [
+        "",
+        (
+            "Every claim holds in this run."
+            if not disagree
+            else f"{len(disagree)} claim(s) do not hold in this run; see the table."
+        ),
+        "",
+        "## Per experiment (mean over volunteers and seeds)",
+        "",
+        "| " + " | ".join(_HEAD) + " |",
+        "|" + "---|" * len(_HEAD),
+    ]
+    lines += ["| " + " | ".join(row) + " |" for row in _rows(summary)]
+    lines += ["", "## Figures", ""]
+    for name in figures:
+        lines += [
+            f"![{_CAPTIONS.get(name, name)}]({name})",
+            "",
+            f"*{_CAPTIONS.get(name, name)}*",
+            "",
+        ]
+    lines += ["## What differs from the paper", ""] + [f"- {c}" for c in _CAVEATS]
+    lines += [
+        "",
+        "Every episode's files are under `episodes/`; `summary.json` and `metrics.csv` "
+        "hold all the numbers.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
+    e = html.escape
+    p = summary["protocol"]
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        "<title>cocarry: the paper's experiments in simulation</title><style>",
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}",
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
+        "padding:4px 8px;text-align:left}th{background:#f3f3f3}.no{color:#b00;font-weight:bold}",
+        "img{max-width:100%}</style></head><body>",
+        "<h1>cocarry: the paper's experiments in simulation</h1>",
+        f"<p>{e(_INTRO)}</p>",
+        f"<p>cocarry {e(summary['cocarry_version'])} · {len(summary['episodes'])} episodes: "
+        f"{e(', '.join(p['scenarios']))} × {e(', '.join(p['volunteers']))} × {p['seeds']} seeds.</p>",
+        "<h2>The paper's claims and what was measured</h2><table>",
+        "<tr><th>claim (Section VII-B)</th><th>measured</th><th>verdict</th></tr>",
+    ]
+    for check in summary["paper_checks"]:
+        verdict = "agrees" if check["holds"] else "<span class='no'>does not agree</span>"
+        parts.append(
+            f"<tr><td>{e(check['claim'])}</td><td>{e(check['measured'])}</td>"
+            f"<td>{verdict}</td></tr>"
+        )
+    parts += [
+        "</table><h2>Per experiment (mean over volunteers and seeds)</h2><table><tr>",
+        "".join(f"<th>{e(h)}</th>" for h in _HEAD),
+        "</tr>",
+    ]
+    for row in _rows(summary):
+        parts.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>")
+    parts.append("</table><h2>Figures</h2>")
+    for name in figures:
+        data = base64.b64encode((out / name).read_bytes()).decode("ascii")
+        caption = e(_CAPTIONS.get(name, name))
+        parts.append(
+            f"<figure><img alt='{caption}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{caption}</figcaption></figure>"
+        )
+    parts.append("<h2>What differs from the paper</h2><ul>")
+    parts += [f"<li>{e(c)}</li>" for c in _CAVEATS]
+    parts.append("</ul></body></html>\n")
+    return "\n".join(parts)
+
+
+def write_report(out: Path, summary: dict[str, Any], figures: list[str]) -> None:
+    write_atomic(out / "report.md", _markdown(summary, figures).encode("utf-8"))
+    write_atomic(out / "report.html", _html(summary, figures, out).encode("utf-8"))
