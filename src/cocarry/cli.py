@@ -191,6 +191,45 @@ def run(
         )
 
 
+@app.command()
+def sweep(
+    scenario: str = typer.Argument(..., help="A built-in id or a scenario YAML file."),
+    set_: list[str] = typer.Option(
+        ...,
+        "--set",
+        metavar="PATH=V1,V2,...",
+        help="Parameter values to sweep, e.g. awareness.w_h=0.5,1,2.",
+    ),
+    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
+    seeds: int = typer.Option(1, "--seeds", help="Seeds per combination."),
+    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    out: Path = typer.Option(Path("cocarry-sweep"), "--out", help="Output folder."),
+) -> None:
+    """Run SCENARIO over a grid of parameter values; write sweep.csv, sweep.json, sweep.png."""
+    import os
+
+    from cocarry.experiments.sweep import parse_set, run_sweep
+    from cocarry.humans.profiles import get_profile
+
+    try:
+        sets = [parse_set(text) for text in set_]
+        get_profile(human)
+        with _progress_bar("runs") as bar:
+            task = bar.add_task(f"sweep {scenario}", total=None, last="")
+            rows = run_sweep(
+                scenario,
+                sets,
+                out,
+                human=human,
+                seeds=seeds,
+                jobs=jobs or os.cpu_count() or 1,
+                progress=lambda d, t, e: bar.update(task, completed=d, total=t),
+            )
+    except CocarryError as err:
+        _fail(str(err), 2)
+    typer.echo(f"{len(rows)} runs → {out}/sweep.csv, {out}/sweep.png")
+
+
 def main() -> None:
     try:
         app()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -25,7 +26,7 @@ def role_segments(roles: Sequence[str], dt: float) -> tuple[int, float]:
     """``(switches, mean dwell in s)`` of a role sequence sampled every ``dt``."""
     if not roles:
         return 0, 0.0
-    switches = sum(1 for a, b in zip(roles[:-1], roles[1:], strict=True) if a != b)
+    switches = sum(1 for a, b in itertools.pairwise(roles) if a != b)
     return switches, len(roles) * dt / (switches + 1)
 
 

@@ -245,6 +245,8 @@ def _override(obj: Any, changes: dict[str, Any], path: tuple[Any, ...], loc: _Lo
                 updates[key] = tuple(value)
             else:
                 updates[key] = _coerce(value, default, key)
+        except ScenarioError:
+            raise
         except (ParameterError, ValueError, TypeError) as err:
             raise loc.error((*path, key), str(err)) from None
     try:
@@ -411,22 +413,36 @@ def parse_scenario(text: str, origin: str) -> LoadedScenario:
 def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]]) -> LoadedScenario:
     """``loaded`` with parameters changed by dotted paths: ``awareness.w_h``, ``sim.substeps``.
 
-    The result is validated exactly like a scenario file that said so; a bad path or value
-    is a :class:`ScenarioError` naming it.
+    Each path and value is validated like the same key in a scenario file; a bad one is a
+    :class:`ScenarioError` such as ``--set: awareness.w_hh: unknown parameter 'w_hh'; did
+    you mean 'w_h'?``.
     """
+    loc = _Locator("--set", {})
     data = loaded.scenario.model_dump(mode="json")
+    groups = [
+        f.name
+        for f in dataclasses.fields(loaded.cycle_params)
+        if dataclasses.is_dataclass(getattr(loaded.cycle_params, f.name))
+    ]
     for path, value in overrides:
         parts = path.split(".")
-        if len(parts) == 2 and parts[0] == "sim":
-            data["sim"][parts[1]] = value
-        elif len(parts) == 2:
-            data["params"].setdefault(parts[0], {})[parts[1]] = value
-        else:
-            raise ScenarioError(f"--set {path}: a parameter path is GROUP.NAME, e.g. awareness.w_h")
-    text = yaml.safe_dump(data, sort_keys=False)
-    try:
-        return parse_scenario(text, f"{loaded.origin} with --set")
-    except ScenarioError as err:
-        raise ScenarioError(
-            str(err).replace("params.", "--set ").replace("sim.", "--set sim.")
-        ) from None
+        if len(parts) != 2 or not all(parts):
+            raise ScenarioError(
+                f"--set: {path}: a parameter path is GROUP.NAME, e.g. awareness.w_h"
+            )
+        group, name = parts
+        if group == "sim":
+            _override(loaded.sim_params, {name: value}, ("sim",), loc)
+            data["sim"][name] = value
+            continue
+        if group not in groups:
+            close = difflib.get_close_matches(group, [*groups, "sim"], n=1, cutoff=0.6)
+            hint = (
+                f"; did you mean {close[0]!r}?"
+                if close
+                else f"; expected one of: {', '.join(groups)}, sim"
+            )
+            raise ScenarioError(f"--set: {path}: unknown parameter group {group!r}{hint}")
+        _override(loaded.cycle_params, {group: {name: value}}, (), loc)
+        data["params"].setdefault(group, {})[name] = value
+    return parse_scenario(yaml.safe_dump(data, sort_keys=False), f"{loaded.origin} with --set")

@@ -1,0 +1,142 @@
+"""Parameter sweeps: one scenario over a grid of parameter values, a table and a plot."""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from cocarry.experiments.outputs import write_atomic
+from cocarry.experiments.protocol import EpisodeSpec, Progress, ProtocolError, run_specs
+
+PLOTTED = ("success", "time_s", "mean_human_force_N", "human_effort_Ns")
+
+
+def parse_set(text: str) -> tuple[str, list[Any]]:
+    """``PATH=V1,V2,...`` to ``(path, values)``; values are read as YAML scalars."""
+    if "=" not in text:
+        raise ProtocolError(f"--set {text!r}: expected PATH=V1,V2,..., e.g. awareness.w_h=0.5,1,2")
+    path, _, values = text.partition("=")
+    path = path.strip()
+    if not path or not values.strip():
+        raise ProtocolError(f"--set {text!r}: expected PATH=V1,V2,...")
+    parsed = []
+    for raw in values.split(","):
+        try:
+            value = yaml.safe_load(raw.strip())
+        except yaml.YAMLError:
+            raise ProtocolError(f"--set {path}: cannot read the value {raw!r}") from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ProtocolError(f"--set {path}: values must be finite, got {raw!r}")
+        parsed.append(value)
+    return path, parsed
+
+
+def sweep_specs(
+    scenario: str, sets: Sequence[tuple[str, list[Any]]], human: str, seeds: int
+) -> list[EpisodeSpec]:
+    """Every combination of the swept values × seeds, each validated up front."""
+    from cocarry.experiments.protocol import _load
+
+    if seeds < 1:
+        raise ProtocolError(f"--seeds must be at least 1, got {seeds}")
+    paths = [p for p, _ in sets]
+    if len(set(paths)) != len(paths):
+        raise ProtocolError("--set names the same parameter twice")
+    specs = []
+    for combo in itertools.product(*(values for _, values in sets)):
+        overrides = tuple(zip(paths, combo, strict=True))
+        _load(scenario, overrides)  # fails here, naming the path, on a bad one
+        label = "_".join(f"{p}={v}" for p, v in overrides)
+        specs += [
+            EpisodeSpec(scenario, human, k, overrides, f"runs/{label}/seed{k}")
+            for k in range(seeds)
+        ]
+    return specs
+
+
+def run_sweep(
+    scenario: str,
+    sets: Sequence[tuple[str, list[Any]]],
+    out: Path,
+    human: str = "volunteer1",
+    seeds: int = 1,
+    jobs: int = 1,
+    progress: Progress | None = None,
+) -> list[dict[str, Any]]:
+    """Run the sweep and write ``sweep.csv``, ``sweep.json`` and ``sweep.png`` into ``out``."""
+    specs = sweep_specs(scenario, sets, human, seeds)
+    metrics = run_specs(specs, out, jobs=jobs, progress=progress, figures=False)
+    paths = [p for p, _ in sets]
+    rows = []
+    for spec, m in zip(specs, metrics, strict=True):
+        row = dict(spec.overrides)
+        row.update(
+            {
+                "seed": spec.seed,
+                **{
+                    k: m[k]
+                    for k in (
+                        "success",
+                        "time_s",
+                        "collisions",
+                        "mean_human_force_N",
+                        "peak_human_force_N",
+                        "human_effort_Ns",
+                    )
+                },
+            }
+        )
+        row.update({f"role_{r}": v for r, v in m["roles"].items()})
+        rows.append(row)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomic(out / "sweep.csv", buffer.getvalue().encode("utf-8"))
+    write_atomic(
+        out / "sweep.json",
+        (
+            json.dumps(
+                {"scenario": scenario, "human": human, "parameters": paths, "rows": rows},
+                indent=2,
+                default=str,
+            )
+            + "\n"
+        ).encode("utf-8"),
+    )
+    _plot(rows, paths, out / "sweep.png", scenario)
+    return rows
+
+
+def _plot(rows: list[dict[str, Any]], paths: list[str], path: Path, scenario: str) -> None:
+    from cocarry.experiments.run_figures import plt, save
+
+    first = paths[0]
+    others = paths[1:]
+    fig, axes = plt.subplots(1, len(PLOTTED), figsize=(4 * len(PLOTTED), 3.4))
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row[p] for p in others), []).append(row)
+    for ax, metric in zip(axes, PLOTTED, strict=True):
+        for key, members in groups.items():
+            xs = sorted({m[first] for m in members}, key=lambda v: (str(type(v)), v))
+            means = [np.mean([float(m[metric]) for m in members if m[first] == x]) for x in xs]
+            label = ", ".join(f"{p}={v}" for p, v in zip(others, key, strict=True)) or None
+            ax.plot([str(x) for x in xs], means, marker="o", label=label)
+        ax.set_xlabel(first)
+        ax.set_title("success rate" if metric == "success" else metric, fontsize=10)
+        ax.grid(alpha=0.3)
+    if others:
+        axes[-1].legend(fontsize=7)
+    fig.suptitle(f"{scenario}: sweep of {', '.join(paths)}", fontsize=11)
+    fig.tight_layout()
+    save(fig, path)

@@ -1,0 +1,67 @@
+"""Metrics on small synthetic traces, checked by hand."""
+
+import numpy as np
+import pytest
+
+from cocarry.experiments.metrics import (
+    along_bar,
+    effort,
+    press_latencies,
+    rms_jerk,
+    role_fractions,
+    role_segments,
+    work,
+)
+
+DT = 0.01
+
+
+def test_a_constant_10_N_for_2_s_is_20_Ns_of_effort():
+    assert effort(np.full(200, 10.0), DT) == pytest.approx(20.0)
+
+
+def test_work_splits_into_helping_and_braking():
+    # 10 N along +x on a point moving at 0.5 m/s for 2 s: 5 W × 2 s = 10 J of positive work;
+    # then 1 s against the motion: -5 J
+    fx = np.full(300, 10.0)
+    vx = np.concatenate([np.full(200, 0.5), np.full(100, -0.5)])
+    zero = np.zeros(300)
+    positive, negative = work(fx, zero, vx, zero, DT)
+    assert positive == pytest.approx(10.0)
+    assert negative == pytest.approx(-5.0)
+
+
+def test_rms_jerk_of_a_parabolic_velocity():
+    # v = t² has constant second derivative 2 (m/s³)
+    t = np.arange(0, 2, DT)
+    assert rms_jerk(t**2, DT) == pytest.approx(2.0, rel=1e-6)
+    assert rms_jerk(np.full(100, 0.7), DT) == 0.0
+
+
+def test_force_along_the_bar():
+    # a 10 N force at 30° to a bar pointing along +x has 8.66 N along it
+    f = along_bar(
+        np.array([10 * np.cos(np.pi / 6)]), np.array([10 * np.sin(np.pi / 6)]), np.array([0.0])
+    )
+    assert f[0] == pytest.approx(8.660254)
+    assert along_bar(np.array([0.0]), np.array([5.0]), np.array([np.pi / 2]))[0] == pytest.approx(
+        5.0
+    )
+
+
+def test_role_fractions_switches_and_dwell():
+    roles = ["collaborative"] * 6 + ["adversarial"] * 2 + ["collaborative"] * 2
+    fractions = role_fractions(roles)
+    assert fractions["collaborative"] == pytest.approx(0.8)
+    assert fractions["adversarial"] == pytest.approx(0.2)
+    assert sum(fractions.values()) == pytest.approx(1.0)
+    # 2 switches, 3 stretches over 10 ticks of 0.5 s: 5 s / 3
+    assert role_segments(roles, 0.5) == (2, pytest.approx(5.0 / 3))
+
+
+def test_latency_from_a_press_to_the_replan():
+    buttons = ["00000", "00100", "00100", "00000", "00000"]
+    events = ["", "", "", "replanned", ""]
+    t = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    assert press_latencies(buttons, events, t) == [pytest.approx(0.2)]
+    assert press_latencies(["00000"] * 3, [""] * 3, t[:3]) == []

@@ -1,0 +1,145 @@
+"""The protocol runner: parallel, on Dask, resumable, and the default run's result."""
+
+import json
+import socket
+
+import pytest
+from typer.testing import CliRunner
+
+from cocarry.cli import app
+from cocarry.experiments import protocol
+from cocarry.experiments.protocol import EpisodeSpec, ProtocolError, run_specs
+
+SPECS = [
+    EpisodeSpec("paper2", "volunteer1", 0),
+    EpisodeSpec("paper4", "volunteer3", 1),
+    EpisodeSpec("paper1", "volunteer2", 0),
+]
+
+
+def records(metrics):
+    return json.dumps(metrics, sort_keys=True)
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    return run_specs(SPECS, tmp_path_factory.mktemp("serial"), jobs=1, figures=False)
+
+
+def test_two_jobs_give_the_same_records_as_one(serial, tmp_path):
+    assert records(run_specs(SPECS, tmp_path, jobs=2, figures=False)) == records(serial)
+    assert [m["scenario"] for m in serial] == ["paper2", "paper4", "paper1"]
+
+
+def test_a_dask_cluster_gives_the_same_records(serial, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    ) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        assert cluster.dashboard_link.startswith("http://127.0.0.1:")
+        got = run_specs(SPECS, tmp_path, dask=cluster.scheduler_address, figures=False)
+    assert records(got) == records(serial)
+
+
+def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path):
+    pytest.importorskip("distributed")
+    with socket.socket() as s:  # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with pytest.raises(ProtocolError, match="cannot reach the Dask scheduler"):
+        run_specs(SPECS[:1], tmp_path, dask=f"tcp://127.0.0.1:{port}")
+
+
+def test_resume_redoes_only_what_is_missing(serial, tmp_path, monkeypatch):
+    run_specs(SPECS, tmp_path, figures=False)
+    (tmp_path / SPECS[1].folder / "run.json").unlink()  # as if interrupted while writing
+    ran = []
+    real = protocol.run_spec
+    monkeypatch.setattr(
+        protocol,
+        "run_spec",
+        lambda spec, out, figures=True: ran.append(spec) or real(spec, out, figures),
+    )
+    again = run_specs(SPECS, tmp_path, resume=True, figures=False)
+    assert ran == [SPECS[1]]
+    assert records(again) == records(serial)
+
+
+def test_an_interrupted_run_keeps_what_finished(tmp_path):
+    def stop_after_first(done, total, episode):
+        if episode is not None:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_specs(SPECS, tmp_path, progress=stop_after_first, figures=False)
+    assert json.loads((tmp_path / SPECS[0].folder / "episode.json").read_text())["success"]
+    assert not (tmp_path / SPECS[1].folder).exists()
+
+
+def test_the_default_run_shows_the_papers_effect(tmp_path):
+    out = tmp_path / "results"
+    result = CliRunner().invoke(app, ["run", "--out", str(out), "--jobs", "2"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    episodes = summary["episodes"]
+    assert len(episodes) == 5 * 3 * 3
+    assert all(e["success"] for e in episodes)
+
+    def share(scenario, roles):
+        eps = [e for e in episodes if e["scenario"] == scenario]
+        return sum(sum(e["roles"][r] for r in roles) for e in eps) / len(eps)
+
+    def force(scenario):
+        eps = [e for e in episodes if e["scenario"] == scenario]
+        return sum(e["mean_human_force_N"] for e in eps) / len(eps)
+
+    assert share("paper3", ["adversarial", "neutral"]) > share("paper4", ["adversarial", "neutral"])
+    assert share("paper4", ["collaborative", "master"]) > share(
+        "paper3", ["collaborative", "master"]
+    )
+    assert force("paper3") > 1.5 * force("paper4")
+    assert all(check["holds"] for check in summary["paper_checks"])
+    for name in (
+        "roles_map3_vs_map4.png",
+        "force_map3_vs_map4.png",
+        "trajectories.png",
+        "role_timelines.png",
+        "metrics.csv",
+        "report.md",
+    ):
+        assert (out / name).stat().st_size > 0
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 4 and "agrees" in html
+    assert len((out / "metrics.csv").read_text().splitlines()) == 46
+
+
+def test_sweep_writes_a_table_and_a_plot(tmp_path):
+    result = CliRunner().invoke(
+        app,
+        ["sweep", "paper2", "--set", "awareness.w_h=0.5,2", "--out", str(tmp_path), "--jobs", "1"],
+    )
+    assert result.exit_code == 0, result.output
+    lines = (tmp_path / "sweep.csv").read_text().splitlines()
+    assert lines[0].startswith("awareness.w_h,seed,success") and len(lines) == 3
+    assert (tmp_path / "sweep.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["sweep", "paper9", "--set", "awareness.w_h=1"], "no such scenario file"),
+        (["sweep", "paper2", "--set", "awareness.w_hh=1"], "did you mean 'w_h'?"),
+        (["sweep", "paper2", "--set", "awareness.w_h=-1"], "must be a finite number > 0"),
+        (["sweep", "paper2", "--set", "w_h"], "expected PATH=V1,V2"),
+        (["run", "--seeds", "0"], "--seeds must be at least 1"),
+    ],
+)
+def test_bad_arguments_exit_2_with_a_clear_message(args, message, tmp_path):
+    result = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "x")])
+    assert result.exit_code == 2, result.output
+    assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
