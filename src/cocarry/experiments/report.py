@@ -133,7 +133,8 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
         "<h1>cocarry: the paper's experiments in simulation</h1>",
         f"<p>{e(_INTRO)}</p>",
         f"<p>cocarry {e(summary['cocarry_version'])} · {len(summary['episodes'])} episodes: "
-        f"{e(', '.join(p['scenarios']))} × {e(', '.join(p['volunteers']))} × {p['seeds']} seeds.</p>",
+        f"{e(', '.join(p['scenarios']))} × {e(', '.join(p['volunteers']))} × "
+        f"{p['seeds']} seeds.</p>",
         "<h2>The paper's claims and what was measured</h2><table>",
         "<tr><th>claim (Section VII-B)</th><th>measured</th><th>verdict</th></tr>",
     ]
