@@ -77,6 +77,12 @@ def simulate(
         None, "--out", help="Output folder [default: cocarry-results/SCENARIO-HUMAN-sSEED]."
     ),
     gif: bool = typer.Option(False, "--gif", help="Also write an animation with the force arrows."),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="PATH",
+        help="Also write a ROS 2 bag (PATH.mcap: one MCAP file; else a bag folder).",
+    ),
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -102,9 +108,26 @@ def simulate(
         disable=not sys.stderr.isatty(),
     ) as bar:
         task = bar.add_task(f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s)
-        result = run_episode(
-            loaded, profile, seed, progress=lambda t, total: bar.update(task, completed=t)
-        )
+
+        def go(recorder=None):
+            return run_episode(
+                loaded,
+                profile,
+                seed,
+                recorder=recorder,
+                progress=lambda t, total: bar.update(task, completed=t),
+            )
+
+        if record is None:
+            result = go()
+        else:
+            from cocarry.io.record import BagRecorder
+
+            try:
+                with BagRecorder(record) as recorder:
+                    result = go(recorder)
+            except CocarryError as err:
+                _fail(str(err), 2)
     try:
         write_episode(result, loaded, out, gif=gif)
     except OSError as err:
@@ -144,6 +167,12 @@ def run(
         help="Run on an existing Dask scheduler (tcp://host:port).",
     ),
     resume: bool = typer.Option(False, "--resume", help="Skip episodes already finished in --out."),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="DIR",
+        help="Also write one ROS 2 bag (MCAP) per episode into DIR.",
+    ),
 ) -> None:
     """Run the paper's experiments (paper1 … paper5 × volunteer1..3 × seeds) and write
     summary.json, metrics.csv, the figures and report.md / report.html."""
@@ -168,7 +197,13 @@ def run(
 
         try:
             summary = run_protocol(
-                out, seeds=seeds, jobs=jobs, dask=dask, resume=resume, progress=progress
+                out,
+                seeds=seeds,
+                jobs=jobs,
+                dask=dask,
+                resume=resume,
+                progress=progress,
+                record=record,
             )
         except KeyboardInterrupt:
             bar.stop()
@@ -228,6 +263,43 @@ def sweep(
     except CocarryError as err:
         _fail(str(err), 2)
     typer.echo(f"{len(rows)} runs → {out}/sweep.csv, {out}/sweep.png")
+
+
+@app.command()
+def replay(
+    bag: Path = typer.Argument(..., help="A ROS 2 bag: a *.mcap file or a bag folder."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-results/replay-NAME]."
+    ),
+    topics: Path = typer.Option(
+        None, "--topics", metavar="FILE", help="YAML mapping of cocarry's topic names to the bag's."
+    ),
+    scenario: str = typer.Option(
+        None, "--scenario", help="The map, goal and parameters, for a bag that does not carry them."
+    ),
+) -> None:
+    """Feed a bag through the PIA cycle offline; write episode.json, trace.csv (with the
+    commands the cycle would have sent beside the recorded ones) and trajectory.png."""
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.io.replay import replay as run_replay
+    from cocarry.io.topics import Topics, load_topics
+
+    try:
+        names = load_topics(topics) if topics is not None else Topics()
+        result, loaded = run_replay(bag, names, scenario)
+    except CocarryError as err:
+        _fail(str(err), 2)
+    out = out or Path("cocarry-results") / f"replay-{bag.stem}"
+    write_episode(result, loaded, out)
+    for warning in result.metrics.get("replay_warnings", []):
+        typer.echo(f"warning: {warning}", err=True)
+    m = result.metrics
+    typer.echo(
+        f"{bag}: {len(result.trace)} ticks replayed ({m['end_reason']}), "
+        f"{m['safety_stops']} safety stops, human "
+        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+        + f" → {out}"
+    )
 
 
 def main() -> None:

@@ -91,8 +91,12 @@ def run_episode(
     profile: HumanProfile,
     seed: int,
     progress: Progress | None = None,
+    recorder: Any = None,
 ) -> EpisodeResult:
-    """Run one episode of ``loaded`` with the person ``profile``; same seed, same result."""
+    """Run one episode of ``loaded`` with the person ``profile``; same seed, same result.
+
+    ``recorder`` (a :class:`cocarry.io.record.BagRecorder`, open) receives every tick.
+    """
     s = loaded.scenario
     params = loaded.cycle_params
     sim = loaded.sim_params
@@ -127,6 +131,8 @@ def run_episode(
     result = EpisodeResult(scenario=loaded.origin, human=profile.name, seed=seed)
 
     state = world.state()
+    if recorder is not None:
+        recorder.start(loaded)
     n_ticks = math.ceil(s.time_limit_s / sim.dt)
     tolerance = params.planner.goal_tolerance_m
     last_route_id = None
@@ -148,6 +154,8 @@ def run_episode(
             handle=state.handle,
         )
         command, info = cycle.step(perception)
+        if recorder is not None:
+            recorder.tick(perception, command, info, params.geometry)
         result.trace.append(_row(state, info, command, action))
         for text in info.events:
             result.events.append({"t": state.t, "source": "robot", "text": text})

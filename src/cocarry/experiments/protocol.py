@@ -76,8 +76,11 @@ def inputs_hash(spec: EpisodeSpec) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def run_spec(spec: EpisodeSpec, out: str, figures: bool = True) -> dict[str, Any]:
-    """Run one episode and write its files under ``out``; return its metrics.
+def run_spec(
+    spec: EpisodeSpec, out: str, figures: bool = True, record: str | None = None
+) -> dict[str, Any]:
+    """Run one episode and write its files under ``out``; return its metrics. With
+    ``record`` (a folder), also write the episode's ROS 2 bag there.
 
     A top-level function, so process pools and Dask workers can call it.
     """
@@ -86,7 +89,14 @@ def run_spec(spec: EpisodeSpec, out: str, figures: bool = True) -> dict[str, Any
     from cocarry.humans.profiles import get_profile
 
     loaded = _load(spec.scenario, spec.overrides)
-    result = run_episode(loaded, get_profile(spec.human), spec.seed)
+    if record is not None:
+        from cocarry.io.record import BagRecorder
+
+        bag = Path(record) / (spec.folder.replace("episodes/", "").replace("/", "_") + ".mcap")
+        with BagRecorder(bag) as recorder:
+            result = run_episode(loaded, get_profile(spec.human), spec.seed, recorder=recorder)
+    else:
+        result = run_episode(loaded, get_profile(spec.human), spec.seed)
     folder = Path(out) / spec.folder
     write_episode(
         result,
@@ -142,22 +152,25 @@ def run_specs(
     if progress is not None:
         progress(len(results), total, None)
 
-    def record(i: int, metrics: dict[str, Any]) -> None:
+    def keep(i: int, metrics: dict[str, Any]) -> None:
         results[i] = _without_events(metrics)
         if progress is not None:
             progress(len(results), total, metrics)
 
+    bags = None if record is None else str(record)
     if dask is not None:
-        _run_dask(specs, todo, out, dask, record, figures)
+        _run_dask(specs, todo, out, dask, keep, figures, bags)
     elif jobs == 1 or len(todo) <= 1:
         for i in todo:
-            record(i, run_spec(specs[i], str(out), figures))
+            keep(i, run_spec(specs[i], str(out), figures, bags))
     else:
-        _run_pool(specs, todo, out, jobs, record, figures)
+        _run_pool(specs, todo, out, jobs, keep, figures, bags)
     return [results[i] for i in range(total)]
 
 
-def _run_pool(specs, todo: Iterable[int], out: Path, jobs: int, record, figures: bool) -> None:
+def _run_pool(
+    specs, todo: Iterable[int], out: Path, jobs: int, record, figures: bool, bags: str | None
+) -> None:
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
@@ -177,7 +190,9 @@ def _run_pool(specs, todo: Iterable[int], out: Path, jobs: int, record, figures:
             raise
 
 
-def _run_dask(specs, todo: Sequence[int], out: Path, address: str, record, figures: bool) -> None:
+def _run_dask(
+    specs, todo: Sequence[int], out: Path, address: str, record, figures: bool, bags: str | None
+) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -208,6 +223,8 @@ def run_protocol(
     from cocarry.experiments.summary import write_summary
 
     specs = paper_specs(seeds)
-    metrics = run_specs(specs, out, jobs=jobs, dask=dask, resume=resume, progress=progress)
+    metrics = run_specs(
+        specs, out, jobs=jobs, dask=dask, resume=resume, progress=progress, record=record
+    )
     protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}
     return write_summary(out, metrics, [out / s.folder for s in specs], protocol)

@@ -1,0 +1,334 @@
+"""Replaying a ROS 2 bag through the PIA cycle, offline.
+
+The bag's messages are held (latest value, with its stamp) on a fixed clock at the control
+rate; at each tick the cycle gets the perception they make up, so a gap in a topic shows up
+as stale input and the watchdog's safe stop, exactly as on the robot. A bag recorded by
+cocarry carries its scenario (``/pia/scenario``) and is rebuilt exactly; any other bag needs
+``/map`` and ``/goal_pose`` (or a scenario file) and topic names mapped by a YAML file.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cocarry.cycle import PIACycle
+from cocarry.errors import InvalidInputError
+from cocarry.experiments.episode import EpisodeResult
+from cocarry.experiments.metrics import episode_metrics
+from cocarry.io.topics import Topics
+from cocarry.model.intention import rotate_xy
+from cocarry.types import Perception, Pose2D, Twist2D, Wrench2D
+
+
+class BagError(InvalidInputError):
+    """A bag cannot be read at all, or lacks what a replay needs."""
+
+
+def _stamp(header: Any) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def _yaw(q: Any) -> float:
+    return 2.0 * math.atan2(q.z, q.w)
+
+
+@dataclass
+class BagData:
+    """Each topic's messages as (bag time s, message), in time order, and what went wrong."""
+
+    messages: dict[str, list[tuple[float, Any]]] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+    def topic(self, name: str) -> list[tuple[float, Any]]:
+        return self.messages.get(name, [])
+
+
+def _iter_mcap(path: Path) -> Iterator[tuple[str, int, Any]]:
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    # read record by record, front to back, so a truncated file still gives what it holds
+    factory = DecoderFactory()
+    schemas: dict[int, Any] = {}
+    channels: dict[int, Any] = {}
+    decoders: dict[int, Any] = {}
+    with path.open("rb") as f:
+        for record in StreamReader(f, skip_magic=False).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                channel = channels[record.channel_id]
+                if record.channel_id not in decoders:
+                    decoders[record.channel_id] = factory.decoder_for(
+                        channel.message_encoding, schemas[channel.schema_id]
+                    )
+                yield channel.topic, record.log_time, decoders[record.channel_id](record.data)
+
+
+def _iter_rosbag2(path: Path) -> Iterator[tuple[str, int, Any]]:
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with Reader(path) as reader:
+        for connection, timestamp, raw in reader.messages():
+            yield connection.topic, timestamp, store.deserialize_cdr(raw, connection.msgtype)
+
+
+def read_bag(path: Path, topics: Topics) -> BagData:
+    """Read every message of the topics cocarry uses; a damaged bag keeps what came first."""
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f"{path}: no such bag")
+    wanted = {
+        getattr(topics, name)
+        for name in (
+            "wrench",
+            "odom",
+            "robot_pose",
+            "human_pose",
+            "handle_pose",
+            "tf",
+            "cmd_vel",
+            "buttons",
+            "plan",
+            "map",
+            "goal",
+            "state",
+            "scenario",
+        )
+    }
+    data = BagData()
+    source = _iter_mcap(path) if path.is_file() else _iter_rosbag2(path)
+    count = 0
+    try:
+        for topic, time_ns, msg in source:
+            count += 1
+            if topic in wanted:
+                data.messages.setdefault(topic, []).append((time_ns * 1e-9, msg))
+    except Exception as err:
+        if count == 0:
+            raise BagError(
+                f"{path}: not a readable ROS 2 bag: {type(err).__name__}: {err}"
+            ) from None
+        data.warnings.append(
+            f"the bag is truncated or corrupt after {count} messages "
+            f"({type(err).__name__}: {err}); replaying what was read"
+        )
+    for topic, items in data.messages.items():
+        times = [t for t, _ in items]
+        inversions = sum(1 for a, b in zip(times, times[1:], strict=False) if b < a)
+        if inversions:
+            data.warnings.append(f"{topic}: {inversions} messages out of order, sorted by time")
+            items.sort(key=lambda item: item[0])
+    return data
+
+
+class _Held:
+    """The latest message of a topic at a given time."""
+
+    def __init__(self, items: list[tuple[float, Any]]) -> None:
+        self.times = [t for t, _ in items]
+        self.items = items
+
+    def at(self, t: float) -> Any | None:
+        i = bisect.bisect_right(self.times, t + 1e-9)
+        return self.items[i - 1][1] if i else None
+
+
+def _loaded_from(bag: BagData, topics: Topics, scenario: Path | None):
+    from cocarry.scenarios.loader import load_scenario, parse_scenario
+
+    if scenario is not None:
+        return load_scenario(scenario)
+    stored = bag.topic(topics.scenario)
+    if stored:
+        data = json.loads(stored[0][1].data)
+        return parse_scenario(data["text"], data["origin"])
+    raise BagError(
+        "the bag carries no scenario (/pia/scenario); give one with --scenario "
+        "for the map, the goal and the parameters"
+    )
+
+
+def _gaps(times: list[float], threshold: float) -> list[tuple[float, float]]:
+    return [(a, b) for a, b in zip(times, times[1:], strict=False) if b - a > threshold]
+
+
+def replay(
+    path: Path, topics: Topics | None = None, scenario: Path | None = None, rate_hz: float = 100.0
+) -> tuple[EpisodeResult, Any]:
+    """Feed a bag through a fresh ``PIACycle``; return the result and the scenario used."""
+    topics = topics or Topics()
+    bag = read_bag(path, topics)
+    loaded = _loaded_from(bag, topics, scenario)
+    params = loaded.cycle_params
+    g = params.geometry
+    for name in ("wrench", "human_pose"):
+        if not bag.topic(getattr(topics, name)):
+            bag.warnings.append(f"{getattr(topics, name)}: no messages; the robot will hold still")
+    poses = bag.topic(topics.robot_pose) or bag.topic(topics.odom)
+    if not poses:
+        raise BagError(
+            f"{path}: no robot pose ({topics.robot_pose} or {topics.odom}); nothing to replay"
+        )
+    for name in ("wrench", "robot_pose", "human_pose"):
+        times = [t for t, _ in bag.topic(getattr(topics, name))]
+        for a, b in _gaps(times, 5.0 / rate_hz):
+            bag.warnings.append(
+                f"{getattr(topics, name)}: no messages for {b - a:.2f} s from t = {a:.2f} s"
+            )
+
+    held = {
+        name: _Held(bag.topic(getattr(topics, name)))
+        for name in (
+            "wrench",
+            "odom",
+            "robot_pose",
+            "human_pose",
+            "handle_pose",
+            "tf",
+            "buttons",
+            "cmd_vel",
+        )
+    }
+    cycle = PIACycle(loaded.obstacles, tuple(loaded.scenario.goal), params, grid=loaded.grid)
+    result = EpisodeResult(scenario=str(path), human="replay", seed=0)
+    t0, t_end = poses[0][0], poses[-1][0]
+    n = int(math.floor((t_end - t0) * rate_hz + 1e-6)) + 1
+    last_handle = None
+    sensor_yaw = g.bar_yaw(loaded.formation)
+    for k in range(n):
+        t = round(t0 + k / rate_hz, 9)
+        pose_msg = held["robot_pose"].at(t)
+        odom = held["odom"].at(t)
+        if pose_msg is not None:
+            pose_stamp, pose = _stamp(pose_msg.header), pose_msg.pose
+        elif odom is not None:
+            pose_stamp, pose = _stamp(odom.header), odom.pose.pose
+        else:
+            continue
+        robot = Pose2D(pose.position.x, pose.position.y, _yaw(pose.orientation))
+        twist = (
+            Twist2D(odom.twist.twist.linear.x, odom.twist.twist.angular.z) if odom else Twist2D()
+        )
+        human_msg = held["human_pose"].at(t)
+        human = (
+            Pose2D(
+                human_msg.pose.position.x,
+                human_msg.pose.position.y,
+                _yaw(human_msg.pose.orientation),
+            )
+            if human_msg
+            else robot
+        )
+        if human_msg is not None:
+            pose_stamp = min(pose_stamp, _stamp(human_msg.header))
+        handle_msg = held["handle_pose"].at(t)
+        handle = (handle_msg.pose.position.x, handle_msg.pose.position.y) if handle_msg else None
+        tf = held["tf"].at(t)
+        if tf is not None:
+            for tr in tf.transforms:
+                if (
+                    tr.header.frame_id == topics.base_frame
+                    and tr.child_frame_id == topics.sensor_frame
+                ):
+                    sensor_yaw = _yaw(tr.transform.rotation)
+        wrench_msg = held["wrench"].at(t)
+        if wrench_msg is not None:
+            f = wrench_msg.wrench
+            wrench, wrench_stamp = (
+                Wrench2D(f.force.x, f.force.y, f.torque.z),
+                _stamp(wrench_msg.header),
+            )
+        else:
+            wrench, wrench_stamp = Wrench2D(), -math.inf
+        joy = held["buttons"].at(t)
+        buttons = tuple(bool(b) for b in joy.buttons) if joy is not None else (False,) * 5
+        p = Perception(
+            t=t,
+            robot=robot,
+            human=human,
+            wrench=wrench,
+            robot_twist=twist,
+            sensor_yaw=sensor_yaw,
+            buttons=buttons,
+            wrench_stamp=wrench_stamp,
+            pose_stamp=pose_stamp,
+            handle=handle,
+        )
+        command, info = cycle.step(p)
+        recorded = held["cmd_vel"].at(t)
+        result.trace.append(_row(p, command, info, recorded, last_handle, rate_hz, g, loaded))
+        last_handle = handle
+        for text in info.events:
+            result.events.append({"t": t, "source": "robot", "text": text})
+        if info.route is not None and (
+            not result.routes or "replanned" in info.events or "route switched" in info.events
+        ):
+            result.routes.append({"t": t, "reason": "replay", "points": info.route.points.tolist()})
+    if not result.trace:
+        raise BagError(f"{path}: no tick could be assembled from the bag")
+    result.events += [{"t": 0.0, "source": "replay", "text": w} for w in bag.warnings]
+    last = result.trace[-1]
+    result.end_reason = "goal reached" if last["goal_reached"] else "end of bag"
+    result.metrics = episode_metrics(result, loaded, 1.0 / rate_hz)
+    result.metrics["replay_warnings"] = bag.warnings
+    return result, loaded
+
+
+def _row(p: Perception, command, info, recorded, last_handle, rate_hz: float, g, loaded) -> dict:
+    th = p.robot.theta
+    gx, gy = rotate_xy(g.grasp_x_m, g.grasp_y_m, th)
+    grasp = (p.robot.x + gx, p.robot.y + gy)
+    handle = p.handle if p.handle is not None else (p.human.x, p.human.y)
+    hv = (
+        ((handle[0] - last_handle[0]) * rate_hz, (handle[1] - last_handle[1]) * rate_hz)
+        if last_handle is not None
+        else (0.0, 0.0)
+    )
+    fx, fy = rotate_xy(info.f_h[0], info.f_h[1], th)  # the cycle's estimate, in the map frame
+    row, col = loaded.grid.cell_of(p.robot.x, p.robot.y)
+    row_ = {
+        "t": p.t,
+        "robot_x": p.robot.x,
+        "robot_y": p.robot.y,
+        "robot_theta": th,
+        "v": p.robot_twist.v,
+        "omega": p.robot_twist.omega,
+        "v_cmd": command.v,
+        "omega_cmd": command.omega,
+        "stopping": command.stopping,
+        "recorded_v_cmd": recorded.linear.x if recorded is not None else math.nan,
+        "recorded_omega_cmd": recorded.angular.z if recorded is not None else math.nan,
+        "human_x": p.human.x,
+        "human_y": p.human.y,
+        "grasp_x": grasp[0],
+        "grasp_y": grasp[1],
+        "handle_x": handle[0],
+        "handle_y": handle[1],
+        "handle_vx": hv[0],
+        "handle_vy": hv[1],
+        "bar_angle": math.atan2(handle[1] - grasp[1], handle[0] - grasp[0]),
+        "arm_yaw": p.sensor_yaw,
+        "human_fx": fx,
+        "human_fy": fy,
+        "human_force_N": math.hypot(fx, fy),
+        "wrench_fx": p.wrench.fx,
+        "wrench_fy": p.wrench.fy,
+        "wrench_tz": p.wrench.tz,
+        "buttons": "".join("1" if b else "0" for b in p.buttons),
+        "contacts": 0,
+        "clearance_m": float(loaded.grid.clearance_m[row, col]) - g.robot_radius_m,
+    }
+    row_.update(info.row())
+    return row_
