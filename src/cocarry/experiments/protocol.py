@@ -132,8 +132,10 @@ def run_specs(
     resume: bool = False,
     progress: Progress | None = None,
     figures: bool = True,
+    record: Path | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``specs`` (skipping finished ones with ``resume``); metrics in ``specs`` order.
+    With ``record`` (a folder), each episode also writes a ROS 2 bag there.
 
     Interrupting (Ctrl-C) stops the remaining work; every finished episode is on disk.
     """
@@ -218,6 +220,7 @@ def run_protocol(
     dask: str | None = None,
     resume: bool = False,
     progress: Progress | None = None,
+    record: Path | None = None,
 ) -> dict[str, Any]:
     """Run the paper's protocol into ``out`` and write the summary, figures and report."""
     from cocarry.experiments.summary import write_summary

@@ -37,7 +37,7 @@ def typestore():
 
 
 def stamp_ns(t: float) -> int:
-    return int(round(t * 1e9))
+    return round(t * 1e9)
 
 
 class Messages:

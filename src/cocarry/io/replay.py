@@ -10,6 +10,7 @@ cocarry carries its scenario (``/pia/scenario``) and is rebuilt exactly; any oth
 from __future__ import annotations
 
 import bisect
+import itertools
 import json
 import math
 from collections.abc import Iterator
@@ -126,7 +127,7 @@ def read_bag(path: Path, topics: Topics) -> BagData:
         )
     for topic, items in data.messages.items():
         times = [t for t, _ in items]
-        inversions = sum(1 for a, b in zip(times, times[1:], strict=False) if b < a)
+        inversions = sum(1 for a, b in itertools.pairwise(times) if b < a)
         if inversions:
             data.warnings.append(f"{topic}: {inversions} messages out of order, sorted by time")
             items.sort(key=lambda item: item[0])
@@ -161,7 +162,7 @@ def _loaded_from(bag: BagData, topics: Topics, scenario: Path | None):
 
 
 def _gaps(times: list[float], threshold: float) -> list[tuple[float, float]]:
-    return [(a, b) for a, b in zip(times, times[1:], strict=False) if b - a > threshold]
+    return [(a, b) for a, b in itertools.pairwise(times) if b - a > threshold]
 
 
 def replay(
@@ -204,7 +205,7 @@ def replay(
     cycle = PIACycle(loaded.obstacles, tuple(loaded.scenario.goal), params, grid=loaded.grid)
     result = EpisodeResult(scenario=str(path), human="replay", seed=0)
     t0, t_end = poses[0][0], poses[-1][0]
-    n = int(math.floor((t_end - t0) * rate_hz + 1e-6)) + 1
+    n = math.floor((t_end - t0) * rate_hz + 1e-6) + 1
     last_handle = None
     sensor_yaw = g.bar_yaw(loaded.formation)
     for k in range(n):

@@ -1,21 +1,27 @@
 """Topic names and frames of cocarry's ROS 2 bags, and the mapping file for other bags.
 
-| topic (default) | type | frame | what |
+Topics (defaults), their types, frames and content:
+
+| topic | type | frame | what |
 |---|---|---|---|
-| `/wrist_ft` | geometry_msgs/msg/WrenchStamped | `wrist_ft_link` | the wrist sensor's reading: the force the bar exerts on the robot |
+| `/wrist_ft` | geometry_msgs/msg/WrenchStamped | `wrist_ft_link` | the wrist reading |
 | `/odom` | nav_msgs/msg/Odometry | `map` → `base_link` | the base's pose and measured twist |
 | `/robot_pose` | geometry_msgs/msg/PoseStamped | `map` | the base's pose (motion capture) |
 | `/human_pose` | geometry_msgs/msg/PoseStamped | `map` | the person's pose (motion capture) |
 | `/handle_pose` | geometry_msgs/msg/PoseStamped | `map` | the person's grasp point on the bar |
-| `/tf` | tf2_msgs/msg/TFMessage | | `map`→`base_link`, `base_link`→`wrist_ft_link` (the arm's yaw), `map`→`human` |
+| `/tf` | tf2_msgs/msg/TFMessage | | `map`→`base_link`, `base_link`→`wrist_ft_link` |
 | `/cmd_vel` | geometry_msgs/msg/Twist | `base_link` | the command the cycle sent |
 | `/handle_buttons` | sensor_msgs/msg/Joy | `handle` | the handle's five buttons, 1 pressed |
 | `/plan` | nav_msgs/msg/Path | `map` | the global route, on every new plan or route switch |
 | `/map` | nav_msgs/msg/OccupancyGrid | `map` | the occupancy grid, once at the start |
 | `/goal_pose` | geometry_msgs/msg/PoseStamped | `map` | the task's goal, once at the start |
-| `/pia/forces` | visualization_msgs/msg/MarkerArray | `map` | arrows of F_E, f_h and F_Des at the bar's midpoint |
+| `/pia/forces` | visualization_msgs/msg/MarkerArray | `map` | arrows of F_E, f_h, F_Des |
 | `/pia/state` | std_msgs/msg/String | | JSON: roles, i_im, active intentions, events of the tick |
-| `/pia/scenario` | std_msgs/msg/String | | JSON: the resolved scenario, once at the start (lets a replay rebuild the map exactly) |
+| `/pia/scenario` | std_msgs/msg/String | | JSON: the resolved scenario, once |
+
+The wrist reading is the force the bar exerts on the robot; the transform
+`base_link`→`wrist_ft_link` carries the arm's yaw; `/pia/scenario` lets a replay rebuild the
+map and parameters exactly.
 
 Stamps are simulation time. A mapping file (YAML) renames topics for a bag recorded
 elsewhere: ``{wrench: /my_robot/ft_sensor, robot_pose: /vicon/tiago/pose, ...}``, and may

@@ -1,0 +1,177 @@
+"""ROS 2 bags: recorded with standard types, read back independently, replayed."""
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cocarry.cli import app
+from cocarry.experiments.episode import run_episode
+from cocarry.humans import get_profile
+from cocarry.io.record import BagRecorder
+from cocarry.io.replay import BagError, replay
+from cocarry.io.topics import Topics, load_topics
+from cocarry.scenarios import load_scenario
+
+pytest.importorskip("rosbags")
+pytest.importorskip("mcap_ros2")
+
+PER_TICK = {
+    "/wrist_ft": "geometry_msgs/msg/WrenchStamped",
+    "/odom": "nav_msgs/msg/Odometry",
+    "/robot_pose": "geometry_msgs/msg/PoseStamped",
+    "/human_pose": "geometry_msgs/msg/PoseStamped",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/cmd_vel": "geometry_msgs/msg/Twist",
+    "/handle_buttons": "sensor_msgs/msg/Joy",
+    "/pia/forces": "visualization_msgs/msg/MarkerArray",
+    "/pia/state": "std_msgs/msg/String",
+}
+ONCE = {
+    "/map": "nav_msgs/msg/OccupancyGrid",
+    "/goal_pose": "geometry_msgs/msg/PoseStamped",
+    "/pia/scenario": "std_msgs/msg/String",
+}
+
+
+def record(path: Path, scenario="paper4", topics=None, recorder=BagRecorder):
+    with recorder(path, topics) as rec:
+        result = run_episode(load_scenario(scenario), get_profile("volunteer1"), 0, recorder=rec)
+    return result
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bags") / "paper4.mcap"
+    return path, record(path)
+
+
+def test_an_independent_reader_finds_the_topics_types_frames_and_counts(recorded):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    path, result = recorded
+    counts, types, frames, stamps = Counter(), {}, {}, {}
+    with path.open("rb") as f:
+        for schema, channel, message, msg in make_reader(
+            f, decoder_factories=[DecoderFactory()]
+        ).iter_decoded_messages():
+            counts[channel.topic] += 1
+            types[channel.topic] = schema.name
+            if hasattr(msg, "header"):
+                frames[channel.topic] = msg.header.frame_id
+            stamps.setdefault(channel.topic, []).append(message.log_time)
+    ticks = len(result.trace)
+    for topic, msgtype in PER_TICK.items():
+        assert types[topic] == msgtype and counts[topic] == ticks, topic
+        assert np.all(np.diff(stamps[topic]) > 0), topic
+    for topic, msgtype in ONCE.items():
+        assert types[topic] == msgtype and counts[topic] == 1
+    assert counts["/plan"] >= 2  # the first plan and the replan after the button
+    assert frames["/wrist_ft"] == "wrist_ft_link" and frames["/robot_pose"] == "map"
+    assert frames["/odom"] == "map" and frames["/goal_pose"] == "map"
+    assert stamps["/cmd_vel"][1] - stamps["/cmd_vel"][0] == 10_000_000  # 100 Hz, simulation time
+
+
+def test_rosbags_reads_a_sqlite3_bag_folder(tmp_path):
+    from rosbags.rosbag2 import Reader
+
+    result = record(tmp_path / "bag", scenario="paper2")
+    with Reader(tmp_path / "bag") as reader:
+        counts = Counter(c.topic for c, _, _ in reader.messages())
+    assert list((tmp_path / "bag").glob("*.db3"))  # sqlite3 storage
+    assert counts["/wrist_ft"] == counts["/cmd_vel"] == len(result.trace)
+
+
+def test_replaying_our_recording_reproduces_roles_and_commands(recorded):
+    path, result = recorded
+    again, _ = replay(path)
+    assert len(again.trace) == len(result.trace)
+    a = np.array([[r["v_cmd"], r["omega_cmd"]] for r in result.trace])
+    b = np.array([[r["v_cmd"], r["omega_cmd"]] for r in again.trace])
+    assert np.allclose(a, b, atol=1e-9)
+    assert [r["role_human"] for r in again.trace] == [r["role_human"] for r in result.trace]
+    assert np.allclose([r["recorded_v_cmd"] for r in again.trace], a[:, 0], atol=1e-12)
+    assert again.metrics["replay_warnings"] == []
+
+
+def test_a_bag_with_other_topic_names_replays_through_a_mapping_file(recorded, tmp_path):
+    _, result = recorded
+    names = {
+        "wrench": "/tiago/wrist_ft/wrench",
+        "robot_pose": "/optitrack/tiago",
+        "human_pose": "/optitrack/person",
+        "odom": "/mobile_base/odom",
+        "cmd_vel": "/nav_vel",
+        "handle_pose": "/optitrack/handle",
+        "buttons": "/handle/joy",
+        "sensor_frame": "ft_link",
+    }
+    renamed = tmp_path / "renamed.mcap"
+    record(renamed, topics=Topics(**names))
+    mapping = tmp_path / "topics.yaml"
+    mapping.write_text("".join(f"{k}: {v}\n" for k, v in names.items()))
+    again, _ = replay(renamed, load_topics(mapping))
+    assert [r["role_human"] for r in again.trace] == [r["role_human"] for r in result.trace]
+    assert np.allclose([r["v_cmd"] for r in again.trace], [r["v_cmd"] for r in result.trace])
+    # without the mapping there is no robot pose to replay
+    with pytest.raises(BagError, match="no robot pose"):
+        replay(renamed)
+
+
+class _DropsWrench(BagRecorder):
+    def _write(self, name, t, msg):
+        if name == "wrench" and 3.0 <= t < 4.0:
+            return
+        super()._write(name, t, msg)
+
+
+def test_a_second_without_the_wrench_shows_the_safe_stop(tmp_path):
+    path = tmp_path / "gap.mcap"
+    record(path, recorder=_DropsWrench)
+    again, _ = replay(path)
+    faults = {round(r["t"], 2): r["fault"] for r in again.trace}
+    assert faults[3.05] == ""  # within the 100 ms timeout of the last reading
+    assert all(faults[round(t, 2)] == "wrench is stale" for t in np.arange(3.11, 3.99, 0.01))
+    assert faults[4.0] == ""  # fresh again
+    stopped = [r for r in again.trace if 3.2 < r["t"] < 3.99]
+    assert all(r["stopping"] for r in stopped)
+    speeds = [abs(r["v_cmd"]) for r in again.trace if 3.1 <= r["t"] < 4.0]
+    assert speeds[-1] < 0.05 and np.all(np.diff(speeds) <= 1e-12)  # decelerating to rest
+    # the last reading before the gap is at 2.99 s, the next at 4.00 s
+    assert "/wrist_ft: no messages for 1.01 s from t = 2.99 s" in again.metrics["replay_warnings"]
+    assert again.metrics["safety_stops"] > 0
+
+
+def test_a_truncated_bag_replays_what_it_holds_and_says_so(recorded, tmp_path):
+    path, result = recorded
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size * 2 // 3])
+    again, _ = replay(cut)
+    assert 0 < len(again.trace) < len(result.trace)
+    assert any("truncated or corrupt" in w for w in again.metrics["replay_warnings"])
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"\x89MCAP0\r\n" + bytes(100))
+    with pytest.raises(BagError, match="not a readable ROS 2 bag"):
+        replay(garbage)
+
+
+def test_cli_record_and_replay(tmp_path):
+    runner = CliRunner()
+    bag = tmp_path / "p2.mcap"
+    result = runner.invoke(
+        app, ["simulate", "paper2", "--record", str(bag), "--out", str(tmp_path / "sim")]
+    )
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["replay", str(bag), "--out", str(tmp_path / "replay")])
+    assert result.exit_code == 0, result.output
+    for name in ("episode.json", "trace.csv", "trajectory.png"):
+        assert (tmp_path / "replay" / name).exists()
+    bad = runner.invoke(app, ["replay", str(tmp_path / "missing.mcap")])
+    assert bad.exit_code == 2 and "no such bag" in bad.stderr
+    mapping = tmp_path / "bad.yaml"
+    mapping.write_text("wrenchh: /x\n")
+    bad = runner.invoke(app, ["replay", str(bag), "--topics", str(mapping)])
+    assert bad.exit_code == 2 and "did you mean 'wrench'?" in bad.stderr
