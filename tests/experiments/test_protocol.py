@@ -60,11 +60,11 @@ def test_resume_redoes_only_what_is_missing(serial, tmp_path, monkeypatch):
     (tmp_path / SPECS[1].folder / "run.json").unlink()  # as if interrupted while writing
     ran = []
     real = protocol.run_spec
-    monkeypatch.setattr(
-        protocol,
-        "run_spec",
-        lambda spec, out, figures=True: ran.append(spec) or real(spec, out, figures),
-    )
+    def counting(spec, out, figures=True, record=None):
+        ran.append(spec)
+        return real(spec, out, figures, record)
+
+    monkeypatch.setattr(protocol, "run_spec", counting)
     again = run_specs(SPECS, tmp_path, resume=True, figures=False)
     assert ran == [SPECS[1]]
     assert records(again) == records(serial)
