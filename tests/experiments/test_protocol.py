@@ -60,6 +60,7 @@ def test_resume_redoes_only_what_is_missing(serial, tmp_path, monkeypatch):
     (tmp_path / SPECS[1].folder / "run.json").unlink()  # as if interrupted while writing
     ran = []
     real = protocol.run_spec
+
     def counting(spec, out, figures=True, record=None):
         ran.append(spec)
         return real(spec, out, figures, record)

@@ -34,8 +34,8 @@ ROLE_COLOURS = {
 def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
     """Arena, obstacles, signs with their forbidden regions, passages and the goal."""
     s = loaded.scenario
-    w, h = s.arena.width, s.arena.height
-    ax.add_patch(Rectangle((0, 0), w, h, fill=False, lw=2, ec="black"))
+    x0, y0, x1, y1 = s.bounds()
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=2, ec="black"))
     for poly in loaded.obstacles.polygons:
         ax.add_patch(
             PolygonPatch(np.asarray(poly.exterior.coords), fc="#5f5f5f", ec="black", lw=0.8)
@@ -74,8 +74,8 @@ def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
             )
         )
     ax.plot(*s.goal, marker="*", ms=16, color="gold", mec="black", zorder=6)
-    ax.set_xlim(-0.2, w + 0.2)
-    ax.set_ylim(-0.2, h + 0.2)
+    ax.set_xlim(x0 - 0.2, x1 + 0.2)
+    ax.set_ylim(y0 - 0.2, y1 + 0.2)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

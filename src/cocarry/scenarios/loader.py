@@ -30,7 +30,7 @@ from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.search import GridPlanner
-from cocarry.scenarios.schema import Scenario, polygon_is_valid
+from cocarry.scenarios.schema import Arena, Scenario, polygon_is_valid
 from cocarry.sim.params import SensorParams, SimParams
 from cocarry.types import Formation, IntentionKind, Mode, Pose2D
 
@@ -54,6 +54,7 @@ class LoadedScenario:
     grid: OccupancyGrid
     signs: tuple[Sign, ...]
     passages: tuple[Passage, ...]
+    base_dir: Path = Path(".")
 
     @property
     def start(self) -> Pose2D:
@@ -286,7 +287,7 @@ def _sim_params(s: Scenario, loc: _Locator) -> SimParams:
 
 
 def _check_geometry(
-    s: Scenario, params: CycleParams, loc: _Locator
+    s: Scenario, params: CycleParams, loc: _Locator, extra: Sequence[Any] = ()
 ) -> tuple[ObstacleMap, OccupancyGrid]:
     import shapely
 
@@ -299,23 +300,28 @@ def _check_geometry(
     for i, sign in enumerate(s.signs):
         if not polygon_is_valid(sign.forbidden.polygon()):
             raise loc.error(("signs", i, "forbidden"), "the region is not a valid polygon")
+    named = [(f"obstacle {i}", poly) for i, poly in enumerate(polygons)]
+    named += [("an occupied cell of the map", poly) for poly in extra]
+    polygons = [poly for _, poly in named]
     obstacles = ObstacleMap(s.bounds(), polygons)
-    w, h = s.arena.width, s.arena.height
+    x0, y0, x1, y1 = s.bounds()
     gx, gy = s.goal
-    if not (0 < gx < w and 0 < gy < h):
-        raise loc.error(("goal",), f"goal ({gx}, {gy}) is outside the {w} × {h} m arena")
-    for i, poly in enumerate(polygons):
+    if not (x0 < gx < x1 and y0 < gy < y1):
+        raise loc.error(
+            ("goal",), f"goal ({gx}, {gy}) is outside the {x1 - x0:g} × {y1 - y0:g} m arena"
+        )
+    for name, poly in named:
         if poly.contains(shapely.Point(gx, gy)):
-            raise loc.error(("goal",), f"goal ({gx}, {gy}) is inside obstacle {i}")
+            raise loc.error(("goal",), f"goal ({gx}, {gy}) is inside {name}")
     g = params.geometry
     x, y, th = s.start.robot
     robot = shapely.Point(x, y).buffer(g.robot_radius_m)
-    arena = shapely.box(0, 0, w, h)
+    arena = shapely.box(x0, y0, x1, y1)
     if not arena.contains(robot):
         raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) is not inside the arena")
-    for i, poly in enumerate(polygons):
+    for name, poly in named:
         if poly.intersects(robot):
-            raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) overlaps obstacle {i}")
+            raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) overlaps {name}")
     formation = Formation(s.start.formation)
     yaw = th + g.bar_yaw(formation)
     c, sn = math.cos(th), math.sin(th)
@@ -324,11 +330,9 @@ def _check_geometry(
     person = shapely.Point(hx, hy).buffer(g.human_radius_m)
     if not arena.contains(person):
         raise loc.error(("start",), f"the person's place ({hx:.2f}, {hy:.2f}) is outside the arena")
-    for i, poly in enumerate(polygons):
+    for name, poly in named:
         if poly.intersects(person):
-            raise loc.error(
-                ("start",), f"the person's place ({hx:.2f}, {hy:.2f}) overlaps obstacle {i}"
-            )
+            raise loc.error(("start",), f"the person's place ({hx:.2f}, {hy:.2f}) overlaps {name}")
     grid = rasterise(obstacles, params.planner.resolution_m)
     planner = GridPlanner(grid, params.planner)
     cx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m / 2 * math.cos(yaw)
@@ -370,11 +374,31 @@ def load_scenario(source: str | Path) -> LoadedScenario:
         raise ScenarioError(f"{name}: not a text file (cannot decode as UTF-8)") from None
     except OSError as err:
         raise ScenarioError(f"{name}: cannot read: {err.strerror}") from None
-    return parse_scenario(text, name)
+    return parse_scenario(text, name, base_dir=path.parent)
 
 
-def parse_scenario(text: str, origin: str) -> LoadedScenario:
-    """Validate scenario YAML ``text``; ``origin`` names it in error messages."""
+def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenario, list[Any]]:
+    """The scenario's arena (when left out) and extra obstacles from its map_server map."""
+    from cocarry.io.rosmap import MapError, load_ros_map
+
+    if scenario.map is None:
+        if scenario.arena is None:
+            raise loc.error(("arena",), "required unless a map gives it")
+        return scenario, []
+    try:
+        ros_map = load_ros_map(base_dir / scenario.map)
+    except MapError as err:
+        raise loc.error(("map",), str(err)) from None
+    if scenario.arena is None:
+        x0, y0, x1, y1 = ros_map.bounds()
+        arena = {"width": x1 - x0, "height": y1 - y0, "origin": (x0, y0)}
+        scenario = scenario.model_copy(update={"arena": Arena(**arena)})
+    return scenario, ros_map.polygons()
+
+
+def parse_scenario(text: str, origin: str, base_dir: Path | None = None) -> LoadedScenario:
+    """Validate scenario YAML ``text``; ``origin`` names it in error messages; a ``map`` is
+    found relative to ``base_dir`` (default: the working folder)."""
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         raw = yaml.safe_load(text)
@@ -400,14 +424,26 @@ def parse_scenario(text: str, origin: str) -> LoadedScenario:
         if "input" in first and first["type"] != "missing":
             message += f", got {first['input']!r}"
         raise loc.error(path, message) from None
+    scenario, map_polygons = _with_map(scenario, base_dir or Path.cwd(), loc)
     params = _cycle_params(scenario, loc)
     sim = _sim_params(scenario, loc)
-    obstacles, grid = _check_geometry(scenario, params, loc)
+    obstacles, grid = _check_geometry(scenario, params, loc, map_polygons)
     signs = tuple(
         Sign(tuple(s.position), s.sight_range, s.forbidden.polygon()) for s in scenario.signs
     )
     passages = tuple(Passage(p.region.polygon()) for p in scenario.passages)
-    return LoadedScenario(scenario, origin, text, params, sim, obstacles, grid, signs, passages)
+    return LoadedScenario(
+        scenario,
+        origin,
+        text,
+        params,
+        sim,
+        obstacles,
+        grid,
+        signs,
+        passages,
+        base_dir or Path.cwd(),
+    )
 
 
 def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]]) -> LoadedScenario:
@@ -445,4 +481,8 @@ def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]])
             raise ScenarioError(f"--set: {path}: unknown parameter group {group!r}{hint}")
         _override(loaded.cycle_params, {group: {name: value}}, (), loc)
         data["params"].setdefault(group, {})[name] = value
-    return parse_scenario(yaml.safe_dump(data, sort_keys=False), f"{loaded.origin} with --set")
+    return parse_scenario(
+        yaml.safe_dump(data, sort_keys=False),
+        f"{loaded.origin} with --set",
+        base_dir=loaded.base_dir,
+    )

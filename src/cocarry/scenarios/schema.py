@@ -60,10 +60,11 @@ Shape = Annotated[Rectangle | Circle | PolygonShape, Field(discriminator="type")
 
 
 class Arena(_Strict):
-    """The rectangular arena from (0, 0) to (``width``, ``height``) (m)."""
+    """The rectangular arena from ``origin`` (default (0, 0)) to ``origin + (width, height)`` (m)."""
 
     width: PositiveFloat
     height: PositiveFloat
+    origin: Point = (0.0, 0.0)
 
 
 class Start(_Strict):
@@ -102,7 +103,8 @@ class Scenario(_Strict):
 
     name: str
     description: str = ""
-    arena: Arena
+    arena: Arena | None = None  # may be left out when ``map`` gives it
+    map: str | None = None  # a ROS map_server YAML, relative to the scenario file
     obstacles: list[Shape] = []
     start: Start
     goal: Point
@@ -120,7 +122,9 @@ class Scenario(_Strict):
         return [shape.polygon() for shape in self.obstacles]
 
     def bounds(self) -> tuple[float, float, float, float]:
-        return 0.0, 0.0, self.arena.width, self.arena.height
+        assert self.arena is not None
+        ox, oy = self.arena.origin
+        return ox, oy, ox + self.arena.width, oy + self.arena.height
 
 
 def polygon_is_valid(poly: Polygon) -> bool:

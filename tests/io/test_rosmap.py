@@ -1,0 +1,124 @@
+"""ROS map_server maps: conventions, modes, thresholds, and planning on them."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from PIL import Image
+from typer.testing import CliRunner
+
+from cocarry.cli import app
+from cocarry.io.rosmap import MapError, load_ros_map
+from cocarry.planning import GridPlanner, Route
+from cocarry.scenarios import ScenarioError, load_scenario
+
+
+def write_map(folder, pixels, **meta):
+    """A map_server map: ``pixels`` as image rows, row 0 the top of the map."""
+    Image.fromarray(np.asarray(pixels, dtype=np.uint8), mode="L").save(folder / "map.pgm")
+    fields = {
+        "image": "map.pgm",
+        "resolution": 0.5,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        **meta,
+    }
+    (folder / "map.yaml").write_text("".join(f"{k}: {v}\n" for k, v in fields.items()))
+    return folder / "map.yaml"
+
+
+# 4 columns × 3 rows; black (0) = occupied in trinary mode; the black pixel is the
+# top-left one, so in the map frame it is the cell at x in [0, 0.5], y in [1.0, 1.5]
+TOP_LEFT = [[0, 254, 254, 254], [254, 254, 254, 254], [254, 254, 254, 254]]
+
+
+def test_image_row_zero_is_the_top_and_the_origin_the_lower_left_pixel(tmp_path):
+    m = load_ros_map(write_map(tmp_path, TOP_LEFT))
+    assert m.blocked.shape == (3, 4)
+    assert m.blocked[2, 0] and m.blocked.sum() == 1  # row 2 counted from the bottom
+    (poly,) = m.polygons()
+    assert poly.bounds == pytest.approx((0.0, 1.0, 0.5, 1.5))
+    assert m.bounds() == pytest.approx((0.0, 0.0, 2.0, 1.5))
+
+
+def test_a_non_zero_origin_and_yaw_move_and_turn_the_map(tmp_path):
+    m = load_ros_map(write_map(tmp_path, TOP_LEFT, origin=[1.0, -2.0, math.pi / 2]))
+    # turned 90° about the origin: map (u, v) -> (1 - v, -2 + u); the cell u 0..0.5,
+    # v 1.0..1.5 lands at x -0.5..0, y -2..-1.5
+    cells = [p for p in m.polygons() if p.area == pytest.approx(0.25)]
+    assert len(cells) == 1
+    assert cells[0].bounds == pytest.approx((-0.5, -2.0, 0.0, -1.5))
+    assert m.cell_centre(2, 0) == pytest.approx((-0.25, -1.75))
+    assert m.bounds() == pytest.approx((-0.5, -2.0, 1.0, 0.0))
+
+
+def test_a_turned_map_blocks_the_arena_outside_the_image(tmp_path):
+    m = load_ros_map(write_map(tmp_path, [[254] * 4] * 4, origin=[0.0, 0.0, math.pi / 4]))
+    outside = shapely.union_all(m.polygons())
+    x0, y0, x1, y1 = m.bounds()
+    assert outside.area == pytest.approx((x1 - x0) * (y1 - y0) - m.footprint().area, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("pixel", "negate", "mode", "blocked"),
+    [
+        (0, 0, "trinary", True),  # p = 1: occupied
+        (254, 0, "trinary", False),  # p = 0.004: free
+        (128, 0, "trinary", True),  # p = 0.5: unknown, treated as an obstacle
+        (128, 0, "scale", False),  # p = 0.5: a probability under occupied_thresh
+        (0, 1, "trinary", False),  # negated: p = 0, free
+        (254, 1, "trinary", True),  # negated: p = 0.996, occupied
+        (70, 0, "raw", True),  # 70 % > 65 %
+        (50, 0, "raw", False),
+        (200, 0, "raw", True),  # above 100: unknown
+    ],
+)
+def test_modes_and_negate_follow_map_server(tmp_path, pixel, negate, mode, blocked):
+    m = load_ros_map(write_map(tmp_path, [[pixel]], negate=negate, mode=mode))
+    assert bool(m.blocked[0, 0]) is blocked
+
+
+def test_the_planner_routes_around_a_map_wall(tmp_path):
+    # 20 × 12 cells of 0.25 m; a wall at column 10 from the bottom up to row 8
+    pixels = np.full((12, 20), 254)
+    pixels[12 - 8 :, 10] = 0
+    write_map(tmp_path, pixels, resolution=0.25)
+    (tmp_path / "s.yaml").write_text(
+        "name: mapped\nmap: map.yaml\nstart: {robot: [1.5, 0.6, 0.0], formation: in_line}\n"
+        "goal: [4.0, 1.0]\nparams: {geometry: {side_by_side_inflation_m: 0.4, in_line_inflation_m: 0.3}}\n"
+    )
+    loaded = load_scenario(tmp_path / "s.yaml")
+    assert loaded.scenario.bounds() == pytest.approx((0.0, 0.0, 5.0, 3.0))
+    field = GridPlanner(loaded.grid).plan((4.0, 1.0), 0.3)
+    route = Route.from_points(field.route_from(1.0, 1.0))
+    assert route.points[:, 1].max() > 2.0 + 0.3  # over the top of the wall (it ends at y = 2)
+    wall = shapely.box(2.5, 0.0, 2.75, 2.0)
+    assert min(wall.distance(shapely.Point(p)) for p in route.points) >= 0.3 - 0.05
+
+
+@pytest.mark.parametrize(
+    ("meta", "message"),
+    [
+        ({"image": "missing.pgm"}, "image: no such file"),
+        ({"occupied_thresh": 0.1}, "free_thresh (0.196) must be below occupied_thresh (0.1)"),
+        ({"free_thresh": 1.5}, "free_thresh: must be a number in [0, 1]"),
+        ({"mode": "fancy"}, "mode: must be one of"),
+        ({"resolution": -1}, "resolution: must be a number > 0"),
+        ({"origin": [0, 0]}, "origin: must be [x, y, yaw]"),
+    ],
+)
+def test_bad_maps_are_refused_and_simulate_exits_2(tmp_path, meta, message):
+    path = write_map(tmp_path, TOP_LEFT, **meta)
+    with pytest.raises(MapError, match=r"map\.yaml: ") as err:
+        load_ros_map(path)
+    assert message in str(err.value)
+    (tmp_path / "s.yaml").write_text(
+        "name: m\nmap: map.yaml\nstart: {robot: [1.5, 0.4, 0.0]}\ngoal: [1.5, 1.0]\n"
+    )
+    with pytest.raises(ScenarioError, match="map"):
+        load_scenario(tmp_path / "s.yaml")
+    result = CliRunner().invoke(app, ["simulate", str(tmp_path / "s.yaml")])
+    assert result.exit_code == 2 and message in result.stderr
