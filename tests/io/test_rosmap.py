@@ -88,7 +88,8 @@ def test_the_planner_routes_around_a_map_wall(tmp_path):
     write_map(tmp_path, pixels, resolution=0.25)
     (tmp_path / "s.yaml").write_text(
         "name: mapped\nmap: map.yaml\nstart: {robot: [1.5, 0.6, 0.0], formation: in_line}\n"
-        "goal: [4.0, 1.0]\nparams: {geometry: {side_by_side_inflation_m: 0.4, in_line_inflation_m: 0.3}}\n"
+        "goal: [4.0, 1.0]\n"
+        "params: {geometry: {side_by_side_inflation_m: 0.4, in_line_inflation_m: 0.3}}\n"
     )
     loaded = load_scenario(tmp_path / "s.yaml")
     assert loaded.scenario.bounds() == pytest.approx((0.0, 0.0, 5.0, 3.0))

@@ -70,7 +70,7 @@ class RosMap:
         the axis-aligned arena around a turned map lies outside the image."""
         r = self.resolution_m
         boxes = []
-        rows, cols = self.blocked.shape
+        rows = self.blocked.shape[0]
         open_runs: dict[tuple[int, int], int] = {}  # (c0, c1) -> first row of the rectangle
         for row in range(rows + 1):
             runs = set()

@@ -60,7 +60,8 @@ Shape = Annotated[Rectangle | Circle | PolygonShape, Field(discriminator="type")
 
 
 class Arena(_Strict):
-    """The rectangular arena from ``origin`` (default (0, 0)) to ``origin + (width, height)`` (m)."""
+    """The rectangular arena from ``origin`` (default (0, 0)) to ``origin + (width, height)``
+    (m)."""
 
     width: PositiveFloat
     height: PositiveFloat
