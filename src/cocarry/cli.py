@@ -6,6 +6,7 @@ field, 1 on an internal error.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
@@ -64,6 +65,39 @@ def scenarios(
         typer.echo(f"{name:8s} {s.robot_mode:8s} {buttons}  {summary}")
 
 
+@contextlib.contextmanager
+def _recorders(record: Path | None, foxglove: Path | None, live: bool, host: str, port: int):
+    """What listens to an episode: a bag, a Foxglove MCAP, a live Foxglove server."""
+    with contextlib.ExitStack() as stack:
+        parts = []
+        if record is not None:
+            from cocarry.io.record import BagRecorder
+
+            parts.append(stack.enter_context(BagRecorder(record)))
+        if foxglove is not None or live:
+            from cocarry.io.foxglove_scene import FoxgloveScene, _foxglove
+
+            fg, _, _ = _foxglove()
+            context = fg.Context()
+            if foxglove is not None:
+                writer = fg.open_mcap(str(foxglove), allow_overwrite=True, context=context)
+                stack.callback(writer.close)
+            if live:
+                try:
+                    server = fg.start_server(host=host, port=port, context=context)
+                except Exception as err:
+                    raise CocarryError(f"cannot serve on {host}:{port}: {err}") from None
+                stack.callback(server.stop)
+                typer.echo(f"live: ws://{host}:{server.port} (open it in Foxglove)", err=True)
+            parts.append(FoxgloveScene(context, realtime=live))
+        if not parts:
+            yield None
+        else:
+            from cocarry.io.foxglove_scene import Recorders
+
+            yield Recorders(*parts)
+
+
 @app.command()
 def simulate(
     scenario: str = typer.Argument(
@@ -83,6 +117,17 @@ def simulate(
         metavar="PATH",
         help="Also write a ROS 2 bag (PATH.mcap: one MCAP file; else a bag folder).",
     ),
+    foxglove: Path = typer.Option(
+        None,
+        "--foxglove",
+        metavar="PATH.mcap",
+        help="Also write a Foxglove scene (MCAP) of the episode.",
+    ),
+    live: bool = typer.Option(
+        False, "--live", help="Serve the episode live to Foxglove, in real time."
+    ),
+    host: str = typer.Option("127.0.0.1", "--host", help="Address the live server binds to."),
+    port: int = typer.Option(8765, "--port", help="Port of the live server."),
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -118,16 +163,11 @@ def simulate(
                 progress=lambda t, total: bar.update(task, completed=t),
             )
 
-        if record is None:
-            result = go()
-        else:
-            from cocarry.io.record import BagRecorder
-
-            try:
-                with BagRecorder(record) as recorder:
-                    result = go(recorder)
-            except CocarryError as err:
-                _fail(str(err), 2)
+        try:
+            with _recorders(record, foxglove, live, host, port) as recorder:
+                result = go(recorder)
+        except CocarryError as err:
+            _fail(str(err), 2)
     try:
         write_episode(result, loaded, out, gif=gif)
     except OSError as err:
@@ -308,6 +348,9 @@ def main() -> None:
     except CocarryError as err:  # bad input that slipped past a verb's own handling
         typer.echo(f"cocarry: {err}", err=True)
         sys.exit(2)
+    except KeyboardInterrupt:
+        typer.echo("cocarry: interrupted", err=True)
+        sys.exit(130)
     except Exception as err:
         typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
         sys.exit(1)
