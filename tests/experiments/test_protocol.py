@@ -144,3 +144,14 @@ def test_bad_arguments_exit_2_with_a_clear_message(args, message, tmp_path):
     result = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "x")])
     assert result.exit_code == 2, result.output
     assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_run_records_one_bag_per_episode(tmp_path):
+    pytest.importorskip("rosbags")
+    from cocarry.io.replay import replay
+
+    metrics = run_specs(SPECS[:2], tmp_path / "out", figures=False, record=tmp_path / "bags")
+    bags = sorted(p.name for p in (tmp_path / "bags").glob("*.mcap"))
+    assert bags == ["paper2_volunteer1_seed0.mcap", "paper4_volunteer3_seed1.mcap"]
+    replayed, _ = replay(tmp_path / "bags" / bags[1])
+    assert replayed.metrics["roles"] == pytest.approx(metrics[1]["roles"])
