@@ -22,6 +22,18 @@ TWO_ROUTES = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 2.85, 1.6, 1.0)])
 PASSAGE = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 0.725, 0.2, 1.45), box(3.9, 2.925, 0.2, 0.75)])
 
 
+# intentions that expire quickly, so the tests can watch them go
+SHORT_VALIDITY = CycleParams(
+    intention=IntentionParams(
+        validity_s=(
+            (IntentionKind.TAKE_CONTROL, 2.0),
+            (IntentionKind.NARROW_PASSAGE, 3.0),
+            (IntentionKind.ROUTE_NOT_ALLOWED, 4.0),
+        )
+    )
+)
+
+
 def pair_on_open_floor(mode: Mode = Mode.PIA) -> KinematicPair:
     cycle = PIACycle(OPEN, goal=(18.0, 5.75), params=CycleParams(mode=mode))
     return KinematicPair(cycle, x=2.0, y=5.0)
@@ -167,15 +179,7 @@ def test_route_not_allowed_puts_a_virtual_obstacle_ahead_and_replans():
 
 
 def test_explicit_intentions_expire_on_time():
-    params = CycleParams(
-        intention=IntentionParams(
-            validity_s=(
-                (IntentionKind.TAKE_CONTROL, 2.0),
-                (IntentionKind.NARROW_PASSAGE, 3.0),
-                (IntentionKind.ROUTE_NOT_ALLOWED, 4.0),
-            )
-        )
-    )
+    params = SHORT_VALIDITY
     pair = KinematicPair(PIACycle(TWO_ROUTES, goal=(6.6, 2.85), params=params), x=0.7, y=2.1)
     pair.run(0.5)
     pressed_at = pair.t
@@ -192,15 +196,7 @@ def test_explicit_intentions_expire_on_time():
 
 
 def test_take_control_hands_the_lead_to_the_human_until_it_expires():
-    params = CycleParams(
-        intention=IntentionParams(
-            validity_s=(
-                (IntentionKind.TAKE_CONTROL, 2.0),
-                (IntentionKind.NARROW_PASSAGE, 3.0),
-                (IntentionKind.ROUTE_NOT_ALLOWED, 4.0),
-            )
-        )
-    )
+    params = SHORT_VALIDITY
     pair = KinematicPair(PIACycle(OPEN, goal=(18.0, 5.75), params=params), x=2.0, y=5.0)
     pair.run(0.5)
     info = pair.press(1)

@@ -479,16 +479,23 @@ class PIACycle:
             effort=(ux, uy),
             roles=roles,
             suggested_roles=suggested,
-            intentions=s.intentions,
-            events=tuple(events),
-            route=s.route,
-            replans=s.replans,
-            route_switches=s.route_switches,
-            button_presses=s.button_presses,
-            role_switches=s.roles.switches,
-            projections=s.projections,
+            **self._bookkeeping(events),
         )
         return command, info
+
+    def _bookkeeping(self, events: list[str]) -> dict[str, object]:
+        """The fields of ``CycleInfo`` that report the cycle's memory rather than this tick."""
+        s = self._s
+        return {
+            "intentions": s.intentions,
+            "events": tuple(events),
+            "route": s.route,
+            "replans": s.replans,
+            "route_switches": s.route_switches,
+            "button_presses": s.button_presses,
+            "role_switches": s.roles.switches,
+            "projections": s.projections,
+        }
 
     def _at_goal(self, t: float, c: tuple[float, float], f_des: tuple[float, float]) -> bool:
         """Within the goal tolerance, or settled in the equilibrium just short of it.
@@ -544,14 +551,7 @@ class PIACycle:
             effort=zero,
             roles=s.roles.current,
             suggested_roles=s.roles.current,
-            intentions=s.intentions,
-            events=tuple(events),
-            route=s.route,
-            replans=s.replans,
-            route_switches=s.route_switches,
-            button_presses=s.button_presses,
-            role_switches=s.roles.switches,
-            projections=s.projections,
+            **self._bookkeeping(events),
         )
         return Command(v, omega, formation, stopping=True, reason=reason), info
 
