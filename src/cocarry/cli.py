@@ -342,7 +342,14 @@ def replay(
     )
 
 
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt  # SIGTERM ends a run like Ctrl-C: finished results stay
+
+
 def main() -> None:
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         app()
     except CocarryError as err:  # bad input that slipped past a verb's own handling

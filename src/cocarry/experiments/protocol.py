@@ -44,7 +44,17 @@ class EpisodeSpec:
 
     @property
     def folder(self) -> str:
-        return self.label or f"episodes/{self.scenario}/{self.human}/seed{self.seed}"
+        """Where the episode goes under the output folder: plain names only, so a scenario
+        given as a path (``../lab/run.yaml``) cannot lead outside it."""
+        if self.label:
+            return self.label
+        return f"episodes/{_safe_name(self.scenario)}/{_safe_name(self.human)}/seed{self.seed}"
+
+
+def _safe_name(text: str) -> str:
+    stem = Path(text).stem if text.endswith((".yaml", ".yml")) else Path(text).name
+    cleaned = "".join(c if c.isalnum() or c in "-_." else "_" for c in stem).strip(".")
+    return cleaned or "scenario"
 
 
 def paper_specs(seeds: int) -> list[EpisodeSpec]:

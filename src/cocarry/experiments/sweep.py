@@ -55,7 +55,7 @@ def sweep_specs(
     for combo in itertools.product(*(values for _, values in sets)):
         overrides = tuple(zip(paths, combo, strict=True))
         _load(scenario, overrides)  # fails here, naming the path, on a bad one
-        label = "_".join(f"{p}={v}" for p, v in overrides)
+        label = "_".join(f"{p}={v}" for p, v in overrides).replace("/", "_").replace("..", "_")
         specs += [
             EpisodeSpec(scenario, human, k, overrides, f"runs/{label}/seed{k}")
             for k in range(seeds)

@@ -24,7 +24,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from cocarry.errors import CocarryError, ParameterError, PlanningError
+from cocarry.errors import CocarryError, InvalidInputError, ParameterError, PlanningError
 from cocarry.humans.knowledge import Passage, Sign
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid, rasterise
@@ -303,7 +303,10 @@ def _check_geometry(
     named = [(f"obstacle {i}", poly) for i, poly in enumerate(polygons)]
     named += [("an occupied cell of the map", poly) for poly in extra]
     polygons = [poly for _, poly in named]
-    obstacles = ObstacleMap(s.bounds(), polygons)
+    try:
+        obstacles = ObstacleMap(s.bounds(), polygons)
+    except InvalidInputError as err:
+        raise loc.error(("obstacles",), str(err)) from None
     x0, y0, x1, y1 = s.bounds()
     gx, gy = s.goal
     if not (x0 < gx < x1 and y0 < gy < y1):
@@ -333,7 +336,10 @@ def _check_geometry(
     for name, poly in named:
         if poly.intersects(person):
             raise loc.error(("start",), f"the person's place ({hx:.2f}, {hy:.2f}) overlaps {name}")
-    grid = rasterise(obstacles, params.planner.resolution_m)
+    try:
+        grid = rasterise(obstacles, params.planner.resolution_m)
+    except InvalidInputError as err:
+        raise loc.error(("arena",), str(err)) from None
     planner = GridPlanner(grid, params.planner)
     cx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m / 2 * math.cos(yaw)
     cy = y + sn * g.grasp_x_m + c * g.grasp_y_m + g.bar_length_m / 2 * math.sin(yaw)
@@ -368,6 +374,11 @@ def load_scenario(source: str | Path) -> LoadedScenario:
         raise ScenarioError(f"{name}: no such scenario file{hint}")
     if not path.is_file():
         raise ScenarioError(f"{name}: not a file")
+    size = path.stat().st_size
+    if size > MAX_BYTES:
+        raise ScenarioError(
+            f"{name}: {size:,} bytes is too large for a scenario file (at most {MAX_BYTES:,})"
+        )
     try:
         text = path.read_text("utf-8")
     except UnicodeDecodeError:
@@ -396,9 +407,44 @@ def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenar
     return scenario, ros_map.polygons()
 
 
+MAX_BYTES = 2_000_000  # a scenario is a page of YAML; this is generous
+MAX_DEPTH = 20
+
+
+def _check_yaml_shape(text: str, origin: str) -> None:
+    """Refuse what no scenario needs and what could blow up a loader: huge files, deep
+    nesting, and anchors/aliases (which let a few lines expand to gigabytes)."""
+    if len(text) > MAX_BYTES:
+        raise ScenarioError(
+            f"{origin}: {len(text):,} bytes is too large for a scenario file "
+            f"(at most {MAX_BYTES:,})"
+        )
+    depth = 0
+    try:
+        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+                line = event.start_mark.line + 1
+                raise ScenarioError(
+                    f"{origin}: line {line}: YAML anchors and aliases are not "
+                    "allowed in scenario files"
+                )
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    line = event.start_mark.line + 1
+                    raise ScenarioError(
+                        f"{origin}: line {line}: nested more than {MAX_DEPTH} levels deep"
+                    )
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
+    except yaml.YAMLError:
+        return  # parse_scenario reports it with its line
+
+
 def parse_scenario(text: str, origin: str, base_dir: Path | None = None) -> LoadedScenario:
     """Validate scenario YAML ``text``; ``origin`` names it in error messages; a ``map`` is
     found relative to ``base_dir`` (default: the working folder)."""
+    _check_yaml_shape(text, origin)
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         raw = yaml.safe_load(text)
@@ -407,6 +453,8 @@ def parse_scenario(text: str, origin: str, base_dir: Path | None = None) -> Load
         where = f" (line {mark.line + 1})" if mark is not None else ""
         problem = getattr(err, "problem", None) or str(err).splitlines()[0]
         raise ScenarioError(f"{origin}: not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ScenarioError(f"{origin}: nested too deeply to be a scenario") from None
     loc = _Locator(origin, _lines(node))
     if raw is None:
         raise ScenarioError(f"{origin}: the file is empty")

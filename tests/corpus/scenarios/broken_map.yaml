@@ -1,0 +1,3 @@
+image: not_there.pgm
+resolution: 0.05
+origin: [0, 0, 0]

@@ -1,0 +1,2 @@
+# expect: the file is empty
+# nothing here

@@ -1,0 +1,5 @@
+# expect: not valid YAML
+name: x
+ arena:
+  width: 1
+   height: 2

@@ -1,0 +1,4 @@
+# expect: not valid YAML
+name: x
+arena:
+	width: 1

@@ -1,0 +1,2 @@
+# expect: not valid YAML
+name: [unclosed

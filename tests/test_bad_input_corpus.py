@@ -1,0 +1,88 @@
+"""The bad-input corpus: every malformed file and argument exits 2 with a message that
+names what is wrong, and never prints a traceback."""
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from cocarry.cli import app
+
+CORPUS = Path(__file__).parent / "corpus" / "scenarios"
+SCENARIOS = sorted(p for p in CORPUS.glob("*.yaml") if p.read_text().startswith("# expect: "))
+
+
+def expectation(path: Path) -> str:
+    return path.read_text().splitlines()[0].removeprefix("# expect: ")
+
+
+def assert_clean_refusal(result, *needles: str) -> None:
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    assert "Traceback" not in result.output + result.stderr
+
+
+def test_the_corpus_is_large_enough():
+    assert len(SCENARIOS) >= 40
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_a_bad_scenario_file_is_refused_by_name(path, tmp_path):
+    result = CliRunner().invoke(app, ["simulate", str(path), "--out", str(tmp_path / "out")])
+    assert_clean_refusal(result, str(path), expectation(path))
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_huge_file_is_refused_before_it_is_read(tmp_path):
+    path = tmp_path / "huge.yaml"
+    with path.open("w") as f:
+        f.write("name: huge\n")
+        f.write("# padding\n" * 300_000)
+    result = CliRunner().invoke(app, ["simulate", str(path)])
+    assert_clean_refusal(result, str(path), "too large for a scenario file")
+
+
+def test_a_binary_file_is_refused(tmp_path):
+    path = tmp_path / "binary.yaml"
+    path.write_bytes(bytes(range(256)) * 4)
+    result = CliRunner().invoke(app, ["simulate", str(path)])
+    assert_clean_refusal(result, str(path))
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["simulate", "paper9"], "no such scenario file"),
+        (["simulate", "paper1", "--human", "nobody"], "unknown human profile 'nobody'"),
+        (["scenarios", "--show", "paper0"], "unknown scenario 'paper0'"),
+        (["run", "--seeds", "-1"], "--seeds must be at least 1"),
+        (["run", "--jobs", "-2"], "--jobs must be at least 1"),
+        (["sweep", "paper2", "--set", "force.f_max_N"], "expected PATH=V1,V2"),
+        (["sweep", "paper2", "--set", "force.f_max_N=1,.nan"], "values must be finite"),
+        (["sweep", "paper2", "--set", "a.b.c=1"], "GROUP.NAME"),
+        (["sweep", "paper2", "--set", "planner.resolution_m=0"], "resolution_m"),
+        (["replay", "nothing.mcap"], "no such bag"),
+    ],
+)
+def test_bad_arguments_are_refused(args, needle, tmp_path):
+    result = CliRunner().invoke(
+        app,
+        [*args, "--out", str(tmp_path / "out")] if args[0] in ("run", "sweep", "replay") else args,
+    )
+    assert_clean_refusal(result, needle)
+
+
+def test_a_corrupt_bag_and_a_bad_topic_map_are_refused(tmp_path):
+    bag = tmp_path / "noise.mcap"
+    bag.write_bytes(b"not a bag at all" * 64)
+    assert_clean_refusal(CliRunner().invoke(app, ["replay", str(bag)]), str(bag), "not a readable")
+    folder = tmp_path / "folder_bag"
+    folder.mkdir()
+    assert_clean_refusal(CliRunner().invoke(app, ["replay", str(folder)]), str(folder))
+    topics = tmp_path / "topics.yaml"
+    topics.write_text("- not\n- a mapping\n")
+    result = CliRunner().invoke(app, ["replay", str(bag), "--topics", str(topics)])
+    assert_clean_refusal(result, str(topics), "must be a mapping")
