@@ -89,6 +89,7 @@ class _State:
     button_presses: int = 0
     goal_reached: bool = False
     settled_since: float | None = None
+    fault: str = ""
 
 
 class PIACycle:
@@ -346,7 +347,7 @@ class PIACycle:
         return rep, goal, environment_force_xy(rep, att, fp.w_rep, fp.w_att)
 
     def _human_force(self, p: Perception, dt: float, formation: Formation) -> tuple[float, float]:
-        """Eqs 8-10: the human's force in frame C, inertia discounted, saturated at f_max."""
+        """Eqs 8-10: the human's force in frame C, with the bar's inertia discounted."""
         s = self._s
         g = self.params.geometry
         v, omega = p.robot_twist.v, p.robot_twist.omega
@@ -359,7 +360,7 @@ class PIACycle:
         ax, ay = rotate_xy(ax, ay, -p.sensor_yaw)  # into the sensor frame
         hx, hy = human_force_at_sensor_xy(p.wrench.fx, p.wrench.fy, g.bar_mass_kg, ax, ay)
         hx, hy = sensor_to_object_xy(hx, hy, p.sensor_yaw)
-        return saturate_xy(hx, hy, self.params.force.f_max_N)
+        return hx, hy
 
     # --- the tick -----------------------------------------------------------------------
 
@@ -404,7 +405,17 @@ class PIACycle:
             (p.human.x, p.human.y, g.human_radius_m),
         ]
         f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, env)
-        f_h = self._human_force(p, dt, env.formation)
+        raw = self._human_force(p, dt, env.formation)
+        if math.hypot(*raw) > params.safety_force_N:
+            # power and force limiting (ISO/TS 15066): a pull this hard is no intention
+            return self._stop(
+                p,
+                dt,
+                f"force {math.hypot(*raw):.0f} N above the safety "
+                f"limit of {params.safety_force_N:.0f} N",
+                events,
+            )
+        f_h = saturate_xy(raw[0], raw[1], params.force.f_max_N)
         force = math.hypot(*f_h)
         cos_phi = cos_angle_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
 
@@ -456,6 +467,9 @@ class PIACycle:
         s.t_prev = t
         s.v_cmd, s.omega_cmd = v, omega
         s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
+        if s.fault:
+            events.append("resumed: input is good again")
+            s.fault = ""
         command = Command(v, omega, env.formation, stopping=s.goal_reached, reason=reason)
         info = CycleInfo(
             t=t,
@@ -525,9 +539,13 @@ class PIACycle:
         if math.isfinite(p.t) and (s.t_prev is None or p.t > s.t_prev):
             s.t_prev = p.t
         s.v_cmd, s.omega_cmd = v, omega
+        if p.robot_twist.is_finite():
+            s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
         s.pd = PDState()
         formation = s.env.formation if s.env else Formation.SIDE_BY_SIDE
-        events.append(f"safe stop: {reason}")
+        if s.fault != reason:
+            events.append(f"safe stop: {reason}")  # once, when a stop (or its cause) begins
+        s.fault = reason
         zero = (0.0, 0.0)
         info = CycleInfo(
             t=p.t,

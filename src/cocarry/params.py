@@ -313,7 +313,12 @@ class PlannerParams:
 
 @dataclass(frozen=True)
 class CycleParams:
-    """Everything the PIA cycle needs; ``stale_timeout_s`` is the input watchdog's limit."""
+    """Everything the PIA cycle needs.
+
+    ``stale_timeout_s`` is the input watchdog's limit: older wrench or poses stop the robot.
+    ``safety_force_N`` is the force-limiting guard: a human force above it (ISO/TS 15066
+    suggests about 140 N transient for hand and arm) stops the robot until it falls.
+    """
 
     mode: Mode = Mode.PIA
     force: ForceParams = field(default_factory=ForceParams)
@@ -325,8 +330,9 @@ class CycleParams:
     limits: LimitParams = field(default_factory=LimitParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
     stale_timeout_s: float = 0.1
+    safety_force_N: float = 140.0
 
     def __post_init__(self) -> None:
-        _positive(self, "stale_timeout_s")
+        _positive(self, "stale_timeout_s", "safety_force_N")
         if not isinstance(self.mode, Mode):
             raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")

@@ -64,6 +64,9 @@ class Twist2D:
     v: float = 0.0
     omega: float = 0.0
 
+    def is_finite(self) -> bool:
+        return math.isfinite(self.v) and math.isfinite(self.omega)
+
 
 @dataclass(frozen=True, slots=True)
 class Wrench2D:

@@ -71,6 +71,16 @@ def press_latencies(buttons: Sequence[str], events: Sequence[str], t: np.ndarray
     return out
 
 
+def _stops(trace: Sequence[dict[str, Any]]) -> int:
+    """How many times a guard stopped the robot (a fault starting after a tick without)."""
+    count, before = 0, ""
+    for row in trace:
+        if row["fault"] and not before:
+            count += 1
+        before = row["fault"]
+    return count
+
+
 def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) -> dict[str, Any]:
     """The contract fields of ``episode.json`` (DESIGN.md) and the rest of the protocol's."""
     trace = result.trace
@@ -129,7 +139,8 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "intentions_accepted": sum(
             1 for e in result.events if e["source"] == "robot" and e["text"].startswith("accepted")
         ),
-        "safety_stops": sum(1 for e in result.events if e["text"].startswith("safe stop")),
+        "safety_stops": _stops(trace),
+        "time_stopped_s": sum(dt for row in trace if row["fault"]),
         "sign_seen_s": sign_seen[0] if sign_seen else None,
         "robot_mode": loaded.scenario.robot_mode,
         "buttons_enabled": loaded.scenario.buttons_enabled,
