@@ -90,6 +90,7 @@ class _State:
     goal_reached: bool = False
     settled_since: float | None = None
     fault: str = ""
+    pressed_at: dict[int, float] = field(default_factory=dict)
 
 
 class PIACycle:
@@ -262,6 +263,9 @@ class PIACycle:
         s.intentions = tuple(i for i in kept if i not in done)
         mapping = self.params.intention.buttons
         for index in rising_edges(s.buttons, p.buttons):
+            if p.t - s.pressed_at.get(index, -math.inf) < self.params.intention.debounce_s:
+                continue  # a contact bouncing, not a new press
+            s.pressed_at[index] = p.t
             s.button_presses += 1
             kind = mapping[index] if index < len(mapping) else None
             if kind is None:
@@ -533,9 +537,11 @@ class PIACycle:
     def _stop(
         self, p: Perception, dt: float, reason: str, events: list[str]
     ) -> tuple[Command, CycleInfo]:
-        """Decelerate to rest within the limits, and say why."""
+        """Decelerate to rest as fast as the limits allow, and say why."""
         s = self._s
-        v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, self.params.limits)
+        v, omega = limit_twist(
+            0.0, 0.0, s.v_cmd, s.omega_cmd, dt, self.params.limits, coordinated=False
+        )
         if math.isfinite(p.t) and (s.t_prev is None or p.t > s.t_prev):
             s.t_prev = p.t
         s.v_cmd, s.omega_cmd = v, omega

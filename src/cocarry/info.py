@@ -53,6 +53,7 @@ class CycleInfo:
         """A flat record of the scalar quantities, for a trace file."""
         return {
             "t": self.t,
+            "dt": self.dt,
             "fault": self.fault,
             "goal_reached": self.goal_reached,
             "formation": self.formation.value,

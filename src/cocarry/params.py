@@ -127,7 +127,8 @@ class IntentionParams:
     A "route not allowed" places a virtual obstacle of ``virtual_obstacle_radius_m`` on
     the route ``virtual_obstacle_ahead_m`` ahead of the pair; a "narrow passage" looks for
     a passage within ``passage_search_m`` along the route and puts the sub-goal
-    ``subgoal_beyond_m`` past its far end.
+    ``subgoal_beyond_m`` past its far end. A press of the same button within
+    ``debounce_s`` of the last is a bouncing contact and ignored.
     """
 
     buttons: tuple[IntentionKind | None, ...] = (
@@ -144,6 +145,7 @@ class IntentionParams:
     )
     virtual_obstacle_radius_m: float = 0.3
     virtual_obstacle_ahead_m: float = 2.0
+    debounce_s: float = 0.3
     passage_search_m: float = 6.0
     subgoal_beyond_m: float = 0.9
 
@@ -155,6 +157,8 @@ class IntentionParams:
             "passage_search_m",
             "subgoal_beyond_m",
         )
+        if not (math.isfinite(self.debounce_s) and self.debounce_s >= 0):
+            raise ParameterError("IntentionParams.debounce_s must be finite and >= 0")
         kinds = {kind for kind, _ in self.validity_s}
         for kind in IntentionKind:
             if kind not in kinds:

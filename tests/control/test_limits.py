@@ -35,8 +35,8 @@ def test_reverse_limit():
 @given(st.lists(st.tuples(anything, anything, st.floats(0.0, 0.5)), min_size=1, max_size=40))
 def test_any_target_sequence_stays_within_limits(targets):
     v = w = 0.0
-    for vt, wt, dt in targets:
-        nv, nw = limit_twist(vt, wt, v, w, dt, L)
+    for k, (vt, wt, dt) in enumerate(targets):
+        nv, nw = limit_twist(vt, wt, v, w, dt, L, coordinated=k % 2 == 0)
         assert math.isfinite(nv) and math.isfinite(nw)
         assert within_limits(nv, nw, v, w, dt, L)
         v, w = nv, nw
@@ -58,3 +58,9 @@ def test_watchdog_flags_nan_and_stale_input():
     assert input_fault(_p(wrench_stamp=0.85), 0.1) == "wrench is stale"
     assert input_fault(_p(pose_stamp=0.5), 0.1) == "pose is stale"
     assert "time" in input_fault(_p(t=math.nan), 0.1)
+
+
+def test_an_uncoordinated_stop_brakes_each_axis_at_its_limit():
+    # from (0.5 m/s, 0.8 rad/s), 0.01 s: -0.008 m/s and -0.015 rad/s, independently
+    v, w = limit_twist(0.0, 0.0, 0.5, 0.8, 0.01, L, coordinated=False)
+    assert (v, w) == pytest.approx((0.492, 0.785))

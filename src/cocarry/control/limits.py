@@ -18,13 +18,15 @@ def limit_twist(
     omega_prev: float,
     dt: float,
     limits: LimitParams,
+    coordinated: bool = True,
 ) -> tuple[float, float]:
     """The command closest to the target that respects velocity and acceleration limits.
 
     Velocities are clamped first; then, if the change from the previous command would
     exceed an acceleration limit, both components move by the same fraction of their
     change, so the base keeps the ratio of turning to driving that it was asked for (the
-    path the bar's midpoint takes depends on that ratio). The previous command is within
+    path the bar's midpoint takes depends on that ratio); ``coordinated=False`` lets each
+    move as fast as it may, for the quickest stop. The previous command is within
     the velocity limits (it came from here), so the result is inside both. A non-finite
     target is read as a stop.
     """
@@ -35,6 +37,9 @@ def limit_twist(
     omega_prev = _clamp(omega_prev, -limits.omega_max_radps, limits.omega_max_radps)
     dv = _clamp(v_target, limits.v_min_mps, limits.v_max_mps) - v_prev
     dw = _clamp(omega_target, -limits.omega_max_radps, limits.omega_max_radps) - omega_prev
+    if not coordinated:  # each axis as fast as it may: the quickest stop
+        dv_max, dw_max = limits.accel_max_mps2 * dt, limits.alpha_max_radps2 * dt
+        return v_prev + _clamp(dv, -dv_max, dv_max), omega_prev + _clamp(dw, -dw_max, dw_max)
     fraction = 1.0
     if abs(dv) > limits.accel_max_mps2 * dt:
         fraction = min(fraction, limits.accel_max_mps2 * dt / abs(dv))

@@ -21,6 +21,7 @@ from cocarry.humans.person import SimulatedPerson, Task
 from cocarry.humans.profiles import HumanProfile
 from cocarry.info import CycleInfo
 from cocarry.scenarios.loader import LoadedScenario
+from cocarry.sim.faults import FaultInjector, faults_from
 from cocarry.sim.sensor import ForceSensor
 from cocarry.sim.world import ArmParams, HumanAction, World, WorldState
 from cocarry.types import Command, Mode, Perception
@@ -100,7 +101,8 @@ def run_episode(
     s = loaded.scenario
     params = loaded.cycle_params
     sim = loaded.sim_params
-    sensor_seed, person_seed = np.random.SeedSequence(seed).spawn(2)
+    sensor_seed, person_seed, fault_seed = np.random.SeedSequence(seed).spawn(3)
+    faults = FaultInjector(faults_from(s.faults), np.random.default_rng(fault_seed), sim.dt)
     arm = ArmParams(
         profile.arm_stiffness_N_per_m, profile.arm_damping_N_s_per_m, profile.max_force_N
     )
@@ -139,19 +141,21 @@ def run_episode(
     person_log_seen = 0
     reason = "time limit"
     for tick in range(n_ticks + 1):
-        action = person.act(state)
+        action = faults.act(person.act(state), state)
         wrench, stamp = sensor.read(state.t, state.wrench)
-        perception = Perception(
-            t=state.t,
-            robot=state.robot,
-            human=state.human,
-            wrench=wrench,
-            robot_twist=state.robot_twist,
-            sensor_yaw=state.arm_yaw,
-            buttons=action.buttons,
-            wrench_stamp=stamp,
-            pose_stamp=state.t,
-            handle=state.handle,
+        perception = faults.perceive(
+            Perception(
+                t=state.t,
+                robot=state.robot,
+                human=state.human,
+                wrench=wrench,
+                robot_twist=state.robot_twist,
+                sensor_yaw=state.arm_yaw,
+                buttons=action.buttons,
+                wrench_stamp=stamp,
+                pose_stamp=state.t,
+                handle=state.handle,
+            )
         )
         command, info = cycle.step(perception)
         if recorder is not None:

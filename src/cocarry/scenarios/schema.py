@@ -99,6 +99,34 @@ class SensorSpec(_Strict):
     rate_hz: PositiveFloat = 100.0
 
 
+class FaultSpec(_Strict):
+    """A fault to inject (see :mod:`cocarry.sim.faults` for the kinds and their fields)."""
+
+    kind: Literal[
+        "wrench_dropout",
+        "wrench_nan",
+        "bias_drift",
+        "spike",
+        "jitter",
+        "latency",
+        "pose_dropout",
+        "button_stuck",
+        "button_bounce",
+        "let_go",
+        "over_force",
+    ]
+    start_s: Annotated[float, Field(ge=0)] = 0.0
+    duration_s: PositiveFloat | None = None
+    rate_per_s: Annotated[float, Field(ge=0)] | None = None
+    value: Literal["nan", "inf"] | None = None
+    rate_N_per_s: Point | None = None
+    force_N: PositiveFloat | None = None
+    std_s: Annotated[float, Field(ge=0, le=1)] | None = None
+    delay_s: Annotated[float, Field(ge=0, le=5)] | None = None
+    button: Annotated[int, Field(ge=1, le=5)] | None = None
+    period_s: PositiveFloat | None = None
+
+
 class Scenario(_Strict):
     """One experiment. ``goal`` is where the bar's midpoint should end up (m)."""
 
@@ -116,6 +144,7 @@ class Scenario(_Strict):
     time_limit_s: PositiveFloat = 90.0
     collision_policy: Literal["count", "end"] = "count"
     sensor: SensorSpec = SensorSpec()
+    faults: list[FaultSpec] = []
     params: dict[str, dict[str, Any]] = {}
     sim: dict[str, Any] = {}
 

@@ -68,6 +68,8 @@ class HumanAction:
     hand_offset: tuple[float, float] = (0.0, 0.0)
     buttons: tuple[bool, ...] = (False,) * 5
     hand_velocity: tuple[float, float] | None = None  # None: the hand moves with the body
+    grip: bool = True  # False: the person has let go of the bar
+    force: tuple[float, float] | None = None  # a force applied as is (a fault), not by the arm
 
 
 @dataclass(frozen=True, slots=True)
@@ -299,6 +301,10 @@ class World:
             norm = math.hypot(fhx, fhy)
             if norm > self.arm.max_force_N:
                 fhx, fhy = fhx * self.arm.max_force_N / norm, fhy * self.arm.max_force_N / norm
+            if not action.grip:
+                fhx = fhy = 0.0
+            elif action.force is not None:
+                fhx, fhy = action.force
             bar.apply_force_at_world_point((fhx, fhy), (ex, ey))
             self._space.step(h)
             self._grip_force = (fgx, fgy)
