@@ -155,3 +155,32 @@ def test_run_records_one_bag_per_episode(tmp_path):
     assert bags == ["paper2_volunteer1_seed0.mcap", "paper4_volunteer3_seed1.mcap"]
     replayed, _ = replay(tmp_path / "bags" / bags[1])
     assert replayed.metrics["roles"] == pytest.approx(metrics[1]["roles"])
+
+
+def test_episode_folders_never_leave_the_output_folder(tmp_path):
+    spec = EpisodeSpec("../../../outside.yaml", "../person", 0)
+    assert spec.folder == "episodes/outside/person/seed0"
+    assert (tmp_path / spec.folder).resolve().is_relative_to(tmp_path.resolve())
+
+
+def test_a_killed_and_resumed_run_gives_the_uninterrupted_summary(tmp_path):
+    from cocarry.experiments.protocol import run_protocol
+
+    whole = run_protocol(tmp_path / "whole", seeds=1, jobs=2)
+    calls = []
+
+    def stop_midway(done, total, episode):
+        calls.append(done)
+        if episode is not None and done == 7:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_protocol(tmp_path / "cut", seeds=1, jobs=1, progress=stop_midway)
+    assert len(list((tmp_path / "cut").glob("episodes/*/*/seed0/run.json"))) == 7
+    resumed = run_protocol(tmp_path / "cut", seeds=1, jobs=2, resume=True)
+    assert json.dumps(resumed["episodes"], sort_keys=True) == json.dumps(
+        whole["episodes"], sort_keys=True
+    )
+    assert (tmp_path / "cut" / "summary.json").read_text() == (
+        tmp_path / "whole" / "summary.json"
+    ).read_text()

@@ -175,3 +175,19 @@ def test_cli_record_and_replay(tmp_path):
     mapping.write_text("wrenchh: /x\n")
     bad = runner.invoke(app, ["replay", str(bag), "--topics", str(mapping)])
     assert bad.exit_code == 2 and "did you mean 'wrench'?" in bad.stderr
+
+
+class _Interrupted(BagRecorder):
+    def tick(self, p, *args):
+        if p.t >= 2.0:
+            raise KeyboardInterrupt
+        super().tick(p, *args)
+
+
+def test_an_interrupted_recording_is_kept_and_replays(tmp_path):
+    with pytest.raises(KeyboardInterrupt):
+        record(tmp_path / "cut.mcap", recorder=_Interrupted)
+    assert not (tmp_path / "cut.mcap").exists()
+    partial = tmp_path / "cut.partial.mcap"
+    again, _ = replay(partial)
+    assert 150 <= len(again.trace) <= 201  # the two seconds before the interruption

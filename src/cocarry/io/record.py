@@ -1,8 +1,9 @@
 """Recording an episode as a ROS 2 bag (rosbags; MCAP for ``*.mcap``, else sqlite3).
 
 Topics, types and frames are those of :mod:`cocarry.io.topics`; stamps are simulation
-time. A bag is written whole or not at all: it is built under a temporary name and
-renamed when the episode ends.
+time. A bag is built under a temporary name and renamed when the episode ends; an interrupted
+episode leaves what was recorded as ``NAME.partial.mcap`` (or ``NAME.partial``), which
+``cocarry replay`` reads up to its last complete record.
 """
 
 from __future__ import annotations
@@ -337,11 +338,11 @@ class BagRecorder:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         self._writer.close()
-        if exc_type is not None:
-            shutil.rmtree(self._tmp, ignore_errors=True)
-            return
-        # a ROS 2 bag is a folder; for *.mcap also put the single file where asked
         target = self.path
+        if exc_type is not None:
+            # an interrupted episode keeps what was recorded, under a name that says so
+            target = target.with_name(f"{target.stem}.partial{target.suffix}")
+        # a ROS 2 bag is a folder; for *.mcap also put the single file where asked
         if target.suffix == ".mcap":
             files = sorted(self._tmp.glob("*.mcap"))
             target.parent.mkdir(parents=True, exist_ok=True)
