@@ -385,3 +385,34 @@ def test_any_input_gives_commands_within_limits_and_bounded_forces(ticks):
         y += v * dt * math.sin(th)
         th += w * dt
         t += dt
+
+
+def _push_into_the_wall(slow_zone_m: float) -> KinematicPair:
+    params = CycleParams(mode=Mode.SLAVE, slow_zone_m=slow_zone_m)
+    # facing the east wall (x = 20) from 0.72 m away, pushed forward hard
+    pair = KinematicPair(PIACycle(OPEN, goal=(15.0, 5.75), params=params), x=19.0, y=4.0)
+    pair.run(4.0, constant(50.0, 0.0))
+    return pair
+
+
+def _closest_to_the_wall(pair: KinematicPair) -> float:
+    # the person stands at the bar's end, 0.25 m ahead of the robot's centre, and is the
+    # first to reach the wall; the robot's own front is 0.28 m ahead
+    return min(20.0 - x - max(0.28, 0.25 + 0.25) for x, _, _ in pair.poses)
+
+
+def test_the_collision_monitor_stops_the_robot_before_the_wall():
+    pair = _push_into_the_wall(0.08)
+    closest = _closest_to_the_wall(pair)
+    assert 0.0 < closest <= 0.08  # it came close, and stopped short of contact
+    events = [e for i in pair.infos for e in i.events]
+    assert "collision monitor: slow" in events and "collision monitor: stop" in events
+    assert pair.commands[-1].v == pytest.approx(0.0, abs=1e-9)
+    # it still lets the robot back away
+    pair.run(1.0, constant(-30.0, 0.0))
+    assert pair.commands[-1].v < -0.05
+
+
+def test_without_the_monitor_the_same_push_reaches_the_wall():
+    pair = _push_into_the_wall(0.0)
+    assert _closest_to_the_wall(pair) < 0.0

@@ -90,6 +90,7 @@ class _State:
     goal_reached: bool = False
     settled_since: float | None = None
     fault: str = ""
+    monitor: str = ""
     pressed_at: dict[int, float] = field(default_factory=dict)
 
 
@@ -463,6 +464,22 @@ class PIACycle:
                 self._control_offset(env.formation),
             )
             reason = ""
+            scale = self._monitor(x, y, th, v, omega, points, c, env)
+            if scale < 1.0:
+                # the collision monitor: slow down, and stop, before contact
+                v, omega = limit_twist(
+                    scale * v,
+                    scale * omega,
+                    s.v_cmd,
+                    s.omega_cmd,
+                    dt,
+                    params.limits,
+                    coordinated=scale > 0.0,
+                )
+                reason = "collision monitor: " + ("stop" if scale == 0.0 else "slow")
+                if s.monitor != reason:
+                    events.append(reason)
+            s.monitor = reason
 
         if aw.projections_enabled and t >= s.next_projection:
             s.projections = self._project(x, y, th, v, omega, f_h, env, (w_e, w_h))
@@ -514,6 +531,59 @@ class PIACycle:
             "role_switches": s.roles.switches,
             "projections": s.projections,
         }
+
+    def _monitor(
+        self,
+        x: float,
+        y: float,
+        th: float,
+        v: float,
+        omega: float,
+        points: list[tuple[float, float, float]],
+        c: tuple[float, float],
+        env: Environment,
+    ) -> float:
+        """Speed factor of the collision monitor (Nav2's idea).
+
+        When the robot, the bar or the person is near an obstacle and the command would
+        bring it closer, the speed is capped so that braking at the deceleration limit
+        still ends ``stop_zone_m`` short of contact (``v ≤ sqrt(2·a·(d - stop))``), and
+        the robot is held within ``stop_zone_m``; it looks at least ``slow_zone_m`` ahead.
+        Moving away is always allowed. Returns 1 when nothing needs doing.
+        """
+        sp = self.params
+        if sp.slow_zone_m <= 0.0:
+            return 1.0
+        a = sp.limits.accel_max_mps2
+        reach = sp.stop_zone_m + max(sp.slow_zone_m, v * v / (2 * a) + 0.05)
+        near = self._clearance(self._with_bar(points, x, y, th, c), c, reach)
+        if near >= reach:
+            return 1.0
+        tau = 0.1  # how far ahead the command is judged (s), to tell approaching from leaving
+        heading = th + omega * tau / 2
+        x1, y1 = x + v * tau * math.cos(heading), y + v * tau * math.sin(heading)
+        th1 = th + omega * tau
+        c1, moved = self._body_points(x1, y1, th1, env.formation)
+        later = self._clearance(self._with_bar(moved, x1, y1, th1, c1), c1, reach)
+        if later >= near:
+            return 1.0
+        allowed = math.sqrt(2 * a * max(0.0, near - sp.stop_zone_m))
+        speed = max(abs(v), abs(omega) * sp.geometry.bar_length_m, 1e-9)
+        return min(1.0, allowed / speed)
+
+    def _with_bar(self, points, x: float, y: float, th: float, c: tuple[float, float]):
+        """The body points plus the bar's two ends (the bar is thin: 2 cm)."""
+        g = self.params.geometry
+        gx, gy = rotate_xy(g.grasp_x_m, g.grasp_y_m, th)
+        grasp = (x + gx, y + gy)
+        far = (2 * c[0] - grasp[0], 2 * c[1] - grasp[1])
+        return [*points, (grasp[0], grasp[1], 0.02), (far[0], far[1], 0.02)]
+
+    def _clearance(
+        self, points: list[tuple[float, float, float]], c: tuple[float, float], within: float
+    ) -> float:
+        vectors = self.obstacles.border_vectors(points, within, near=c)
+        return min((math.hypot(vx, vy) for vx, vy in vectors), default=within)
 
     def _at_goal(self, t: float, c: tuple[float, float], f_des: tuple[float, float]) -> bool:
         """Within the goal tolerance, or settled in the equilibrium just short of it.

@@ -322,6 +322,9 @@ class CycleParams:
     ``stale_timeout_s`` is the input watchdog's limit: older wrench or poses stop the robot.
     ``safety_force_N`` is the force-limiting guard: a human force above it (ISO/TS 15066
     suggests about 140 N transient for hand and arm) stops the robot until it falls.
+    The collision monitor slows the robot when the robot, the bar or the person is within
+    ``slow_zone_m`` of an obstacle and the command would bring it closer, and stops it
+    within ``stop_zone_m`` (``slow_zone_m = 0`` turns it off).
     """
 
     mode: Mode = Mode.PIA
@@ -335,6 +338,8 @@ class CycleParams:
     planner: PlannerParams = field(default_factory=PlannerParams)
     stale_timeout_s: float = 0.1
     safety_force_N: float = 140.0
+    slow_zone_m: float = 0.08
+    stop_zone_m: float = 0.02
 
     def __post_init__(self) -> None:
         _positive(self, "stale_timeout_s", "safety_force_N")
