@@ -416,3 +416,75 @@ def test_the_collision_monitor_stops_the_robot_before_the_wall():
 def test_without_the_monitor_the_same_push_reaches_the_wall():
     pair = _push_into_the_wall(0.0)
     assert _closest_to_the_wall(pair) < 0.0
+
+
+# any field of a perception may be junk: NaN, inf, stale or from the future
+junk_float = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-50.0, 50.0))
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.fixed_dictionaries(
+            {
+                "field": st.sampled_from(
+                    [
+                        "t",
+                        "x",
+                        "theta",
+                        "v",
+                        "omega",
+                        "yaw",
+                        "fx",
+                        "human_x",
+                        "handle_y",
+                        "wrench_stamp",
+                        "pose_stamp",
+                        "none",
+                    ]
+                ),
+                "value": junk_float,
+                "fx": st.floats(-300.0, 300.0),
+                "dt": st.floats(-0.05, 0.3),
+            }
+        ),
+        min_size=1,
+        max_size=25,
+    )
+)
+def test_no_field_of_a_perception_can_break_the_command(ticks):
+    cycle = PIACycle(TWO_ROUTES, goal=(6.6, 2.85))
+    limits = cycle.params.limits
+    t, v, w = 0.0, 0.0, 0.0
+    for tick in ticks:
+        base = {
+            "t": t,
+            "x": 1.2,
+            "theta": 0.3,
+            "v": v,
+            "omega": w,
+            "yaw": math.pi / 2,
+            "fx": tick["fx"],
+            "human_x": 1.2,
+            "handle_y": 2.5,
+            "wrench_stamp": t,
+            "pose_stamp": t,
+        }
+        if tick["field"] != "none":
+            base[tick["field"]] = tick["value"]
+        p = Perception(
+            t=base["t"],
+            robot=Pose2D(base["x"], 1.2, base["theta"]),
+            human=Pose2D(base["human_x"], 2.5, 0.0),
+            wrench=Wrench2D(base["fx"], 3.0, 0.0),
+            robot_twist=Twist2D(base["v"], base["omega"]),
+            sensor_yaw=base["yaw"],
+            wrench_stamp=base["wrench_stamp"],
+            pose_stamp=base["pose_stamp"],
+            handle=(1.5, base["handle_y"]),
+        )
+        cmd, info = cycle.step(p)
+        assert math.isfinite(cmd.v) and math.isfinite(cmd.omega)
+        assert within_limits(cmd.v, cmd.omega, v, w, info.dt, limits)
+        v, w = cmd.v, cmd.omega
+        t += max(tick["dt"], 0.0)

@@ -382,7 +382,7 @@ class PIACycle:
             dt = min(t - s.t_prev, _MAX_DT)
         else:
             dt = 0.0
-        fault = input_fault(p, params.stale_timeout_s)
+        fault = input_fault(p, params.stale_timeout_s) or self._off_map(p)
         if fault:
             return self._stop(p, dt, fault, events)
 
@@ -584,6 +584,18 @@ class PIACycle:
     ) -> float:
         vectors = self.obstacles.border_vectors(points, within, near=c)
         return min((math.hypot(vx, vy) for vx, vy in vectors), default=within)
+
+    def _off_map(self, p: Perception) -> str:
+        """A position far outside the map is a bad reading, not a place to go."""
+        x0, y0, x1, y1 = self.obstacles.bounds
+        margin = 1.0
+        points = [(p.robot.x, p.robot.y), (p.human.x, p.human.y)]
+        if p.handle is not None:
+            points.append(p.handle)
+        for x, y in points:
+            if not (x0 - margin <= x <= x1 + margin and y0 - margin <= y <= y1 + margin):
+                return "pose is outside the map"
+        return ""
 
     def _at_goal(self, t: float, c: tuple[float, float], f_des: tuple[float, float]) -> bool:
         """Within the goal tolerance, or settled in the equilibrium just short of it.
