@@ -342,6 +342,44 @@ def replay(
     )
 
 
+@app.command()
+def bench(
+    as_json: bool = typer.Option(
+        False, "--json", help="Print one JSON object (keys: cocarry.bench)."
+    ),
+    full: bool = typer.Option(False, "--full", help="Add the 4000×4000 plan and the default run."),
+) -> None:
+    """Measure the cycle, the planner and the simulator on this machine."""
+    import json as json_
+
+    from cocarry.bench import run_bench
+
+    result = run_bench(
+        full=full, progress=None if as_json else (lambda s: typer.echo(f"… {s}", err=True))
+    )
+    if as_json:
+        typer.echo(json_.dumps(result, indent=2))
+        return
+    typer.echo(f"import cocarry: {result['import_s']:.2f} s")
+    for c in result["cycle"]:
+        typer.echo(
+            f"cycle, {c['obstacles']:4d} obstacles: median {c['median_us']:6.1f} µs, "
+            f"p99 {c['p99_us']:6.1f} µs"
+        )
+    for p in result["planner"]:
+        typer.echo(
+            f"planner {p['grid']:>9}: set-up {p['setup_s']:6.2f} s, query {p['query_ms']:8.1f} ms, "
+            f"peak {p['peak_mib']:7.0f} MiB"
+        )
+    for m in result["simulation"]:
+        typer.echo(
+            f"simulation {m['scenario']}: {m['realtime_factor']:5.1f}× real time "
+            f"({m['simulated_s']:.1f} s in {m['wall_s']:.2f} s)"
+        )
+    if "run_s" in result:
+        typer.echo(f"default cocarry run: {result['run_s']:.1f} s")
+
+
 def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt  # SIGTERM ends a run like Ctrl-C: finished results stay
 

@@ -1,0 +1,168 @@
+"""``cocarry bench``: how fast the cycle, the planner and the simulator are on this machine.
+
+Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or seconds ``_s``):
+
+- ``cycle``: for 10, 100 and 1000 polygon obstacles, ``median_us`` and ``p99_us`` of
+  ``PIACycle.step`` without replanning or projections;
+- ``planner``: for the arena (5 cm grid) and 1000 × 1000 cells (and 4000 × 4000 with
+  ``--full``): ``setup_s`` (rasterise, clearance, graph), ``query_ms`` (one full plan),
+  ``peak_mib`` (traced peak memory of set-up and query);
+- ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
+  wall second, one core) with ``volunteer1``, seed 0;
+- ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
+- ``import_s``: the time to import ``cocarry`` in a fresh interpreter.
+
+Benchmarks are measurements, not tests: nothing here asserts a budget.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _obstacles(n: int, rng: np.random.Generator):
+    from cocarry.planning import ObstacleMap, box
+
+    size = max(8.0, math.sqrt(n) * 2.5)  # constant density: about one obstacle per 6 m²
+    polys = []
+    while len(polys) < n:
+        x, y = rng.uniform(0.5, size - 0.5, 2)
+        if abs(x - 2.0) < 1.6 and abs(y - 2.0) < 1.6:
+            continue  # leave the pair room
+        polys.append(box(float(x), float(y), 0.25, 0.25))
+    return ObstacleMap((0.0, 0.0, size, size), polys), size
+
+
+def bench_cycle(n_obstacles: int, steps: int = 3000) -> dict[str, float]:
+    from cocarry import CycleParams, Perception, PIACycle, Pose2D, Twist2D, Wrench2D
+    from cocarry.params import AwarenessParams
+
+    obstacles, size = _obstacles(n_obstacles, np.random.default_rng(0))
+    params = CycleParams(awareness=AwarenessParams(projections_enabled=False))
+    goal = next(
+        (x, y)
+        for x in np.arange(size - 1.3, 1.3, -0.25)
+        for y in (size - 1.3, size / 2)
+        if obstacles.clearance(float(x), float(y)) > 1.25
+    )
+    cycle = PIACycle(obstacles, goal=(float(goal[0]), float(goal[1])), params=params)
+    times = np.empty(steps)
+    for k in range(steps):
+        p = Perception(
+            t=k * 0.01,
+            robot=Pose2D(1.6, 1.6, 0.4),
+            human=Pose2D(1.7, 3.0, 0.4),
+            wrench=Wrench2D(4.0, 1.0, 0.0),
+            robot_twist=Twist2D(0.0, 0.0),
+            sensor_yaw=math.pi / 2,
+        )
+        start = time.perf_counter()
+        cycle.step(p)
+        times[k] = time.perf_counter() - start
+    times = times[steps // 10 :] * 1e6  # past the first plan
+    return {
+        "obstacles": n_obstacles,
+        "median_us": float(np.median(times)),
+        "p99_us": float(np.percentile(times, 99)),
+    }
+
+
+def bench_planner(name: str, cols: int, rows: int) -> dict[str, Any]:
+    from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
+
+    res = 0.05
+    w, h = cols * res, rows * res
+    blocks = [
+        box(w * fx, h * fy, w * 0.08, h * 0.3) for fx, fy in ((0.3, 0.35), (0.55, 0.65), (0.8, 0.4))
+    ]
+    tracemalloc.start()
+    start = time.perf_counter()
+    planner = GridPlanner(rasterise(ObstacleMap((0.0, 0.0, w, h), blocks), res))
+    planner._base_for(0.3)  # the per-formation graph weights, built once
+    setup = time.perf_counter() - start
+    start = time.perf_counter()
+    planner.plan((w - 0.6, h - 0.6), 0.3).route_from(0.6, 0.6)
+    query = time.perf_counter() - start
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "grid": name,
+        "cells": cols * rows,
+        "setup_s": setup,
+        "query_ms": query * 1e3,
+        "peak_mib": peak / 2**20,
+    }
+
+
+def bench_simulation(scenario: str) -> dict[str, float]:
+    from cocarry.experiments.episode import run_episode
+    from cocarry.humans import get_profile
+    from cocarry.scenarios import load_scenario
+
+    loaded = load_scenario(scenario)
+    start = time.perf_counter()
+    result = run_episode(loaded, get_profile("volunteer1"), 0)
+    wall = time.perf_counter() - start
+    simulated = result.metrics["time_s"]
+    return {
+        "scenario": scenario,
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "realtime_factor": simulated / wall,
+    }
+
+
+def bench_import() -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import cocarry"], check=True)
+    return time.perf_counter() - start
+
+
+def bench_run() -> float:
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "cocarry", "run", "--out", str(Path(tmp) / "r")],
+            check=True,
+            capture_output=True,
+        )
+        return time.perf_counter() - start
+
+
+def run_bench(full: bool = False, progress=None) -> dict[str, Any]:
+    """Every measurement; ``full`` adds the 4000 × 4000 plan and the default run."""
+    from cocarry.scenarios import BUILTIN
+
+    def say(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
+    out: dict[str, Any] = {"import_s": bench_import()}
+    out["cycle"] = []
+    for n in (10, 100, 1000):
+        say(f"cycle with {n} obstacles")
+        out["cycle"].append(bench_cycle(n))
+    grids = [("arena", 156, 114), ("1000x1000", 1000, 1000)]
+    if full:
+        grids.append(("4000x4000", 4000, 4000))
+    out["planner"] = []
+    for name, cols, rows in grids:
+        say(f"planner on {name}")
+        out["planner"].append(bench_planner(name, cols, rows))
+    out["simulation"] = []
+    for scenario in BUILTIN:
+        say(f"simulation of {scenario}")
+        out["simulation"].append(bench_simulation(scenario))
+    if full:
+        say("the default cocarry run")
+        out["run_s"] = bench_run()
+    return out
