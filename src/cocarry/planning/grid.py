@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from cocarry.errors import InvalidInputError
 from cocarry.planning.obstacles import ObstacleMap
@@ -82,6 +81,8 @@ def rasterise(obstacles: ObstacleMap, resolution_m: float) -> OccupancyGrid:
         gx, gy = np.meshgrid(xs, ys)
         shapely.prepare(grown)
         occupied[r0:r1, c0:c1] |= shapely.contains_xy(grown, gx, gy)
+    from scipy import ndimage  # imported here: it is slow to import and only set-up needs it
+
     # distance from each free centre to the nearest occupied centre or the wall ring around
     padded = np.pad(~occupied, 1, constant_values=False)
     dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]

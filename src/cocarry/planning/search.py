@@ -20,8 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from cocarry.errors import GoalBlockedError, StartBlockedError, UnreachableGoalError
 from cocarry.params import PlannerParams
@@ -238,6 +236,9 @@ class GridPlanner:
             else:
                 why = "inside a virtual obstacle"
             raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is {why}")
+        from scipy.sparse import csr_matrix  # imported here: slow to import, needed per plan
+        from scipy.sparse.csgraph import dijkstra
+
         n = rows * cols
         graph = csr_matrix((weights.ravel(), self._neighbours.ravel(), self._indptr), shape=(n, n))
         dist, pred = dijkstra(
