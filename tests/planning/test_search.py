@@ -117,3 +117,18 @@ def test_cost_to_go_is_optimal_against_a_reference(cells, goal_index):
     field = planner.plan((goal[1] + 0.5, goal[0] + 0.5), 0.0)
     expected = _reference_dijkstra(~occupied, goal)
     assert np.allclose(field.cost_to_go.reshape(8, 8), expected)
+
+
+def test_routes_reuse_the_last_chain_and_stay_the_same():
+    m = ObstacleMap((0, 0, 8, 6), [box(4, 3, 1.0, 2.0), box(2, 1.5, 0.6, 0.6)])
+    grid = rasterise(m, 0.05)
+    planner = GridPlanner(grid)
+    rng = np.random.default_rng(3)
+    starts = rng.uniform((0.8, 0.8), (7.2, 5.2), size=(40, 2))
+    reused = planner.plan((6.5, 3.0), 0.5)
+    for x, y in starts:
+        if not reused.reachable(x, y):
+            continue
+        fresh = planner.plan((6.5, 3.0), 0.5)  # a new field: no memory of earlier routes
+        fresh._memo.clear()
+        assert np.array_equal(reused.route_from(x, y), fresh.route_from(x, y))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,37 @@ class CostField:
     blocked: NDArray[np.bool_]
     cost_to_go: NDArray[np.float64]
     next_cell: NDArray[np.int32]
+
+    _memo: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def _chain(self, start: int) -> NDArray[np.int64]:
+        """The cells from ``start`` to the goal along the predecessors.
+
+        The chain from a cell is unique, so once the walk meets a cell of the last chain
+        it follows that chain to the goal: the route from a pair moving along its route
+        costs only the few new cells.
+        """
+        last: NDArray[np.int64] | None = self._memo.get("cells")
+        where: dict[int, int] = self._memo.get("where", {})
+        nxt = self.next_cell
+        cells = []
+        node = start
+        for _ in range(self.cost_to_go.size):
+            if node in where:
+                assert last is not None
+                chain = np.concatenate([np.asarray(cells, dtype=np.int64), last[where[node] :]])
+                break
+            cells.append(node)
+            node = int(nxt[node])
+            if node == _NO_PRED:
+                chain = np.asarray(cells, dtype=np.int64)
+                break
+        else:  # pragma: no cover - a predecessor cycle cannot come out of Dijkstra
+            chain = np.asarray(cells, dtype=np.int64)
+        if len(cells) > 8 or last is None:  # a new stretch: remember this chain instead
+            self._memo["cells"] = chain
+            self._memo["where"] = {int(c): i for i, c in enumerate(chain)}
+        return chain
 
     def reachable(self, x: float, y: float) -> bool:
         row, col = self.grid.cell_of(x, y)
@@ -70,15 +101,7 @@ class CostField:
                     f"({self.goal[0]:.2f}, {self.goal[1]:.2f}) for a pair needing "
                     f"{self.inflation_m:.2f} m of clearance"
                 )
-        cells = [start]
-        nxt = self.next_cell
-        node = start
-        for _ in range(self.cost_to_go.size):
-            node = int(nxt[node])
-            if node == _NO_PRED:
-                break
-            cells.append(node)
-        points = grid.centres(np.asarray(cells, dtype=np.int64))
+        points = grid.centres(self._chain(start))
         points[0] = (x, y)
         if len(points) == 1:
             points = np.vstack([points, self.goal])
