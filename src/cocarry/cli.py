@@ -182,7 +182,7 @@ def simulate(
     )
 
 
-def _progress_bar(total_label: str):
+def _progress_bar():
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(
@@ -221,7 +221,7 @@ def run(
     from cocarry.experiments.protocol import run_protocol
 
     jobs = jobs or os.cpu_count() or 1
-    with _progress_bar("episodes") as bar:
+    with _progress_bar() as bar:
         task = bar.add_task("cocarry run", total=None, last="")
 
         def progress(done: int, total: int, episode: dict | None) -> None:
@@ -289,7 +289,7 @@ def sweep(
     try:
         sets = [parse_set(text) for text in set_]
         get_profile(human)
-        with _progress_bar("runs") as bar:
+        with _progress_bar() as bar:
             task = bar.add_task(f"sweep {scenario}", total=None, last="")
             rows = run_sweep(
                 scenario,

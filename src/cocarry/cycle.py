@@ -482,7 +482,7 @@ class PIACycle:
             s.monitor = reason
 
         if aw.projections_enabled and t >= s.next_projection:
-            s.projections = self._project(x, y, th, v, omega, f_h, env, (w_e, w_h))
+            s.projections = self._project(x, y, th, v, omega, f_h, (w_e, w_h))
             s.next_projection = t + aw.projection_period_s
 
         s.t_prev = t
@@ -671,7 +671,6 @@ class PIACycle:
         v: float,
         omega: float,
         f_h: tuple[float, float],
-        acting: Environment,
         weights: tuple[float, float],
     ) -> tuple[Projection, ...]:
         """Roll out "none" and each active intention's environment over the horizon."""

@@ -150,7 +150,10 @@ def test_run_records_one_bag_per_episode(tmp_path):
     pytest.importorskip("rosbags")
     from cocarry.io.replay import replay
 
-    metrics = run_specs(SPECS[:2], tmp_path / "out", figures=False, record=tmp_path / "bags")
+    # two worker processes: the bags must come from the workers too
+    metrics = run_specs(
+        SPECS[:2], tmp_path / "out", jobs=2, figures=False, record=tmp_path / "bags"
+    )
     bags = sorted(p.name for p in (tmp_path / "bags").glob("*.mcap"))
     assert bags == ["paper2_volunteer1_seed0.mcap", "paper4_volunteer3_seed1.mcap"]
     replayed, _ = replay(tmp_path / "bags" / bags[1])

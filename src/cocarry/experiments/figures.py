@@ -246,23 +246,21 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
 
 def layout_figure(loaded: LoadedScenario, path: Path) -> None:
     """A scenario's layout: the map, what only the person knows, the pair at its start."""
-    import math as _math
-
     g = loaded.cycle_params.geometry
     s = loaded.scenario
     fig, ax = plt.subplots(figsize=(6.5, 5))
     draw_map(ax, loaded)
     x, y, th = s.start.robot
     yaw = th + g.bar_yaw(loaded.formation)
-    c, sn = _math.cos(th), _math.sin(th)
+    c, sn = math.cos(th), math.sin(th)
     gx, gy = x + c * g.grasp_x_m - sn * g.grasp_y_m, y + sn * g.grasp_x_m + c * g.grasp_y_m
-    hx, hy = gx + g.bar_length_m * _math.cos(yaw), gy + g.bar_length_m * _math.sin(yaw)
+    hx, hy = gx + g.bar_length_m * math.cos(yaw), gy + g.bar_length_m * math.sin(yaw)
     ax.plot([gx, hx], [gy, hy], color="#444444", lw=3)
     ax.add_patch(Circle((x, y), g.robot_radius_m, fc="#cccccc", ec="black"))
     ax.arrow(x, y, 0.4 * c, 0.4 * sn, head_width=0.1, color="black")
     ax.add_patch(
         Circle(
-            (hx + 0.1 * _math.cos(yaw) - 0.15 * c, hy + 0.1 * _math.sin(yaw) - 0.15 * sn),
+            (hx + 0.1 * math.cos(yaw) - 0.15 * c, hy + 0.1 * math.sin(yaw) - 0.15 * sn),
             g.human_radius_m,
             fc="#f4c69a",
             ec="#b15928",

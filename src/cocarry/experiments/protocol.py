@@ -188,7 +188,7 @@ def _run_pool(
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         futures: dict[Future, int] = {
-            pool.submit(run_spec, specs[i], str(out), figures): i for i in todo
+            pool.submit(run_spec, specs[i], str(out), figures, bags): i for i in todo
         }
         try:
             pending = set(futures)
@@ -215,7 +215,7 @@ def _run_dask(
         raise ProtocolError(f"cannot reach the Dask scheduler at {address}: {err}") from None
     try:
         futures = {
-            client.submit(run_spec, specs[i], str(out), figures, pure=False): i for i in todo
+            client.submit(run_spec, specs[i], str(out), figures, bags, pure=False): i for i in todo
         }
         for future in as_completed(futures):
             record(futures[future], future.result())
