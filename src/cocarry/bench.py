@@ -10,7 +10,13 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
 - ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
   wall second, one core) with ``volunteer1``, seed 0;
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
-- ``import_s``: the time to import ``cocarry`` in a fresh interpreter.
+- ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
+- ``budgets``: for each budget of the project (``cycle_median_us`` …), the ``limit``, the
+  measured ``value`` and whether it is ``met`` (``null`` when not measured in this run).
+
+``cocarry bench --plot PATH`` also measures the scaling series (cycle at 10 to 3000
+obstacles, planner from the arena to 2000 × 2000 cells) and draws them with the
+simulation's real-time factors in one figure.
 
 Benchmarks are measurements, not tests: nothing here asserts a budget.
 """
@@ -138,8 +144,55 @@ def bench_run() -> float:
         return time.perf_counter() - start
 
 
-def run_bench(full: bool = False, progress=None) -> dict[str, Any]:
-    """Every measurement; ``full`` adds the 4000 × 4000 plan and the default run."""
+# (key, limit, how the value is read from the results, "max" or "min")
+BUDGETS: tuple[tuple[str, float, str], ...] = (
+    ("cycle_median_us", 25.0, "max"),
+    ("cycle_p99_us", 150.0, "max"),
+    ("cycle_median_ratio_1000_to_10", 1.5, "max"),
+    ("planner_arena_ms", 5.0, "max"),
+    ("planner_1000x1000_ms", 100.0, "max"),
+    ("planner_4000x4000_ms", 1500.0, "max"),
+    ("planner_4000x4000_mib", 1024.0, "max"),
+    ("simulation_min_realtime_factor", 200.0, "min"),
+    ("run_s", 60.0, "max"),
+    ("import_s", 0.5, "max"),
+)
+
+
+def budgets(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each budget with its limit, the measured value (or None) and whether it is met."""
+    cycle = {c["obstacles"]: c for c in result.get("cycle", [])}
+    planner = {p["grid"]: p for p in result.get("planner", [])}
+    values: dict[str, float | None] = {
+        "cycle_median_us": cycle[1000]["median_us"] if 1000 in cycle else None,
+        "cycle_p99_us": cycle[1000]["p99_us"] if 1000 in cycle else None,
+        "cycle_median_ratio_1000_to_10": (
+            cycle[1000]["median_us"] / cycle[10]["median_us"]
+            if 1000 in cycle and 10 in cycle
+            else None
+        ),
+        "simulation_min_realtime_factor": min(
+            (m["realtime_factor"] for m in result.get("simulation", [])), default=None
+        ),
+        "run_s": result.get("run_s"),
+        "import_s": result.get("import_s"),
+    }
+    for name in ("arena", "1000x1000", "4000x4000"):
+        values[f"planner_{name}_ms"] = planner[name]["query_ms"] if name in planner else None
+    values["planner_4000x4000_mib"] = (
+        planner["4000x4000"]["peak_mib"] if "4000x4000" in planner else None
+    )
+    out = {}
+    for key, limit, sense in BUDGETS:
+        value = values[key]
+        met = None if value is None else (value <= limit if sense == "max" else value >= limit)
+        out[key] = {"limit": limit, "value": value, "met": met}
+    return out
+
+
+def run_bench(full: bool = False, progress=None, scaling: bool = False) -> dict[str, Any]:
+    """Every measurement; ``full`` adds the 4000 × 4000 plan and the default run,
+    ``scaling`` the series for the scaling figure."""
     from cocarry.scenarios import BUILTIN
 
     def say(text: str) -> None:
@@ -148,10 +201,13 @@ def run_bench(full: bool = False, progress=None) -> dict[str, Any]:
 
     out: dict[str, Any] = {"import_s": bench_import()}
     out["cycle"] = []
-    for n in (10, 100, 1000):
+    for n in (10, 100, 1000, 3000) if scaling else (10, 100, 1000):
         say(f"cycle with {n} obstacles")
         out["cycle"].append(bench_cycle(n))
     grids = [("arena", 156, 114), ("1000x1000", 1000, 1000)]
+    if scaling:
+        grids[1:1] = [("250x250", 250, 250), ("500x500", 500, 500)]
+        grids.append(("2000x2000", 2000, 2000))
     if full:
         grids.append(("4000x4000", 4000, 4000))
     out["planner"] = []
@@ -165,4 +221,50 @@ def run_bench(full: bool = False, progress=None) -> dict[str, Any]:
     if full:
         say("the default cocarry run")
         out["run_s"] = bench_run()
+    out["budgets"] = budgets(out)
     return out
+
+
+def plot_scaling(result: dict[str, Any], path: Path) -> None:
+    """Cycle time against obstacles, plan time against cells, real-time factor per scenario."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax = axes[0]
+    n = [c["obstacles"] for c in result["cycle"]]
+    ax.plot(n, [c["median_us"] for c in result["cycle"]], "o-", label="median")
+    ax.plot(n, [c["p99_us"] for c in result["cycle"]], "s--", label="p99")
+    ax.axhline(25, color="tab:blue", lw=0.8, ls=":", label="budget: median 25 µs")
+    ax.axhline(150, color="tab:orange", lw=0.8, ls=":", label="budget: p99 150 µs")
+    ax.set(xscale="log", yscale="log", xlabel="polygon obstacles in the map", ylabel="µs")
+    ax.set_title("PIACycle.step (no replanning)")
+    ax.legend(fontsize=7)
+    ax = axes[1]
+    cells = [p["cells"] for p in result["planner"]]
+    ax.plot(cells, [p["query_ms"] for p in result["planner"]], "o-", label="query")
+    ax.plot(cells, [p["setup_s"] * 1e3 for p in result["planner"]], "s--", label="set-up")
+    for p in result["planner"]:
+        ax.annotate(
+            p["grid"],
+            (p["cells"], p["query_ms"]),
+            fontsize=7,
+            xytext=(3, -10),
+            textcoords="offset points",
+        )
+    ax.set(xscale="log", yscale="log", xlabel="grid cells (5 cm)", ylabel="ms")
+    ax.set_title("global plan (Dijkstra, 8-connected)")
+    ax.legend(fontsize=7)
+    ax = axes[2]
+    sims = result["simulation"]
+    ax.bar([m["scenario"] for m in sims], [m["realtime_factor"] for m in sims], color="tab:green")
+    ax.axhline(200, color="black", lw=0.8, ls=":", label="budget: 200×")
+    ax.set(yscale="log", ylabel="simulated s per wall s (one core)")
+    ax.set_title("simulation, volunteer1")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

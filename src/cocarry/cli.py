@@ -348,15 +348,22 @@ def bench(
         False, "--json", help="Print one JSON object (keys: cocarry.bench)."
     ),
     full: bool = typer.Option(False, "--full", help="Add the 4000×4000 plan and the default run."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Also measure the scaling series and draw them to this PNG."
+    ),
 ) -> None:
     """Measure the cycle, the planner and the simulator on this machine."""
     import json as json_
 
-    from cocarry.bench import run_bench
+    from cocarry.bench import plot_scaling, run_bench
 
     result = run_bench(
-        full=full, progress=None if as_json else (lambda s: typer.echo(f"… {s}", err=True))
+        full=full,
+        progress=None if as_json else (lambda s: typer.echo(f"… {s}", err=True)),
+        scaling=plot is not None,
     )
+    if plot is not None:
+        plot_scaling(result, plot)
     if as_json:
         typer.echo(json_.dumps(result, indent=2))
         return
@@ -378,6 +385,13 @@ def bench(
         )
     if "run_s" in result:
         typer.echo(f"default cocarry run: {result['run_s']:.1f} s")
+    typer.echo("budgets:")
+    for key, b in result["budgets"].items():
+        mark = {True: "met", False: "NOT met", None: "not measured (--full)"}[b["met"]]
+        value = "—" if b["value"] is None else f"{b['value']:.3g}"
+        typer.echo(f"  {key:32s} {value:>8} (limit {b['limit']:g}): {mark}")
+    if plot is not None:
+        typer.echo(f"scaling figure: {plot}")
 
 
 def _terminate(signum, frame) -> None:

@@ -179,8 +179,18 @@ class ObstacleMap:
         """
         cx, cy = near if near is not None else (points[0][0], points[0][1])
         out: list[tuple[float, float]] = []
+        # the box around all points grown by the range: an obstacle whose bounding box
+        # misses it is out of range of every point (a margin keeps rounding out of it)
+        grow = within_m + max(rad for _, _, rad in points) + 1e-9
+        lo_x = min(px for px, _, _ in points) - grow
+        hi_x = max(px for px, _, _ in points) + grow
+        lo_y = min(py for _, py, _ in points) - grow
+        hi_y = max(py for _, py, _ in points) + grow
+        bboxes = self._bboxes
         for k in self.candidates(cx, cy):
-            bx0, by0, bx1, by1 = self._bboxes[k]
+            bx0, by0, bx1, by1 = bboxes[k]
+            if bx0 > hi_x or bx1 < lo_x or by0 > hi_y or by1 < lo_y:
+                continue
             best = math.inf
             best_v = (0.0, 0.0)
             for px, py, rad in points:

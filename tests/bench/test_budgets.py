@@ -1,0 +1,34 @@
+"""The budget table of ``cocarry bench`` (judging numbers, never timing anything)."""
+
+from cocarry.bench import BUDGETS, budgets
+
+
+def _result(median_1000=20.0, median_10=16.0, rtf=(250.0, 210.0)):
+    return {
+        "import_s": 0.3,
+        "cycle": [
+            {"obstacles": 10, "median_us": median_10, "p99_us": 90.0},
+            {"obstacles": 1000, "median_us": median_1000, "p99_us": 160.0},
+        ],
+        "planner": [{"grid": "arena", "cells": 1, "setup_s": 0.0, "query_ms": 4.0, "peak_mib": 1}],
+        "simulation": [{"realtime_factor": r} for r in rtf],
+    }
+
+
+def test_each_budget_is_judged_on_its_own_figure():
+    b = budgets(_result())
+    assert set(b) == {key for key, _, _ in BUDGETS}
+    assert b["cycle_median_us"] == {"limit": 25.0, "value": 20.0, "met": True}
+    assert b["cycle_p99_us"]["met"] is False  # 160 > 150
+    assert b["cycle_median_ratio_1000_to_10"]["value"] == 1.25
+    assert b["planner_arena_ms"]["met"] is True
+    assert b["simulation_min_realtime_factor"] == {"limit": 200.0, "value": 210.0, "met": True}
+    assert b["import_s"]["met"] is True
+
+
+def test_unmeasured_budgets_are_none_and_minimum_budgets_fail_below():
+    b = budgets(_result(median_1000=30.0, median_10=10.0, rtf=(250.0, 150.0)))
+    assert b["run_s"] == {"limit": 60.0, "value": None, "met": None}
+    assert b["planner_4000x4000_mib"]["met"] is None
+    assert b["cycle_median_ratio_1000_to_10"]["met"] is False  # 3.0 > 1.5
+    assert b["simulation_min_realtime_factor"]["met"] is False  # the slowest scenario counts
