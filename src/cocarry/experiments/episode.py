@@ -87,63 +87,90 @@ def _row(
     return row
 
 
-def run_episode(
-    loaded: LoadedScenario,
-    profile: HumanProfile,
-    seed: int,
-    progress: Progress | None = None,
-    recorder: Any = None,
-) -> EpisodeResult:
-    """Run one episode of ``loaded`` with the person ``profile``; same seed, same result.
+class Episode:
+    """One episode that advances a tick at a time (``run_episode`` runs one to its end).
 
-    ``recorder`` (a :class:`cocarry.io.record.BagRecorder`, open) receives every tick.
+    ``person`` replaces the simulated person built from ``profile`` (anything with
+    ``act(state) -> HumanAction`` and a ``log`` list of ``(t, text)``), e.g. a person at
+    the keyboard; the profile still gives the arm. After each :meth:`step` the last
+    ``state``, ``perception``, ``command``, ``info`` and ``action`` are available.
     """
-    s = loaded.scenario
-    params = loaded.cycle_params
-    sim = loaded.sim_params
-    sensor_seed, person_seed, fault_seed = np.random.SeedSequence(seed).spawn(3)
-    faults = FaultInjector(faults_from(s.faults), np.random.default_rng(fault_seed), sim.dt)
-    arm = ArmParams(
-        profile.arm_stiffness_N_per_m, profile.arm_damping_N_s_per_m, profile.max_force_N
-    )
-    world = World(
-        loaded.obstacles, loaded.grid, params.geometry, sim, loaded.start, loaded.formation, arm
-    )
-    sensor = ForceSensor(sim.sensor, np.random.default_rng(sensor_seed))
-    buttons = tuple(None if k is None else k.value for k in params.intention.buttons)
-    task = Task(
-        goal=tuple(s.goal),
-        buttons_enabled=s.buttons_enabled,
-        mode=Mode(s.robot_mode),
-        signs=loaded.signs,
-        passages=loaded.passages,
-        buttons=buttons,
-    )
-    person = SimulatedPerson(
-        profile,
-        task,
-        loaded.obstacles,
-        loaded.grid,
-        params.geometry,
-        params.planner,
-        np.random.default_rng(person_seed),
-        sim.dt,
-    )
-    cycle = PIACycle(loaded.obstacles, tuple(s.goal), params, grid=loaded.grid)
-    result = EpisodeResult(scenario=loaded.origin, human=profile.name, seed=seed)
 
-    state = world.state()
-    if recorder is not None:
-        recorder.start(loaded)
-    n_ticks = math.ceil(s.time_limit_s / sim.dt)
-    tolerance = params.planner.goal_tolerance_m
-    last_route_id = None
-    person_log_seen = 0
-    reason = "time limit"
-    for tick in range(n_ticks + 1):
-        action = faults.act(person.act(state), state)
-        wrench, stamp = sensor.read(state.t, state.wrench)
-        perception = faults.perceive(
+    def __init__(
+        self,
+        loaded: LoadedScenario,
+        profile: HumanProfile,
+        seed: int,
+        recorder: Any = None,
+        person: Any = None,
+        human_name: str | None = None,
+    ) -> None:
+        s = loaded.scenario
+        params = loaded.cycle_params
+        sim = loaded.sim_params
+        self.loaded = loaded
+        self.recorder = recorder
+        sensor_seed, person_seed, fault_seed = np.random.SeedSequence(seed).spawn(3)
+        self.faults = FaultInjector(
+            faults_from(s.faults), np.random.default_rng(fault_seed), sim.dt
+        )
+        arm = ArmParams(
+            profile.arm_stiffness_N_per_m, profile.arm_damping_N_s_per_m, profile.max_force_N
+        )
+        self.world = World(
+            loaded.obstacles, loaded.grid, params.geometry, sim, loaded.start, loaded.formation, arm
+        )
+        self.sensor = ForceSensor(sim.sensor, np.random.default_rng(sensor_seed))
+        if person is None:
+            buttons = tuple(None if k is None else k.value for k in params.intention.buttons)
+            task = Task(
+                goal=tuple(s.goal),
+                buttons_enabled=s.buttons_enabled,
+                mode=Mode(s.robot_mode),
+                signs=loaded.signs,
+                passages=loaded.passages,
+                buttons=buttons,
+            )
+            person = SimulatedPerson(
+                profile,
+                task,
+                loaded.obstacles,
+                loaded.grid,
+                params.geometry,
+                params.planner,
+                np.random.default_rng(person_seed),
+                sim.dt,
+            )
+        self.person = person
+        self.cycle = PIACycle(loaded.obstacles, tuple(s.goal), params, grid=loaded.grid)
+        self.result = EpisodeResult(
+            scenario=loaded.origin, human=human_name or profile.name, seed=seed
+        )
+        self.state = self.world.state()
+        self.perception: Perception | None = None
+        self.command: Command | None = None
+        self.info: CycleInfo | None = None
+        self.action: HumanAction | None = None
+        self.n_ticks = math.ceil(s.time_limit_s / sim.dt)
+        self.tick = 0
+        self.done = False
+        self.reason = "time limit"
+        self._last_route_id: int | None = None
+        self._person_log_seen = 0
+        if recorder is not None:
+            recorder.start(loaded)
+
+    def step(self) -> bool:
+        """Run one tick (person, sensor, cycle, world); True once the episode has ended."""
+        if self.done:
+            return True
+        s = self.loaded.scenario
+        params = self.loaded.cycle_params
+        state = self.state
+        result = self.result
+        action = self.faults.act(self.person.act(state), state)
+        wrench, stamp = self.sensor.read(state.t, state.wrench)
+        perception = self.faults.perceive(
             Perception(
                 t=state.t,
                 robot=state.robot,
@@ -157,55 +184,84 @@ def run_episode(
                 handle=state.handle,
             )
         )
-        command, info = cycle.step(perception)
-        if recorder is not None:
-            recorder.tick(perception, command, info, params.geometry)
+        command, info = self.cycle.step(perception)
+        self.perception, self.command, self.info, self.action = perception, command, info, action
+        if self.recorder is not None:
+            self.recorder.tick(perception, command, info, params.geometry)
         result.trace.append(_row(state, info, command, action))
         for text in info.events:
             result.events.append({"t": state.t, "source": "robot", "text": text})
-        for t_log, text in person.log[person_log_seen:]:
+        log = self.person.log
+        for t_log, text in log[self._person_log_seen :]:
             result.events.append({"t": t_log, "source": "person", "text": text})
-        person_log_seen = len(person.log)
+        self._person_log_seen = len(log)
+        last = self._last_route_id
         if (
             info.route is not None
-            and id(info.route) != last_route_id
-            and (
-                last_route_id is None
-                or "replanned" in info.events
-                or "route switched" in info.events
-            )
+            and id(info.route) != last
+            and (last is None or "replanned" in info.events or "route switched" in info.events)
         ):
             why = (
-                "start"
-                if last_route_id is None
-                else ("replan" if "replanned" in info.events else "switch")
+                "start" if last is None else ("replan" if "replanned" in info.events else "switch")
             )
             result.routes.append(
                 {"t": state.t, "reason": why, "points": info.route.points.tolist()}
             )
         if info.route is not None:
-            last_route_id = id(info.route)
+            self._last_route_id = id(info.route)
 
         c = ((state.grasp[0] + state.handle[0]) / 2, (state.grasp[1] + state.handle[1]) / 2)
+        tolerance = params.planner.goal_tolerance_m
         at_goal = info.goal_reached or math.hypot(s.goal[0] - c[0], s.goal[1] - c[1]) < tolerance
         if (
             at_goal
             and abs(state.robot_twist.v) < _SETTLE_SPEED
             and abs(state.robot_twist.omega) < 0.1
         ):
-            reason = "goal reached"
-            break
-        if s.collision_policy == "end" and world.contacts:
-            reason = "collision"
-            break
-        if tick == n_ticks:
-            break
-        state = world.step(command, action)
-        if progress is not None and tick % 50 == 0:
-            progress(state.t, s.time_limit_s)
-    result.end_reason = reason
-    result.contacts = [{"t": c.t, "body": c.body, "x": c.x, "y": c.y} for c in world.contacts]
-    result.metrics = episode_metrics(result, loaded, sim.dt)
+            return self._end("goal reached")
+        if s.collision_policy == "end" and self.world.contacts:
+            return self._end("collision")
+        if self.tick == self.n_ticks:
+            return self._end("time limit")
+        self.state = self.world.step(command, action)
+        self.tick += 1
+        return False
+
+    def _end(self, reason: str) -> bool:
+        self.done = True
+        self.reason = reason
+        return True
+
+    def finish(self, reason: str | None = None) -> EpisodeResult:
+        """The result so far with its metrics (``reason`` ends it early, e.g. ``quit``)."""
+        if reason is not None and not self.done:
+            self._end(reason)
+        result = self.result
+        result.end_reason = self.reason
+        result.contacts = [
+            {"t": c.t, "body": c.body, "x": c.x, "y": c.y} for c in self.world.contacts
+        ]
+        result.metrics = episode_metrics(result, self.loaded, self.loaded.sim_params.dt)
+        return result
+
+
+def run_episode(
+    loaded: LoadedScenario,
+    profile: HumanProfile,
+    seed: int,
+    progress: Progress | None = None,
+    recorder: Any = None,
+) -> EpisodeResult:
+    """Run one episode of ``loaded`` with the person ``profile``; same seed, same result.
+
+    ``recorder`` (a :class:`cocarry.io.record.BagRecorder`, open) receives every tick.
+    """
+    episode = Episode(loaded, profile, seed, recorder=recorder)
+    limit = loaded.scenario.time_limit_s
+    while not episode.step():
+        if progress is not None and episode.tick % 50 == 0:
+            progress(episode.state.t, limit)
+    result = episode.finish()
     if progress is not None:
-        progress(state.t, s.time_limit_s)
+        progress(episode.state.t, limit)
     return result
