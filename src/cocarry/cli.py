@@ -182,6 +182,81 @@ def simulate(
     )
 
 
+@app.command()
+def play(
+    scenario: str = typer.Argument(
+        ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
+    ),
+    arm: str = typer.Option(
+        "volunteer1", "--arm", help="Whose arm and walk (a built-in person) the player gets."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Random seed of the sensor noise and faults."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-results/SCENARIO-player-sSEED]."
+    ),
+    script: Path = typer.Option(
+        None, "--script", help="Play a timed list of input events (YAML) instead of live input."
+    ),
+    screenshot: Path = typer.Option(None, "--screenshot", help="Save the final frame (PNG)."),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="PATH",
+        help="Also write a ROS 2 bag (PATH.mcap: one MCAP file; else a bag folder).",
+    ),
+    size: str = typer.Option("1280x800", "--size", help="Window size WIDTHxHEIGHT (pixels)."),
+    realtime: bool = typer.Option(
+        None, "--realtime/--fast", help="Pace to the wall clock [default: live yes, script no]."
+    ),
+) -> None:
+    """Be the person at the bar's end: mouse pulls, keys walk and press the buttons."""
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.humans.profiles import get_profile
+    from cocarry.play.script import load_script
+    from cocarry.scenarios.loader import load_scenario
+
+    try:
+        from cocarry.play.app import _pygame, run_play
+
+        _pygame()
+        loaded = load_scenario(scenario)
+        profile = get_profile(arm)
+        events = load_script(script) if script is not None else None
+        w, _, h = size.lower().partition("x")
+        if not (w.isdigit() and h.isdigit() and 320 <= int(w) <= 10000 and 240 <= int(h) <= 10000):
+            raise CocarryError(f"--size must be WIDTHxHEIGHT from 320x240, got {size!r}")
+    except CocarryError as err:
+        _fail(str(err), 2)
+    name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
+    out = out or Path("cocarry-results") / f"{name}-player-s{seed}"
+    try:
+        with _recorders(record, None, False, "127.0.0.1", 0) as recorder:
+            outcome = run_play(
+                loaded,
+                profile,
+                seed,
+                script=events,
+                screenshot=screenshot,
+                size=(int(w), int(h)),
+                realtime=realtime,
+                recorder=recorder,
+            )
+    except CocarryError as err:
+        _fail(str(err), 2)
+    try:
+        write_episode(outcome.result, loaded, out)
+    except OSError as err:
+        _fail(f"{out}: cannot write results: {err.strerror}", 2)
+    m = outcome.result.metrics
+    typer.echo(
+        f"{name} · player: {'success' if m['success'] else 'no success'} "
+        f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+        f"peak force {m['peak_human_force_N']:.0f} N, human "
+        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+        + f" → {out}"
+    )
+
+
 def _progress_bar():
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
