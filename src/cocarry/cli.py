@@ -128,6 +128,9 @@ def simulate(
     ),
     host: str = typer.Option("127.0.0.1", "--host", help="Address the live server binds to."),
     port: int = typer.Option(8765, "--port", help="Port of the live server."),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -142,6 +145,10 @@ def simulate(
         profile = get_profile(human)
     except CocarryError as err:
         _fail(str(err), 2)
+    if infer:
+        from cocarry.scenarios.loader import with_inference
+
+        loaded = with_inference(loaded)
     name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
     out = out or Path("cocarry-results") / f"{name}-{human}-s{seed}"
     with Progress(
@@ -208,6 +215,9 @@ def play(
     realtime: bool = typer.Option(
         None, "--realtime/--fast", help="Pace to the wall clock [default: live yes, script no]."
     ),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
 ) -> None:
     """Be the person at the bar's end: mouse pulls, keys walk and press the buttons."""
     from cocarry.experiments.outputs import write_episode
@@ -220,6 +230,10 @@ def play(
 
         _pygame()
         loaded = load_scenario(scenario)
+        if infer:
+            from cocarry.scenarios.loader import with_inference
+
+            loaded = with_inference(loaded)
         profile = get_profile(arm)
         events = load_script(script) if script is not None else None
         w, _, h = size.lower().partition("x")
@@ -288,6 +302,12 @@ def run(
         metavar="DIR",
         help="Also write one ROS 2 bag (MCAP) per episode into DIR.",
     ),
+    infer: bool = typer.Option(
+        False,
+        "--infer",
+        help="Also run every experiment with inference of unpressed intentions, and held-out "
+        "maps, and report both.",
+    ),
 ) -> None:
     """Run the paper's experiments (paper1 … paper5 × volunteer1..3 × seeds) and write
     summary.json, metrics.csv, the figures and report.md / report.html."""
@@ -319,6 +339,7 @@ def run(
                 resume=resume,
                 progress=progress,
                 record=record,
+                infer=infer,
             )
         except KeyboardInterrupt:
             bar.stop()
@@ -392,6 +413,9 @@ def replay(
     scenario: str = typer.Option(
         None, "--scenario", help="The map, goal and parameters, for a bag that does not carry them."
     ),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
 ) -> None:
     """Feed a bag through the PIA cycle offline; write episode.json, trace.csv (with the
     commands the cycle would have sent beside the recorded ones) and trajectory.png."""
@@ -401,7 +425,7 @@ def replay(
 
     try:
         names = load_topics(topics) if topics is not None else Topics()
-        result, loaded = run_replay(bag, names, scenario)
+        result, loaded = run_replay(bag, names, scenario, infer=infer)
     except CocarryError as err:
         _fail(str(err), 2)
     out = out or Path("cocarry-results") / f"replay-{bag.stem}"

@@ -36,6 +36,7 @@ from cocarry.model.explicit import (
     rising_edges,
     split_expired,
 )
+from cocarry.model.inference import HYPOTHESES, BeliefTracker, expected_direction
 from cocarry.model.intention import (
     cos_angle_xy,
     human_force_at_sensor_xy,
@@ -92,6 +93,9 @@ class _State:
     fault: str = ""
     monitor: str = ""
     pressed_at: dict[int, float] = field(default_factory=dict)
+    tracker: BeliefTracker | None = None
+    belief: tuple[float, ...] = ()
+    hypotheses: tuple[Projection, ...] = ()
 
 
 class PIACycle:
@@ -123,6 +127,7 @@ class PIACycle:
         self._fields: dict[tuple[object, ...], CostField] = {}
         self._sight_key: int | None = None
         self._sight = np.zeros(self.grid.shape, dtype=bool)
+        self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._field_for(apply_intentions((), self.goal))  # fails early on a bad goal
         self.reset()
 
@@ -187,9 +192,11 @@ class PIACycle:
 
     # --- explicit intentions ------------------------------------------------------------
 
-    def _press(
-        self, kind: IntentionKind, t: float, cx: float, cy: float, events: list[str]
-    ) -> None:
+    def _candidate(
+        self, kind: IntentionKind, t: float, cx: float, cy: float
+    ) -> tuple[ActiveIntention | None, tuple[ActiveIntention, ...], str]:
+        """The intention a press of ``kind`` would make now, the intentions it would join,
+        and what happened (the acceptance text, or why it cannot be made)."""
         s = self._s
         ip = self.params.intention
         t_end = t + ip.validity(kind)
@@ -197,9 +204,7 @@ class PIACycle:
             i for i in s.intentions if i.kind is not kind or kind is IntentionKind.ROUTE_NOT_ALLOWED
         )
         if kind is IntentionKind.TAKE_CONTROL:
-            s.intentions = (*others, ActiveIntention(kind, t, t_end))
-            events.append("accepted take_control")
-            return
+            return ActiveIntention(kind, t, t_end), others, "take_control"
         if kind is IntentionKind.NARROW_PASSAGE:
             in_line = replace(
                 apply_intentions(others, self.goal), formation=Formation.IN_LINE, goal=self.goal
@@ -207,8 +212,7 @@ class PIACycle:
             try:
                 route = Route.from_points(self._field_for(in_line).route_from(cx, cy))
             except PlanningError as err:
-                events.append(f"rejected narrow_passage: {err}")
-                return
+                return None, others, f"narrow_passage: {err}"
             stretch = narrow_stretch(
                 route,
                 self.grid,
@@ -217,34 +221,60 @@ class PIACycle:
                 ip.passage_search_m,
             )
             if stretch is None:
-                events.append(
-                    f"rejected narrow_passage: no passage within {ip.passage_search_m} m ahead"
+                return (
+                    None,
+                    others,
+                    f"narrow_passage: no passage within {ip.passage_search_m} m ahead",
                 )
-                return
             subgoal = route.point_at(stretch[1] + ip.subgoal_beyond_m)
-            s.intentions = (*others, ActiveIntention(kind, t, t_end, subgoal=subgoal))
-            events.append(f"accepted narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})")
-            return
+            return (
+                ActiveIntention(kind, t, t_end, subgoal=subgoal),
+                others,
+                f"narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})",
+            )
         # route not allowed: a virtual obstacle on the current route ahead of the pair
         route = s.route
         if route is None:
-            events.append("rejected route_not_allowed: no route yet")
-            return
+            return None, others, "route_not_allowed: no route yet"
         s_ahead = route.progress(cx, cy) + ip.virtual_obstacle_ahead_m
         if s_ahead + ip.virtual_obstacle_radius_m >= route.length_m:
-            events.append("rejected route_not_allowed: the goal is closer than the blocked point")
-            return
+            return None, others, "route_not_allowed: the goal is closer than the blocked point"
         vx, vy = route.point_at(s_ahead)
         candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
-        env = apply_intentions((*others, candidate), self.goal)
-        try:
-            field_ = self._field_for(env)
-            field_.route_from(cx, cy)
-        except PlanningError as err:
-            events.append(f"rejected route_not_allowed: {err}")
-            return
+        return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
+
+    def _press(
+        self,
+        kind: IntentionKind,
+        t: float,
+        cx: float,
+        cy: float,
+        events: list[str],
+        inferred: bool = False,
+    ) -> bool:
+        """Accept (or reject, saying why) an explicit intention; True when accepted.
+
+        ``inferred``: the robot adopts it from the person's force, not from a button; the
+        intention is the same, marked ``inferred``, and a rejection is not reported.
+        """
+        s = self._s
+        candidate, others, text = self._candidate(kind, t, cx, cy)
+        if candidate is not None and kind is IntentionKind.ROUTE_NOT_ALLOWED:
+            try:  # the pair must still have a way to the goal
+                self._field_for(apply_intentions((*others, candidate), self.goal)).route_from(
+                    cx, cy
+                )
+            except PlanningError as err:
+                candidate, text = None, f"route_not_allowed: {err}"
+        if candidate is None:
+            if not inferred:
+                events.append(f"rejected {text}")
+            return False
+        if inferred:
+            candidate = replace(candidate, inferred=True)
         s.intentions = (*others, candidate)
-        events.append(f"accepted route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})")
+        events.append(f"{'inferred' if inferred else 'accepted'} {text}")
+        return True
 
     def _handle_intentions(self, p: Perception, cx: float, cy: float, events: list[str]) -> None:
         s = self._s
@@ -394,6 +424,7 @@ class PIACycle:
             c = ((x + gx + p.handle[0]) / 2, (y + gy + p.handle[1]) / 2)
         else:
             c = self._body_points(x, y, th, env.formation)[0]
+        presses_before = s.button_presses
         self._handle_intentions(p, c[0], c[1], events)
         env = apply_intentions(s.intentions, self.goal)
         try:
@@ -481,6 +512,9 @@ class PIACycle:
                     events.append(reason)
             s.monitor = reason
 
+        if params.inference.enabled and params.mode is Mode.PIA and not s.goal_reached:
+            self._infer(t, x, y, th, c, f_h, p, env, presses_before != s.button_presses, events)
+
         if aw.projections_enabled and t >= s.next_projection:
             s.projections = self._project(x, y, th, v, omega, f_h, (w_e, w_h))
             s.next_projection = t + aw.projection_period_s
@@ -530,6 +564,8 @@ class PIACycle:
             "button_presses": s.button_presses,
             "role_switches": s.roles.switches,
             "projections": s.projections,
+            "belief": s.belief,
+            "hypotheses": s.hypotheses,
         }
 
     def _monitor(
@@ -660,6 +696,155 @@ class PIACycle:
             **self._bookkeeping(events),
         )
         return Command(v, omega, formation, stopping=True, reason=reason), info
+
+    # --- inference of unpressed intentions ----------------------------------------------
+
+    def _infer(
+        self,
+        t: float,
+        x: float,
+        y: float,
+        th: float,
+        c: tuple[float, float],
+        f_h: tuple[float, float],
+        p: Perception,
+        env: Environment,
+        pressed: bool,
+        events: list[str],
+    ) -> None:
+        """Update the belief over what the person wants; adopt a hypothesis it is sure of."""
+        s = self._s
+        ip = self.params.inference
+        if s.tracker is None:
+            s.tracker = BeliefTracker(ip)
+        tracker = s.tracker
+        if pressed:
+            tracker.reset(t)  # a button says it; the force is explained
+            s.belief = tracker.belief
+            return
+        tracker.observe(rotate_xy(f_h[0], f_h[1], th))
+        if tracker.due(t):
+            # the velocity of frame C in the map
+            v, omega = p.robot_twist.v, p.robot_twist.omega
+            ox, oy = rotate_xy(c[0] - x, c[1] - y, -th)
+            v_pair = rotate_xy(v - omega * oy, omega * ox, th)
+            directions, projections = self._hypotheses(t, x, y, th, c, env)
+            expected = [
+                None if d is None else expected_direction(d, v_pair, ip.wanted_speed_mps)
+                for d in directions
+            ]
+            tracker.update(t, expected)
+            s.hypotheses = projections
+        s.belief = tracker.belief
+        kind = tracker.ready(t)
+        if kind is not None:
+            belief = max(tracker.belief)
+            if self._press(IntentionKind(kind), t, c[0], c[1], events, inferred=True):
+                events[-1] += f" (belief {belief:.2f})"
+            tracker.reset(t)
+            s.belief = tracker.belief
+
+    def _hypotheses(
+        self,
+        t: float,
+        x: float,
+        y: float,
+        th: float,
+        c: tuple[float, float],
+        env: Environment,
+    ) -> tuple[list[tuple[float, float] | None], tuple[Projection, ...]]:
+        """Per hypothesis, the direction its projection takes frame C (None: not possible
+        now), and the projections themselves."""
+        s = self._s
+        params = self.params
+        cx, cy = c
+        options: dict[str, tuple[Environment, tuple[float, float]]] = {"none": (env, s.waypoint)}
+        for kind in (IntentionKind.ROUTE_NOT_ALLOWED, IntentionKind.NARROW_PASSAGE):
+            candidate, others, _ = self._candidate(kind, t, cx, cy)
+            if candidate is None:
+                continue
+            env_h = apply_intentions((*others, candidate), self.goal)
+            try:
+                field_ = self._hypothesis_field(env_h)
+                route = Route.from_points(field_.route_from(cx, cy))
+            except PlanningError:
+                continue
+            sight = field_.blocked | (
+                self.grid.clearance_m < field_.inflation_m + params.planner.sight_margin_m
+            )
+            wx, wy, _ = pick_waypoint(
+                route,
+                cx,
+                cy,
+                sight,
+                self.grid,
+                params.planner.waypoint_max_ahead_m,
+                goal_blocked=field_.blocked,
+            )
+            options[kind.value] = (env_h, (wx, wy))
+        directions: list[tuple[float, float] | None] = []
+        projections = []
+        for name in HYPOTHESES:
+            if name not in options:
+                directions.append(None)
+                continue
+            env_h, target = options[name]
+            proj = self._rollout(name, x, y, th, env_h, target)
+            projections.append(proj)
+            end = proj.end
+            d = (end[0] - cx, end[1] - cy) if end is not None else (0.0, 0.0)
+            if math.hypot(*d) < 0.05:  # the rollout hardly moves: the way to its waypoint
+                d = (target[0] - cx, target[1] - cy)
+            directions.append(d)
+        return directions, tuple(projections)
+
+    def _hypothesis_field(self, env: Environment) -> CostField:
+        """Cost fields of hypotheses, kept apart so they never push out the robot's own."""
+        inflation = self.params.geometry.inflation_m(env.formation)
+        key = (env.goal, inflation, env.discs)
+        if key in self._fields:
+            return self._fields[key]
+        cache = self._hypothesis_fields
+        if key not in cache:
+            if len(cache) >= 4:
+                cache.pop(next(iter(cache)))
+            cache[key] = self.planner.plan(env.goal, inflation, env.discs)
+        return cache[key]
+
+    def _rollout(
+        self,
+        name: str,
+        x: float,
+        y: float,
+        th: float,
+        env: Environment,
+        target: tuple[float, float],
+    ) -> Projection:
+        """The robot's own way under ``env`` (F_Des,e: no human force), from rest."""
+        params = self.params
+        aw = params.awareness
+
+        def env_force(px: float, py: float, pth: float):
+            c, points = self._body_points(px, py, pth, env.formation)
+            _, goal, f_env = self._env_forces(points, c, pth, target, env)
+            return f_env, goal
+
+        return project(
+            name,
+            (x, y, th),
+            (0.0, 0.0),
+            PDState(),
+            (0.0, 0.0),
+            env_force,
+            self._c_offset(env.formation),
+            (aw.w_e, aw.w_h),
+            params.force.f_max_N,
+            params.controller,
+            params.limits,
+            aw.horizon_s,
+            aw.projection_dt_s,
+            pivot=self._control_offset(env.formation),
+        )
 
     # --- projections --------------------------------------------------------------------
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from cocarry.model.explicit import ActiveIntention
+from cocarry.params import HYPOTHESES
 from cocarry.planning.route import Route
 from cocarry.types import Formation, Mode, Projection, Roles
 
@@ -48,6 +49,10 @@ class CycleInfo:
     button_presses: int
     role_switches: int
     projections: tuple[Projection, ...]
+    # inference of unpressed intentions (empty when it is off): the belief over
+    # ``cocarry.params.HYPOTHESES`` and the projection of each hypothesis formed
+    belief: tuple[float, ...] = ()
+    hypotheses: tuple[Projection, ...] = ()
 
     def row(self) -> dict[str, float | int | str | bool]:
         """A flat record of the scalar quantities, for a trace file."""
@@ -81,4 +86,9 @@ class CycleInfo:
             "replans": self.replans,
             "route_switches": self.route_switches,
             "button_presses": self.button_presses,
+            "inferred": "+".join(sorted(i.kind.value for i in self.intentions if i.inferred)),
+            **{
+                f"belief_{name}": (self.belief[k] if self.belief else "")
+                for k, name in enumerate(HYPOTHESES)
+            },
         }

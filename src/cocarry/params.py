@@ -315,6 +315,59 @@ class PlannerParams:
             raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
 
 
+HYPOTHESES = ("none", "route_not_allowed", "narrow_passage", "take_control")
+
+
+@dataclass(frozen=True)
+class InferenceParams:
+    """Inference of unpressed intentions (``cocarry.model.inference``); off unless ``enabled``.
+
+    Every ``period_s`` the mean human force updates a belief over the hypotheses (none,
+    route not allowed, narrow passage, take control): each predicts a pull direction, and
+    the force's direction is von Mises about it with concentration ``kappa`` once its
+    strength is past ``force_floor_N`` (full at ``force_full_N``); ``wanted_speed_mps`` is
+    the speed the person model wants. The belief is a Bayes filter whose transition keeps
+    a hypothesis with probability ``stay``, starting from ``prior_none`` on none. A
+    hypothesis in ``adopt`` at or above ``threshold`` for ``dwell_s`` is adopted as if its
+    button were pressed; then nothing is adopted for ``refractory_s``.
+    """
+
+    enabled: bool = False
+    period_s: float = 0.2
+    kappa: float = 3.0
+    force_floor_N: float = 8.0
+    force_full_N: float = 30.0
+    wanted_speed_mps: float = 0.3
+    stay: float = 0.97
+    prior_none: float = 0.97
+    threshold: float = 0.9
+    dwell_s: float = 0.6
+    refractory_s: float = 3.0
+    adopt: tuple[str, ...] = ("route_not_allowed", "narrow_passage")
+
+    def __post_init__(self) -> None:
+        for name in ("period_s", "kappa", "force_full_N", "wanted_speed_mps"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"InferenceParams.{name} must be > 0, got {v}")
+        for name in ("force_floor_N", "dwell_s", "refractory_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ParameterError(f"InferenceParams.{name} must be >= 0, got {v}")
+        if not self.force_full_N > self.force_floor_N:
+            raise ParameterError("InferenceParams.force_full_N must exceed force_floor_N")
+        for name in ("stay", "prior_none", "threshold"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0 < v < 1):
+                raise ParameterError(f"InferenceParams.{name} must be in (0, 1), got {v}")
+        unknown = [h for h in self.adopt if h not in HYPOTHESES or h == "none"]
+        if unknown:
+            raise ParameterError(
+                f"InferenceParams.adopt: unknown hypothesis {unknown[0]!r} "
+                f"(one of {', '.join(HYPOTHESES[1:])})"
+            )
+
+
 @dataclass(frozen=True)
 class CycleParams:
     """Everything the PIA cycle needs.
@@ -336,6 +389,7 @@ class CycleParams:
     controller: ControllerParams = field(default_factory=ControllerParams)
     limits: LimitParams = field(default_factory=LimitParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
+    inference: InferenceParams = field(default_factory=InferenceParams)
     stale_timeout_s: float = 0.1
     safety_force_N: float = 140.0
     slow_zone_m: float = 0.08

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -106,6 +107,27 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         for e in result.events
         if e["source"] == "person" and e["text"].startswith("saw sign")
     ]
+    seen = sign_seen[0] if sign_seen else None
+    replan_after = (
+        next(
+            (
+                e["t"]
+                for e in result.events
+                if e["source"] == "robot"
+                and e["t"] >= seen
+                and e["text"] in ("replanned", "route switched")
+            ),
+            None,
+        )
+        if seen is not None
+        else None
+    )
+    if seen is not None:
+        until = replan_after if replan_after is not None else math.inf
+        window = (t >= seen) & (t < until)
+        effort_to_replan = effort(force[window], dt)
+    else:
+        effort_to_replan = None
     return {
         "scenario": result.scenario,
         "human": result.human,
@@ -142,6 +164,12 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "safety_stops": _stops(trace),
         "time_stopped_s": sum(dt for row in trace if row["fault"]),
         "sign_seen_s": sign_seen[0] if sign_seen else None,
+        "sign_to_replan_s": None if replan_after is None else round(replan_after - seen, 6),
+        "effort_sign_to_replan_Ns": effort_to_replan,
+        "inference": bool(loaded.cycle_params.inference.enabled),
+        "intentions_inferred": sum(
+            1 for e in result.events if e["source"] == "robot" and e["text"].startswith("inferred")
+        ),
         "robot_mode": loaded.scenario.robot_mode,
         "buttons_enabled": loaded.scenario.buttons_enabled,
         "cocarry_version": __version__,

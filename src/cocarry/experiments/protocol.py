@@ -41,6 +41,7 @@ class EpisodeSpec:
     seed: int
     overrides: tuple[tuple[str, Any], ...] = ()  # (dotted parameter path, value)
     label: str = ""  # where the episode goes under the output folder
+    infer: bool = False  # inference of unpressed intentions on
 
     @property
     def folder(self) -> str:
@@ -65,18 +66,19 @@ def paper_specs(seeds: int) -> list[EpisodeSpec]:
 
 
 @functools.cache
-def _load(scenario: str, overrides: tuple[tuple[str, Any], ...]):
-    from cocarry.scenarios.loader import load_scenario, with_overrides
+def _load(scenario: str, overrides: tuple[tuple[str, Any], ...], infer: bool = False):
+    from cocarry.scenarios.loader import load_scenario, with_inference, with_overrides
 
     loaded = load_scenario(scenario)
-    return with_overrides(loaded, overrides) if overrides else loaded
+    loaded = with_overrides(loaded, overrides) if overrides else loaded
+    return with_inference(loaded) if infer else loaded
 
 
 def inputs_hash(spec: EpisodeSpec) -> str:
     """A digest of everything that determines an episode's results."""
     from cocarry.humans.profiles import get_profile
 
-    loaded = _load(spec.scenario, spec.overrides)
+    loaded = _load(spec.scenario, spec.overrides, spec.infer)
     data = {
         "scenario": loaded.resolved(),
         "human": dataclasses.asdict(get_profile(spec.human)),
@@ -98,7 +100,7 @@ def run_spec(
     from cocarry.experiments.outputs import write_episode
     from cocarry.humans.profiles import get_profile
 
-    loaded = _load(spec.scenario, spec.overrides)
+    loaded = _load(spec.scenario, spec.overrides, spec.infer)
     if record is not None:
         from cocarry.io.record import BagRecorder
 
@@ -231,13 +233,30 @@ def run_protocol(
     resume: bool = False,
     progress: Progress | None = None,
     record: Path | None = None,
+    infer: bool = False,
 ) -> dict[str, Any]:
-    """Run the paper's protocol into ``out`` and write the summary, figures and report."""
+    """Run the paper's protocol into ``out`` and write the summary, figures and report.
+
+    ``infer`` also runs every experiment with the inference of unpressed intentions on,
+    and the held-out maps, and adds their comparison to the summary and the report.
+    """
     from cocarry.experiments.summary import write_summary
 
     specs = paper_specs(seeds)
+    extra = []
+    if infer:
+        from cocarry.experiments.inference_eval import inference_specs
+
+        extra = inference_specs(seeds)
     metrics = run_specs(
-        specs, out, jobs=jobs, dask=dask, resume=resume, progress=progress, record=record
+        specs + extra, out, jobs=jobs, dask=dask, resume=resume, progress=progress, record=record
     )
+    paper, inferred = metrics[: len(specs)], metrics[len(specs) :]
     protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}
-    return write_summary(out, metrics, [out / s.folder for s in specs], protocol)
+    section = None
+    if infer:
+        from cocarry.experiments.inference_eval import evaluate
+
+        section = evaluate(paper, inferred, extra)
+        protocol["infer"] = True
+    return write_summary(out, paper, [out / s.folder for s in specs], protocol, inference=section)

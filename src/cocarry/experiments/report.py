@@ -66,7 +66,114 @@ _CAPTIONS = {
     "sign was seen (the paper's Fig. 5).",
     "trajectories.png": "Paths of the bar's midpoint in each experiment.",
     "role_timelines.png": "The person's role over time in each experiment.",
+    "inference_map3.png": "Inferring the unpressed intention: effort and time from the sign "
+    "to the replan, map 3 without buttons (paper), map 3 with inference, map 4 with buttons.",
 }
+
+_COND = {
+    "map3_paper": "map 3, paper (no buttons)",
+    "map3_inferred": "map 3, inference on",
+    "map4_buttons": "map 4, buttons",
+}
+
+
+def _fmt(value: Any, unit: str = "", digits: int = 1) -> str:
+    if value is None:
+        return "—"
+    return f"{value:.{digits}f}{unit}"
+
+
+def _inference_tables(
+    section: dict[str, Any],
+) -> tuple[list[str], list[list[str]], list[list[str]]]:
+    """Head, mean rows per condition, and per volunteer-and-seed rows."""
+    head = ["condition", "effort sign→replan", "sign→replan", "peak force", "effort", "success"]
+    means = []
+    for cond, label in _COND.items():
+        m = section["means"][cond]
+        means.append(
+            [
+                label,
+                _fmt(m["effort_sign_to_replan_Ns"], " N·s", 0),
+                _fmt(m["sign_to_replan_s"], " s"),
+                _fmt(m["peak_human_force_N"], " N", 0),
+                _fmt(m["human_effort_Ns"], " N·s", 0),
+                _fmt(m["success"] * 100 if m["success"] is not None else None, " %", 0),
+            ]
+        )
+    rows = []
+    for r in section["rows"]:
+        cells = [r["human"], str(r["seed"])]
+        for cond in _COND:
+            c = r[cond]
+            cells.append(
+                "—"
+                if c is None
+                else f"{_fmt(c['effort_sign_to_replan_Ns'], '', 0)} N·s / "
+                f"{_fmt(c['sign_to_replan_s'])} s / {_fmt(c['peak_human_force_N'], '', 0)} N"
+                + ("" if c["success"] else " (failed)")
+            )
+        rows.append(cells)
+    return head, means, rows
+
+
+def _inference_markdown(section: dict[str, Any]) -> list[str]:
+    head, means, rows = _inference_tables(section)
+    lines = [
+        "## Beyond the paper: inferring the intention the person does not press",
+        "",
+        "With `--infer` the robot scores, every 0.2 s, what the person's pull says they want "
+        "(none, route not allowed, narrow passage, take control) and adopts a hypothesis it "
+        "is sure of as if its button had been pressed (see docs/inference.md).",
+        "",
+        "| claim | measured | verdict |",
+        "|---|---|---|",
+    ]
+    for check in section["checks"]:
+        verdict = "holds" if check["holds"] else "**does not hold**"
+        lines.append(f"| {check['claim']} | {check['measured']} | {verdict} |")
+    lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in means]
+    lines += [
+        "",
+        "Per volunteer and seed (effort from the sign to the replan / that time / peak force):",
+        "",
+        "| volunteer | seed | " + " | ".join(_COND.values()) + " |",
+        "|---|---|---|---|---|",
+    ]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    lines += ["", "False triggers (inferred intentions where none is wanted):", ""]
+    for name, entry in section["false_triggers"].items():
+        lines.append(f"- {name}: {entry['inferred']} in {entry['episodes']} episodes")
+    return [*lines, ""]
+
+
+def _inference_html(section: dict[str, Any]) -> list[str]:
+    e = html.escape
+    head, means, rows = _inference_tables(section)
+    parts = [
+        "<h2>Beyond the paper: inferring the intention the person does not press</h2><table>",
+        "<tr><th>claim</th><th>measured</th><th>verdict</th></tr>",
+    ]
+    for check in section["checks"]:
+        verdict = "holds" if check["holds"] else "<span class='no'>does not hold</span>"
+        parts.append(
+            f"<tr><td>{e(check['claim'])}</td><td>{e(check['measured'])}</td>"
+            f"<td>{verdict}</td></tr>"
+        )
+    parts.append("</table><table><tr>" + "".join(f"<th>{e(h)}</th>" for h in head) + "</tr>")
+    parts += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in means]
+    parts.append(
+        "</table><table><tr><th>volunteer</th><th>seed</th>"
+        + "".join(f"<th>{e(c)}</th>" for c in _COND.values())
+        + "</tr>"
+    )
+    parts += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in rows]
+    parts.append("</table><ul>")
+    for name, entry in section["false_triggers"].items():
+        parts.append(f"<li>{e(name)}: {entry['inferred']} in {entry['episodes']} episodes</li>")
+    parts.append("</ul>")
+    return parts
 
 
 def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
@@ -110,6 +217,8 @@ def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
             f"*{_CAPTIONS.get(name, name)}*",
             "",
         ]
+    if "inference" in summary:
+        lines += _inference_markdown(summary["inference"])
     lines += ["## What differs from the paper", ""] + [f"- {c}" for c in _CAVEATS]
     lines += [
         "",
@@ -159,6 +268,8 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
             f"<figure><img alt='{caption}' src='data:image/png;base64,{data}'>"
             f"<figcaption>{caption}</figcaption></figure>"
         )
+    if "inference" in summary:
+        parts += _inference_html(summary["inference"])
     parts.append("<h2>What differs from the paper</h2><ul>")
     parts += [f"<li>{e(c)}</li>" for c in _CAVEATS]
     parts.append("</ul></body></html>\n")

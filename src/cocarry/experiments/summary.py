@@ -152,9 +152,14 @@ def read_trace(folder: Path) -> dict[str, np.ndarray]:
 
 
 def write_summary(
-    out: Path, episodes: Sequence[dict[str, Any]], folders: Sequence[Path], protocol: dict[str, Any]
+    out: Path,
+    episodes: Sequence[dict[str, Any]],
+    folders: Sequence[Path],
+    protocol: dict[str, Any],
+    inference: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Write ``summary.json``, ``metrics.csv``, the figures and the report into ``out``."""
+    """Write ``summary.json``, ``metrics.csv``, the figures and the report into ``out``;
+    ``inference`` (from ``cocarry run --infer``) adds its section and figure."""
     from cocarry.experiments.report import write_report
     from cocarry.experiments.run_figures import (
         force_figure,
@@ -172,6 +177,8 @@ def write_summary(
         "by_scenario_and_volunteer": aggregate(episodes, ("scenario", "human")),
         "paper_checks": paper_checks(episodes),
     }
+    if inference is not None:
+        summary["inference"] = inference
     write_atomic(out / "summary.json", (json.dumps(summary, indent=2) + "\n").encode("utf-8"))
     write_atomic(out / "metrics.csv", metrics_csv(episodes))
     traces = {
@@ -184,6 +191,10 @@ def write_summary(
         "trajectories.png": lambda p: trajectories_figure(episodes, traces, p),
         "role_timelines.png": lambda p: role_timelines(episodes, traces, p),
     }
+    if inference is not None:
+        from cocarry.experiments.inference_eval import inference_figure
+
+        figures["inference_map3.png"] = lambda p: inference_figure(inference, p)
     for name, draw in figures.items():
         draw(out / name)
     write_report(out, summary, list(figures))

@@ -166,12 +166,23 @@ def _gaps(times: list[float], threshold: float) -> list[tuple[float, float]]:
 
 
 def replay(
-    path: Path, topics: Topics | None = None, scenario: Path | None = None, rate_hz: float = 100.0
+    path: Path,
+    topics: Topics | None = None,
+    scenario: Path | None = None,
+    rate_hz: float = 100.0,
+    infer: bool = False,
 ) -> tuple[EpisodeResult, Any]:
-    """Feed a bag through a fresh ``PIACycle``; return the result and the scenario used."""
+    """Feed a bag through a fresh ``PIACycle``; return the result and the scenario used.
+
+    ``infer`` turns on the inference of unpressed intentions in that cycle.
+    """
+    from cocarry.scenarios.loader import with_inference
+
     topics = topics or Topics()
     bag = read_bag(path, topics)
     loaded = _loaded_from(bag, topics, scenario)
+    if infer:
+        loaded = with_inference(loaded)
     params = loaded.cycle_params
     g = params.geometry
     for name in ("wrench", "human_pose"):

@@ -565,6 +565,17 @@ class View:
             pg.Rect(bar.x, bar.y, int(bar.w * max(0.0, min(1.0, info.i_im))), bar.h),
         )
         y += lh
+        if info.belief:
+            from cocarry.params import HYPOTHESES
+
+            short = {"none": "none", "route_not_allowed": "not allowed",
+                     "narrow_passage": "narrow", "take_control": "control"}  # fmt: skip
+            text = "  ".join(
+                f"{short[h]} {b:.2f}" for h, b in zip(HYPOTHESES, info.belief, strict=True)
+            )
+            self._text(screen, "inferred: " + text, (x, y), font=self.small)
+            self._log("belief", (x, y), COLOURS["text"], belief=list(info.belief))
+            y += lh - 4
         f_max = self.loaded.cycle_params.force.f_max_N
         for key, label, f in (
             ("f_e", "F_E", info.f_env),

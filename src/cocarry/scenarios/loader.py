@@ -534,3 +534,12 @@ def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]])
         f"{loaded.origin} with --set",
         base_dir=loaded.base_dir,
     )
+
+
+def with_inference(loaded: LoadedScenario, enabled: bool = True) -> LoadedScenario:
+    """``loaded`` with the inference of unpressed intentions on (``--infer``) or off."""
+    params = loaded.cycle_params
+    inference = dataclasses.replace(params.inference, enabled=enabled)
+    return dataclasses.replace(
+        loaded, cycle_params=dataclasses.replace(params, inference=inference)
+    )

@@ -1,0 +1,220 @@
+"""``cocarry run --infer``: does inferring the unpressed intention help, and does it misfire?
+
+The comparison, per volunteer and seed:
+
+- **map 3, paper** — no buttons, no inference (the paper's condition, from the protocol);
+- **map 3, inferred** — no buttons, inference on;
+- **map 4, buttons** — the paper's condition with the button (from the protocol);
+
+by the person's effort from the moment they see the sign to the robot's replan
+(``effort_sign_to_replan_Ns``), that time (``sign_to_replan_s``), the peak force, the
+whole episode's effort and success. False triggers are inferred intentions where none is
+wanted: maps 1, 2, 4 and 5 with inference on, and the held-out maps (``fine-route``: the
+layout of map 1 in PIA mode; ``cluttered``: a winding allowed route), each with the
+volunteers, a ``leader`` who pushes hard along the fine route and an ``adversary``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cocarry.experiments.protocol import VOLUNTEERS, EpisodeSpec
+from cocarry.scenarios.loader import BUILTIN
+
+HELDOUT = ("fine-route", "cluttered")
+HELDOUT_PEOPLE = (*VOLUNTEERS, "leader", "adversary")
+CONDITIONS = ("map3_paper", "map3_inferred", "map4_buttons")
+MEASURES = (
+    "effort_sign_to_replan_Ns",
+    "sign_to_replan_s",
+    "peak_human_force_N",
+    "human_effort_Ns",
+    "success",
+)
+
+
+def heldout_path(name: str) -> str:
+    """The file of a held-out scenario shipped with cocarry."""
+    return str(resources.files("cocarry.scenarios") / "heldout" / f"{name}.yaml")
+
+
+def inference_specs(seeds: int) -> list[EpisodeSpec]:
+    """Every paper experiment and every held-out map, with inference on."""
+    specs = [
+        EpisodeSpec(s, h, k, infer=True, label=f"inference/episodes/{s}/{h}/seed{k}")
+        for s in BUILTIN
+        for h in VOLUNTEERS
+        for k in range(seeds)
+    ]
+    specs += [
+        EpisodeSpec(heldout_path(m), h, k, infer=True, label=f"inference/heldout/{m}/{h}/seed{k}")
+        for m in HELDOUT
+        for h in HELDOUT_PEOPLE
+        for k in range(seeds)
+    ]
+    return specs
+
+
+def _name(scenario: str) -> str:
+    return Path(scenario).stem if scenario.endswith((".yaml", ".yml")) else scenario
+
+
+def _mean(values: Sequence[Any]) -> float | None:
+    a = [float(v) for v in values if v is not None]
+    return float(np.mean(a)) if a else None
+
+
+def evaluate(
+    paper: Sequence[dict[str, Any]],
+    inferred: Sequence[dict[str, Any]],
+    specs: Sequence[EpisodeSpec] | None = None,
+) -> dict[str, Any]:
+    """The comparison and the false triggers (module doc) from the episodes' metrics."""
+    by_key: dict[tuple[str, str, str, int], dict[str, Any]] = {}
+    for e in paper:
+        by_key[("paper", _name(e["scenario"]), e["human"], e["seed"])] = e
+    for e in inferred:
+        by_key[("infer", _name(e["scenario"]), e["human"], e["seed"])] = e
+    source = {
+        "map3_paper": ("paper", "paper3"),
+        "map3_inferred": ("infer", "paper3"),
+        "map4_buttons": ("paper", "paper4"),
+    }
+    seeds = sorted({e["seed"] for e in paper})
+    rows = []
+    for human in VOLUNTEERS:
+        for seed in seeds:
+            row: dict[str, Any] = {"human": human, "seed": seed}
+            for cond, (arm, scenario) in source.items():
+                e = by_key.get((arm, scenario, human, seed))
+                row[cond] = None if e is None else {m: e.get(m) for m in MEASURES}
+            rows.append(row)
+
+    def cond_mean(cond: str, measure: str, human: str | None = None) -> float | None:
+        return _mean(
+            [
+                r[cond][measure]
+                for r in rows
+                if r[cond] is not None and (human is None or r["human"] == human)
+            ]
+        )
+
+    means = {c: {m: cond_mean(c, m) for m in MEASURES} for c in CONDITIONS}
+    per_volunteer = {
+        h: {c: {m: cond_mean(c, m, h) for m in MEASURES} for c in CONDITIONS} for h in VOLUNTEERS
+    }
+    triggers = []
+    for e in inferred:
+        name = _name(e["scenario"])
+        if name != "paper3":
+            triggers.append(
+                {
+                    "scenario": name,
+                    "human": e["human"],
+                    "seed": e["seed"],
+                    "intentions_inferred": e.get("intentions_inferred", 0),
+                    "success": e["success"],
+                }
+            )
+    by_scenario: dict[str, dict[str, int]] = {}
+    for t in triggers:
+        entry = by_scenario.setdefault(t["scenario"], {"episodes": 0, "inferred": 0})
+        entry["episodes"] += 1
+        entry["inferred"] += t["intentions_inferred"]
+    paper_effort = means["map3_paper"]["effort_sign_to_replan_Ns"]
+    infer_effort = means["map3_inferred"]["effort_sign_to_replan_Ns"]
+    ratio = infer_effort / paper_effort if paper_effort and infer_effort is not None else None
+    paper_time = means["map3_paper"]["sign_to_replan_s"]
+    infer_time = means["map3_inferred"]["sign_to_replan_s"]
+    adversary = [t for t in triggers if t["human"] == "adversary"]
+    checks = [
+        {
+            "claim": "map 3 effort from the sign to the replan falls by at least half",
+            "measured": f"{paper_effort:.0f} → {infer_effort:.0f} N·s ({ratio:.0%})"
+            if ratio is not None
+            else "not measured",
+            "holds": ratio is not None and ratio <= 0.5,
+        },
+        {
+            "claim": "map 3 time from the sign to the replan falls",
+            "measured": f"{paper_time:.1f} → {infer_time:.1f} s"
+            if paper_time is not None and infer_time is not None
+            else "not measured",
+            "holds": paper_time is not None and infer_time is not None and infer_time < paper_time,
+        },
+        {
+            "claim": "no inferred intention in maps 1, 2, 4 and 5",
+            "measured": ", ".join(
+                f"{s}: {by_scenario[s]['inferred']}" for s in BUILTIN if s in by_scenario
+            ),
+            "holds": all(
+                by_scenario.get(s, {"inferred": 0})["inferred"] == 0
+                for s in BUILTIN
+                if s != "paper3"
+            ),
+        },
+        {
+            "claim": "no inferred intention on the held-out maps (adversary and leader included)",
+            "measured": ", ".join(
+                f"{m}: {by_scenario[m]['inferred']}" for m in HELDOUT if m in by_scenario
+            )
+            + f"; adversary: {sum(t['intentions_inferred'] for t in adversary)}",
+            "holds": all(by_scenario.get(m, {"inferred": 0})["inferred"] == 0 for m in HELDOUT),
+        },
+    ]
+    return {
+        "rows": rows,
+        "means": means,
+        "per_volunteer": per_volunteer,
+        "false_triggers": by_scenario,
+        "checks": checks,
+    }
+
+
+def inference_figure(section: dict[str, Any], path: Path) -> None:
+    """Effort and time from the sign to the replan, per volunteer, in the three conditions."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = {
+        "map3_paper": "map 3 (paper: no buttons)",
+        "map3_inferred": "map 3, inferred",
+        "map4_buttons": "map 4, buttons",
+    }
+    colours = {"map3_paper": "#e31a1c", "map3_inferred": "#1f78b4", "map4_buttons": "#33a02c"}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, measure, unit in (
+        (axes[0], "effort_sign_to_replan_Ns", "∫|f_h| dt from the sign to the replan (N·s)"),
+        (axes[1], "sign_to_replan_s", "time from the sign to the replan (s)"),
+    ):
+        x = np.arange(len(VOLUNTEERS))
+        for k, cond in enumerate(CONDITIONS):
+            means = [section["per_volunteer"][h][cond][measure] for h in VOLUNTEERS]
+            ax.bar(
+                x + (k - 1) * 0.27,
+                [m if m is not None else 0 for m in means],
+                0.25,
+                color=colours[cond],
+                label=labels[cond],
+            )
+            for i, h in enumerate(VOLUNTEERS):
+                values = [
+                    r[cond][measure]
+                    for r in section["rows"]
+                    if r["human"] == h and r[cond] is not None and r[cond][measure] is not None
+                ]
+                ax.plot([i + (k - 1) * 0.27] * len(values), values, "k.", ms=3)
+        ax.set_xticks(x, VOLUNTEERS)
+        ax.set_ylabel(unit)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Inferring the unpressed intention (bars: means; dots: seeds)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
