@@ -399,11 +399,18 @@ class PIACycle:
 
     # --- the tick -----------------------------------------------------------------------
 
-    def step(self, perception: Perception) -> tuple[Command, CycleInfo]:
-        """Run one tick of the cycle on ``perception``."""
+    def step(
+        self, perception: Perception, weights: tuple[float, float] | None = None
+    ) -> tuple[Command, CycleInfo]:
+        """Run one tick of the cycle on ``perception``; ``weights`` replaces eq 14's
+        ``(w_E, w_h)`` for this tick (a learning policy's choice; default: the parameters)."""
         p = perception
         s = self._s
         params = self.params
+        if weights is not None and not (
+            len(weights) == 2 and all(math.isfinite(w) and w >= 0.0 for w in weights)
+        ):
+            raise InvalidInputError(f"weights must be two finite numbers >= 0, got {weights!r}")
         events: list[str] = []
         t = p.t
         if s.t_prev is None:
@@ -460,7 +467,7 @@ class PIACycle:
         roles = s.roles.current
 
         aw = params.awareness
-        w_e, w_h = aw.w_e, aw.w_h
+        w_e, w_h = weights if weights is not None else (aw.w_e, aw.w_h)
         i_im = implicit_intention_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
         if roles.human is Role.ADVERSARIAL:
             w_e *= aw.adversarial_w_e_gain  # situation D: the robot favours the task

@@ -164,13 +164,17 @@ class Episode:
         """Run one tick (person, sensor, cycle, world); True once the episode has ended."""
         if self.done:
             return True
-        s = self.loaded.scenario
-        params = self.loaded.cycle_params
+        self.perceive()
+        self.decide()
+        return self.advance()
+
+    def perceive(self) -> Perception:
+        """The person acts on the world as they see it and the robot's sensors read it."""
         state = self.state
-        result = self.result
         action = self.faults.act(self.person.act(state), state)
         wrench, stamp = self.sensor.read(state.t, state.wrench)
-        perception = self.faults.perceive(
+        self.action = action
+        self.perception = self.faults.perceive(
             Perception(
                 t=state.t,
                 robot=state.robot,
@@ -184,8 +188,26 @@ class Episode:
                 handle=state.handle,
             )
         )
-        command, info = self.cycle.step(perception)
-        self.perception, self.command, self.info, self.action = perception, command, info, action
+        return self.perception
+
+    def decide(self, weights: tuple[float, float] | None = None) -> tuple[Command, CycleInfo]:
+        """The cycle's command for the last perception (``weights``: eq 14's, this tick)."""
+        assert self.perception is not None, "perceive() first"
+        self.command, self.info = self.cycle.step(self.perception, weights=weights)
+        return self.command, self.info
+
+    def advance(self, command: Command | None = None) -> bool:
+        """Record the tick with the command sent (default: the cycle's), see whether the
+        episode has ended, and move the world on; True once it has ended."""
+        assert self.perception is not None and self.info is not None, "decide() first"
+        if command is None:
+            command = self.command
+        else:
+            self.command = command
+        s = self.loaded.scenario
+        params = self.loaded.cycle_params
+        state, info, perception, action = self.state, self.info, self.perception, self.action
+        result = self.result
         if self.recorder is not None:
             self.recorder.tick(perception, command, info, params.geometry)
         result.trace.append(_row(state, info, command, action))

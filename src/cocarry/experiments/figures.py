@@ -244,6 +244,43 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
     plt.close(fig)
 
 
+def frame_rgb(
+    loaded: LoadedScenario, state, row: dict | None, size: tuple[int, int] = (640, 480)
+) -> np.ndarray:
+    """One tick drawn as an RGB array (H, W, 3) of ``size`` (W, H) pixels: the map, the
+    pair from the world ``state`` and, with the tick's trace ``row``, the force arrows."""
+    g = loaded.cycle_params.geometry
+    f_max = loaded.cycle_params.force.f_max_N
+    dpi = 80
+    fig, ax = plt.subplots(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+    draw_map(ax, loaded)
+    ax.plot(
+        [state.grasp[0], state.handle[0]], [state.grasp[1], state.handle[1]], color="#444444", lw=3
+    )
+    ax.add_patch(Circle((state.robot.x, state.robot.y), g.robot_radius_m, fc="#cccccc", ec="k"))
+    ax.add_patch(
+        Circle((state.human.x, state.human.y), g.human_radius_m, fc="#f4c69a", ec="#b15928")
+    )
+    if row is not None:
+        for name, colour in (("f_env", "#1f78b4"), ("f_h", "#e31a1c"), ("f_des", "#33a02c")):
+            fx, fy = force_arrow(row, name)
+            ax.arrow(
+                row["c_x"],
+                row["c_y"],
+                fx / f_max,
+                fy / f_max,
+                color=colour,
+                width=0.02,
+                length_includes_head=True,
+            )
+        ax.set_title(f"t = {row['t']:.2f} s · human {row['role_human']}", fontsize=9)
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.92)
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return image
+
+
 def layout_figure(loaded: LoadedScenario, path: Path) -> None:
     """A scenario's layout: the map, what only the person knows, the pair at its start."""
     g = loaded.cycle_params.geometry
