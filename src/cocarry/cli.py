@@ -442,6 +442,31 @@ def replay(
 
 
 @app.command()
+def export(
+    runs: Path = typer.Argument(
+        ..., help="A folder of episodes (from simulate, run, play, replay)."
+    ),
+    fmt: str = typer.Option("parquet", "--format", help="parquet, csv or npz."),
+    out: Path = typer.Option(None, "--out", help="Output file [default: RUNS/dataset.FORMAT]."),
+    horizon: float = typer.Option(
+        1.0, "--horizon", help="Seconds ahead for the force-prediction target columns."
+    ),
+) -> None:
+    """Turn episodes into one tidy table, one row per tick (columns: cocarry.io.export)."""
+    from cocarry.io.export import export_runs
+
+    try:
+        path, episodes, rows = export_runs(
+            runs, fmt, out, horizon, warn=lambda text: typer.echo(f"warning: {text}", err=True)
+        )
+    except CocarryError as err:
+        _fail(str(err), 2)
+    except OSError as err:
+        _fail(f"cannot write the export: {err}", 2)
+    typer.echo(f"{episodes} episodes, {rows} rows → {path} (columns: {path}.columns.json)")
+
+
+@app.command()
 def bench(
     as_json: bool = typer.Option(
         False, "--json", help="Print one JSON object (keys: cocarry.bench)."

@@ -162,3 +162,18 @@ def test_without_gymnasium_the_import_says_how_to_install_it():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode != 0
     assert "pip install 'cocarry[rl]'" in r.stderr
+
+
+def test_the_example_runs_a_policy_and_exports_its_data(tmp_path):
+    pytest.importorskip("pyarrow")
+    from pathlib import Path
+
+    example = Path(__file__).parents[2] / "examples" / "learning.py"
+    r = subprocess.run(
+        [sys.executable, str(example), str(tmp_path / "out")], capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("goal reached") == 3
+    with np.load(tmp_path / "out" / "dataset.npz") as z:
+        assert set(z["episode"]) == {"seed0", "seed1", "seed2"}
+        assert "human_fx_ahead" in z.files

@@ -1,0 +1,149 @@
+"""cocarry export: episodes to one tidy table, read back with independent readers."""
+
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cocarry.experiments.episode import run_episode
+from cocarry.experiments.outputs import write_episode
+from cocarry.humans import get_profile
+from cocarry.io.export import COLUMNS, ExportError, export_runs
+from cocarry.scenarios import load_scenario
+
+NAMES = [c[0] for c in COLUMNS]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    for scenario, seed in (("paper1", 0), ("paper4", 1)):
+        loaded = load_scenario(scenario)
+        result = run_episode(loaded, get_profile("volunteer2"), seed)
+        write_episode(result, loaded, root / "episodes" / scenario, figure=False)
+    return root
+
+
+def _trace(root, scenario):
+    with (root / "episodes" / scenario / "trace.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def _check(columns, root):
+    """The columns (name -> sequence) against the traces they came from."""
+    assert list(columns) == NAMES
+    episodes = list(columns["episode"])
+    for scenario, seed in (("paper1", 0), ("paper4", 1)):
+        rows = _trace(root, scenario)
+        idx = [i for i, e in enumerate(episodes) if e == f"episodes/{scenario}"]
+        assert len(idx) == len(rows)
+        first, last = idx[0], idx[-1]
+        assert float(columns["t"][first]) == float(rows[0]["t"])
+        assert float(columns["robot_x"][last]) == pytest.approx(float(rows[-1]["robot_x"]))
+        assert int(columns["seed"][first]) == seed
+        assert columns["source"][first] == "simulated"
+        # the target 1 s ahead is the force 100 ticks later, empty past the end
+        assert float(columns["human_fx_ahead"][first]) == pytest.approx(
+            float(rows[100]["human_fx"])
+        )
+        tail = columns["human_fx_ahead"][last]
+        assert tail in ("", None) or math.isnan(float(tail))
+        assert columns["role_human"][first] == rows[0]["role_human"]
+
+
+def test_csv_round_trip_with_documented_columns(runs, tmp_path):
+    out = tmp_path / "d.csv"
+    path, episodes, n = export_runs(runs, "csv", out)
+    assert (path, episodes) == (out, 2)
+    with out.open() as f:
+        reader = csv.reader(f)
+        head = next(reader)
+        data = list(reader)
+    assert len(data) == n
+    _check({name: [r[i] for r in data] for i, name in enumerate(head)}, runs)
+    doc = json.loads((tmp_path / "d.csv.columns.json").read_text())
+    units = {c["name"]: c["unit"] for c in doc["columns"]}
+    assert units["human_fx"] == "N" and units["t"] == "s" and units["robot_theta"] == "rad"
+    assert doc["horizon_s"] == 1.0
+
+
+def test_npz_round_trip_without_pickle(runs, tmp_path):
+    out = tmp_path / "d.npz"
+    export_runs(runs, "npz", out)
+    with np.load(out, allow_pickle=False) as z:
+        columns = {name: z[name] for name in NAMES}
+    assert columns["t"].dtype == np.float64 and columns["seed"].dtype == np.int64
+    _check(columns, runs)
+
+
+def test_parquet_round_trip_with_units_in_the_schema(runs, tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    out = tmp_path / "d.parquet"
+    export_runs(runs, "parquet", out)
+    table = pq.read_table(out)
+    assert table.column_names == NAMES
+    field = table.schema.field("wrench_tz")
+    assert field.metadata[b"unit"].decode() == "N·m"
+    columns = {name: table.column(name).to_pylist() for name in NAMES}
+    columns["human_fx_ahead"] = [math.nan if v is None else v for v in columns["human_fx_ahead"]]
+    _check(columns, runs)
+
+
+def test_a_horizon_shifts_the_target(runs, tmp_path):
+    export_runs(runs, "npz", tmp_path / "h.npz", horizon_s=0.5)
+    with np.load(tmp_path / "h.npz") as z:
+        rows = _trace(runs, "paper1")
+        first = int(np.flatnonzero(z["episode"] == "episodes/paper1")[0])
+        assert z["human_fx_ahead"][first] == pytest.approx(float(rows[50]["human_fx"]))
+
+
+def test_a_broken_episode_is_skipped_with_its_name_and_none_is_an_error(runs, tmp_path):
+    broken = tmp_path / "runs"
+    (broken / "bad").mkdir(parents=True)
+    (broken / "bad" / "episode.json").write_text("{not json")
+    (broken / "bad" / "trace.csv").write_text("t,robot_x\n")
+    warnings = []
+    with pytest.raises(ExportError, match="none of the 1 episodes"):
+        export_runs(broken, "csv", warn=warnings.append)
+    assert "bad/episode.json" in warnings[0]
+    assert not (broken / "dataset.csv").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ExportError, match="no episodes"):
+        export_runs(empty, "csv")
+    with pytest.raises(ExportError, match="--format"):
+        export_runs(runs, "xlsx")
+
+
+def test_cli_export_and_bad_input(runs, tmp_path):
+    env = {**os.environ}
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cocarry",
+            "export",
+            str(runs),
+            "--format",
+            "csv",
+            "--out",
+            str(tmp_path / "o.csv"),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "2 episodes" in r.stdout and (tmp_path / "o.csv").exists()
+    r = subprocess.run(
+        [sys.executable, "-m", "cocarry", "export", str(tmp_path / "nowhere"), "--format", "csv"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert r.returncode == 2 and "not a folder" in r.stderr and "Traceback" not in r.stderr
