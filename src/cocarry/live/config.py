@@ -1,0 +1,97 @@
+"""The live bridge's configuration file (YAML, safe loading, strict keys)::
+
+scenario: paper1              # map, goal and parameters: a built-in id or a scenario file
+rate_hz: 100                  # the control loop's rate
+master_uri: http://127.0.0.1:11311   # ROS 1 master (default: $ROS_MASTER_URI or this)
+topics:                       # every key optional; these are the defaults
+  wrench: /wrist_ft           # geometry_msgs/WrenchStamped, in the sensor frame
+  robot_pose: /robot_pose     # geometry_msgs/PoseStamped, map frame
+  odom: /odom                 # nav_msgs/Odometry (the base's measured twist)
+  human_pose: /human_pose     # geometry_msgs/PoseStamped, map frame
+  handle_pose: /handle_pose   # geometry_msgs/PoseStamped: the bar's end in the hand (optional)
+  arm_yaw: /arm_yaw           # std_msgs/Float64: the sensor frame's yaw to base_link (rad)
+  joy: /joy                   # sensor_msgs/Joy: the handle's buttons
+  map: /map                   # nav_msgs/OccupancyGrid (used with use_map_topic)
+  cmd_vel: /cmd_vel           # geometry_msgs/Twist, published
+  formation: /cocarry/formation   # std_msgs/String: side_by_side | in_line, published
+  state: /cocarry/state       # std_msgs/String (JSON: roles, intentions, i_im, fault)
+  markers: /cocarry/markers   # visualization_msgs/MarkerArray: F_E, f_h, F_Des arrows
+frames: {map: map, base: base_link}
+use_map_topic: false          # true: obstacles from the first /map message
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from cocarry.errors import CocarryError
+
+
+class LiveConfigError(CocarryError, ValueError):
+    """The live configuration file is unreadable or malformed."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class LiveTopics(_Strict):
+    wrench: str = "/wrist_ft"
+    robot_pose: str = "/robot_pose"
+    odom: str = "/odom"
+    human_pose: str = "/human_pose"
+    handle_pose: str = "/handle_pose"
+    arm_yaw: str = "/arm_yaw"
+    joy: str = "/joy"
+    map: str = "/map"
+    cmd_vel: str = "/cmd_vel"
+    formation: str = "/cocarry/formation"
+    state: str = "/cocarry/state"
+    markers: str = "/cocarry/markers"
+
+
+class LiveFrames(_Strict):
+    map: str = "map"
+    base: str = "base_link"
+
+
+class LiveConfig(_Strict):
+    scenario: str = "paper1"
+    rate_hz: float = Field(100.0, gt=0, le=1000)
+    master_uri: str | None = None
+    topics: LiveTopics = LiveTopics()
+    frames: LiveFrames = LiveFrames()
+    use_map_topic: bool = False
+
+
+def load_live_config(path: Path) -> LiveConfig:
+    """Read and check a live configuration file; errors name the file and the key."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise LiveConfigError(f"{path}: cannot read: {err}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise LiveConfigError(f"{path}: not valid YAML: {err}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise LiveConfigError(f"{path}: the configuration must be a mapping")
+    try:
+        return LiveConfig(**data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise LiveConfigError(f"{path}: {where}: {first['msg']}") from None
+
+
+def scenario_source(config: LiveConfig, config_path: Path) -> str:
+    """The scenario to load: a built-in id, or a file relative to the configuration's folder."""
+    source = config.scenario
+    if source.endswith((".yaml", ".yml")) and not Path(source).is_absolute():
+        return str(config_path.parent / source)
+    return source

@@ -1,0 +1,145 @@
+"""The live runner and its configuration, with a fake transport (no middleware)."""
+
+import itertools
+import math
+
+import pytest
+
+from cocarry.live import InputBuffer, LiveRunner, load_live_config
+from cocarry.live.config import LiveConfigError
+from cocarry.scenarios import load_scenario
+
+
+class FakeTransport:
+    """A clock that advances by the sleeps, inputs from a function of time, outputs kept."""
+
+    def __init__(self, feed, late_every=0, late_s=0.0):
+        self.t = 1000.0
+        self.feed = feed
+        self.commands = []
+        self.states = []
+        self.closed = False
+        self.late_every = late_every
+        self.late_s = late_s
+        self._ticks = 0
+
+    def start(self, buffer):
+        self.buffer = buffer
+
+    def now(self):
+        return self.t
+
+    def sleep(self, seconds):
+        self._ticks += 1
+        extra = self.late_s if self.late_every and self._ticks % self.late_every == 0 else 0.0
+        self.t += seconds + extra
+        self.feed(self.buffer, self.t)
+
+    def publish_command(self, command):
+        self.commands.append((self.t, command))
+
+    def publish_state(self, command, info):
+        self.states.append((self.t, info))
+
+    def ok(self):
+        return True
+
+    def close(self):
+        self.closed = True
+
+
+@pytest.fixture(scope="module")
+def paper1():
+    return load_scenario("paper1")
+
+
+def _fresh(loaded, wrench_until=math.inf):
+    start = loaded.start
+
+    def feed(buffer, t):
+        if t - 1000.0 < wrench_until:
+            buffer.set_wrench(t, 0.0, 0.0, 0.0)
+        buffer.set_robot_pose(t, start.x, start.y, start.theta)
+        buffer.set_human_pose(t, start.x - 0.2, start.y + 1.3)
+        buffer.set_arm_yaw(math.pi / 2)
+        buffer.set_twist(0.0, 0.0)
+
+    return feed
+
+
+def _runner(loaded, transport, **kw):
+    return LiveRunner(loaded, transport, rate_hz=100.0, sleep=transport.sleep, **kw)
+
+
+def test_the_loop_keeps_its_rate_and_reports_its_lateness(paper1):
+    transport = FakeTransport(_fresh(paper1), late_every=10, late_s=0.003)
+    runner = _runner(paper1, transport)
+    runner.buffer.set_wrench(1000.0, 0.0, 0.0, 0.0)
+    stats = runner.run(duration_s=1.0).summary()
+    assert stats["ticks"] == pytest.approx(100, abs=2)
+    # every tenth tick starts 3 ms late, the others on time
+    assert stats["jitter_median_ms"] == pytest.approx(0.0, abs=1e-6)
+    assert stats["jitter_max_ms"] == pytest.approx(3.0, abs=1e-6)
+    assert transport.closed
+
+
+def test_nothing_received_means_a_safe_stop_and_nothing_moves(paper1):
+    transport = FakeTransport(lambda buffer, t: None)
+    stats = _runner(paper1, transport).run(duration_s=0.5).summary()
+    assert stats["safe_stop_ticks"] == stats["ticks"]
+    assert all(c.v == 0.0 and c.omega == 0.0 for _, c in transport.commands)
+    assert transport.states[0][1].fault
+
+
+def test_a_wrench_that_stops_coming_brakes_within_the_acceleration_limit(paper1):
+    transport = FakeTransport(_fresh(paper1, wrench_until=2.0))
+    runner = _runner(paper1, transport)
+    runner.run(duration_s=4.0)
+    limits = paper1.cycle_params.limits
+    times = [t - 1000.0 for t, _ in transport.commands]
+    v = [c.v for _, c in transport.commands]
+    moving = max(v[: times.index(next(t for t in times if t > 1.9))])
+    assert moving > 0.2  # the robot was leading (teacher mode) before the wrench stopped
+    stale = [i for i, (t, info) in enumerate(transport.states) if info.fault == "wrench is stale"]
+    assert stale and 2.0 < transport.states[stale[0]][0] - 1000.0 <= 2.0 + 0.1 + 0.02
+    after = v[stale[0] - 1 :]
+    for a, b in itertools.pairwise(after):
+        assert b <= a + 1e-12  # only slower
+        assert a - b <= limits.accel_max_mps2 * 0.01 + 1e-9  # never harder than the limit
+    assert after[-1] == 0.0
+
+
+def test_dry_run_publishes_no_command_but_still_its_state(paper1):
+    transport = FakeTransport(_fresh(paper1))
+    _runner(paper1, transport, dry_run=True).run(duration_s=0.3)
+    assert transport.commands == [] and len(transport.states) >= 29
+
+
+def test_the_buffer_reports_missing_inputs_as_non_finite_and_stamps_the_older_pose():
+    buffer = InputBuffer()
+    p = buffer.perception(5.0)
+    assert not p.wrench.is_finite() and not p.robot.is_finite()
+    buffer.set_robot_pose(4.0, 1.0, 2.0, 0.5)
+    buffer.set_human_pose(4.5, 1.0, 3.0)
+    buffer.set_buttons((0, 1, 0))
+    p = buffer.perception(5.0)
+    assert p.pose_stamp == 4.0 and p.buttons == (False, True, False)
+
+
+def test_config_files_are_strict(tmp_path):
+    good = tmp_path / "live.yaml"
+    good.write_text("scenario: paper4\nrate_hz: 50\ntopics: {cmd_vel: /base/cmd_vel}\n")
+    config = load_live_config(good)
+    assert config.rate_hz == 50 and config.topics.cmd_vel == "/base/cmd_vel"
+    assert config.topics.wrench == "/wrist_ft"
+    for text, message in (
+        ("rate_hz: 0\n", "rate_hz"),
+        ("topics: {cmd_vell: /x}\n", "topics.cmd_vell"),
+        ("scenario: [1\n", "not valid YAML"),
+        ("- 1\n", "must be a mapping"),
+        ("rate_hz: .nan\n", "rate_hz"),
+    ):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(LiveConfigError, match=message.replace("[", r"\[")):
+            load_live_config(bad)
