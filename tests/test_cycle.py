@@ -1,5 +1,6 @@
 """The PIA cycle end to end, on a kinematic pair."""
 
+import functools
 import math
 
 import numpy as np
@@ -488,3 +489,30 @@ def test_no_field_of_a_perception_can_break_the_command(ticks):
         assert within_limits(cmd.v, cmd.omega, v, w, info.dt, limits)
         v, w = cmd.v, cmd.omega
         t += max(tick["dt"], 0.0)
+
+
+_SHORTCUT_MAP = ObstacleMap(
+    (0.0, 0.0, 7.83, 5.71),  # not a whole number of 5 cm cells: the wall inside the last one
+    [box(3.0, 2.0, 1.0, 0.6), box(5.5, 4.0, 0.4, 1.2, yaw=0.5)],
+)
+
+
+@functools.cache
+def _shortcut_cycle():
+    return PIACycle(_SHORTCUT_MAP, goal=(1.5, 4.0))
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.tuples(st.floats(-0.5, 8.3), st.floats(-0.5, 6.2), st.sampled_from([0.02, 0.05, 0.3])),
+        min_size=1,
+        max_size=5,
+    ),
+    st.floats(0.02, 0.6),
+)
+def test_the_grid_shortcut_of_the_collision_monitor_never_says_clear_when_it_is_not(points, within):
+    cycle = _shortcut_cycle()
+    if cycle._clear_on_grid(points, within):
+        for point in points:  # the exact look-up finds nothing within reach either
+            assert cycle.obstacles.border_vectors([point], within, near=point[:2]) == []

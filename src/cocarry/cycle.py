@@ -599,7 +599,10 @@ class PIACycle:
             return 1.0
         a = sp.limits.accel_max_mps2
         reach = sp.stop_zone_m + max(sp.slow_zone_m, v * v / (2 * a) + 0.05)
-        near = self._clearance(self._with_bar(points, x, y, th, c), c, reach)
+        body = self._with_bar(points, x, y, th, c)
+        if self._clear_on_grid(body, reach):
+            return 1.0
+        near = self._clearance(body, c, reach)
         if near >= reach:
             return 1.0
         tau = 0.1  # how far ahead the command is judged (s), to tell approaching from leaving
@@ -621,6 +624,21 @@ class PIACycle:
         grasp = (x + gx, y + gy)
         far = (2 * c[0] - grasp[0], 2 * c[1] - grasp[1])
         return [*points, (grasp[0], grasp[1], 0.02), (far[0], far[1], 0.02)]
+
+    def _clear_on_grid(self, points: list[tuple[float, float, float]], within: float) -> bool:
+        """True when the clearance grid alone shows every body point more than ``within``
+        from any obstacle or wall. The grid's clearance (from a cell's centre to the nearest
+        occupied centre, less half a cell) is at most about two cells more than the exact
+        distance from any point of the cell, so it is trusted only with that margin: when
+        this says clear, the exact look-up would too."""
+        grid = self.grid
+        margin = 2.0 * grid.resolution_m
+        clearance = grid.clearance_m
+        for px, py, rad in points:
+            row, col = grid.cell_of(px, py)
+            if float(clearance[row, col]) - rad - margin < within:
+                return False
+        return True
 
     def _clearance(
         self, points: list[tuple[float, float, float]], c: tuple[float, float], within: float
