@@ -78,6 +78,7 @@ class _State:
     buttons: tuple[bool, ...] = ()
     intentions: tuple[ActiveIntention, ...] = ()
     env: Environment | None = None
+    env_from: tuple[ActiveIntention, ...] = ()  # the intentions ``env`` was made from
     cost_field: CostField | None = None
     route: Route | None = None
     waypoint: tuple[float, float] = (0.0, 0.0)
@@ -115,6 +116,15 @@ class PIACycle:
     ) -> None:
         self.params = params or CycleParams()
         p = self.params
+        g = p.geometry
+        half = g.bar_length_m / 2
+        self._c_offsets = {  # the geometry is fixed: frame C's origin for each formation
+            f: (
+                g.grasp_x_m + half * math.cos(g.bar_yaw(f)),
+                g.grasp_y_m + half * math.sin(g.bar_yaw(f)),
+            )
+            for f in Formation
+        }
         if not all(math.isfinite(v) for v in goal):
             raise InvalidInputError(f"goal must be finite, got {goal}")
         reach = p.force.d_max_m + p.geometry.bar_length_m + p.geometry.robot_radius_m + 0.5
@@ -146,18 +156,37 @@ class PIACycle:
             self._fields[key] = self.planner.plan(env.goal, inflation, env.discs)
         return self._fields[key]
 
-    def _sight_mask(self, field_: CostField) -> np.ndarray:
+    def _sight_of(self, field_: CostField) -> np.ndarray:
         """Cells a line of sight may not cross: the field's blocked cells plus a margin."""
+        margin = self.params.planner.sight_margin_m
+        return field_.blocked | (self.grid.clearance_m < field_.inflation_m + margin)
+
+    def _sight_mask(self, field_: CostField) -> np.ndarray:
+        """:meth:`_sight_of` the robot's own field, kept while the field stays."""
         key = id(field_)
         if self._sight_key != key:
-            margin = self.params.planner.sight_margin_m
-            self._sight = field_.blocked | (self.grid.clearance_m < field_.inflation_m + margin)
+            self._sight = self._sight_of(field_)
             self._sight_key = key
         return self._sight
 
+    def _waypoint_of(
+        self, route: Route, field_: CostField, cx: float, cy: float, sight: np.ndarray
+    ) -> tuple[float, float]:
+        """The waypoint on ``route`` in line of sight of ``(cx, cy)``."""
+        wx, wy, _ = pick_waypoint(
+            route,
+            cx,
+            cy,
+            sight,
+            self.grid,
+            self.params.planner.waypoint_max_ahead_m,
+            goal_blocked=field_.blocked,
+        )
+        return wx, wy
+
     def _set_environment(self, env: Environment, events: list[str]) -> None:
         s = self._s
-        if s.env == env:
+        if s.env is env or s.env == env:
             return
         s.cost_field = self._field_for(env)
         if s.env is not None:
@@ -178,16 +207,7 @@ class PIACycle:
                 s.route_switches += 1
                 events.append("route switched")
         s.route = new
-        wx, wy, _ = pick_waypoint(
-            new,
-            cx,
-            cy,
-            self._sight_mask(s.cost_field),
-            self.grid,
-            self.params.planner.waypoint_max_ahead_m,
-            goal_blocked=s.cost_field.blocked,
-        )
-        s.waypoint = (wx, wy)
+        s.waypoint = self._waypoint_of(new, s.cost_field, cx, cy, self._sight_mask(s.cost_field))
         s.next_route_update = t + self.params.planner.update_period_s
 
     # --- explicit intentions ------------------------------------------------------------
@@ -326,10 +346,8 @@ class PIACycle:
         ]
 
     def _c_offset(self, formation: Formation) -> tuple[float, float]:
-        g = self.params.geometry
-        yaw = g.bar_yaw(formation)
-        half = g.bar_length_m / 2
-        return g.grasp_x_m + half * math.cos(yaw), g.grasp_y_m + half * math.sin(yaw)
+        """Frame C's origin (the bar's midpoint) in the robot frame, for a formation."""
+        return self._c_offsets[formation]
 
     def _control_offset(self, formation: Formation) -> tuple[float, float]:
         """The point (robot frame) the goal pulls and the controller steers.
@@ -342,7 +360,7 @@ class PIACycle:
         if formation is Formation.IN_LINE:
             g = self.params.geometry
             return g.grasp_x_m, g.grasp_y_m
-        return self._c_offset(formation)
+        return self._c_offsets[formation]
 
     def _env_forces(
         self,
@@ -433,9 +451,13 @@ class PIACycle:
             c = self._body_points(x, y, th, env.formation)[0]
         presses_before = s.button_presses
         self._handle_intentions(p, c[0], c[1], events)
-        env = apply_intentions(s.intentions, self.goal)
+        if s.env is not None and s.intentions == s.env_from:
+            env = s.env  # the intentions it was made from: the same environment
+        else:
+            env = apply_intentions(s.intentions, self.goal)
         try:
             self._set_environment(env, events)
+            s.env_from = s.intentions
             if t >= s.next_route_update or events:
                 self._update_route(t, c[0], c[1], events)
         except PlanningError as err:
@@ -632,10 +654,16 @@ class PIACycle:
         distance from any point of the cell, so it is trusted only with that margin: when
         this says clear, the exact look-up would too."""
         grid = self.grid
-        margin = 2.0 * grid.resolution_m
+        res = grid.resolution_m
+        margin = 2.0 * res
         clearance = grid.clearance_m
+        rows, cols = clearance.shape
+        x0, y0 = grid.x0, grid.y0
         for px, py, rad in points:
-            row, col = grid.cell_of(px, py)
+            col = math.floor((px - x0) / res)
+            row = math.floor((py - y0) / res)
+            if not (0 <= row < rows and 0 <= col < cols):
+                return False  # off the grid: let the exact look-up judge
             if float(clearance[row, col]) - rad - margin < within:
                 return False
         return True
@@ -781,7 +809,6 @@ class PIACycle:
         """Per hypothesis, the direction its projection takes frame C (None: not possible
         now), and the projections themselves."""
         s = self._s
-        params = self.params
         cx, cy = c
         options: dict[str, tuple[Environment, tuple[float, float]]] = {"none": (env, s.waypoint)}
         for kind in (IntentionKind.ROUTE_NOT_ALLOWED, IntentionKind.NARROW_PASSAGE):
@@ -794,19 +821,8 @@ class PIACycle:
                 route = Route.from_points(field_.route_from(cx, cy))
             except PlanningError:
                 continue
-            sight = field_.blocked | (
-                self.grid.clearance_m < field_.inflation_m + params.planner.sight_margin_m
-            )
-            wx, wy, _ = pick_waypoint(
-                route,
-                cx,
-                cy,
-                sight,
-                self.grid,
-                params.planner.waypoint_max_ahead_m,
-                goal_blocked=field_.blocked,
-            )
-            options[kind.value] = (env_h, (wx, wy))
+            target = self._waypoint_of(route, field_, cx, cy, self._sight_of(field_))
+            options[kind.value] = (env_h, target)
         directions: list[tuple[float, float] | None] = []
         projections = []
         for name in HYPOTHESES:
@@ -844,8 +860,14 @@ class PIACycle:
         th: float,
         env: Environment,
         target: tuple[float, float],
+        twist: tuple[float, float] = (0.0, 0.0),
+        pd: PDState | None = None,
+        f_h_map: tuple[float, float] = (0.0, 0.0),
+        weights: tuple[float, float] | None = None,
     ) -> Projection:
-        """The robot's own way under ``env`` (F_Des,e: no human force), from rest."""
+        """Where ``env`` takes the pair from this pose: by default the robot's own way
+        (F_Des,e: no human force) from rest; the paper's projections pass the current
+        twist, controller state, the person's force (map frame) and the weights."""
         params = self.params
         aw = params.awareness
 
@@ -857,12 +879,12 @@ class PIACycle:
         return project(
             name,
             (x, y, th),
-            (0.0, 0.0),
-            PDState(),
-            (0.0, 0.0),
+            twist,
+            pd or PDState(),
+            f_h_map,
             env_force,
             self._c_offset(env.formation),
-            (aw.w_e, aw.w_h),
+            weights or (aw.w_e, aw.w_h),
             params.force.f_max_N,
             params.controller,
             params.limits,
@@ -886,7 +908,6 @@ class PIACycle:
         """Roll out "none" and each active intention's environment over the horizon."""
         s = self._s
         params = self.params
-        aw = params.awareness
         f_h_map = rotate_xy(f_h[0], f_h[1], th)
         if params.mode is Mode.TEACHER:
             f_h_map = (0.0, 0.0)
@@ -896,52 +917,15 @@ class PIACycle:
             field_ = self._field_for(base)
             cx, cy = self._body_points(x, y, th, base.formation)[0]
             route = Route.from_points(field_.route_from(cx, cy))
-            bx, by, _ = pick_waypoint(
-                route,
-                cx,
-                cy,
-                self._sight_mask(field_),
-                self.grid,
-                params.planner.waypoint_max_ahead_m,
-                goal_blocked=field_.blocked,
-            )
-            options.append(("none", base, (bx, by)))
+            target = self._waypoint_of(route, field_, cx, cy, self._sight_mask(field_))
+            options.append(("none", base, target))
         except PlanningError:
             pass
         for intention in s.intentions:
             env = apply_intentions((intention,), self.goal)
             target = intention.subgoal if intention.subgoal is not None else s.waypoint
             options.append((intention.kind.value, env, target))
-        out = []
-        for name, env, target in options:
-
-            def env_force(
-                px: float,
-                py: float,
-                pth: float,
-                env: Environment = env,
-                target: tuple[float, float] = target,
-            ):
-                c, points = self._body_points(px, py, pth, env.formation)
-                _, goal, f_env = self._env_forces(points, c, pth, target, env)
-                return f_env, goal
-
-            out.append(
-                project(
-                    name,
-                    (x, y, th),
-                    (v, omega),
-                    s.pd,
-                    f_h_map,
-                    env_force,
-                    self._c_offset(env.formation),
-                    weights,
-                    params.force.f_max_N,
-                    params.controller,
-                    params.limits,
-                    aw.horizon_s,
-                    aw.projection_dt_s,
-                    pivot=self._control_offset(env.formation),
-                )
-            )
-        return tuple(out)
+        return tuple(
+            self._rollout(name, x, y, th, env, target, (v, omega), s.pd, f_h_map, weights)
+            for name, env, target in options
+        )

@@ -181,11 +181,22 @@ class ObstacleMap:
         out: list[tuple[float, float]] = []
         # the box around all points grown by the range: an obstacle whose bounding box
         # misses it is out of range of every point (a margin keeps rounding out of it)
-        grow = within_m + max(rad for _, _, rad in points) + 1e-9
-        lo_x = min(px for px, _, _ in points) - grow
-        hi_x = max(px for px, _, _ in points) + grow
-        lo_y = min(py for _, py, _ in points) - grow
-        hi_y = max(py for _, py, _ in points) + grow
+        lo_x = hi_x = points[0][0]
+        lo_y = hi_y = points[0][1]
+        big = points[0][2]
+        for px, py, rad in points:  # one pass: min/max over generators cost more here
+            if px < lo_x:
+                lo_x = px
+            elif px > hi_x:
+                hi_x = px
+            if py < lo_y:
+                lo_y = py
+            elif py > hi_y:
+                hi_y = py
+            if rad > big:
+                big = rad
+        grow = within_m + big + 1e-9
+        lo_x, hi_x, lo_y, hi_y = lo_x - grow, hi_x + grow, lo_y - grow, hi_y + grow
         bboxes = self._bboxes
         for k in self.candidates(cx, cy):
             bx0, by0, bx1, by1 = bboxes[k]
