@@ -5,8 +5,10 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
 - ``cycle``: for 10, 100 and 1000 polygon obstacles, ``median_us`` and ``p99_us`` of
   ``PIACycle.step`` without replanning or projections;
 - ``planner``: for the arena (5 cm grid) and 1000 × 1000 cells (and 4000 × 4000 with
-  ``--full``): ``setup_s`` (rasterise, clearance, graph), ``query_ms`` (one full plan),
-  ``peak_mib`` (traced peak memory of set-up and query);
+  ``--full``): ``engine`` (numba or scipy), ``setup_s`` (rasterise, clearance, costs and
+  scipy's graph), ``query_ms`` (one full plan), ``peak_mib`` (peak resident memory of the
+  process that planned, interpreter included) and ``growth_mib`` (of it, what set-up and
+  query added);
 - ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
   wall second, one core) with ``volunteer1``, seed 0;
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
@@ -28,7 +30,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 from typing import Any
 
@@ -82,31 +83,48 @@ def bench_cycle(n_obstacles: int, steps: int = 3000) -> dict[str, float]:
     }
 
 
-def bench_planner(name: str, cols: int, rows: int) -> dict[str, Any]:
+def _plan_once(cols: int, rows: int) -> dict[str, Any]:
+    """Set up and query one plan in this process (``bench_planner`` runs it fresh)."""
+    import resource
+
     from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
+    from cocarry.planning.kernels import HAVE_NUMBA, plan_field
 
     res = 0.05
     w, h = cols * res, rows * res
     blocks = [
         box(w * fx, h * fy, w * 0.08, h * 0.3) for fx, fy in ((0.3, 0.35), (0.55, 0.65), (0.8, 0.4))
     ]
-    tracemalloc.start()
+    if HAVE_NUMBA:  # compile (or load the cached kernels) before anything is timed
+        tiny = np.zeros((4, 4), dtype=bool)
+        plan_field(tiny, np.ones(16), np.ones(8), 0)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.perf_counter()
     planner = GridPlanner(rasterise(ObstacleMap((0.0, 0.0, w, h), blocks), res))
-    planner._base_for(0.3)  # the per-formation graph weights, built once
+    planner._base_for(0.3)  # blocked cells and costs (and scipy's weights), once per formation
     setup = time.perf_counter() - start
     start = time.perf_counter()
     planner.plan((w - 0.6, h - 0.6), 0.3).route_from(0.6, 0.6)
     query = time.perf_counter() - start
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
     return {
-        "grid": name,
         "cells": cols * rows,
+        "engine": planner.engine,
         "setup_s": setup,
         "query_ms": query * 1e3,
-        "peak_mib": peak / 2**20,
+        "peak_mib": peak / 1024,
+        "growth_mib": (peak - before) / 1024,
     }
+
+
+def bench_planner(name: str, cols: int, rows: int) -> dict[str, Any]:
+    """One plan in a fresh process: set-up, query, and that process's peak memory (RSS,
+    which also counts the compiled kernel's arrays that tracemalloc cannot see)."""
+    import json
+
+    code = f"import json, cocarry.bench as b; print(json.dumps(b._plan_once({cols}, {rows})))"
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return {"grid": name, **json.loads(out.stdout.strip().splitlines()[-1])}
 
 
 def bench_simulation(scenario: str) -> dict[str, float]:

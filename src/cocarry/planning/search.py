@@ -1,6 +1,7 @@
 """Optimal grid search: a cost-to-go field from the goal over an 8-connected grid.
 
-A query runs Dijkstra from the goal (scipy's compiled implementation) over an octile
+A query runs Dijkstra from the goal (numba's compiled kernel over the implicit grid with
+the extra ``fast``, else scipy's over an explicit graph; identical fields) over an octile
 graph — straight steps cost one cell, diagonal steps √2 cells, and a diagonal step may not
 cut the corner of a blocked cell — with each step's length weighted by the mean cell cost
 of its two ends. The result is a field: the optimal route from *any* start follows its
@@ -126,12 +127,58 @@ class CostField:
         return int((rr[best] + r0) * cols + cc[best] + c0)
 
 
-class GridPlanner:
-    """Plans routes on one occupancy grid; the graph's topology is built once."""
+def predecessors_from(
+    neighbours: NDArray[np.int32], weights: NDArray[np.float64], dist: NDArray[np.float64]
+) -> NDArray[np.int32]:
+    """Each cell's next cell towards the goal, from the distances (the rule of
+    :mod:`cocarry.planning.kernels`): of the neighbours ``u`` with ``dist[u] + w == dist[v]``,
+    the one with the smallest ``dist[u]``, then the first in the order of the steps."""
+    via = dist[neighbours]
+    candidate = via + weights  # the edge out of v towards u weighs what u's towards v does
+    ok = np.isfinite(candidate) & (candidate == dist[:, None])
+    key = np.where(ok, via, np.inf)
+    choose = ok & (key == key.min(axis=1)[:, None])
+    k = np.argmax(choose, axis=1)
+    found = choose.any(axis=1) & (dist != 0.0)
+    pred = np.where(found, neighbours[np.arange(dist.size), k], _NO_PRED)
+    return pred.astype(np.int32)
 
-    def __init__(self, grid: OccupancyGrid, params: PlannerParams | None = None) -> None:
+
+ENGINES = ("auto", "numba", "scipy")
+
+
+class GridPlanner:
+    """Plans routes on one occupancy grid.
+
+    ``engine``: ``"numba"`` searches the implicit grid with the compiled kernel (extra
+    ``fast``), ``"scipy"`` builds the graph once and uses scipy's Dijkstra, ``"auto"``
+    (default) the first available. Both give identical fields (see ``kernels``).
+    """
+
+    def __init__(
+        self, grid: OccupancyGrid, params: PlannerParams | None = None, engine: str = "auto"
+    ) -> None:
+        from cocarry.planning import kernels
+
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+        if engine == "numba" and not kernels.HAVE_NUMBA:
+            raise ImportError("the numba engine needs the fast extra: pip install 'cocarry[fast]'")
         self.grid = grid
         self.params = params or PlannerParams()
+        self.engine = "numba" if engine == "auto" and kernels.HAVE_NUMBA else engine
+        if self.engine == "auto":
+            self.engine = "scipy"
+        self._lengths = np.array([math.hypot(dr, dc) for dr, dc in _STEPS]) * grid.resolution_m
+        self._base: dict[
+            float, tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64] | None]
+        ] = {}
+        if self.engine == "scipy":
+            self._build_graph()
+
+    def _build_graph(self) -> None:
+        """The explicit graph for scipy: each cell's 8 neighbours (itself where none)."""
+        grid = self.grid
         rows, cols = grid.shape
         n = rows * cols
         index = np.arange(n, dtype=np.int64).reshape(rows, cols)
@@ -149,17 +196,12 @@ class GridPlanner:
             neighbours[:, k] = np.where(ok, target, index).ravel()
         self._neighbours = neighbours
         self._valid = valid
-        self._lengths = np.array([math.hypot(dr, dc) for dr, dc in _STEPS]) * grid.resolution_m
-        self._diagonal = np.array([dr != 0 and dc != 0 for dr, dc in _STEPS])
         # for a diagonal step, the two orthogonal steps whose cells it must not cut
         lookup = {step: k for k, step in enumerate(_STEPS)}
         self._corners = {
             k: (lookup[(dr, 0)], lookup[(0, dc)]) for k, (dr, dc) in enumerate(_STEPS) if dr and dc
         }
         self._indptr = np.arange(0, 8 * n + 1, 8, dtype=np.int64)
-        self._base: dict[
-            float, tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]
-        ] = {}
 
     def blocked_mask(self, inflation_m: float, discs: Sequence[Disc] = ()) -> NDArray[np.bool_]:
         """Cells the pair's reference point may not enter for this inflation and these discs."""
@@ -206,12 +248,13 @@ class GridPlanner:
 
     def _base_for(
         self, inflation_m: float
-    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64] | None]:
+        """Per inflation, built once: blocked cells, cell costs and (scipy) the weights."""
         key = round(float(inflation_m), 6)
         if key not in self._base:
             blocked = self.blocked_mask(inflation_m)
             cost = self._cell_cost(inflation_m)
-            weights = self._weights(slice(None), blocked, cost)
+            weights = self._weights(slice(None), blocked, cost) if self.engine == "scipy" else None
             self._base[key] = (blocked, cost, weights)
         return self._base[key]
 
@@ -240,7 +283,7 @@ class GridPlanner:
             for x, y, r in discs:
                 self._mark_disc(blocked, x, y, r + inflation_m)
             changed = np.flatnonzero(blocked.ravel() != blocked_base.ravel())
-            if changed.size:
+            if changed.size and weights is not None:
                 weights = weights.copy()
                 touched = np.unique(np.concatenate([changed, self._neighbours[changed].ravel()]))
                 weights[touched] = self._weights(touched, blocked, cost)
@@ -259,14 +302,21 @@ class GridPlanner:
             else:
                 why = "inside a virtual obstacle"
             raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is {why}")
-        from scipy.sparse import csr_matrix  # imported here: slow to import, needed per plan
-        from scipy.sparse.csgraph import dijkstra
+        source = row * cols + col
+        if self.engine == "numba":
+            from cocarry.planning.kernels import plan_field
 
-        n = rows * cols
-        graph = csr_matrix((weights.ravel(), self._neighbours.ravel(), self._indptr), shape=(n, n))
-        dist, pred = dijkstra(
-            graph, directed=True, indices=row * cols + col, return_predecessors=True
-        )
+            dist, pred = plan_field(blocked, cost, self._lengths, source)
+        else:
+            from scipy.sparse import csr_matrix  # imported here: slow to import, per plan
+            from scipy.sparse.csgraph import dijkstra
+
+            n = rows * cols
+            graph = csr_matrix(
+                (weights.ravel(), self._neighbours.ravel(), self._indptr), shape=(n, n)
+            )
+            dist = dijkstra(graph, directed=True, indices=source)
+            pred = predecessors_from(self._neighbours, weights, dist)
         return CostField(
             grid=g,
             goal=(float(gx), float(gy)),
@@ -274,5 +324,5 @@ class GridPlanner:
             discs=tuple(discs),
             blocked=blocked,
             cost_to_go=dist,
-            next_cell=pred.astype(np.int32),
+            next_cell=pred,
         )
