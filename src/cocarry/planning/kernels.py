@@ -46,38 +46,6 @@ _DC = np.array([s[1] for s in STEPS], dtype=np.int64)
 
 
 @njit(cache=True, error_model="numpy")
-def _sift_up(keys, nodes, pos, i):  # pragma: no cover
-    while i > 0:
-        parent = (i - 1) >> 1
-        if keys[parent] <= keys[i]:
-            break
-        keys[parent], keys[i] = keys[i], keys[parent]
-        nodes[parent], nodes[i] = nodes[i], nodes[parent]
-        pos[nodes[i]] = i
-        pos[nodes[parent]] = parent
-        i = parent
-
-
-@njit(cache=True, error_model="numpy")
-def _sift_down(keys, nodes, pos, size, i):  # pragma: no cover
-    while True:
-        left = 2 * i + 1
-        if left >= size:
-            break
-        best = left
-        right = left + 1
-        if right < size and keys[right] < keys[left]:
-            best = right
-        if keys[i] <= keys[best]:
-            break
-        keys[best], keys[i] = keys[i], keys[best]
-        nodes[best], nodes[i] = nodes[i], nodes[best]
-        pos[nodes[i]] = i
-        pos[nodes[best]] = best
-        i = best
-
-
-@njit(cache=True, error_model="numpy")
 def grid_dijkstra(blocked, cost, lengths, rows, cols, source, dr, dc):  # pragma: no cover
     """Distances from ``source`` over the grid (flat arrays; inf where unreachable)."""
     n = rows * cols
@@ -96,11 +64,25 @@ def grid_dijkstra(blocked, cost, lengths, rows, cols, source, dr, dc):  # pragma
         du = keys[0]
         pos[u] = -2
         size -= 1
-        if size > 0:
-            keys[0] = keys[size]
-            nodes[0] = nodes[size]
-            pos[nodes[0]] = 0
-            _sift_down(keys, nodes, pos, size, 0)
+        if size > 0:  # the last entry to the top, then down to its place
+            key = keys[size]
+            node = nodes[size]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                if child + 1 < size and keys[child + 1] < keys[child]:
+                    child += 1
+                if key <= keys[child]:
+                    break
+                keys[i] = keys[child]
+                nodes[i] = nodes[child]
+                pos[nodes[i]] = i
+                i = child
+            keys[i] = key
+            nodes[i] = node
+            pos[node] = i
         r = u // cols
         c = u - r * cols
         for k in range(8):
@@ -121,15 +103,22 @@ def grid_dijkstra(blocked, cost, lengths, rows, cols, source, dr, dc):  # pragma
             nd = du + w
             if nd < dist[v]:
                 dist[v] = nd
-                if pos[v] == -1:
-                    keys[size] = nd
-                    nodes[size] = v
-                    pos[v] = size
+                if pos[v] == -1:  # a new entry at the bottom, or a lower key where it is
+                    i = size
                     size += 1
-                    _sift_up(keys, nodes, pos, size - 1)
                 else:
-                    keys[pos[v]] = nd
-                    _sift_up(keys, nodes, pos, pos[v])
+                    i = pos[v]
+                while i > 0:  # then up to its place (the heap's calls written out: speed)
+                    parent = (i - 1) >> 1
+                    if keys[parent] <= nd:
+                        break
+                    keys[i] = keys[parent]
+                    nodes[i] = nodes[parent]
+                    pos[nodes[i]] = i
+                    i = parent
+                keys[i] = nd
+                nodes[i] = v
+                pos[v] = i
     return dist
 
 
