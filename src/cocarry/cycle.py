@@ -298,6 +298,9 @@ class PIACycle:
 
     def _handle_intentions(self, p: Perception, cx: float, cy: float, events: list[str]) -> None:
         s = self._s
+        if not s.intentions and not any(p.buttons):
+            s.buttons = tuple(p.buttons)  # nothing active, nothing pressed: nothing to do
+            return
         kept, expired = split_expired(s.intentions, p.t)
         for gone in expired:
             events.append(f"expired {gone.kind.value}")
