@@ -584,7 +584,7 @@ def bench(
     for p in result["planner"]:
         typer.echo(
             f"planner {p['grid']:>9}: set-up {p['setup_s']:6.2f} s, query {p['query_ms']:8.1f} ms, "
-            f"peak {p['peak_mib']:7.0f} MiB ({p['engine']})"
+            f"memory {p['growth_mib']:6.0f} MiB (process peak {p['peak_mib']:.0f}), {p['engine']}"
         )
     for m in result["simulation"]:
         typer.echo(
