@@ -143,3 +143,17 @@ def test_config_files_are_strict(tmp_path):
         bad.write_text(text)
         with pytest.raises(LiveConfigError, match=message.replace("[", r"\[")):
             load_live_config(bad)
+
+
+def test_leaving_the_loop_brakes_to_rest_within_the_limits(paper1):
+    transport = FakeTransport(_fresh(paper1))
+    runner = _runner(paper1, transport)
+    runner.run(duration_s=2.5)  # teacher mode: the robot is leading when the loop ends
+    limits = paper1.cycle_params.limits
+    braking = [c for _, c in transport.commands if c.reason.startswith("bridge")]
+    assert braking and braking[-1].v == 0.0 and braking[-1].reason == "bridge stopped"
+    before = [c for _, c in transport.commands if not c.reason.startswith("bridge")][-1]
+    speeds = [before.v] + [c.v for c in braking]
+    assert before.v > 0.2
+    for a, b in itertools.pairwise(speeds):
+        assert 0.0 <= a - b <= limits.accel_max_mps2 * 0.01 + 1e-9

@@ -210,10 +210,12 @@ class LiveRunner:
                     deadline = after
                 self.sleep(max(0.0, deadline - t.now()))
         finally:
-            if not self.dry_run:
-                # leave the base at rest: decelerate within the limits, then zero
-                self._brake(period)
-            t.close()
+            try:
+                if not self.dry_run and t.ok():
+                    # leave the base at rest: decelerate within the limits, then zero
+                    self._brake(period)
+            finally:
+                t.close()
         return self.stats
 
     def _brake(self, period: float) -> None:
