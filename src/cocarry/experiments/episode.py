@@ -196,17 +196,24 @@ class Episode:
         self.command, self.info = self.cycle.step(self.perception, weights=weights)
         return self.command, self.info
 
-    def advance(self, command: Command | None = None) -> bool:
+    def advance(self, command: Command | None = None, info: Any = None) -> bool:
         """Record the tick with the command sent (default: the cycle's), see whether the
-        episode has ended, and move the world on; True once it has ended."""
-        assert self.perception is not None and self.info is not None, "decide() first"
+        episode has ended, and move the world on; True once it has ended.
+
+        ``info`` stands in for the cycle's record of the tick when the cycle runs
+        elsewhere (the live rig): anything with ``row()``, ``events``, ``route`` and
+        ``goal_reached``.
+        """
+        if info is None:
+            info = self.info
+        assert self.perception is not None and info is not None, "decide() first"
         if command is None:
             command = self.command
         else:
             self.command = command
         s = self.loaded.scenario
         params = self.loaded.cycle_params
-        state, info, perception, action = self.state, self.info, self.perception, self.action
+        state, perception, action = self.state, self.perception, self.action
         result = self.result
         if self.recorder is not None:
             self.recorder.tick(perception, command, info, params.geometry)

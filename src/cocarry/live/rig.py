@@ -22,8 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cocarry.experiments.episode import _SETTLE_SPEED, Episode, EpisodeResult, _row
-from cocarry.experiments.metrics import episode_metrics
+from cocarry.experiments.episode import Episode, EpisodeResult
 from cocarry.experiments.outputs import write_atomic, write_episode
 from cocarry.humans.profiles import HumanProfile
 from cocarry.live.config import LiveConfig
@@ -33,10 +32,14 @@ from cocarry.types import Command, Formation
 
 
 class _BridgeRow:
-    """The bridge's record of one tick, standing in for a ``CycleInfo`` in the trace."""
+    """The bridge's record of one tick, standing in for a ``CycleInfo`` in the episode."""
 
-    def __init__(self, row: dict[str, Any]) -> None:
+    route = None  # the bridge keeps its route to itself
+
+    def __init__(self, row: dict[str, Any], events: list[str]) -> None:
         self._row = row
+        self.events = tuple(events)
+        self.goal_reached = row.get("goal_reached") in (True, "True")
 
     def row(self) -> dict[str, Any]:
         return dict(self._row)
@@ -188,56 +191,30 @@ class Rig:
             self._bridge_events.clear()
 
     def run(self, progress=None) -> EpisodeResult:
+        """The episode in real time, the bridge deciding; the result as ``simulate``'s."""
         ep = self.episode
         s = self.loaded.scenario
-        params = self.loaded.cycle_params
         dt = self.loaded.sim_params.dt
         self._publish_map()
         self.wait_for_bridge()
-        result = ep.result
-        reason = "time limit"
         start = time.monotonic()
-        log_seen = 0
-        for tick in range(ep.n_ticks + 1):
+        while True:
             state = ep.state
-            p = self._first if tick == 0 else ep.perceive()
+            p = self._first if ep.tick == 0 else ep.perceive()
             self._publish_inputs(p, state)
             with self._lock:
                 command = self._command
-                bridge = dict(self._bridge_row or {})
+                row = dict(self._bridge_row or {})
                 events, self._bridge_events = self._bridge_events, []
-            bridge["t"] = state.t
-            bridge["events"] = " | ".join(events)  # every event since the last tick
-            result.trace.append(_row(state, _BridgeRow(bridge), command, ep.action))
-            for text in events:
-                result.events.append({"t": state.t, "source": "robot", "text": text})
-            for t_log, text in ep.person.log[log_seen:]:
-                result.events.append({"t": t_log, "source": "person", "text": text})
-            log_seen = len(ep.person.log)
-            c = ((state.grasp[0] + state.handle[0]) / 2, (state.grasp[1] + state.handle[1]) / 2)
-            near = math.hypot(s.goal[0] - c[0], s.goal[1] - c[1]) < params.planner.goal_tolerance_m
-            if (
-                (bridge.get("goal_reached") in (True, "True") or near)
-                and abs(state.robot_twist.v) < _SETTLE_SPEED
-                and abs(state.robot_twist.omega) < 0.1
-            ):
-                reason = "goal reached"
+            row["t"] = state.t
+            row["events"] = " | ".join(events)  # every event since the last tick
+            if ep.advance(command, info=_BridgeRow(row, events)):
                 break
-            if s.collision_policy == "end" and ep.world.contacts:
-                reason = "collision"
-                break
-            if tick == ep.n_ticks:
-                break
-            ep.state = ep.world.step(command, ep.action)
-            if progress is not None and tick % 50 == 0:
+            if progress is not None and ep.tick % 50 == 0:
                 progress(ep.state.t, s.time_limit_s)
             # real time: the next tick when the wall clock gets there
-            time.sleep(max(0.0, start + (tick + 1) * dt - time.monotonic()))
-        result.end_reason = reason
-        result.contacts = [
-            {"t": c.t, "body": c.body, "x": c.x, "y": c.y} for c in ep.world.contacts
-        ]
-        result.metrics = episode_metrics(result, self.loaded, dt)
+            time.sleep(max(0.0, start + ep.tick * dt - time.monotonic()))
+        result = ep.finish()
         result.metrics["live"] = True
         return result
 
