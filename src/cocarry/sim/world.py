@@ -25,11 +25,16 @@ import shapely
 from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
+from cocarry.sim import freeflight
 from cocarry.sim.params import SimParams
 from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D
 
 _WALL, _ROBOT, _BAR, _HUMAN = 1, 2, 3, 4
 _PAIR_GROUP = 1
+# Free flight only when every body is this far from any wall or obstacle (m) and nothing
+# moves more than _FREE_FLIGHT_TRAVEL_M within the tick: contacts stay pymunk's.
+_FREE_FLIGHT_MARGIN_M = 0.1
+_FREE_FLIGHT_TRAVEL_M = 0.03
 
 
 def _wrap(angle: float) -> float:
@@ -119,8 +124,12 @@ class World:
         start: Pose2D,
         formation: Formation,
         arm: ArmParams,
+        free_flight: bool = True,
     ) -> None:
+        """``free_flight=False`` steps pymunk on every tick (the reference the free flight
+        is tested against; results are the same bit for bit)."""
         self.params = params
+        self.free_flight = free_flight
         self.geometry = geometry
         self.grid = grid
         self.arm = arm
@@ -177,6 +186,34 @@ class World:
         self._human_force = (0.0, 0.0)
         self._touching = {name: _Touching() for name in ("robot", "human", "bar")}
         space.on_collision(_BAR, _WALL, begin=self._bar_begin, separate=self._bar_separate)
+        h = params.dt / params.substeps
+        inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
+        self._flight = freeflight.Constants(
+            h=h,
+            substeps=params.substeps,
+            lag=min(1.0, h / params.wheel_lag_s),
+            step_yaw=params.arm_turn_rate_radps * h,
+            grasp_x=g.grasp_x_m,
+            grasp_y=g.grasp_y_m,
+            half=g.bar_length_m / 2,
+            k_grip=params.grip_stiffness_N_per_m,
+            c_grip=2
+            * params.grip_damping_ratio
+            * math.sqrt(params.grip_stiffness_N_per_m * params.bar_mass_kg),
+            k_arm=params.arm_stiffness_Nm_per_rad,
+            c_arm=2
+            * params.arm_damping_ratio
+            * math.sqrt(params.arm_stiffness_Nm_per_rad * inertia_end),
+            m_inv=1.0 / self._bar.mass,
+            i_inv=1.0 / self._bar.moment,
+            reach=arm.reach_m,
+            k_hand=arm.stiffness_N_per_m,
+            c_hand=arm.damping_N_s_per_m,
+            max_force=arm.max_force_N,
+        )
+        self._bodies: freeflight.Bodies | None = None  # holds the state while pymunk is stale
+        self._pymunk_stale = False
+        self._walk: tuple[float, float] = (0.0, 0.0)
         self._state = self._make_state()
 
     # --- construction ---------------------------------------------------------------------
@@ -240,7 +277,71 @@ class World:
     # --- stepping -------------------------------------------------------------------------
 
     def step(self, command: Command, action: HumanAction) -> WorldState:
-        """Advance one control period under the robot's command and the person's action."""
+        """Advance one control period under the robot's command and the person's action.
+
+        Away from walls and obstacles (nothing can touch within the tick) the bodies move
+        in free flight (:mod:`cocarry.sim.freeflight`, the same arithmetic as pymunk's
+        integrator, bit for bit); near them pymunk steps, with its contacts.
+        """
+        if self.free_flight and self._far_from_everything(action):
+            return self._step_free(command, action)
+        if self._pymunk_stale:
+            assert self._bodies is not None
+            self._bodies.write(self._robot, self._bar, self._human)
+            self._pymunk_stale = False
+        return self._step_pymunk(command, action)
+
+    def _far_from_everything(self, action: HumanAction) -> bool:
+        state = self._state
+        if state.clearance_m <= _FREE_FLIGHT_MARGIN_M:
+            return False
+        fastest = max(
+            math.hypot(*state.handle_velocity),
+            abs(state.robot_twist.v) + abs(state.robot_twist.omega) * self.geometry.bar_length_m,
+            math.hypot(*action.walk_velocity),
+            math.hypot(*(action.hand_velocity or (0.0, 0.0))),
+        )
+        return fastest * self.params.dt < _FREE_FLIGHT_TRAVEL_M
+
+    def _step_free(self, command: Command, action: HumanAction) -> WorldState:
+        if not self._pymunk_stale:
+            self._bodies = freeflight.Bodies.read(self._robot, self._bar, self._human)
+            self._pymunk_stale = True
+        bodies = self._bodies
+        assert bodies is not None
+        k = self._flight
+        self._v_cmd, self._omega_cmd = command.v, command.omega
+        bx0, by0 = bodies.human_x, bodies.human_y
+        walk = action.walk_velocity
+        hand_v = action.hand_velocity if action.hand_velocity is not None else walk
+        drive = (
+            self._v,
+            self._omega,
+            self._v_cmd,
+            self._omega_cmd,
+            self._arm_yaw_cmd,
+            self.geometry.bar_yaw(command.formation),
+        )
+        hand = (bx0 + action.hand_offset[0], by0 + action.hand_offset[1], hand_v[0], hand_v[1])
+        (
+            self._v,
+            self._omega,
+            self._arm_yaw_cmd,
+            self._grip_force,
+            self._arm_torque,
+            self._human_force,
+        ) = freeflight.substeps(bodies, k, drive, hand, walk, action.grip, action.force)
+        for _ in range(k.substeps):
+            self.t += k.h
+        self.t = round(self.t, 9)
+        self._walk = walk
+        # nothing touches in free flight (that is its condition)
+        for touching in self._touching.values():
+            touching.shapes.clear()
+        self._state = self._make_state()
+        return self._state
+
+    def _step_pymunk(self, command: Command, action: HumanAction) -> WorldState:
         p = self.params
         g = self.geometry
         h = p.dt / p.substeps
@@ -351,18 +452,30 @@ class World:
     def _make_state(self) -> WorldState:
         g = self.geometry
         half = g.bar_length_m / 2
-        rx, ry = self._robot.position
-        th = self._robot.angle
-        bar = self._bar
-        hx, hy = bar.local_to_world((half, 0.0))
-        nx, ny = bar.local_to_world((-half, 0.0))
-        ev = bar.velocity_at_world_point((hx, hy))
-        bx, by = self._human.position
-        hv = self._human.velocity
+        if self._pymunk_stale:
+            b = self._bodies
+            assert b is not None
+            rx, ry, th, bar_angle = b.robot_x, b.robot_y, b.robot_a, b.bar_a
+            c, s = math.cos(bar_angle), math.sin(bar_angle)
+            hx, hy = c * half + -s * 0.0 + b.bar_x, s * half + c * 0.0 + b.bar_y
+            nx, ny = c * -half + -s * 0.0 + b.bar_x, s * -half + c * 0.0 + b.bar_y
+            ev = (b.bar_vx + -(hy - b.bar_y) * b.bar_w, b.bar_vy + (hx - b.bar_x) * b.bar_w)
+            bx, by = b.human_x, b.human_y
+            hv = self._walk
+        else:
+            rx, ry = self._robot.position
+            th = self._robot.angle
+            bar = self._bar
+            bar_angle = bar.angle
+            hx, hy = bar.local_to_world((half, 0.0))
+            nx, ny = bar.local_to_world((-half, 0.0))
+            ev = bar.velocity_at_world_point((hx, hy))
+            bx, by = self._human.position
+            hv = self._human.velocity
         heading = math.atan2(hv[1], hv[0]) if math.hypot(*hv) > 0.05 else th
         # the bar pushes the robot with minus the force the wrist applies to it
         fx, fy = -self._grip_force[0], -self._grip_force[1]
-        c, s = math.cos(bar.angle), math.sin(bar.angle)
+        c, s = math.cos(bar_angle), math.sin(bar_angle)
         wrench = Wrench2D(c * fx + s * fy, -s * fx + c * fy, -self._arm_torque)
         clearance = min(
             self._clearance(rx, ry) - g.robot_radius_m,
@@ -381,13 +494,13 @@ class World:
             robot_twist=Twist2D(self._v, self._omega),
             human=Pose2D(bx, by, heading),
             human_velocity=(hv[0], hv[1]),
-            bar_angle=bar.angle,
+            bar_angle=bar_angle,
             grasp=(nx, ny),
             handle=(hx, hy),
             handle_velocity=(ev[0], ev[1]),
             human_force=self._human_force,
             wrench=wrench,
-            arm_yaw=_wrap(bar.angle - th),
+            arm_yaw=_wrap(bar_angle - th),
             clearance_m=clearance,
             contacts=len(self.contacts),
         )
