@@ -344,6 +344,31 @@ def test_projections_cover_each_option_over_the_horizon():
     assert np.hypot(*(ends[0] - ends[1])) > 0.05  # the options lead to different places
 
 
+def test_projections_read_late_equal_projections_read_at_their_tick():
+    # the projections roll out when first read: reading them at the end of a run (after
+    # presses, replans and expiries changed the cycle's state) gives what reading them at
+    # their own tick gave, and reading them or not changes no command
+    def run(read_each_tick):
+        pair = KinematicPair(
+            PIACycle(TWO_ROUTES, goal=(6.6, 2.85), params=SHORT_VALIDITY), 0.7, 2.1
+        )
+        seen = []
+        for k in range(12):
+            info = pair.press(3) if k == 2 else pair.run(0.5, at_angle(100.0, 12.0))
+            if read_each_tick:
+                seen.append(tuple(info.projections))
+        return pair, seen
+
+    eager, seen = run(True)
+    lazy, _ = run(False)
+    assert lazy.commands == eager.commands
+    assert len({p for proj in seen for p in proj}) > 10  # many distinct projections
+    options = {p.option for proj in seen for p in proj}
+    assert options == {"none", "route_not_allowed"}
+    late = [tuple(info.projections) for info in lazy.infos]
+    assert late == [tuple(info.projections) for info in eager.infos]
+
+
 anything = st.floats(allow_nan=True, allow_infinity=True, width=32)
 sane = st.floats(-100.0, 100.0)
 

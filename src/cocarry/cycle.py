@@ -17,7 +17,9 @@ itself; the same object runs against a simulator, a recording or a robot.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
@@ -46,7 +48,7 @@ from cocarry.model.intention import (
     saturate_xy,
     sensor_to_object_xy,
 )
-from cocarry.model.projection import project
+from cocarry.model.projection import LazyProjections, project
 from cocarry.model.roles import RoleState, classify_roles, update_roles
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid, rasterise
@@ -84,7 +86,7 @@ class _State:
     waypoint: tuple[float, float] = (0.0, 0.0)
     next_route_update: float = -math.inf
     next_projection: float = -math.inf
-    projections: tuple[Projection, ...] = ()
+    projections: Sequence[Projection] = ()
     roles: RoleState = field(default_factory=RoleState)
     replans: int = 0
     route_switches: int = 0
@@ -135,7 +137,7 @@ class PIACycle:
         self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
         self.planner = GridPlanner(self.grid, p.planner)
         self._fields: dict[tuple[object, ...], CostField] = {}
-        self._sight_key: int | None = None
+        self._sight_field: CostField | None = None
         self._sight = np.zeros(self.grid.shape, dtype=bool)
         self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._field_for(apply_intentions((), self.goal))  # fails early on a bad goal
@@ -163,10 +165,9 @@ class PIACycle:
 
     def _sight_mask(self, field_: CostField) -> np.ndarray:
         """:meth:`_sight_of` the robot's own field, kept while the field stays."""
-        key = id(field_)
-        if self._sight_key != key:
+        if self._sight_field is not field_:  # the field itself: an id can be reused
             self._sight = self._sight_of(field_)
-            self._sight_key = key
+            self._sight_field = field_
         return self._sight
 
     def _waypoint_of(
@@ -548,7 +549,21 @@ class PIACycle:
             self._infer(t, x, y, th, c, f_h, p, env, presses_before != s.button_presses, events)
 
         if aw.projections_enabled and t >= s.next_projection:
-            s.projections = self._project(x, y, th, v, omega, f_h, (w_e, w_h))
+            # rolled out when first looked at: nothing in the decision reads them, and the
+            # inputs are fixed here, so they are the same whenever they are read
+            s.projections = LazyProjections(
+                partial(
+                    self._project,
+                    (x, y, th),
+                    (v, omega),
+                    f_h,
+                    (w_e, w_h),
+                    s.intentions,
+                    s.waypoint,
+                    s.pd,
+                    self.goal,
+                )
+            )
             s.next_projection = t + aw.projection_period_s
 
         s.t_prev = t
@@ -900,22 +915,25 @@ class PIACycle:
 
     def _project(
         self,
-        x: float,
-        y: float,
-        th: float,
-        v: float,
-        omega: float,
+        pose: tuple[float, float, float],
+        twist: tuple[float, float],
         f_h: tuple[float, float],
         weights: tuple[float, float],
+        intentions: tuple[ActiveIntention, ...],
+        waypoint: tuple[float, float],
+        pd: PDState,
+        goal: tuple[float, float],
     ) -> tuple[Projection, ...]:
-        """Roll out "none" and each active intention's environment over the horizon."""
-        s = self._s
+        """Roll out "none" and each active intention's environment over the horizon,
+        from the tick's pose, twist, human force (frame C), weights, intentions, waypoint,
+        controller state and goal."""
         params = self.params
+        x, y, th = pose
         f_h_map = rotate_xy(f_h[0], f_h[1], th)
         if params.mode is Mode.TEACHER:
             f_h_map = (0.0, 0.0)
         options: list[tuple[str, Environment, tuple[float, float]]] = []
-        base = apply_intentions((), self.goal)
+        base = apply_intentions((), goal)
         try:
             field_ = self._field_for(base)
             cx, cy = self._body_points(x, y, th, base.formation)[0]
@@ -924,11 +942,11 @@ class PIACycle:
             options.append(("none", base, target))
         except PlanningError:
             pass
-        for intention in s.intentions:
-            env = apply_intentions((intention,), self.goal)
-            target = intention.subgoal if intention.subgoal is not None else s.waypoint
+        for intention in intentions:
+            env = apply_intentions((intention,), goal)
+            target = intention.subgoal if intention.subgoal is not None else waypoint
             options.append((intention.kind.value, env, target))
         return tuple(
-            self._rollout(name, x, y, th, env, target, (v, omega), s.pd, f_h_map, weights)
+            self._rollout(name, x, y, th, env, target, twist, pd, f_h_map, weights)
             for name, env, target in options
         )

@@ -6,6 +6,7 @@ x forward, y left), in newtons. Positions are in the map frame, in metres.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from cocarry.model.explicit import ActiveIntention
@@ -48,7 +49,7 @@ class CycleInfo:
     route_switches: int
     button_presses: int
     role_switches: int
-    projections: tuple[Projection, ...]
+    projections: Sequence[Projection]  # a tuple, or rolled out when first read
     # inference of unpressed intentions (empty when it is off): the belief over
     # ``cocarry.params.HYPOTHESES`` and the projection of each hypothesis formed
     belief: tuple[float, ...] = ()

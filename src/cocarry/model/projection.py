@@ -9,7 +9,8 @@ person's force held constant in the map frame (they keep pulling the way they pu
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+from typing import overload
 
 from cocarry.control.action import command_from_force
 from cocarry.control.pd import PDState
@@ -65,3 +66,53 @@ def project(
         ox, oy = rotate_xy(c_offset[0], c_offset[1], th)
         path.append((x + ox, y + oy, th))
     return Projection(option=option, dt_s=dt_s, path=tuple(path))
+
+
+class LazyProjections(Sequence[Projection]):
+    """The projections of one tick, rolled out the first time they are looked at.
+
+    The cycle's decision does not read its projections (the roles come from the forces,
+    eqs 11-15); people and viewers do. ``make`` has the tick's inputs bound, so the
+    projections are the same whenever they are read, and a batch run that never reads
+    them does not pay for them. Behaves as a tuple (equality, indexing, pickling).
+    """
+
+    __slots__ = ("_items", "_make")
+
+    def __init__(self, make: Callable[[], tuple[Projection, ...]]) -> None:
+        self._make: Callable[[], tuple[Projection, ...]] | None = make
+        self._items: tuple[Projection, ...] | None = None
+
+    def _get(self) -> tuple[Projection, ...]:
+        if self._items is None:
+            assert self._make is not None
+            self._items = tuple(self._make())
+            self._make = None  # drop the bound inputs (and the cycle they point to)
+        return self._items
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    @overload
+    def __getitem__(self, index: int) -> Projection: ...
+    @overload
+    def __getitem__(self, index: slice) -> tuple[Projection, ...]: ...
+    def __getitem__(self, index):
+        return self._get()[index]
+
+    def __iter__(self) -> Iterator[Projection]:
+        return iter(self._get())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, LazyProjections | tuple):
+            return self._get() == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._get())
+
+    def __repr__(self) -> str:
+        return repr(self._get()) if self._items is not None else "LazyProjections(<not rolled out>)"
+
+    def __reduce__(self):
+        return (tuple, (self._get(),))
