@@ -14,7 +14,7 @@ from cocarry.params import PlannerParams
 from cocarry.planning.grid import rasterise
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.route import Route
-from cocarry.planning.search import GridPlanner
+from cocarry.planning.search import CostField, GridPlanner
 
 
 @dataclass(frozen=True)
@@ -58,6 +58,8 @@ class PersonalPlanner:
         self._params = params
         self._planners: dict[frozenset[int], GridPlanner] = {}
         self._forbidden: list[Polygon] = []
+        # the field to a goal depends on nothing else: plan it once per map and goal
+        self._fields: dict[tuple[int, tuple[float, float], float], CostField] = {}
 
     def forbid(self, region: Polygon) -> None:
         self._forbidden.append(region)
@@ -78,7 +80,10 @@ class PersonalPlanner:
     ) -> Route | None:
         """Their route from ``start`` to ``goal``, or ``None`` when they see none."""
         try:
-            field = self._planner().plan(goal, inflation_m)
+            key = (len(self._forbidden), (float(goal[0]), float(goal[1])), inflation_m)
+            if key not in self._fields:
+                self._fields[key] = self._planner().plan(goal, inflation_m)
+            field = self._fields[key]
             return Route.from_points(field.route_from(start[0], start[1], search_radius_m=3.0))
         except PlanningError:
             return None
