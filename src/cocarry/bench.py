@@ -88,16 +88,15 @@ def _plan_once(cols: int, rows: int) -> dict[str, Any]:
     import resource
 
     from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
-    from cocarry.planning.kernels import HAVE_NUMBA, plan_field
 
     res = 0.05
     w, h = cols * res, rows * res
     blocks = [
         box(w * fx, h * fy, w * 0.08, h * 0.3) for fx, fy in ((0.3, 0.35), (0.55, 0.65), (0.8, 0.4))
     ]
-    if HAVE_NUMBA:  # compile (or load the cached kernels) before anything is timed
-        tiny = np.zeros((4, 4), dtype=bool)
-        plan_field(tiny, np.ones(16), np.ones(8), 0)
+    # compile (or load the cached kernels) before anything is timed
+    tiny = GridPlanner(rasterise(ObstacleMap((0.0, 0.0, 2.0, 2.0), []), res))
+    tiny.plan((1.5, 1.5), 0.3).route_from(0.5, 0.5)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.perf_counter()
     planner = GridPlanner(rasterise(ObstacleMap((0.0, 0.0, w, h), blocks), res))

@@ -1,6 +1,8 @@
 """The compiled (numba) and the scipy planner give identical fields, and the next-cell
 rule reproduces what scipy's own Dijkstra reports on the paper maps."""
 
+import contextlib
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -56,50 +58,126 @@ def test_the_next_cell_rule_is_what_scipys_dijkstra_reports(paper, formation):
     assert np.array_equal(pred[reachable], field.next_cell[reachable])
 
 
-@settings(max_examples=40, deadline=None)
-@given(
-    st.integers(3, 14),
-    st.integers(3, 14),
-    st.integers(0, 2**31 - 1),
-)
-def test_the_kernels_as_plain_python_match_the_explicit_graph(rows, cols, seed):
-    """The kernels' source (run uncompiled, as without numba) against scipy on random
-    blocked cells and costs: same distances, same next cells."""
+def _random_grid(rows, cols, seed):
     rng = np.random.default_rng(seed)
     blocked = rng.random((rows, cols)) < 0.25
     source = int(rng.integers(rows * cols))
     blocked.ravel()[source] = False
     cost = 1.0 + rng.random(rows * cols) * 3.0
     lengths = np.array([np.hypot(dr, dc) for dr, dc in kernels.STEPS]) * 0.05
-    dijkstra_ = getattr(kernels.grid_dijkstra, "py_func", kernels.grid_dijkstra)
-    preds_ = getattr(kernels.grid_predecessors, "py_func", kernels.grid_predecessors)
-    flat = blocked.ravel()
-    dist = dijkstra_(flat, cost, lengths, rows, cols, source, kernels._DR, kernels._DC)
-    pred = preds_(flat, cost, lengths, rows, cols, dist, kernels._DR, kernels._DC)
+    return rng, blocked, source, cost, lengths
 
-    from cocarry.planning.grid import OccupancyGrid
 
-    grid = OccupancyGrid(0.0, 0.0, 0.05, blocked, np.ones((rows, cols), np.float32))
-    planner = GridPlanner(grid, engine="scipy")
-    weights = planner._weights(slice(None), blocked, cost)
+def _scipy_field(blocked, cost, source):
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
+    from cocarry.planning.grid import OccupancyGrid
+
+    rows, cols = blocked.shape
+    grid = OccupancyGrid(0.0, 0.0, 0.05, blocked, np.ones((rows, cols), np.float32))
+    planner = GridPlanner(grid, engine="scipy")
+    weights = planner._weights(slice(None), blocked, cost)
     n = rows * cols
     graph = csr_matrix(
         (weights.ravel(), planner._neighbours.ravel(), planner._indptr), shape=(n, n)
     )
-    expected = dijkstra(graph, directed=True, indices=source)
-    assert np.array_equal(dist, expected)
-    assert np.array_equal(pred, predecessors_from(planner._neighbours, weights, expected))
+    dist = dijkstra(graph, directed=True, indices=source)
+    return dist, predecessors_from(planner._neighbours, weights, dist)
+
+
+@contextlib.contextmanager
+def plain_kernels(plain):
+    """The kernels' source run uncompiled (as without numba) when ``plain``."""
+    names = ("search_towards", "next_cell_of", "_heuristic")
+    saved = {name: getattr(kernels, name) for name in names}
+    if plain:
+        for name, f in saved.items():
+            setattr(kernels, name, getattr(f, "py_func", f))
+    try:
+        yield
+    finally:
+        for name, f in saved.items():
+            setattr(kernels, name, f)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(3, 14), st.integers(3, 14), st.integers(0, 2**31 - 1))
+def test_the_kernels_as_plain_python_match_the_explicit_graph(rows, cols, seed):
+    """On random blocked cells and costs: the search run to the end gives scipy's
+    distances, and the rule scipy's next cells."""
+    _, blocked, source, cost, lengths = _random_grid(rows, cols, seed)
+    lazy = kernels.LazySearch(blocked, cost, lengths, source)
+    search = getattr(kernels.search_towards, "py_func", kernels.search_towards)
+    preds_ = getattr(kernels.grid_predecessors, "py_func", kernels.grid_predecessors)
+    lazy.size = search(
+        lazy.blocked, lazy.cost, lazy.lengths, rows, cols, kernels._DR, kernels._DC,
+        lazy.dist, lazy.pos, lazy.keys, lazy.nodes, lazy.size, -1, lazy.h_scale,
+    )  # fmt: skip
+    expected, expected_pred = _scipy_field(blocked, cost, source)
+    assert lazy.size == 0
+    assert np.array_equal(lazy.dist, expected)
+    pred = preds_(lazy.blocked, cost, lengths, rows, cols, lazy.dist, kernels._DR, kernels._DC)
+    assert np.array_equal(pred, expected_pred)
     # the chain of next cells from any reachable cell ends at the source, downhill
-    for start in np.flatnonzero(np.isfinite(dist))[:10]:
+    for start in np.flatnonzero(np.isfinite(lazy.dist))[:10]:
         node, steps = int(start), 0
         while node != source:
             nxt = int(pred[node])
-            assert dist[nxt] < dist[node]
+            assert lazy.dist[nxt] < lazy.dist[node]
             node, steps = nxt, steps + 1
-            assert steps <= n
+            assert steps <= rows * cols
+
+
+def _chain(lazy, start):
+    cells = [start]
+    while lazy.dist[cells[-1]] != 0.0:
+        cells.append(lazy.next_of(cells[-1]))
+    return cells
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(3, 24), st.integers(3, 24), st.integers(0, 2**31 - 1))
+def test_a_search_stopped_early_gives_the_full_fields_routes(rows, cols, seed):
+    """Query after query from random starts on one field, never completed: each route,
+    cell by cell, and each distance on it are what the full Dijkstra gives."""
+    for plain in (False, True):
+        with plain_kernels(plain):
+            _check_early_stops(*_random_grid(rows, cols, seed))
+
+
+def _check_early_stops(rng, blocked, source, cost, lengths):
+    rows, cols = blocked.shape
+    expected, expected_pred = _scipy_field(blocked, cost, source)
+    lazy = kernels.LazySearch(blocked, cost, lengths, source)
+    for start in rng.integers(rows * cols, size=6):
+        start = int(start)
+        lazy.towards(start)
+        if not np.isfinite(expected[start]):
+            assert lazy.size == 0 and not np.isfinite(lazy.dist[start])  # searched it all
+            continue
+        cells = _chain(lazy, start)
+        want = [start]
+        while expected[want[-1]] != 0.0:
+            want.append(int(expected_pred[want[-1]]))
+        assert cells == want
+        assert np.array_equal(lazy.dist[cells], expected[cells])
+
+
+@numba_only
+def test_a_corner_to_corner_route_searches_a_fraction_of_an_open_grid():
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 20.0, 20.0), []), 0.05)
+    planner = GridPlanner(grid, engine="numba")
+    field_ = planner.plan((19.0, 19.0), 0.3)
+    route = field_.route_from(1.0, 1.0)
+    searched = np.isfinite(field_.dist).mean()
+    assert searched < 0.2  # a band along the diagonal
+    reference = GridPlanner(grid, engine="scipy").plan((19.0, 19.0), 0.3)
+    assert np.array_equal(route, reference.route_from(1.0, 1.0))
+    assert np.array_equal(field_.cost_to_go, reference.cost_to_go)  # completes on demand
+    assert np.isfinite(field_.dist).mean() > 0.9
 
 
 def test_asking_for_numba_without_it_says_how_to_install(monkeypatch):

@@ -1,23 +1,40 @@
-"""Dijkstra on the implicit 8-connected grid, compiled with numba when it is installed.
+"""Search on the implicit 8-connected grid, compiled with numba when it is installed.
 
-The optional extra ``fast`` (numba) compiles :func:`grid_dijkstra`; without it the
-planner uses scipy's Dijkstra over an explicit graph instead
-(:class:`cocarry.planning.search.GridPlanner`). Both give identical fields:
+The optional extra ``fast`` (numba) compiles these kernels; without it the planner uses
+scipy's Dijkstra over an explicit graph instead
+(:class:`cocarry.planning.search.GridPlanner`). Both give identical routes and fields:
 
-- the cost-to-go of every cell is the same number whichever correct Dijkstra computes
+- the cost-to-go of every cell is the same number whichever correct search computes
   it, because every step weight is computed by the same floating-point expression
   ``(length · 0.5) · (cost[u] + cost[v])`` and every distance is ``dist[u] + w`` with
-  ``dist[u]`` final; by induction over the settled order no cell can end with another
-  value;
+  ``dist[u]`` final: the distances are the one fixed point of
+  ``dist[v] = min over u of (dist[u] + w(u, v))``, whatever order finds it;
 - the next cell towards the goal is not left to the search's tie-breaking: it is derived
-  from the distances by one rule (:func:`grid_predecessors`, and
+  from the distances by one rule (:func:`next_cell_of`, :func:`grid_predecessors`, and
   ``search.predecessors_from`` for the explicit graph) — of the neighbours ``u`` with
   ``dist[u] + w(u, v) == dist[v]``, the one with the smallest ``dist[u]``, then the first
   in the order of ``STEPS``. That is the neighbour a Dijkstra settles first, so it is
   what scipy reports as well (identical on every paper map, tested).
 
-The compiled search needs no graph in memory: 8 bytes of distance, 4 of predecessor and
-16 of heap per cell, which is what lets a 4000 × 4000 grid plan in well under a gigabyte.
+**Searching only as far as needed** (:func:`search_towards`, :class:`LazySearch`). A
+route from a start ``s`` needs exact distances only on its optimal routes and at their
+neighbours the rule weighs. The search from the goal is best-first on ``dist + h`` with
+``h`` the octile distance to ``s`` times a little less than the cheapest cell cost (a
+lower bound that is consistent with every step, with room for rounding), and queues a
+cell again whenever its distance drops (label-correcting), so at any time a cell whose
+distance is final has relaxed its neighbours or is queued. It stops once the smallest key
+exceeds ``dist[s]`` (plus 1e-9 of it). Then every cell ``x`` with
+``dist[x] + h(x) ≤ dist[s]`` is final: on an optimal route from the goal to ``x``, the
+first cell that was not final would follow a final one whose key is at most ``x``'s,
+hence below the stopping key, which has therefore been taken and has relaxed it. The
+cells of ``s``'s optimal routes and the neighbours that tie there satisfy that bound. The
+queue and distances carry over to the next query (a new start re-keys the queue), and a
+query for no target (``-1``) completes the field. Corner to corner on an open grid that
+settles a band along the diagonal instead of every cell.
+
+The compiled search needs no graph in memory: 8 bytes of distance, 4 of queue position
+and 12 of queue per cell, which is what lets a 4000 × 4000 grid plan in well under a
+gigabyte.
 """
 
 from __future__ import annotations
@@ -43,83 +60,6 @@ STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 NO_PRED = -9999
 _DR = np.array([s[0] for s in STEPS], dtype=np.int64)
 _DC = np.array([s[1] for s in STEPS], dtype=np.int64)
-
-
-@njit(cache=True, error_model="numpy")
-def grid_dijkstra(blocked, cost, lengths, rows, cols, source, dr, dc):  # pragma: no cover
-    """Distances from ``source`` over the grid (flat arrays; inf where unreachable)."""
-    n = rows * cols
-    dist = np.full(n, np.inf)
-    pos = np.full(n, -1, dtype=np.int32)  # where a cell sits in the heap; -2 once settled
-    keys = np.empty(n, dtype=np.float64)
-    nodes = np.empty(n, dtype=np.int32)
-    size = 0
-    dist[source] = 0.0
-    keys[0] = 0.0
-    nodes[0] = source
-    pos[source] = 0
-    size = 1
-    while size > 0:
-        u = nodes[0]
-        du = keys[0]
-        pos[u] = -2
-        size -= 1
-        if size > 0:  # the last entry to the top, then down to its place
-            key = keys[size]
-            node = nodes[size]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= size:
-                    break
-                if child + 1 < size and keys[child + 1] < keys[child]:
-                    child += 1
-                if key <= keys[child]:
-                    break
-                keys[i] = keys[child]
-                nodes[i] = nodes[child]
-                pos[nodes[i]] = i
-                i = child
-            keys[i] = key
-            nodes[i] = node
-            pos[node] = i
-        r = u // cols
-        c = u - r * cols
-        for k in range(8):
-            vr = r + dr[k]
-            vc = c + dc[k]
-            if vr < 0 or vr >= rows or vc < 0 or vc >= cols:
-                continue
-            v = vr * cols + vc
-            if pos[v] == -2:
-                continue
-            # the step's weight (written out here and below: a call costs 15× the loop)
-            if blocked[u] or blocked[v]:
-                continue
-            if vr != r and vc != c and (blocked[vr * cols + c] or blocked[r * cols + vc]):
-                continue  # a diagonal may not cut a blocked corner
-            w = lengths[k] * 0.5
-            w = w * (cost[u] + cost[v])
-            nd = du + w
-            if nd < dist[v]:
-                dist[v] = nd
-                if pos[v] == -1:  # a new entry at the bottom, or a lower key where it is
-                    i = size
-                    size += 1
-                else:
-                    i = pos[v]
-                while i > 0:  # then up to its place (the heap's calls written out: speed)
-                    parent = (i - 1) >> 1
-                    if keys[parent] <= nd:
-                        break
-                    keys[i] = keys[parent]
-                    nodes[i] = nodes[parent]
-                    pos[nodes[i]] = i
-                    i = parent
-                keys[i] = nd
-                nodes[i] = v
-                pos[v] = i
-    return dist
 
 
 @njit(cache=True, error_model="numpy")
@@ -156,14 +96,211 @@ def grid_predecessors(blocked, cost, lengths, rows, cols, dist, dr, dc):  # prag
     return pred
 
 
-def plan_field(
-    blocked: np.ndarray, cost: np.ndarray, lengths: np.ndarray, source: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Cost-to-go and next cell for every cell of the grid ``blocked`` (rows, cols)."""
-    rows, cols = blocked.shape
-    flat = np.ascontiguousarray(blocked.ravel())
-    cost = np.ascontiguousarray(cost, dtype=np.float64)
-    lengths = np.ascontiguousarray(lengths, dtype=np.float64)
-    dist = grid_dijkstra(flat, cost, lengths, rows, cols, source, _DR, _DC)
-    pred = grid_predecessors(flat, cost, lengths, rows, cols, dist, _DR, _DC)
-    return dist, pred
+# --- a field searched only as far as its queries need ------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _heuristic(v, cols, tr, tc, h_straight, h_diagonal):  # pragma: no cover
+    r = v // cols
+    c = v - r * cols
+    a = abs(r - tr)
+    b = abs(c - tc)
+    if a < b:
+        a, b = b, a
+    return h_straight * (a - b) + h_diagonal * b
+
+
+@njit(cache=True, error_model="numpy")
+def search_towards(
+    blocked, cost, lengths, rows, cols, dr, dc, dist, pos, keys, nodes, size, target, h_scale
+):  # pragma: no cover
+    """Resume the search from the goal until ``target``'s route is exact; the new heap size.
+
+    Label-correcting, best first with ``dist + h`` towards ``target`` (``h`` a lower bound:
+    the octile distance times ``h_scale``, the cheapest cell cost shrunk a little). A cell
+    whose distance drops is queued again even if it was taken before, so every cell whose
+    distance is final has relaxed its neighbours or is queued; the search stops once the
+    smallest key exceeds the target's distance. Then every cell on an optimal route from
+    the target, and every neighbour the next-cell rule weighs there, holds the distance a
+    full Dijkstra gives it (proof in the module doc). The heap (``keys``,
+    ``nodes``, ``pos`` = index or -1) and ``dist`` carry over from query to query.
+    """
+    tr = target // cols
+    tc = target - tr * cols
+    hs = lengths[1] * h_scale
+    hd = lengths[0] * h_scale
+    if target < 0:  # no target: search everything
+        hs = hd = 0.0
+    for i in range(size):  # the open cells, keyed for this target
+        keys[i] = dist[nodes[i]] + _heuristic(nodes[i], cols, tr, tc, hs, hd)
+    for start in range(size // 2 - 1, -1, -1):  # heapify
+        i = start
+        key = keys[i]
+        node = nodes[i]
+        while True:
+            child = 2 * i + 1
+            if child >= size:
+                break
+            if child + 1 < size and keys[child + 1] < keys[child]:
+                child += 1
+            if key <= keys[child]:
+                break
+            keys[i] = keys[child]
+            nodes[i] = nodes[child]
+            pos[nodes[i]] = i
+            i = child
+        keys[i] = key
+        nodes[i] = node
+        pos[node] = i
+    while size > 0:
+        bound = dist[target] if target >= 0 else math.inf
+        if keys[0] > bound + bound * 1e-9:  # never while the target is unreached (inf)
+            break
+        u = nodes[0]
+        du = dist[u]
+        pos[u] = -1
+        size -= 1
+        if size > 0:
+            key = keys[size]
+            node = nodes[size]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                if child + 1 < size and keys[child + 1] < keys[child]:
+                    child += 1
+                if key <= keys[child]:
+                    break
+                keys[i] = keys[child]
+                nodes[i] = nodes[child]
+                pos[nodes[i]] = i
+                i = child
+            keys[i] = key
+            nodes[i] = node
+            pos[node] = i
+        r = u // cols
+        c = u - r * cols
+        for k in range(8):
+            vr = r + dr[k]
+            vc = c + dc[k]
+            if vr < 0 or vr >= rows or vc < 0 or vc >= cols:
+                continue
+            v = vr * cols + vc
+            if blocked[u] or blocked[v]:
+                continue
+            if vr != r and vc != c and (blocked[vr * cols + c] or blocked[r * cols + vc]):
+                continue
+            w = lengths[k] * 0.5
+            w = w * (cost[u] + cost[v])
+            nd = du + w
+            if nd < dist[v]:
+                dist[v] = nd
+                nk = nd + _heuristic(v, cols, tr, tc, hs, hd)
+                if pos[v] == -1:
+                    i = size
+                    size += 1
+                else:
+                    i = pos[v]
+                while i > 0:
+                    parent = (i - 1) >> 1
+                    if keys[parent] <= nk:
+                        break
+                    keys[i] = keys[parent]
+                    nodes[i] = nodes[parent]
+                    pos[nodes[i]] = i
+                    i = parent
+                keys[i] = nk
+                nodes[i] = v
+                pos[v] = i
+    return size
+
+
+@njit(cache=True, error_model="numpy")
+def next_cell_of(v, blocked, cost, lengths, rows, cols, dist, dr, dc):  # pragma: no cover
+    """The next cell from ``v`` towards the goal by the rule of the module doc."""
+    dv = dist[v]
+    if dv == math.inf or dv == 0.0:
+        return NO_PRED
+    best = NO_PRED
+    best_d = math.inf
+    r = v // cols
+    c = v - r * cols
+    for k in range(8):
+        ur = r + dr[k]
+        uc = c + dc[k]
+        if ur < 0 or ur >= rows or uc < 0 or uc >= cols:
+            continue
+        u = ur * cols + uc
+        if blocked[v] or blocked[u]:
+            continue
+        if ur != r and uc != c and (blocked[ur * cols + c] or blocked[r * cols + uc]):
+            continue
+        w = lengths[k] * 0.5
+        w = w * (cost[v] + cost[u])
+        du = dist[u]
+        if du + w == dv and du < best_d:
+            best_d = du
+            best = u
+    return best
+
+
+class LazySearch:
+    """The state of one field's search from its goal, resumed by each query."""
+
+    def __init__(self, blocked: np.ndarray, cost: np.ndarray, lengths: np.ndarray, source: int):
+        self.rows, self.cols = blocked.shape
+        n = self.rows * self.cols
+        self.blocked = np.ascontiguousarray(blocked.ravel())
+        self.cost = np.ascontiguousarray(cost, dtype=np.float64)
+        self.lengths = np.ascontiguousarray(lengths, dtype=np.float64)
+        if not (lengths[1] == lengths[3] == lengths[4] == lengths[6]):  # pragma: no cover
+            raise ValueError("straight steps must share one length")
+        free = ~self.blocked
+        cheapest = float(self.cost[free].min()) if free.any() else 1.0
+        self.h_scale = cheapest * (1.0 - 1e-6)  # strictly below every step's weight per metre
+        self.dist = np.full(n, np.inf)
+        self.pos = np.full(n, -1, dtype=np.int32)
+        self.keys = np.empty(n, dtype=np.float64)
+        self.nodes = np.empty(n, dtype=np.int32)
+        self.dist[source] = 0.0
+        self.keys[0] = 0.0
+        self.nodes[0] = source
+        self.pos[source] = 0
+        self.size = 1
+        self.exact: set[int] = {source}  # targets whose routes are known exact
+
+    def towards(self, target: int) -> None:
+        """Search until the route from ``target`` is exact (all of it if unreachable)."""
+        if target in self.exact or self.size == 0:
+            return
+        self.size = search_towards(
+            self.blocked,
+            self.cost,
+            self.lengths,
+            self.rows,
+            self.cols,
+            _DR,
+            _DC,
+            self.dist,
+            self.pos,
+            self.keys,
+            self.nodes,
+            self.size,
+            target,
+            self.h_scale,
+        )
+        self.exact.add(target)
+
+    def finish(self) -> None:
+        """Search the whole grid (then every distance is final)."""
+        if self.size:
+            self.towards(-1)
+        assert self.size == 0
+
+    def next_of(self, v: int) -> int:
+        return int(
+            next_cell_of(
+                v, self.blocked, self.cost, self.lengths, self.rows, self.cols, self.dist, _DR, _DC
+            )
+        )

@@ -1,7 +1,8 @@
 """Optimal grid search: a cost-to-go field from the goal over an 8-connected grid.
 
-A query runs Dijkstra from the goal (numba's compiled kernel over the implicit grid with
-the extra ``fast``, else scipy's over an explicit graph; identical fields) over an octile
+A query searches from the goal (numba's compiled kernel over the implicit grid with the
+extra ``fast``, only as far as each route needs; else scipy's Dijkstra over an explicit
+graph, every cell at once; identical routes and fields, see ``kernels``) over an octile
 graph — straight steps cost one cell, diagonal steps √2 cells, and a diagonal step may not
 cut the corner of a blocked cell — with each step's length weighted by the mean cell cost
 of its two ends. The result is a field: the optimal route from *any* start follows its
@@ -18,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +27,9 @@ from numpy.typing import NDArray
 from cocarry.errors import GoalBlockedError, StartBlockedError, UnreachableGoalError
 from cocarry.params import PlannerParams
 from cocarry.planning.grid import OccupancyGrid
+
+if TYPE_CHECKING:
+    from cocarry.planning.kernels import LazySearch
 
 Disc = tuple[float, float, float]  # x, y, radius (m)
 
@@ -34,17 +39,57 @@ _NO_PRED = -9999
 
 @dataclass(frozen=True)
 class CostField:
-    """Cost-to-go (m, weighted) from every cell to ``goal``, and each cell's next step."""
+    """Cost-to-go (m, weighted) from every cell to ``goal``, and each cell's next step.
+
+    With the compiled engine the field is searched only as far as its queries need
+    (``search``, resumed by each :meth:`route_from`); :attr:`cost_to_go` and
+    :attr:`next_cell` complete it. Either way every value read is the full Dijkstra's.
+    """
 
     grid: OccupancyGrid
     goal: tuple[float, float]
     inflation_m: float
     discs: tuple[Disc, ...]
     blocked: NDArray[np.bool_]
-    cost_to_go: NDArray[np.float64]
-    next_cell: NDArray[np.int32]
+    dist: NDArray[np.float64]  # final where searched (everywhere without ``search``)
+    pred: NDArray[np.int32] | None = None  # every cell's next cell, when computed
+    search: LazySearch | None = field(default=None, compare=False, repr=False)
 
     _memo: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def cost_to_go(self) -> NDArray[np.float64]:
+        """Every cell's cost-to-go (inf where the goal cannot be reached)."""
+        if self.search is not None:
+            self.search.finish()
+        return self.dist
+
+    @property
+    def next_cell(self) -> NDArray[np.int32]:
+        """Every cell's next cell towards the goal (``-9999`` at the goal, unreachable)."""
+        if self.pred is not None:
+            return self.pred
+        if "pred" not in self._memo:
+            from cocarry.planning.kernels import _DC, _DR, grid_predecessors
+
+            lazy = self.search
+            assert lazy is not None
+            lazy.finish()
+            self._memo["pred"] = grid_predecessors(
+                lazy.blocked, lazy.cost, lazy.lengths, lazy.rows, lazy.cols, self.dist, _DR, _DC
+            )
+        return self._memo["pred"]
+
+    def _dist_at(self, cell: int) -> float:
+        if self.search is not None:
+            self.search.towards(cell)
+        return float(self.dist[cell])
+
+    def _next(self, cell: int) -> int:
+        if self.pred is not None:
+            return int(self.pred[cell])
+        assert self.search is not None
+        return self.search.next_of(cell)
 
     def _chain(self, start: int) -> NDArray[np.int64]:
         """The cells from ``start`` to the goal along the predecessors.
@@ -55,16 +100,16 @@ class CostField:
         """
         last: NDArray[np.int64] | None = self._memo.get("cells")
         where: dict[int, int] = self._memo.get("where", {})
-        nxt = self.next_cell
+        nxt = self._next
         cells = []
         node = start
-        for _ in range(self.cost_to_go.size):
+        for _ in range(self.dist.size):
             if node in where:
                 assert last is not None
                 chain = np.concatenate([np.asarray(cells, dtype=np.int64), last[where[node] :]])
                 break
             cells.append(node)
-            node = int(nxt[node])
+            node = nxt(node)
             if node == _NO_PRED:
                 chain = np.asarray(cells, dtype=np.int64)
                 break
@@ -77,7 +122,7 @@ class CostField:
 
     def reachable(self, x: float, y: float) -> bool:
         row, col = self.grid.cell_of(x, y)
-        return bool(np.isfinite(self.cost_to_go[row * self.grid.shape[1] + col]))
+        return math.isfinite(self._dist_at(row * self.grid.shape[1] + col))
 
     def route_from(self, x: float, y: float, search_radius_m: float = 1.5) -> NDArray[np.float64]:
         """The optimal route (k, 2) from ``(x, y)`` to the goal, both ends exact.
@@ -89,7 +134,7 @@ class CostField:
         cols = grid.shape[1]
         row, col = grid.cell_of(x, y)
         start = row * cols + col
-        if not np.isfinite(self.cost_to_go[start]):
+        if not math.isfinite(self._dist_at(start)):
             start = self._nearest_reachable(row, col, search_radius_m)
             if start < 0:
                 if grid.occupied[row, col]:
@@ -304,9 +349,18 @@ class GridPlanner:
             raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is {why}")
         source = row * cols + col
         if self.engine == "numba":
-            from cocarry.planning.kernels import plan_field
+            from cocarry.planning.kernels import LazySearch
 
-            dist, pred = plan_field(blocked, cost, self._lengths, source)
+            lazy = LazySearch(blocked, cost, self._lengths, source)
+            return CostField(
+                grid=g,
+                goal=(float(gx), float(gy)),
+                inflation_m=float(inflation_m),
+                discs=tuple(discs),
+                blocked=blocked,
+                dist=lazy.dist,
+                search=lazy,
+            )
         else:
             from scipy.sparse import csr_matrix  # imported here: slow to import, per plan
             from scipy.sparse.csgraph import dijkstra
@@ -323,6 +377,6 @@ class GridPlanner:
             inflation_m=float(inflation_m),
             discs=tuple(discs),
             blocked=blocked,
-            cost_to_go=dist,
-            next_cell=pred,
+            dist=dist,
+            pred=pred,
         )
