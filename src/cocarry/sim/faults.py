@@ -95,6 +95,8 @@ class FaultInjector:
 
     def perceive(self, p: Perception) -> Perception:
         """What the cycle gets instead of ``p``."""
+        if not self.faults:
+            return p
         t = p.t
         if self._dropping_wrench(t) and self._held_wrench is not None:
             p = replace(p, wrench=self._held_wrench[0], wrench_stamp=self._held_wrench[1])

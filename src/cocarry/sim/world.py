@@ -132,6 +132,9 @@ class World:
         self.free_flight = free_flight
         self.geometry = geometry
         self.grid = grid
+        self._grid_x0, self._grid_y0, self._grid_res = grid.x0, grid.y0, grid.resolution_m
+        self._grid_shape = grid.shape
+        self._clearance_item = grid.clearance_m.item  # a float, as float() of the element
         self.arm = arm
         self.t = 0.0
         self.contacts: list[Contact] = []
@@ -446,8 +449,12 @@ class World:
         return min(values)
 
     def _clearance(self, x: float, y: float) -> float:
-        row, col = self.grid.cell_of(x, y)
-        return float(self.grid.clearance_m[row, col])
+        """The grid's clearance (m) at ``(x, y)`` (its cell clipped to the grid, as
+        :meth:`OccupancyGrid.cell_of` does)."""
+        col = math.floor((x - self._grid_x0) / self._grid_res)
+        row = math.floor((y - self._grid_y0) / self._grid_res)
+        rows, cols = self._grid_shape
+        return self._clearance_item(min(max(row, 0), rows - 1), min(max(col, 0), cols - 1))
 
     def _make_state(self) -> WorldState:
         g = self.geometry
@@ -477,14 +484,16 @@ class World:
         fx, fy = -self._grip_force[0], -self._grip_force[1]
         c, s = math.cos(bar_angle), math.sin(bar_angle)
         wrench = Wrench2D(c * fx + s * fy, -s * fx + c * fy, -self._arm_torque)
+        at = self._clearance
+        bar_r = self.params.bar_radius_m
         clearance = min(
-            self._clearance(rx, ry) - g.robot_radius_m,
-            self._clearance(bx, by) - g.human_radius_m,
-            *(
-                self._clearance(nx + k / 4 * (hx - nx), ny + k / 4 * (hy - ny))
-                - self.params.bar_radius_m
-                for k in range(5)
-            ),
+            at(rx, ry) - g.robot_radius_m,
+            at(bx, by) - g.human_radius_m,
+            at(nx, ny) - bar_r,
+            at(nx + 1 / 4 * (hx - nx), ny + 1 / 4 * (hy - ny)) - bar_r,
+            at(nx + 2 / 4 * (hx - nx), ny + 2 / 4 * (hy - ny)) - bar_r,
+            at(nx + 3 / 4 * (hx - nx), ny + 3 / 4 * (hy - ny)) - bar_r,
+            at(nx + 4 / 4 * (hx - nx), ny + 4 / 4 * (hy - ny)) - bar_r,
         )
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
