@@ -7,14 +7,14 @@ import pytest
 
 from cocarry.params import PairGeometry
 from cocarry.planning import ObstacleMap, box, rasterise
-from cocarry.sim import ArmParams, HumanAction, SimParams, World
+from cocarry.sim import ArmParams, HumanAction, SimParams, World, freeflight
 from cocarry.types import Command, Formation, Pose2D
 
 GEOMETRY = PairGeometry()
 
 
-def make_pair(start, obstacles=()):
-    arm = ArmParams()
+def make_pair(start, obstacles=(), arm=None):
+    arm = arm or ArmParams()
     m = ObstacleMap((0, 0, 8, 6), list(obstacles))
     grid = rasterise(m, 0.05)
 
@@ -65,14 +65,43 @@ def drive_both(fast, reference, rng, ticks, v_mean=0.3, omega_sd=0.3, formations
     return used
 
 
+@pytest.fixture(params=["compiled", "plain"])
+def kernel(request, monkeypatch):
+    """Free flight compiled (when numba is installed) and as its plain source."""
+    if request.param == "compiled":
+        if freeflight._compiled() is None:
+            pytest.skip("needs the fast extra (numba)")
+    else:
+        monkeypatch.setattr(freeflight, "COMPILED", False)
+    return request.param
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_random_driving_in_the_open_is_bit_identical(seed):
+def test_random_driving_in_the_open_is_bit_identical(seed, kernel):
     fast, reference = make_pair(Pose2D(2.0, 3.0, 0.0), [box(6.5, 3.0, 0.3, 0.3)])
     used = drive_both(fast, reference, np.random.default_rng(seed), 900, formations=True)
     assert used["free"] > 600  # the open arena is mostly free flight
 
 
-def test_driving_into_a_wall_hands_over_to_pymunk_and_back():
+def test_a_weak_arm_at_its_limit_falls_back_to_the_plain_source(kernel, monkeypatch):
+    # 3 N of strength: the person's force is clamped on most substeps, where the compiled
+    # kernel, lacking CPython's hypot, hands the tick to the plain source
+    freeflight._compiled()
+    plain_ticks = []
+    original = freeflight._flight
+
+    def counted(*args):
+        plain_ticks.append(1)
+        return original(*args)
+
+    monkeypatch.setattr(freeflight, "_flight", counted)
+    fast, reference = make_pair(Pose2D(2.0, 3.0, 0.0), arm=ArmParams(400.0, 40.0, 3.0))
+    used = drive_both(fast, reference, np.random.default_rng(7), 400)
+    assert used["free"] > 300
+    assert len(plain_ticks) > 100  # every free tick in the plain source, or the fall-backs
+
+
+def test_driving_into_a_wall_hands_over_to_pymunk_and_back(kernel):
     # straight at the block: free flight while far, pymunk near it, contacts the same
     fast, reference = make_pair(Pose2D(2.0, 3.0, 0.0), [box(4.2, 3.0, 0.3, 1.5)])
     used = drive_both(fast, reference, np.random.default_rng(5), 1200, v_mean=0.45, omega_sd=0.05)

@@ -11,6 +11,14 @@ around each pymunk call costs the most of: same inputs, same bits (tested agains
 in ``tests/sim/test_freeflight.py``). Contacts are pymunk's alone; the world hands back
 to pymunk before anything can touch (:meth:`cocarry.sim.world.World.step`).
 
+With the extra ``fast`` the same source runs compiled by numba (about 7× faster again).
+Everything in it is IEEE arithmetic, ``%`` with Python's sign rule, ``sqrt`` and the C
+library's ``cos``/``sin`` — which CPython's ``math`` calls too — except ``math.hypot``:
+CPython computes its own, the compiled code the C library's, and the two differ in the
+last bit for about 0.6 % of arguments. The compiled kernel therefore never uses a norm's
+value: it checks ``sqrt(x² + y²)`` well below the arm's reach and strength (where neither
+can clamp) and otherwise hands the tick to the plain source.
+
 Pymunk's transform of a body with its centre of gravity at the origin is
 ``x_world = cos a · x + tx`` (and so on) with ``(tx, ty)`` the position, and the velocity
 of a world point ``p`` is ``v + ω · perp(p - position)``; those are the formulas below.
@@ -21,11 +29,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import pymunk
 
 
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+# Layout of the kernel's arrays. state: robot x, y, angle; bar x, y, angle, vx, vy, ω;
+# person x, y; v, ω, arm yaw command; then what the last substep applied: grip force x, y,
+# arm torque, person's force x, y. inputs: v_cmd, ω_cmd, target grasp yaw, hand x, y,
+# hand vx, vy, walk vx, vy, fault force x, y.
 
 
 @dataclass(slots=True)
@@ -87,43 +102,54 @@ class Constants:
     c_hand: float
     max_force: float
 
+    def array(self) -> np.ndarray:
+        """The constants in the kernel's order (after ``substeps``)."""
+        return np.array(
+            [
+                self.h, self.lag, self.step_yaw, self.grasp_x, self.grasp_y, self.half,
+                self.k_grip, self.c_grip, self.k_arm, self.c_arm, self.m_inv, self.i_inv,
+                self.reach, self.k_hand, self.c_hand, self.max_force,
+            ]
+        )  # fmt: skip
 
-def substeps(
-    b: Bodies,
-    k: Constants,
-    drive: tuple[float, float, float, float, float, float],
-    hand: tuple[float, float, float, float],
-    walk: tuple[float, float],
-    grip: bool,
-    force: tuple[float, float] | None,
-) -> tuple[float, float, float, tuple[float, float], float, tuple[float, float]]:
-    """Advance ``b`` in place by ``k.substeps`` substeps.
 
-    ``drive`` is ``(v, ω, v_cmd, ω_cmd, arm_yaw_cmd, target_yaw)``, ``hand`` is
-    ``(hand_x, hand_y, hand_vx, hand_vy)`` (map frame), ``walk`` the person's body
-    velocity. Returns ``(v, ω, arm_yaw_cmd, grip_force, arm_torque, human_force)`` of the
-    last substep, as :meth:`cocarry.sim.world.World._step_pymunk` leaves them.
-    """
-    v, omega, v_cmd, omega_cmd, arm_cmd, target_yaw = drive
-    hand_x, hand_y, hvx, hvy = hand
-    wx, wy = walk
-    h, lag, step_yaw, half = k.h, k.lag, k.step_yaw, k.half
-    k_grip, c_grip, k_arm, c_arm = k.k_grip, k.c_grip, k.k_arm, k.c_arm
-    k_h, c_h, reach_max, f_max = k.k_hand, k.c_hand, k.reach, k.max_force
-    rx, ry, ra = b.robot_x, b.robot_y, b.robot_a
-    px, py, pa, pvx, pvy, pw = b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy, b.bar_w
-    bx, by = b.human_x, b.human_y
-    pc, ps = math.cos(pa), math.sin(pa)
+def _flight(st, kc, u, n, grip, has_force, exact):  # pragma: no cover - also compiled
+    """``n`` substeps on ``st`` in place (layout ``_STATE``; ``kc`` the constants, ``u``
+    the inputs, layout ``_INPUT``). Returns False, leaving ``st`` half-way, when ``exact``
+    is off and a norm lies near its limit: the compiled kernel has no CPython
+    ``math.hypot`` (the C library's differs in the last bit now and then), so it computes
+    ``sqrt(x² + y²)`` and trusts it only far from the arm's reach and strength, where the
+    clamp cannot go either way and the norm's value is not used."""
+    h, lag, step_yaw, grasp_x, grasp_y, half = kc[0], kc[1], kc[2], kc[3], kc[4], kc[5]
+    k_grip, c_grip, k_arm, c_arm, m_inv, i_inv = kc[6], kc[7], kc[8], kc[9], kc[10], kc[11]
+    reach_max, k_h, c_h, f_max = kc[12], kc[13], kc[14], kc[15]
+    rx, ry, ra, px, py, pa, pvx, pvy, pw = (
+        st[0],
+        st[1],
+        st[2],
+        st[3],
+        st[4],
+        st[5],
+        st[6],
+        st[7],
+        st[8],
+    )
+    bx, by, v, omega, arm_cmd = st[9], st[10], st[11], st[12], st[13]
+    v_cmd, omega_cmd, target_yaw, hand_x, hand_y = u[0], u[1], u[2], u[3], u[4]
+    hvx, hvy, wx, wy = u[5], u[6], u[7], u[8]
     fgx = fgy = torque = fhx = fhy = 0.0
-    for _ in range(k.substeps):
+    pc, ps = math.cos(pa), math.sin(pa)
+    two_pi = 2 * math.pi
+    for _ in range(n):
         v += (v_cmd - v) * lag
         omega += (omega_cmd - omega) * lag
         c, s = math.cos(ra), math.sin(ra)
         rvx, rvy = v * c, v * s  # the robot's velocity this substep
-        arm_cmd += max(-step_yaw, min(step_yaw, _wrap(target_yaw - arm_cmd)))
+        turn = (target_yaw - arm_cmd + math.pi) % two_pi - math.pi
+        arm_cmd += max(-step_yaw, min(step_yaw, turn))
         # the wrist: gripper point on the robot, the bar's near end, their velocities
-        gx = rx + c * k.grasp_x - s * k.grasp_y
-        gy = ry + s * k.grasp_x + c * k.grasp_y
+        gx = rx + c * grasp_x - s * grasp_y
+        gy = ry + s * grasp_x + c * grasp_y
         gvx, gvy = rvx + -(gy - ry) * omega, rvy + (gx - rx) * omega
         nx = pc * -half + -ps * 0.0 + px
         ny = ps * -half + pc * 0.0 + py
@@ -133,28 +159,38 @@ def substeps(
         fx, fy = 0.0 + fgx, 0.0 + fgy
         tau = 0.0 + ((nx - px) * fgy - (ny - py) * fgx)
         # the arm's impedance about the commanded grasp yaw
-        yaw_rel = _wrap(pa - ra)
-        torque = k_arm * _wrap(arm_cmd - yaw_rel) + c_arm * (omega - pw)
+        yaw_rel = (pa - ra + math.pi) % two_pi - math.pi
+        torque = k_arm * ((arm_cmd - yaw_rel + math.pi) % two_pi - math.pi) + c_arm * (omega - pw)
         tau = tau + torque
         # the person's arm on the far end
         ex = pc * half + -ps * 0.0 + px
         ey = ps * half + pc * 0.0 + py
         evx, evy = pvx + -(ey - py) * pw, pvy + (ex - px) * pw
         ax, ay = hand_x - bx, hand_y - by
-        reach = math.hypot(ax, ay)
+        if exact:
+            reach = math.hypot(ax, ay)
+        else:
+            reach = math.sqrt(ax * ax + ay * ay)
+            if not reach < reach_max * (1.0 - 1e-9):
+                return False
         if reach > reach_max:
             ax, ay = ax * reach_max / reach, ay * reach_max / reach
         fhx = k_h * (bx + ax - ex) + c_h * (hvx - evx)
         fhy = k_h * (by + ay - ey) + c_h * (hvy - evy)
         hand_x += hvx * h
         hand_y += hvy * h
-        norm = math.hypot(fhx, fhy)
+        if exact:
+            norm = math.hypot(fhx, fhy)
+        else:
+            norm = math.sqrt(fhx * fhx + fhy * fhy)
+            if not norm < f_max * (1.0 - 1e-9):
+                return False
         if norm > f_max:
             fhx, fhy = fhx * f_max / norm, fhy * f_max / norm
         if not grip:
             fhx = fhy = 0.0
-        elif force is not None:
-            fhx, fhy = force
+        elif has_force:
+            fhx, fhy = u[9], u[10]
         fx, fy = fx + fhx, fy + fhy
         tau = tau + ((ex - px) * fhy - (ey - py) * fhx)
         # pymunk's step: positions with the old velocities, then the bar's velocities
@@ -164,10 +200,92 @@ def substeps(
         pa = pa + (pw + 0.0) * h
         pc, ps = math.cos(pa), math.sin(pa)
         bx, by = bx + (wx + 0.0) * h, by + (wy + 0.0) * h
-        pvx = pvx * 1.0 + (0.0 + fx * k.m_inv) * h
-        pvy = pvy * 1.0 + (0.0 + fy * k.m_inv) * h
-        pw = pw * 1.0 + tau * k.i_inv * h
-    b.robot_x, b.robot_y, b.robot_a = rx, ry, ra
-    b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy, b.bar_w = px, py, pa, pvx, pvy, pw
-    b.human_x, b.human_y = bx, by
-    return v, omega, arm_cmd, (fgx, fgy), torque, (fhx, fhy)
+        pvx = pvx * 1.0 + (0.0 + fx * m_inv) * h
+        pvy = pvy * 1.0 + (0.0 + fy * m_inv) * h
+        pw = pw * 1.0 + tau * i_inv * h
+    st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7], st[8] = (
+        rx,
+        ry,
+        ra,
+        px,
+        py,
+        pa,
+        pvx,
+        pvy,
+        pw,
+    )
+    st[9], st[10], st[11], st[12], st[13] = bx, by, v, omega, arm_cmd
+    st[14], st[15], st[16], st[17], st[18] = fgx, fgy, torque, fhx, fhy
+    return True
+
+
+COMPILED = True  # use the compiled kernel when numba is installed (tests turn it off)
+_kernel: list = []  # compiled on first use: importing numba costs 0.4 s, not at import
+
+
+def _compiled():
+    if not _kernel:
+        try:
+            from numba import njit
+        except ImportError:  # pragma: no cover - exercised where numba is absent
+            _kernel.append(None)
+        else:
+            _kernel.append(njit(cache=True, error_model="python")(_flight))
+    return _kernel[0]
+
+
+def substeps(
+    b: Bodies,
+    k: Constants,
+    drive: tuple[float, float, float, float, float, float],
+    hand: tuple[float, float, float, float],
+    walk: tuple[float, float],
+    grip: bool,
+    force: tuple[float, float] | None,
+    kc: np.ndarray | None = None,
+) -> tuple[float, float, float, tuple[float, float], float, tuple[float, float]]:
+    """Advance ``b`` in place by ``k.substeps`` substeps.
+
+    ``drive`` is ``(v, ω, v_cmd, ω_cmd, arm_yaw_cmd, target_yaw)``, ``hand`` is
+    ``(hand_x, hand_y, hand_vx, hand_vy)`` (map frame), ``walk`` the person's body
+    velocity, ``kc`` ``k.array()`` if the caller keeps it. Returns ``(v, ω, arm_yaw_cmd,
+    grip_force, arm_torque, human_force)`` of the last substep, as
+    :meth:`cocarry.sim.world.World._step_pymunk` leaves them. Compiled with the extra
+    ``fast`` (falling back to the plain source for a tick with a norm near its limit);
+    the same bits either way.
+    """
+    v, omega, v_cmd, omega_cmd, arm_cmd, target_yaw = drive
+    state = [
+        b.robot_x, b.robot_y, b.robot_a, b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy,
+        b.bar_w, b.human_x, b.human_y, v, omega, arm_cmd, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]  # fmt: skip
+    fx, fy = force if force is not None else (0.0, 0.0)
+    inputs = [v_cmd, omega_cmd, target_yaw, *hand, walk[0], walk[1], fx, fy]
+    done = False
+    kernel = _compiled() if COMPILED else None
+    if kernel is not None:
+        st = np.array(state)
+        if kernel(
+            st,
+            kc if kc is not None else k.array(),
+            np.array(inputs),
+            k.substeps,
+            grip,
+            force is not None,
+            False,
+        ):
+            state = st.tolist()
+            done = True
+    if not done:
+        kl = (kc if kc is not None else k.array()).tolist()
+        _flight(state, kl, inputs, k.substeps, grip, force is not None, True)
+    (b.robot_x, b.robot_y, b.robot_a, b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy,
+     b.bar_w, b.human_x, b.human_y) = state[:11]  # fmt: skip
+    return (
+        state[11],
+        state[12],
+        state[13],
+        (state[14], state[15]),
+        state[16],
+        (state[17], state[18]),
+    )

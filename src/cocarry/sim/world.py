@@ -214,6 +214,7 @@ class World:
             c_hand=arm.damping_N_s_per_m,
             max_force=arm.max_force_N,
         )
+        self._flight_array = self._flight.array()
         self._bodies: freeflight.Bodies | None = None  # holds the state while pymunk is stale
         self._pymunk_stale = False
         self._walk: tuple[float, float] = (0.0, 0.0)
@@ -333,7 +334,9 @@ class World:
             self._grip_force,
             self._arm_torque,
             self._human_force,
-        ) = freeflight.substeps(bodies, k, drive, hand, walk, action.grip, action.force)
+        ) = freeflight.substeps(
+            bodies, k, drive, hand, walk, action.grip, action.force, self._flight_array
+        )
         for _ in range(k.substeps):
             self.t += k.h
         self.t = round(self.t, 9)
