@@ -199,7 +199,7 @@ class PIACycle:
     def _update_route(self, t: float, cx: float, cy: float, events: list[str]) -> None:
         s = self._s
         assert s.cost_field is not None
-        new = Route.from_points(s.cost_field.route_from(cx, cy))
+        new = s.cost_field.route(cx, cy)
         old = s.route
         if old is not None and old.goal == new.goal:
             ahead = self.params.planner.route_switch_m
@@ -231,7 +231,7 @@ class PIACycle:
                 apply_intentions(others, self.goal), formation=Formation.IN_LINE, goal=self.goal
             )
             try:
-                route = Route.from_points(self._field_for(in_line).route_from(cx, cy))
+                route = self._field_for(in_line).route(cx, cy)
             except PlanningError as err:
                 return None, others, f"narrow_passage: {err}"
             stretch = narrow_stretch(
@@ -836,7 +836,7 @@ class PIACycle:
             env_h = apply_intentions((*others, candidate), self.goal)
             try:
                 field_ = self._hypothesis_field(env_h)
-                route = Route.from_points(field_.route_from(cx, cy))
+                route = field_.route(cx, cy)
             except PlanningError:
                 continue
             target = self._waypoint_of(route, field_, cx, cy, self._sight_of(field_))
@@ -937,7 +937,7 @@ class PIACycle:
         try:
             field_ = self._field_for(base)
             cx, cy = self._body_points(x, y, th, base.formation)[0]
-            route = Route.from_points(field_.route_from(cx, cy))
+            route = field_.route(cx, cy)
             target = self._waypoint_of(route, field_, cx, cy, self._sight_mask(field_))
             options.append(("none", base, target))
         except PlanningError:

@@ -132,3 +132,43 @@ def test_routes_reuse_the_last_chain_and_stay_the_same():
         fresh = planner.plan((6.5, 3.0), 0.5)  # a new field: no memory of earlier routes
         fresh._memo.clear()
         assert np.array_equal(reused.route_from(x, y), fresh.route_from(x, y))
+
+
+@pytest.mark.parametrize("engine", ["scipy", "numba"])
+def test_route_reuses_the_last_chain_and_equals_a_fresh_route(engine):
+    # a pair walking along its route, pushed off it now and then: every Route the field
+    # builds (reusing the last chain's centres and step lengths) equals the one built
+    # from the points afresh, bit for bit
+    from cocarry.planning import kernels
+
+    if engine == "numba" and not kernels.HAVE_NUMBA:
+        pytest.skip("needs the fast extra (numba)")
+    m = ObstacleMap((0, 0, 8, 6), [box(4.0, 3.0, 1.0, 2.0), box(6.0, 1.5, 0.5, 0.5)])
+    planner = GridPlanner(rasterise(m, 0.05), engine=engine)
+    field = planner.plan((7.2, 5.2), 0.3)
+    rng = np.random.default_rng(3)
+    x, y = 0.7, 0.8
+    reused = 0
+    for k in range(80):
+        route = field.route(x, y)
+        fresh = Route.from_points(field.route_from(x, y))
+        assert np.array_equal(route.points, fresh.points)
+        assert np.array_equal(route.s, fresh.s)
+        reused += "cells" in field._memo and len(route.points) > 10
+        # walk 8 cm along it, sometimes a push of up to 30 cm to the side
+        x, y = route.point_at(0.08)
+        if k % 9 == 4:
+            x, y = x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3)
+    assert reused > 50
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=2, max_size=40),
+    st.floats(-6, 6),
+    st.floats(-6, 6),
+)
+def test_distance_to_a_route_is_the_smallest_hypot(points, x, y):
+    route = Route.from_points(np.array(points))
+    pts = np.array(points)
+    assert route.distance_to(x, y) == float(np.min(np.hypot(pts[:, 0] - x, pts[:, 1] - y)))

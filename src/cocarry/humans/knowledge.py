@@ -84,7 +84,7 @@ class PersonalPlanner:
             if key not in self._fields:
                 self._fields[key] = self._planner().plan(goal, inflation_m)
             field = self._fields[key]
-            return Route.from_points(field.route_from(start[0], start[1], search_radius_m=3.0))
+            return field.route(start[0], start[1], search_radius_m=3.0)
         except PlanningError:
             return None
 

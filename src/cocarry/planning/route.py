@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,6 +17,13 @@ class Route:
 
     points: NDArray[np.float64]
     s: NDArray[np.float64]
+    # the columns, contiguous: a strided column costs numpy a copy in every look-up
+    xs: NDArray[np.float64] = field(init=False, repr=False, compare=False)
+    ys: NDArray[np.float64] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "xs", np.ascontiguousarray(self.points[:, 0]))
+        object.__setattr__(self, "ys", np.ascontiguousarray(self.points[:, 1]))
 
     @classmethod
     def from_points(cls, points: NDArray[np.float64]) -> Route:
@@ -34,19 +41,24 @@ class Route:
 
     def progress(self, x: float, y: float) -> float:
         """Arc length (m) of the route point nearest to ``(x, y)``."""
-        d2 = (self.points[:, 0] - x) ** 2 + (self.points[:, 1] - y) ** 2
+        d2 = (self.xs - x) ** 2 + (self.ys - y) ** 2
         return float(self.s[int(np.argmin(d2))])
 
     def point_at(self, s: float) -> tuple[float, float]:
         """The point at arc length ``s``, clipped to the route."""
         s = min(max(s, 0.0), self.length_m)
-        x = float(np.interp(s, self.s, self.points[:, 0]))
-        y = float(np.interp(s, self.s, self.points[:, 1]))
+        x = float(np.interp(s, self.s, self.xs))
+        y = float(np.interp(s, self.s, self.ys))
         return x, y
 
     def distance_to(self, x: float, y: float) -> float:
         """Distance (m) from ``(x, y)`` to the nearest route point."""
-        return float(np.min(np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)))
+        dx, dy = self.xs - x, self.ys - y
+        d2 = dx * dx + dy * dy
+        # the smallest hypot is among the points whose squared distance is within
+        # rounding of the smallest: hypot only those (the same minimum, far fewer calls)
+        near = d2 <= d2.min() * (1.0 + 1e-9)
+        return float(np.min(np.hypot(dx[near], dy[near])))
 
 
 def line_of_sight(

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from cocarry.errors import GoalBlockedError, StartBlockedError, UnreachableGoalError
 from cocarry.params import PlannerParams
 from cocarry.planning.grid import OccupancyGrid
+from cocarry.planning.route import Route
 
 if TYPE_CHECKING:
     from cocarry.planning.kernels import LazySearch
@@ -91,34 +92,49 @@ class CostField:
         assert self.search is not None
         return self.search.next_of(cell)
 
-    def _chain(self, start: int) -> NDArray[np.int64]:
-        """The cells from ``start`` to the goal along the predecessors.
+    def _chain(
+        self, start: int
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+        """The cells from ``start`` to the goal along the next cells, their centres (n, 2)
+        and the lengths of the steps between the centres (n - 1,).
 
         The chain from a cell is unique, so once the walk meets a cell of the last chain
-        it follows that chain to the goal: the route from a pair moving along its route
-        costs only the few new cells.
+        it follows that chain to the goal, and the centres and step lengths of that part
+        are the last chain's: the route from a pair moving along its route costs only the
+        few new cells (each value computed as it would be afresh, element by element).
         """
-        last: NDArray[np.int64] | None = self._memo.get("cells")
-        where: dict[int, int] = self._memo.get("where", {})
+        memo = self._memo
+        last: NDArray[np.int64] | None = memo.get("cells")
+        where: dict[int, int] = memo.get("where", {})
         nxt = self._next
         cells = []
         node = start
+        joined = -1
         for _ in range(self.dist.size):
             if node in where:
-                assert last is not None
-                chain = np.concatenate([np.asarray(cells, dtype=np.int64), last[where[node] :]])
+                joined = where[node]
                 break
             cells.append(node)
             node = nxt(node)
             if node == _NO_PRED:
-                chain = np.asarray(cells, dtype=np.int64)
                 break
-        else:  # pragma: no cover - a predecessor cycle cannot come out of Dijkstra
-            chain = np.asarray(cells, dtype=np.int64)
+        new = np.asarray(cells, dtype=np.int64)
+        head = self.grid.centres(new)
+        if joined >= 0:
+            assert last is not None
+            tail = memo["centres"][joined:]
+            head_steps = np.concatenate([head, tail[:1]])
+            chain = np.concatenate([new, last[joined:]])
+            centres = np.concatenate([head, tail])
+            steps = np.concatenate([_step_lengths(head_steps), memo["steps"][joined:]])
+        else:
+            chain, centres, steps = new, head, _step_lengths(head)
         if len(cells) > 8 or last is None:  # a new stretch: remember this chain instead
-            self._memo["cells"] = chain
-            self._memo["where"] = {int(c): i for i, c in enumerate(chain)}
-        return chain
+            memo["cells"] = chain
+            memo["where"] = {int(c): i for i, c in enumerate(chain)}
+            memo["centres"] = centres
+            memo["steps"] = steps
+        return chain, centres, steps
 
     def reachable(self, x: float, y: float) -> bool:
         row, col = self.grid.cell_of(x, y)
@@ -130,6 +146,9 @@ class CostField:
         A start in a blocked cell (inside the inflation, say) leaves through the nearest
         cell that reaches the goal, within ``search_radius_m``.
         """
+        return self._route_points(self._start_cell(x, y, search_radius_m), x, y)[0]
+
+    def _start_cell(self, x: float, y: float, search_radius_m: float) -> int:
         grid = self.grid
         cols = grid.shape[1]
         row, col = grid.cell_of(x, y)
@@ -147,13 +166,36 @@ class CostField:
                     f"({self.goal[0]:.2f}, {self.goal[1]:.2f}) for a pair needing "
                     f"{self.inflation_m:.2f} m of clearance"
                 )
-        points = grid.centres(self._chain(start))
+        return start
+
+    def route(self, x: float, y: float, search_radius_m: float = 1.5) -> Route:
+        """:meth:`route_from` as a :class:`Route` (the same as ``Route.from_points`` of it,
+        with the step lengths of the part it shares with the last route reused)."""
+        points, centre_steps = self._route_points(self._start_cell(x, y, search_radius_m), x, y)
+        m = len(points)
+        if m == 2:
+            steps = _step_lengths(points)
+        else:  # the first and last steps end at the exact start and goal
+            steps = np.concatenate(
+                [
+                    _step_lengths(points[:2]),
+                    centre_steps[1 : m - 2],
+                    _step_lengths(points[m - 2 :]),
+                ]
+            )
+        return Route(points, np.concatenate([[0.0], np.cumsum(steps)]))
+
+    def _route_points(
+        self, start: int, x: float, y: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        _, centres, steps = self._chain(start)
+        points = centres.copy()
         points[0] = (x, y)
         if len(points) == 1:
             points = np.vstack([points, self.goal])
         else:
             points[-1] = self.goal
-        return points
+        return points, steps
 
     def _nearest_reachable(self, row: int, col: int, radius_m: float) -> int:
         grid = self.grid
@@ -170,6 +212,13 @@ class CostField:
         if d2[best] > k * k:
             return -1
         return int((rr[best] + r0) * cols + cc[best] + c0)
+
+
+def _step_lengths(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Lengths of the steps between consecutive points (n, 2), as ``Route.from_points``."""
+    if len(points) < 2:
+        return np.zeros(0)
+    return np.hypot(*np.diff(points, axis=0).T)
 
 
 def predecessors_from(
