@@ -103,7 +103,8 @@ class SimulatedPerson:
         self._disagree_since: float | None = None
         self._convinced_since: float | None = None
         self._quiet_until = -math.inf
-        self._noise = np.zeros(2)
+        self._noise = (0.0, 0.0)
+        self._sign_bounds: dict[int, tuple[float, float, float, float]] = {}
         self._walk = (0.0, 0.0)
         self._press_at: dict[int, float] = {}
         self._presses: dict[int, int] = {}
@@ -139,10 +140,25 @@ class SimulatedPerson:
         """True when the pair is heading for a region they have read a sign for."""
         if not self._seen:
             return False
-        ray = shapely.LineString(
-            [c, (c[0] + _LOOK_AHEAD_M * direction[0], c[1] + _LOOK_AHEAD_M * direction[1])]
-        )
-        return any(bool(shapely.intersects(self.task.signs[i].forbidden, ray)) for i in self._seen)
+        end = (c[0] + _LOOK_AHEAD_M * direction[0], c[1] + _LOOK_AHEAD_M * direction[1])
+        x0, x1 = min(c[0], end[0]), max(c[0], end[0])
+        y0, y1 = min(c[1], end[1]), max(c[1], end[1])
+        ray = None
+        for i in self._seen:
+            region = self.task.signs[i].forbidden
+            bx0, by0, bx1, by1 = self._bounds(i)
+            if bx0 > x1 or bx1 < x0 or by0 > y1 or by1 < y0:
+                continue  # boxes apart: no intersection (what GEOS would say, without it)
+            if ray is None:
+                ray = shapely.LineString([c, end])
+            if shapely.intersects(region, ray):
+                return True
+        return False
+
+    def _bounds(self, sign: int) -> tuple[float, float, float, float]:
+        if sign not in self._sign_bounds:
+            self._sign_bounds[sign] = tuple(self.task.signs[sign].forbidden.bounds)
+        return self._sign_bounds[sign]
 
     def _agreement(
         self,
@@ -296,9 +312,10 @@ class SimulatedPerson:
         force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving)
         # noise: an Ornstein-Uhlenbeck process per axis
         k = dt / p.noise_tau_s
-        self._noise += -self._noise * k + p.noise_N * math.sqrt(2 * k) * self._rng.normal(
-            0.0, 1.0, 2
-        )
+        r0, r1 = self._rng.normal(0.0, 1.0, 2).tolist()
+        gain = p.noise_N * math.sqrt(2 * k)
+        n0, n1 = self._noise
+        self._noise = (n0 + (-n0 * k + gain * r0), n1 + (-n1 * k + gain * r1))
         fx, fy = force[0] + self._noise[0], force[1] + self._noise[1]
         norm = math.hypot(fx, fy)
         if norm > p.max_force_N:
@@ -329,7 +346,7 @@ class SimulatedPerson:
         x, y = slot
         for _ in range(3):
             row, col = grid.cell_of(x, y)
-            clearance = float(grid.clearance_m[row, col])
+            clearance = grid.clearance_m.item(row, col)
             if clearance >= need:
                 break
             rows, cols = grid.shape
