@@ -6,9 +6,11 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   ``PIACycle.step`` without replanning or projections;
 - ``planner``: for the arena (5 cm grid) and 1000 × 1000 cells (and 4000 × 4000 with
   ``--full``): ``engine`` (numba or scipy), ``setup_s`` (rasterise, clearance, costs and
-  scipy's graph), ``query_ms`` (one full plan), ``peak_mib`` (peak resident memory of the
-  process that planned, interpreter included) and ``growth_mib`` (of it, what set-up and
-  query added);
+  scipy's graph), ``query_ms`` (one global plan: the optimal route from a corner to the
+  goal in the far corner; numba's search stops once that route is exact, scipy's fills
+  every cell), ``field_ms`` (until every cell's cost-to-go is known, the query included),
+  ``peak_mib`` (peak resident memory of the process that planned, interpreter included)
+  and ``growth_mib`` (of it, what set-up and query added);
 - ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
   wall second, one core) with ``volunteer1``, seed 0;
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
@@ -103,14 +105,18 @@ def _plan_once(cols: int, rows: int) -> dict[str, Any]:
     planner._base_for(0.3)  # blocked cells and costs (and scipy's weights), once per formation
     setup = time.perf_counter() - start
     start = time.perf_counter()
-    planner.plan((w - 0.6, h - 0.6), 0.3).route_from(0.6, 0.6)
+    field = planner.plan((w - 0.6, h - 0.6), 0.3)
+    field.route_from(0.6, 0.6)
     query = time.perf_counter() - start
+    _ = field.cost_to_go  # the rest of the field (numba searches only as far as routes need)
+    complete = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
     return {
         "cells": cols * rows,
         "engine": planner.engine,
         "setup_s": setup,
         "query_ms": query * 1e3,
+        "field_ms": complete * 1e3,
         "peak_mib": peak / 1024,
         "growth_mib": (peak - before) / 1024,
     }
@@ -261,7 +267,13 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
     ax.legend(fontsize=7)
     ax = axes[1]
     cells = [p["cells"] for p in result["planner"]]
-    ax.plot(cells, [p["query_ms"] for p in result["planner"]], "o-", label="query")
+    ax.plot(cells, [p["query_ms"] for p in result["planner"]], "o-", label="query (the route)")
+    ax.plot(
+        cells,
+        [p.get("field_ms", p["query_ms"]) for p in result["planner"]],
+        "^-.",
+        label="every cell's cost-to-go",
+    )
     ax.plot(cells, [p["setup_s"] * 1e3 for p in result["planner"]], "s--", label="set-up")
     for p in result["planner"]:
         ax.annotate(
@@ -272,7 +284,7 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
             textcoords="offset points",
         )
     ax.set(xscale="log", yscale="log", xlabel="grid cells (5 cm)", ylabel="ms")
-    ax.set_title("global plan (Dijkstra, 8-connected)")
+    ax.set_title("global plan (8-connected, from the goal)")
     ax.legend(fontsize=7)
     ax = axes[2]
     sims = result["simulation"]
