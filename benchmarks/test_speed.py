@@ -69,3 +69,24 @@ def test_simulation_episode(benchmark, scenario):
     benchmark.pedantic(
         run_episode, args=(loaded, get_profile("volunteer1"), 0), rounds=3, iterations=1
     )
+
+
+@pytest.mark.parametrize("free_flight", [True, False], ids=["free-flight", "pymunk"])
+def test_world_tick(benchmark, free_flight):
+    from cocarry.params import PairGeometry
+    from cocarry.sim import ArmParams, HumanAction, SimParams, World
+    from cocarry.types import Command, Formation
+
+    m = ObstacleMap((0.0, 0.0, 8.0, 6.0), [box(6.5, 3.0, 0.3, 0.3)])
+    world = World(
+        m,
+        rasterise(m, 0.05),
+        PairGeometry(),
+        SimParams(),
+        Pose2D(2.0, 3.0, 0.0),
+        Formation.SIDE_BY_SIDE,
+        ArmParams(),
+        free_flight=free_flight,
+    )
+    command, action = Command(0.01, 0.0), HumanAction(walk_velocity=(0.01, 0.0))
+    benchmark(world.step, command, action)
