@@ -348,30 +348,21 @@ class World:
         return self._state
 
     def _step_pymunk(self, command: Command, action: HumanAction) -> WorldState:
-        p = self.params
-        g = self.geometry
-        h = p.dt / p.substeps
+        k = self._flight  # the constants the free flight uses too
+        h, lag, step_yaw, half = k.h, k.lag, k.step_yaw, k.half
+        k_grip, c_grip, k_arm, c_arm = k.k_grip, k.c_grip, k.k_arm, k.c_arm
         self._v_cmd, self._omega_cmd = command.v, command.omega
-        target_yaw = g.bar_yaw(command.formation)
+        target_yaw = self.geometry.bar_yaw(command.formation)
         self._human.velocity = action.walk_velocity
         bx0, by0 = self._human.position
         hand_x, hand_y = bx0 + action.hand_offset[0], by0 + action.hand_offset[1]
         hand_v = action.hand_velocity if action.hand_velocity is not None else action.walk_velocity
-        lag = min(1.0, h / p.wheel_lag_s)
-        m = p.bar_mass_kg
-        k_grip = p.grip_stiffness_N_per_m
-        c_grip = 2 * p.grip_damping_ratio * math.sqrt(k_grip * m)
-        inertia_end = m * g.bar_length_m**2 / 3  # about the gripper
-        k_arm = p.arm_stiffness_Nm_per_rad
-        c_arm = 2 * p.arm_damping_ratio * math.sqrt(k_arm * inertia_end)
-        half = g.bar_length_m / 2
-        for _ in range(p.substeps):
+        for _ in range(k.substeps):
             self._v += (self._v_cmd - self._v) * lag
             self._omega += (self._omega_cmd - self._omega) * lag
             th = self._robot.angle
             self._robot.velocity = (self._v * math.cos(th), self._v * math.sin(th))
             self._robot.angular_velocity = self._omega
-            step_yaw = p.arm_turn_rate_radps * h
             self._arm_yaw_cmd += max(
                 -step_yaw, min(step_yaw, _wrap(target_yaw - self._arm_yaw_cmd))
             )
