@@ -32,9 +32,10 @@ queue and distances carry over to the next query (a new start re-keys the queue)
 query for no target (``-1``) completes the field. Corner to corner on an open grid that
 settles a band along the diagonal instead of every cell.
 
-The compiled search needs no graph in memory: 8 bytes of distance, 4 of queue position
-and 12 of queue per cell, which is what lets a 4000 × 4000 grid plan in well under a
-gigabyte.
+The compiled search needs no graph in memory: 8 bytes of distance and 4 of queue
+position per cell, and 12 per queued cell (the queue's arrays are reserved for every cell
+but only the part in use is ever written, so the rest is never resident), which is what
+lets a 4000 × 4000 grid plan in well under a gigabyte.
 """
 
 from __future__ import annotations
