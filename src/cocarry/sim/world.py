@@ -427,20 +427,14 @@ class World:
     ) -> float:
         """Smallest distance (m) from robot, person and bar to any obstacle or wall."""
         g = self.geometry
-        bar = shapely.LineString([near, far])
-        walls = self._walls
-        values = [
-            float(shapely.distance(walls, shapely.Point(robot))) - g.robot_radius_m,
-            float(shapely.distance(walls, shapely.Point(human))) - g.human_radius_m,
-            float(shapely.distance(walls, bar)) - self.params.bar_radius_m,
-        ]
-        if self._union is not None:
-            values += [
-                float(shapely.distance(self._union, shapely.Point(robot))) - g.robot_radius_m,
-                float(shapely.distance(self._union, shapely.Point(human))) - g.human_radius_m,
-                float(shapely.distance(self._union, bar)) - self.params.bar_radius_m,
-            ]
-        return min(values)
+        bodies = [shapely.Point(robot), shapely.Point(human), shapely.LineString([near, far])]
+        radii = (g.robot_radius_m, g.human_radius_m, self.params.bar_radius_m)
+        targets = [self._walls] if self._union is None else [self._walls, self._union]
+        return min(  # one GEOS call per target for all three bodies
+            d - r
+            for target in targets
+            for d, r in zip(shapely.distance(target, bodies).tolist(), radii, strict=True)
+        )
 
     def _clearance(self, x: float, y: float) -> float:
         """The grid's clearance (m) at ``(x, y)`` (its cell clipped to the grid, as
