@@ -89,7 +89,7 @@ def _scipy_field(blocked, cost, source):
 @contextlib.contextmanager
 def plain_kernels(plain):
     """The kernels' source run uncompiled (as without numba) when ``plain``."""
-    names = ("search_towards", "next_cell_of", "_heuristic")
+    names = ("search_towards", "next_cell_of", "_heuristic", "_sift_down")
     saved = {name: getattr(kernels, name) for name in names}
     if plain:
         for name, f in saved.items():

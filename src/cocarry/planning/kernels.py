@@ -67,33 +67,9 @@ _DC = np.array([s[1] for s in STEPS], dtype=np.int64)
 def grid_predecessors(blocked, cost, lengths, rows, cols, dist, dr, dc):  # pragma: no cover
     """Each cell's next cell towards the source by the rule of the module doc."""
     n = rows * cols
-    pred = np.full(n, NO_PRED, dtype=np.int32)
+    pred = np.empty(n, dtype=np.int32)
     for v in range(n):
-        dv = dist[v]
-        if dv == math.inf or dv == 0.0:
-            continue
-        best = -1
-        best_d = math.inf
-        r = v // cols
-        c = v - r * cols
-        for k in range(8):
-            ur = r + dr[k]
-            uc = c + dc[k]
-            if ur < 0 or ur >= rows or uc < 0 or uc >= cols:
-                continue
-            u = ur * cols + uc
-            if blocked[v] or blocked[u]:
-                continue
-            if ur != r and uc != c and (blocked[ur * cols + c] or blocked[r * cols + uc]):
-                continue
-            w = lengths[k] * 0.5
-            w = w * (cost[v] + cost[u])
-            du = dist[u]
-            if du + w == dv and du < best_d:
-                best_d = du
-                best = u
-        if best >= 0:
-            pred[v] = best
+        pred[v] = next_cell_of(v, blocked, cost, lengths, rows, cols, dist, dr, dc)
     return pred
 
 
@@ -109,6 +85,26 @@ def _heuristic(v, cols, tr, tc, h_straight, h_diagonal):  # pragma: no cover
     if a < b:
         a, b = b, a
     return h_straight * (a - b) + h_diagonal * b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sift_down(keys, nodes, pos, size, i, key, node):  # pragma: no cover
+    """Put ``(key, node)`` at heap index ``i`` and move it down to its place."""
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and keys[child + 1] < keys[child]:
+            child += 1
+        if key <= keys[child]:
+            break
+        keys[i] = keys[child]
+        nodes[i] = nodes[child]
+        pos[nodes[i]] = i
+        i = child
+    keys[i] = key
+    nodes[i] = node
+    pos[node] = i
 
 
 @njit(cache=True, error_model="numpy")
@@ -135,24 +131,7 @@ def search_towards(
     for i in range(size):  # the open cells, keyed for this target
         keys[i] = dist[nodes[i]] + _heuristic(nodes[i], cols, tr, tc, hs, hd)
     for start in range(size // 2 - 1, -1, -1):  # heapify
-        i = start
-        key = keys[i]
-        node = nodes[i]
-        while True:
-            child = 2 * i + 1
-            if child >= size:
-                break
-            if child + 1 < size and keys[child + 1] < keys[child]:
-                child += 1
-            if key <= keys[child]:
-                break
-            keys[i] = keys[child]
-            nodes[i] = nodes[child]
-            pos[nodes[i]] = i
-            i = child
-        keys[i] = key
-        nodes[i] = node
-        pos[node] = i
+        _sift_down(keys, nodes, pos, size, start, keys[start], nodes[start])
     while size > 0:
         bound = dist[target] if target >= 0 else math.inf
         if keys[0] > bound + bound * 1e-9:  # never while the target is unreached (inf)
@@ -161,25 +140,8 @@ def search_towards(
         du = dist[u]
         pos[u] = -1
         size -= 1
-        if size > 0:
-            key = keys[size]
-            node = nodes[size]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= size:
-                    break
-                if child + 1 < size and keys[child + 1] < keys[child]:
-                    child += 1
-                if key <= keys[child]:
-                    break
-                keys[i] = keys[child]
-                nodes[i] = nodes[child]
-                pos[nodes[i]] = i
-                i = child
-            keys[i] = key
-            nodes[i] = node
-            pos[node] = i
+        if size > 0:  # the last entry to the top, then down to its place
+            _sift_down(keys, nodes, pos, size, 0, keys[size], nodes[size])
         r = u // cols
         c = u - r * cols
         for k in range(8):
