@@ -145,6 +145,8 @@ def search_towards(
         r = u // cols
         c = u - r * cols
         for k in range(8):
+            # the step and its weight, written out as in next_cell_of: a helper returning
+            # (cell, weight), even inlined, made the search twice as slow (measured)
             vr = r + dr[k]
             vc = c + dc[k]
             if vr < 0 or vr >= rows or vc < 0 or vc >= cols:
