@@ -11,7 +11,8 @@ around each pymunk call costs the most of: same inputs, same bits (tested agains
 in ``tests/sim/test_freeflight.py``). Contacts are pymunk's alone; the world hands back
 to pymunk before anything can touch (:meth:`cocarry.sim.world.World.step`).
 
-With the extra ``fast`` the same source runs compiled by numba (about 7× faster again).
+With the extra ``fast`` the same source runs compiled by numba (8–11 µs a tick instead of
+36; most of what is left is the call).
 Everything in it is IEEE arithmetic, ``%`` with Python's sign rule, ``sqrt`` and the C
 library's ``cos``/``sin`` — which CPython's ``math`` calls too — except ``math.hypot``:
 CPython computes its own, the compiled code the C library's, and the two differ in the
