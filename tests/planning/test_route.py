@@ -41,3 +41,10 @@ def test_narrow_stretch_finds_the_passage_ahead():
     # clearance < 1 m along y = 2 wherever the corners at x = 3.5 and 4.5 are nearer than
     # 1 m: (3.5 - x)² + 0.5² < 1 gives x > 2.634, and x < 5.366 by symmetry: 2.73 m long
     assert stretch[1] - stretch[0] == pytest.approx(2.73, abs=0.1)
+
+
+def test_unit_samples_are_linspace_value_for_value():
+    from cocarry.planning.route import unit_samples
+
+    for n in range(2, 3000):
+        assert np.array_equal(unit_samples(n), np.linspace(0.0, 1.0, n)), n

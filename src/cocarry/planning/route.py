@@ -61,6 +61,15 @@ class Route:
         return float(np.min(np.hypot(dx[near], dy[near])))
 
 
+def unit_samples(n: int) -> NDArray[np.float64]:
+    """``np.linspace(0, 1, n)`` for ``n >= 2``, value for value, without its overhead
+    (it multiplies ``arange(n)`` by ``1 / (n - 1)`` and sets the last to 1, as numpy does)."""
+    t = np.arange(n, dtype=np.float64)
+    t *= 1.0 / (n - 1)
+    t[-1] = 1.0
+    return t
+
+
 def line_of_sight(
     blocked: NDArray[np.bool_],
     occupied: NDArray[np.bool_],
@@ -75,12 +84,13 @@ def line_of_sight(
     """
     length = math.hypot(b[0] - a[0], b[1] - a[1])
     n = max(2, math.ceil(length / (0.5 * grid.resolution_m)) + 1)
-    t = np.linspace(0.0, 1.0, n)
+    t = unit_samples(n)
     xs = a[0] + t * (b[0] - a[0])
     ys = a[1] + t * (b[1] - a[1])
     rows, cols = grid.shape
-    c = np.clip(((xs - grid.x0) / grid.resolution_m).astype(np.int64), 0, cols - 1)
-    r = np.clip(((ys - grid.y0) / grid.resolution_m).astype(np.int64), 0, rows - 1)
+    # cells, clipped to the grid (np.minimum/maximum: np.clip's wrapper costs more here)
+    c = np.minimum(np.maximum(((xs - grid.x0) / grid.resolution_m).astype(np.int64), 0), cols - 1)
+    r = np.minimum(np.maximum(((ys - grid.y0) / grid.resolution_m).astype(np.int64), 0), rows - 1)
     hit = blocked[r, c]
     if not hit.any():
         return True

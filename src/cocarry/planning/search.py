@@ -119,6 +119,9 @@ class CostField:
             if node == _NO_PRED:
                 break
         new = np.asarray(cells, dtype=np.int64)
+        if joined >= 0 and not cells:  # the start is on the last chain: a view of it
+            assert last is not None
+            return last[joined:], memo["centres"][joined:], memo["steps"][joined:]
         head = self.grid.centres(new)
         if joined >= 0:
             assert last is not None
@@ -176,11 +179,14 @@ class CostField:
         if m == 2:
             steps = _step_lengths(points)
         else:  # the first and last steps end at the exact start and goal
+            (x0, y0), (x1, y1) = points[:2].tolist()
+            (xa, ya), (xb, yb) = points[m - 2 :].tolist()
+            # np.hypot of the differences, as np.diff and np.hypot give them
             steps = np.concatenate(
                 [
-                    _step_lengths(points[:2]),
+                    [np.hypot(x1 - x0, y1 - y0)],
                     centre_steps[1 : m - 2],
-                    _step_lengths(points[m - 2 :]),
+                    [np.hypot(xb - xa, yb - ya)],
                 ]
             )
         return Route(points, np.concatenate([[0.0], np.cumsum(steps)]))
