@@ -3,7 +3,8 @@
 Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or seconds ``_s``):
 
 - ``cycle``: for 10, 100 and 1000 polygon obstacles, ``median_us`` and ``p99_us`` of
-  ``PIACycle.step`` without replanning or projections;
+  ``PIACycle.step`` without replanning or projections, over 9000 ticks (90 s of control,
+  900 route refreshes) after 1000 to warm up;
 - ``planner``: for the arena (5 cm grid) and 1000 × 1000 cells (and 4000 × 4000 with
   ``--full``): ``engine`` (numba or scipy), ``setup_s`` (rasterise, clearance, costs and
   scipy's graph), ``query_ms`` (one global plan: the optimal route from a corner to the
@@ -51,7 +52,7 @@ def _obstacles(n: int, rng: np.random.Generator):
     return ObstacleMap((0.0, 0.0, size, size), polys), size
 
 
-def bench_cycle(n_obstacles: int, steps: int = 3000) -> dict[str, float]:
+def bench_cycle(n_obstacles: int, steps: int = 10000) -> dict[str, float]:
     from cocarry import CycleParams, Perception, PIACycle, Pose2D, Twist2D, Wrench2D
     from cocarry.params import AwarenessParams
 
