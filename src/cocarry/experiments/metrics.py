@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import itertools
 import math
 from collections.abc import Sequence
@@ -20,7 +21,8 @@ if TYPE_CHECKING:
 def role_fractions(roles: Sequence[str]) -> dict[str, float]:
     """Fraction of ticks in each role (sums to 1 when there are ticks)."""
     n = len(roles)
-    return {r.value: (sum(1 for x in roles if x == r.value) / n if n else 0.0) for r in Role}
+    counts = collections.Counter(roles)
+    return {r.value: (counts[r.value] / n if n else 0.0) for r in Role}
 
 
 def role_segments(roles: Sequence[str], dt: float) -> tuple[int, float]:
