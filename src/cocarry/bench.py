@@ -13,7 +13,9 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   ``peak_mib`` (peak resident memory of the process that planned, interpreter included)
   and ``growth_mib`` (of it, what set-up and query added);
 - ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
-  wall second, one core) with ``volunteer1``, seed 0;
+  wall second, one core) with ``volunteer1``, seed 0, and ``tick_us``: the mean tick's
+  time in ``person_and_sensor``, ``cycle`` and ``record_and_world`` (recording the tick
+  and the world's step);
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
 - ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
 - ``budgets``: for each budget of the project (``cycle_median_us`` …), the ``limit``, the
@@ -133,21 +135,40 @@ def bench_planner(name: str, cols: int, rows: int) -> dict[str, Any]:
     return {"grid": name, **json.loads(out.stdout.strip().splitlines()[-1])}
 
 
-def bench_simulation(scenario: str) -> dict[str, float]:
-    from cocarry.experiments.episode import run_episode
+def bench_simulation(scenario: str) -> dict[str, Any]:
+    """One episode (volunteer1, seed 0) as ``run_episode`` runs it, timed part by part."""
+    from cocarry.experiments.episode import Episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
 
     loaded = load_scenario(scenario)
-    start = time.perf_counter()
-    result = run_episode(loaded, get_profile("volunteer1"), 0)
-    wall = time.perf_counter() - start
+    clock = time.perf_counter
+    parts = {"person_and_sensor": 0.0, "cycle": 0.0, "record_and_world": 0.0}
+    start = clock()
+    episode = Episode(loaded, get_profile("volunteer1"), 0)
+    while True:
+        t0 = clock()
+        episode.perceive()
+        t1 = clock()
+        episode.decide()
+        t2 = clock()
+        done = episode.advance()
+        t3 = clock()
+        parts["person_and_sensor"] += t1 - t0
+        parts["cycle"] += t2 - t1
+        parts["record_and_world"] += t3 - t2
+        if done:
+            break
+    result = episode.finish()
+    wall = clock() - start
     simulated = result.metrics["time_s"]
+    ticks = max(1, len(result.trace))
     return {
         "scenario": scenario,
         "simulated_s": simulated,
         "wall_s": wall,
         "realtime_factor": simulated / wall,
+        "tick_us": {name: value / ticks * 1e6 for name, value in parts.items()},
     }
 
 

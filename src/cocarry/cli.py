@@ -584,12 +584,16 @@ def bench(
     for p in result["planner"]:
         typer.echo(
             f"planner {p['grid']:>9}: set-up {p['setup_s']:6.2f} s, query {p['query_ms']:8.1f} ms, "
-            f"memory {p['growth_mib']:6.0f} MiB (process peak {p['peak_mib']:.0f}), {p['engine']}"
+            f"every cell {p['field_ms']:8.1f} ms, memory {p['growth_mib']:6.0f} MiB "
+            f"(process peak {p['peak_mib']:.0f}), {p['engine']}"
         )
     for m in result["simulation"]:
+        tick = m["tick_us"]
         typer.echo(
             f"simulation {m['scenario']}: {m['realtime_factor']:5.1f}× real time "
-            f"({m['simulated_s']:.1f} s in {m['wall_s']:.2f} s)"
+            f"({m['simulated_s']:.1f} s in {m['wall_s']:.2f} s); a tick: person "
+            f"{tick['person_and_sensor']:.0f} µs, cycle {tick['cycle']:.0f} µs, "
+            f"record and world {tick['record_and_world']:.0f} µs"
         )
     if "run_s" in result:
         typer.echo(f"default cocarry run: {result['run_s']:.1f} s")
