@@ -33,11 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 # Layout of the kernel's arrays. state: robot x, y, angle; bar x, y, angle, vx, vy, ω;
 # person x, y; v, ω, arm yaw command; then what the last substep applied: grip force x, y,
 # arm torque, person's force x, y. inputs: v_cmd, ω_cmd, target grasp yaw, hand x, y,
