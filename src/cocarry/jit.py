@@ -1,0 +1,231 @@
+"""Compiled twins of plain functions, with the same bits (the extra ``fast``).
+
+:func:`compile_family` hands a few plain functions to numba, compiled together: inside the
+family each calls the others' compiled twins, and ``math`` is a stand-in module whose
+functions are the C library's, as CPython's ``math`` calls them, except ``hypot``.
+CPython computes ``hypot`` itself (scaled by a power of two, squares split exactly and
+summed with compensation, one correction of the square root), while numba calls the C
+library's, which differs in the last bit for about 1 in 200 arguments. :func:`hypot` is
+CPython's computation written out, so a compiled twin returns exactly what the plain
+function returns; the family is only compiled after a check of it against
+``math.hypot`` on this interpreter (:func:`hypot_matches`).
+
+Numba is imported on first use (it costs 0.4 s), and nothing here is needed without it:
+:func:`compile_family` then returns ``None`` and callers run the plain functions.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import types
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+ENABLED = True  # tests turn the compiled paths off to run the plain source
+
+_VELTKAMP = 134217729.0  # 2**27 + 1: splits a double into two 26-bit halves
+_DBL_MIN = 2.2250738585072014e-308
+_NEW_HYPOT = sys.version_info >= (3, 12)  # CPython 3.12 changed how the error terms add up
+
+
+def _split(x: float) -> tuple[float, float]:
+    """Dekker's exact split: ``hi + lo == x`` with ``hi`` holding the upper 26 bits."""
+    t = x * _VELTKAMP
+    hi = t - (t - x)
+    return hi, x - hi
+
+
+def hypot(x: float, y: float) -> float:  # pragma: no cover - also compiled
+    """``math.hypot(x, y)`` as CPython computes it (3.11 and 3.12+), to the last bit."""
+    x = abs(x)
+    y = abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    big = x if x > y else y
+    if big == 0.0:
+        return big
+    _, e = math.frexp(big)
+    after = 1.0
+    if e < -1023 and _NEW_HYPOT:  # subnormal: 2**-e would overflow, so scale up first
+        x, y, big, after = x / _DBL_MIN, y / _DBL_MIN, big / _DBL_MIN, _DBL_MIN
+        _, e = math.frexp(big)
+    if e < -1023:  # (before 3.12) subnormal: divided by the largest instead
+        csum, frac = 1.0, 0.0
+        for v in (x, y):
+            q = (v / big) * (v / big)
+            old = csum
+            csum += q
+            frac += (old - csum) + q
+        return big * math.sqrt(csum - 1.0 + frac)
+    scale = math.ldexp(1.0, -e)
+    csum, f1, f2, f3 = 1.0, 0.0, 0.0, 0.0
+    for v in (x * scale, y * scale):
+        hi, lo = _split(v)
+        if _NEW_HYPOT:  # the exact square as (hi, lo), then one compensated add
+            sq = v * v
+            sq_lo = ((hi * hi - sq) + 2.0 * hi * lo) + lo * lo
+            s = csum + sq
+            f1 += sq_lo
+            f2 += (csum - s) + sq
+            csum = s
+        else:  # hi², 2·hi·lo and lo² each added with compensation
+            q = hi * hi
+            old, csum = csum, csum + hi * hi
+            f1 += (old - csum) + q
+            q = 2.0 * hi * lo
+            old, csum = csum, csum + q
+            f2 += (old - csum) + q
+            f3 += lo * lo
+    h = math.sqrt(csum - 1.0 + (f1 + f2 + f3))
+    hi, lo = _split(h)
+    if _NEW_HYPOT:
+        sq = -h * h
+        sq_lo = ((-hi * hi - sq) - 2.0 * hi * lo) - lo * lo
+        s = csum + sq
+        f1 += sq_lo
+        f2 += (csum - s) + sq
+        csum = s
+    else:
+        q = -hi * hi
+        old, csum = csum, csum + q
+        f1 += (old - csum) + q
+        q = -2.0 * hi * lo
+        old, csum = csum, csum + q
+        f2 += (old - csum) + q
+        q = -lo * lo
+        old, csum = csum, csum + q
+        f3 += (old - csum) + q
+    x = csum - 1.0 + (f1 + f2 + f3)
+    h = (h + x / (2.0 * h)) / scale
+    return after * h if _NEW_HYPOT else h
+
+
+def hypot_matches(twin: Callable[[float, float], float], n: int = 20000) -> bool:
+    """True when ``twin`` equals ``math.hypot`` bit for bit on ``n`` varied arguments."""
+    rng = np.random.default_rng(20261216)
+    xs = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n)
+    ys = xs * 10.0 ** rng.uniform(-12, 0.5, n) * rng.choice([-1.0, 1.0], n)
+    pairs = [*zip(xs.tolist(), ys.tolist(), strict=True), (3.0, 4.0), (0.0, -0.0), (5e-324, 1e-310)]
+    return all(twin(a, b) == math.hypot(a, b) for a, b in pairs)
+
+
+_MATH_NAMES = ("cos", "sin", "exp", "sqrt", "atan2", "floor", "isfinite", "isinf", "isnan")
+
+
+def compile_family(
+    functions: Sequence[Callable], replace: dict[str, Callable] | None = None
+) -> types.SimpleNamespace | None:
+    """Numba twins of ``functions``, by name, or ``None`` without numba (or when off).
+
+    Every cocarry function they call is compiled with them, and inside the family
+    ``math`` has the exact :func:`hypot`. ``replace`` maps a global name to the plain
+    function to compile in place of the one the modules define: a helper that calls a
+    method can be swapped for its twin over arrays. Compiled code is kept on disk
+    (see :func:`_stamp`), and compiled again when any of the family's source files changes.
+    """
+    if not ENABLED:
+        return None
+    try:
+        from numba import njit
+    except ImportError:  # pragma: no cover - exercised where numba is absent
+        return None
+    swaps = replace or {}
+    members = _members([hypot, _split, *functions], swaps)
+    stamps = _stamp(members)
+    jit = njit(cache=stamps is not None, error_model="python")
+    exact = types.ModuleType("cocarry_exact_math")
+    for name in _MATH_NAMES:
+        setattr(exact, name, getattr(math, name))
+    exact.inf, exact.nan, exact.pi = math.inf, math.nan, math.pi
+    exact.frexp, exact.ldexp = math.frexp, math.ldexp
+    split = jit(_rebound(_split, _split.__globals__, stamps))
+    exact.hypot = jit(_rebound(hypot, dict(hypot.__globals__, _split=split), stamps))
+    if not hypot_matches(exact.hypot):  # pragma: no cover - a CPython we do not know
+        return None
+    twins: dict[Callable, Callable] = {}
+
+    def twin(plain: Callable) -> Callable:
+        if plain not in twins:
+            glob = dict(plain.__globals__, math=exact)
+            for name, callee in _callees(plain, swaps):
+                glob[name] = twin(callee)
+            twins[plain] = jit(_rebound(plain, glob, stamps))
+        return twins[plain]
+
+    return types.SimpleNamespace(**{f.__name__: twin(f) for f in functions})
+
+
+def _callees(plain: Callable, swaps: dict[str, Callable]) -> list[tuple[str, Callable]]:
+    """The globals of ``plain`` that the family compiles too: cocarry's functions, and
+    whatever ``swaps`` puts in their place."""
+    out = []
+    for name in plain.__code__.co_names:
+        callee = swaps.get(name, plain.__globals__.get(name))
+        if callee is not plain and (name in swaps or _ours(callee)):
+            out.append((name, callee))
+    return out
+
+
+def _members(roots: Sequence[Callable], swaps: dict[str, Callable]) -> list[Callable]:
+    seen: dict[Callable, None] = {}
+    todo = list(roots)
+    while todo:
+        f = todo.pop()
+        if f not in seen:
+            seen[f] = None
+            todo.extend(callee for _, callee in _callees(f, swaps))
+    return list(seen)
+
+
+def _ours(f: object) -> bool:
+    return isinstance(f, types.FunctionType) and f.__module__.startswith("cocarry.")
+
+
+def _stamp(members: Sequence[Callable]) -> dict[str, str] | None:
+    """Stand-ins for the family's source files, for numba's cache, by original path.
+
+    Numba compiles a cached function again when the file its code names changes, but not
+    when a function it calls changes. So each twin names a copy of its own source file
+    (same lines, so numba's messages point at the right one) with a hash of all the
+    family's sources appended: a change anywhere in the family changes every copy.
+    ``None`` (no cache) when no cache folder can be written.
+    """
+    import hashlib
+    import os
+    from pathlib import Path
+
+    files = sorted({f.__code__.co_filename for f in members})
+    texts = {name: Path(name).read_text() for name in files}
+    digest = hashlib.sha256("\0".join(texts[n] for n in files).encode()).hexdigest()
+    label = hashlib.sha256(" ".join(f.__qualname__ for f in members).encode()).hexdigest()
+    home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    for root in (Path(__file__).parent / "__pycache__", home / "cocarry"):
+        folder = root / "jit" / label[:16]
+        stamps = {}
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            for k, name in enumerate(files):
+                path = folder / f"{Path(name).stem}_{k}.py"
+                text = f"{texts[name]}\n# cocarry.jit family {digest}\n"
+                if not path.exists() or path.read_text() != text:
+                    path.write_text(text)
+                stamps[name] = str(path)
+        except OSError:
+            continue
+        return stamps
+    return None
+
+
+def _rebound(f: Callable, glob: dict, stamps: dict[str, str] | None = None) -> Callable:
+    """``f`` with the globals ``glob``, its code naming its file's stand-in in ``stamps``."""
+    code = f.__code__
+    if stamps is not None:
+        code = code.replace(co_filename=stamps[code.co_filename])
+    g = types.FunctionType(code, glob, f.__name__, f.__defaults__, f.__closure__)
+    g.__qualname__ = f"{f.__module__}.{f.__qualname__}"  # unique in the one cache folder
+    g.__module__ = f.__module__
+    return g

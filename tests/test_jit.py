@@ -1,0 +1,96 @@
+"""The exact hypot and the compiled families of cocarry.jit."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from cocarry import jit
+
+finite = st.floats(allow_nan=False, allow_infinity=False)
+
+
+def _same(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or (
+        a == b and math.copysign(1, a) == math.copysign(1, b)
+    )
+
+
+def _arguments(n: int) -> list[tuple[float, float]]:
+    rng = np.random.default_rng(7)
+    wide = rng.standard_normal((n, 2)) * 10.0 ** rng.uniform(-320, 300, (n, 2))
+    near = rng.uniform(-10, 10, n)
+    ratio = near * 10.0 ** rng.uniform(-25, 0, n)  # one much smaller than the other
+    special = [0.0, -0.0, 5e-324, 2.2250738585072014e-308, 1e-310, 1.7976931348623157e308]
+    special += [math.inf, -math.inf, math.nan, 1.0, 3.0, 4.0]
+    return [
+        *map(tuple, wide.tolist()),
+        *zip(near.tolist(), ratio.tolist(), strict=True),
+        *((a, b) for a in special for b in special),
+    ]
+
+
+def test_hypot_is_cpythons_to_the_last_bit():
+    # C's hypot differs from CPython's for about 1 in 200 of these; ours never may
+    args = _arguments(100_000)
+    assert all(_same(jit.hypot(a, b), math.hypot(a, b)) for a, b in args)
+
+
+@given(finite, finite)
+def test_hypot_matches_for_any_finite_pair(x, y):
+    assert jit.hypot(x, y) == math.hypot(x, y)
+
+
+def test_hypot_by_hand():
+    assert jit.hypot(3.0, -4.0) == 5.0
+    assert jit.hypot(0.0, 0.0) == 0.0
+    assert jit.hypot(-math.inf, math.nan) == math.inf  # an infinity wins over NaN
+    assert math.isnan(jit.hypot(1.0, math.nan))
+    assert jit.hypot(1e300, 1e300) == pytest.approx(1.4142135623730951e300, rel=1e-16)
+
+
+def test_the_check_catches_a_hypot_that_is_off_in_the_last_bit():
+    assert jit.hypot_matches(jit.hypot)
+    assert not jit.hypot_matches(lambda x, y: math.sqrt(x * x + y * y))
+
+
+def _family():
+    family = jit.compile_family([_norm_of_sum], replace={"_swapped": _swapped_in})
+    if family is None:
+        pytest.skip("needs the fast extra (numba)")
+    return family
+
+
+def test_a_compiled_family_calls_cpythons_hypot():
+    _family()
+    twin = jit.compile_family([_norm])._norm
+    assert all(_same(twin(a, b), math.hypot(a, b)) for a, b in _arguments(20_000))
+
+
+def test_a_family_swaps_what_replace_names():
+    twin = _family()._norm_of_sum
+    assert _norm_of_sum(3.0, 4.0, 1.0) == 6.0  # plain: _swapped adds 1
+    assert twin(3.0, 4.0, 1.0) == 7.0  # compiled: _swapped_in adds 2
+
+
+def test_compile_family_is_off_when_disabled(monkeypatch):
+    monkeypatch.setattr(jit, "ENABLED", False)
+    assert jit.compile_family([_norm_of_sum]) is None
+
+
+def _swapped(x: float) -> float:
+    return x
+
+
+def _swapped_in(x: float) -> float:
+    return x + 1.0
+
+
+def _norm(a: float, b: float) -> float:
+    return math.hypot(a, b)
+
+
+def _norm_of_sum(a: float, b: float, k: float) -> float:
+    return _swapped(math.hypot(a, b)) + k
