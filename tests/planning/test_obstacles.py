@@ -70,3 +70,54 @@ def test_clearance_and_contains():
 def test_bad_maps_are_refused(bounds, obstacles, match):
     with pytest.raises(InvalidInputError, match=match):
         ObstacleMap(bounds, obstacles)
+
+
+def _random_map(n: int, rng: np.random.Generator) -> ObstacleMap:
+    shapes = []
+    for _ in range(n):
+        x, y = rng.uniform(0.5, 9.5, 2)
+        if rng.random() < 0.5:
+            shapes.append(box(float(x), float(y), *rng.uniform(0.1, 1.2, 2), yaw=rng.uniform(0, 3)))
+        else:
+            shapes.append(disc(float(x), float(y), float(rng.uniform(0.05, 0.6))))
+    return ObstacleMap((0.0, 0.0, 10.0, 8.0), shapes, reach_m=float(rng.uniform(1.5, 3.0)))
+
+
+def _random_body(rng: np.random.Generator) -> list[tuple[float, float, float]]:
+    x, y = rng.uniform(-0.3, 10.3), rng.uniform(-0.3, 8.3)  # off the map now and then
+    return [
+        (float(x + dx), float(y + dy), float(r))
+        for dx, dy, r in [
+            (0, 0, 0.3),
+            (*rng.uniform(-0.6, 0.6, 2), 0.05),
+            (*rng.uniform(-1, 1, 2), 0.25),
+        ]
+    ]
+
+
+@pytest.mark.parametrize("how", ["plain", "compiled"])
+def test_the_packed_look_up_gives_the_same_vectors(how):
+    # the compiled cycle's look-up against the method, to the last bit, inside obstacles too
+    from cocarry import jit
+    from cocarry.planning.obstacles import border_vectors_packed
+
+    look_up = border_vectors_packed
+    if how == "compiled":
+        family = jit.compile_family([border_vectors_packed])
+        if family is None:
+            pytest.skip("needs the fast extra (numba)")
+        look_up = family.border_vectors_packed
+    rng = np.random.default_rng(3)
+    found = inside = 0
+    for n in (0, 3, 40):
+        obstacles = _random_map(n, rng)
+        tables = obstacles.packed()
+        for _ in range(300 if how == "compiled" else 60):
+            points = tuple(_random_body(rng))  # compiled code takes a tuple of tuples fast
+            near = points[1][:2]
+            within = float(rng.uniform(0.05, 1.2))
+            expected = obstacles.border_vectors(list(points), within, near=near)
+            assert list(look_up(tables, points, within, near)) == expected
+            found += len(expected)
+            inside += any(obstacles.contains(x, y) for x, y, _ in points)
+    assert found > 100 and inside > 3  # the cases that matter were met

@@ -129,6 +129,7 @@ class ObstacleMap:
         self._edges = tuple(edges)
         self._bboxes = tuple(bboxes)
         self._build_buckets()
+        self._packed: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def n_obstacles(self) -> int:
@@ -240,6 +241,40 @@ class ObstacleMap:
             return 0.0, -vx, -vy
         return math.sqrt(best2), vx, vy
 
+    def packed(self) -> tuple[np.ndarray, np.ndarray]:
+        """The look-up tables as two arrays ``(floats, ints)`` for :func:`border_vectors_packed`.
+
+        ``ints`` starts with ``[K, nx, ny]`` and the offsets of its tables (first edge and
+        first ring point of each of the K obstacles, walls last, with an end entry; first
+        id of each bucket ``i·ny + j``, with an end entry; the ids) and of the float
+        tables; ``floats`` starts with ``[x0, y0, bucket size]`` and holds the bounding
+        boxes (4 per obstacle), edges (5 per edge, as :data:`Edge`) and ring points (2).
+        """
+        if self._packed is None:
+            k = len(self._edges)
+            edge_start = np.cumsum([0, *(len(e) for e in self._edges)])
+            ring_start = np.cumsum([0, *(len(r) for r in self._rings)])
+            cells = [
+                self._buckets.get((i, j), ()) for i in range(self._nx) for j in range(self._ny)
+            ]
+            bucket_start = np.cumsum([0, *(len(ids) for ids in cells)])
+            ids = [k_ for ids_ in cells for k_ in ids_]
+            head = 10  # the entries before the tables
+            tables = [edge_start, ring_start, bucket_start, np.asarray(ids, dtype=np.int64)]
+            offsets = np.cumsum([head, *(len(t) for t in tables)])[:-1]
+            bbox = np.asarray(self._bboxes, dtype=float).reshape(-1)
+            edges = np.asarray([e for es in self._edges for e in es], dtype=float).reshape(-1)
+            rings = np.asarray([q for r in self._rings for q in r], dtype=float).reshape(-1)
+            f_offsets = np.cumsum([3, len(bbox), len(edges)])
+            ints = np.concatenate([[k, self._nx, self._ny], offsets, f_offsets, *tables]).astype(
+                np.int64
+            )
+            floats = np.concatenate(
+                [[self.bounds[0], self.bounds[1], self._bucket_size], bbox, edges, rings]
+            )
+            self._packed = (floats, ints)
+        return self._packed
+
     def contains(self, x: float, y: float) -> bool:
         """True when ``(x, y)`` lies inside an obstacle or outside the arena."""
         xmin, ymin, xmax, ymax = self.bounds
@@ -256,3 +291,92 @@ class ObstacleMap:
         if not self.polygons:
             return wall
         return min(wall, float(shapely.distance(self.union, shapely.Point(x, y))))
+
+
+# --- the same look-up over the packed tables, for compiled code ------------------------------
+
+
+def border_vectors(
+    obstacles: ObstacleMap,
+    points: Sequence[tuple[float, float, float]],
+    within_m: float,
+    near: tuple[float, float],
+) -> list[tuple[float, float]]:
+    """:meth:`ObstacleMap.border_vectors` as a function, the plain twin of
+    :func:`border_vectors_packed` (compiled code calls that one instead)."""
+    return obstacles.border_vectors(points, within_m, near=near)
+
+
+def border_vectors_packed(tables, points, within_m, near):  # pragma: no cover - compiled
+    """:meth:`ObstacleMap.border_vectors` over ``tables = ObstacleMap.packed()``: the same
+    steps in the same order, so the same vectors to the last bit (tested)."""
+    fl, it = tables
+    nx, ny = it[1], it[2]
+    o_edge, o_ring, o_bucket, o_ids = it[3], it[4], it[5], it[6]
+    o_bbox, o_edges, o_rings = it[7], it[8], it[9]
+    x0, y0, size = fl[0], fl[1], fl[2]
+    cx, cy = near
+    out = [(0.0, 0.0)]
+    out.pop()
+    lo_x = hi_x = points[0][0]
+    lo_y = hi_y = points[0][1]
+    big = points[0][2]
+    for px, py, rad in points:
+        if px < lo_x:
+            lo_x = px
+        elif px > hi_x:
+            hi_x = px
+        if py < lo_y:
+            lo_y = py
+        elif py > hi_y:
+            hi_y = py
+        if rad > big:
+            big = rad
+    grow = within_m + big + 1e-9
+    lo_x, hi_x, lo_y, hi_y = lo_x - grow, hi_x + grow, lo_y - grow, hi_y + grow
+    i = min(nx - 1, max(0, int((cx - x0) // size)))
+    j = min(ny - 1, max(0, int((cy - y0) // size)))
+    cell = i * ny + j
+    for m in range(it[o_bucket + cell], it[o_bucket + cell + 1]):
+        k = it[o_ids + m]
+        b = o_bbox + 4 * k
+        bx0, by0, bx1, by1 = fl[b], fl[b + 1], fl[b + 2], fl[b + 3]
+        if bx0 > hi_x or bx1 < lo_x or by0 > hi_y or by1 < lo_y:
+            continue
+        best = math.inf
+        best_vx = best_vy = 0.0
+        for px, py, rad in points:
+            gx = bx0 - px if px < bx0 else px - bx1 if px > bx1 else 0.0
+            gy = by0 - py if py < by0 else py - by1 if py > by1 else 0.0
+            if math.hypot(gx, gy) - rad >= min(best, within_m):
+                continue
+            best2 = math.inf
+            vx = vy = 0.0
+            for e in range(o_edges + 5 * it[o_edge + k], o_edges + 5 * it[o_edge + k + 1], 5):
+                ax, ay, dx, dy, inv = fl[e], fl[e + 1], fl[e + 2], fl[e + 3], fl[e + 4]
+                t = ((px - ax) * dx + (py - ay) * dy) * inv
+                t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+                qx, qy = ax + t * dx - px, ay + t * dy - py
+                d2 = qx * qx + qy * qy
+                if d2 < best2:
+                    best2, vx, vy = d2, qx, qy
+            r0, r1 = it[o_ring + k], it[o_ring + k + 1]
+            inside = False
+            for r in range(o_rings + 2 * r0, o_rings + 2 * (r1 - 1), 2):
+                ax, ay, bx, by = fl[r], fl[r + 1], fl[r + 2], fl[r + 3]
+                if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
+                    inside = not inside
+            if inside:
+                dist, vx, vy = 0.0, -vx, -vy
+            else:
+                dist = math.sqrt(best2)
+            if dist - rad < best:
+                best = dist - rad
+                best_vx, best_vy = vx, vy
+        if best < within_m:
+            norm = math.hypot(best_vx, best_vy)
+            if norm == 0.0:
+                continue
+            length = max(best, 1e-6)
+            out.append((best_vx / norm * length, best_vy / norm * length))
+    return out
