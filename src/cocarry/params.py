@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 
 from cocarry.errors import ParameterError
 from cocarry.types import Formation, IntentionKind, Mode
@@ -72,6 +73,22 @@ class ForceParams:
     def f_att_max_N(self) -> float:
         """Maximum attractive force of the goal, eq 6."""
         return self.f_max_N / self.w_att_norm
+
+    @cached_property
+    def as_tuple(self) -> tuple[float, float, bool, float, float, float, float, float]:
+        """``(d_max, f_rep_max, weighting is "magnitude", f_att_max, d_goal, w_rep, w_att,
+        f_max)``, for :func:`cocarry.model.pair.sense` (numbers only: compiled code takes a
+        text argument slowly)."""
+        return (
+            self.d_max_m,
+            self.f_rep_max_N,
+            self.obstacle_weighting == "magnitude",
+            self.f_att_max_N,
+            self.d_goal_m,
+            self.w_rep,
+            self.w_att,
+            self.f_max_N,
+        )
 
 
 @dataclass(frozen=True)
@@ -268,6 +285,17 @@ class LimitParams:
         _positive(self, "v_max_mps", "omega_max_radps", "accel_max_mps2", "alpha_max_radps2")
         if not (math.isfinite(self.v_min_mps) and self.v_min_mps <= 0):
             raise ParameterError("LimitParams.v_min_mps must be finite and <= 0")
+
+    @cached_property
+    def as_tuple(self) -> tuple[float, float, float, float, float]:
+        """``(v_min, v_max, omega_max, accel_max, alpha_max)``, for the compiled limits."""
+        return (
+            self.v_min_mps,
+            self.v_max_mps,
+            self.omega_max_radps,
+            self.accel_max_mps2,
+            self.alpha_max_radps2,
+        )
 
 
 @dataclass(frozen=True)

@@ -30,21 +30,38 @@ def limit_twist(
     the velocity limits (it came from here), so the result is inside both. A non-finite
     target is read as a stop.
     """
+    return limit_twist_xy(
+        v_target, omega_target, v_prev, omega_prev, dt, limits.as_tuple, coordinated
+    )
+
+
+def limit_twist_xy(
+    v_target: float,
+    omega_target: float,
+    v_prev: float,
+    omega_prev: float,
+    dt: float,
+    limits: tuple[float, float, float, float, float],
+    coordinated: bool,
+) -> tuple[float, float]:
+    """:func:`limit_twist` on plain numbers: ``limits`` is :attr:`LimitParams.as_tuple`,
+    ``(v_min, v_max, omega_max, accel_max, alpha_max)``."""
+    v_min, v_max, omega_max, accel_max, alpha_max = limits
     if not (math.isfinite(v_target) and math.isfinite(omega_target)):
         v_target = omega_target = 0.0
     dt = max(dt, 0.0)
-    v_prev = _clamp(v_prev, limits.v_min_mps, limits.v_max_mps)
-    omega_prev = _clamp(omega_prev, -limits.omega_max_radps, limits.omega_max_radps)
-    dv = _clamp(v_target, limits.v_min_mps, limits.v_max_mps) - v_prev
-    dw = _clamp(omega_target, -limits.omega_max_radps, limits.omega_max_radps) - omega_prev
+    v_prev = _clamp(v_prev, v_min, v_max)
+    omega_prev = _clamp(omega_prev, -omega_max, omega_max)
+    dv = _clamp(v_target, v_min, v_max) - v_prev
+    dw = _clamp(omega_target, -omega_max, omega_max) - omega_prev
     if not coordinated:  # each axis as fast as it may: the quickest stop
-        dv_max, dw_max = limits.accel_max_mps2 * dt, limits.alpha_max_radps2 * dt
+        dv_max, dw_max = accel_max * dt, alpha_max * dt
         return v_prev + _clamp(dv, -dv_max, dv_max), omega_prev + _clamp(dw, -dw_max, dw_max)
     fraction = 1.0
-    if abs(dv) > limits.accel_max_mps2 * dt:
-        fraction = min(fraction, limits.accel_max_mps2 * dt / abs(dv))
-    if abs(dw) > limits.alpha_max_radps2 * dt:
-        fraction = min(fraction, limits.alpha_max_radps2 * dt / abs(dw))
+    if abs(dv) > accel_max * dt:
+        fraction = min(fraction, accel_max * dt / abs(dv))
+    if abs(dw) > alpha_max * dt:
+        fraction = min(fraction, alpha_max * dt / abs(dw))
     return v_prev + fraction * dv, omega_prev + fraction * dw
 
 

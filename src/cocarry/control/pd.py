@@ -27,16 +27,36 @@ def pd_step(
     gains a forward desired force gives a forward effort. The derivative starts at 0 and
     is low-passed with time constant ``derivative_tau_s``.
     """
+    ux, uy, ex, ey, dx, dy = pd_step_xy(
+        (state.error_x, state.error_y, state.d_error_x, state.d_error_y, state.started),
+        fx,
+        fy,
+        dt,
+        (params.k_p, params.k_d, params.derivative_tau_s),
+    )
+    return ux, uy, PDState(ex, ey, dx, dy, True)
+
+
+def pd_step_xy(
+    state: tuple[float, float, float, float, bool],
+    fx: float,
+    fy: float,
+    dt: float,
+    gains: tuple[float, float, float],
+) -> tuple[float, float, float, float, float, float]:
+    """:func:`pd_step` on plain numbers: ``state`` is ``(e_x, e_y, de_x, de_y, started)``,
+    ``gains`` ``(k_p, k_d, derivative_tau_s)``; returns ``(u_x, u_y)`` and the new state's
+    four numbers."""
+    ex0, ey0, dx0, dy0, started = state
+    k_p, k_d, tau = gains
     ex, ey = -fx, -fy
-    if state.started and dt > 0.0:
-        alpha = dt / (params.derivative_tau_s + dt)
-        dx = state.d_error_x + alpha * ((ex - state.error_x) / dt - state.d_error_x)
-        dy = state.d_error_y + alpha * ((ey - state.error_y) / dt - state.d_error_y)
+    if started and dt > 0.0:
+        alpha = dt / (tau + dt)
+        dx = dx0 + alpha * ((ex - ex0) / dt - dx0)
+        dy = dy0 + alpha * ((ey - ey0) / dt - dy0)
     else:
         dx = dy = 0.0
-    ux = params.k_p * ex + params.k_d * dx
-    uy = params.k_p * ey + params.k_d * dy
-    return ux, uy, PDState(ex, ey, dx, dy, True)
+    return k_p * ex + k_d * dx, k_p * ey + k_d * dy, ex, ey, dx, dy
 
 
 def effort_to_twist(
@@ -55,8 +75,24 @@ def effort_to_twist(
     pair turns about the bar instead of dragging it round the robot. With pivot (0, 0)
     this is the paper's plain mapping.
     """
-    omega = params.angular_gain_radps * uy / f_max
-    v = params.linear_gain_mps * ux / f_max
-    if params.pivot_compensation:
-        v += omega * pivot[1]
+    return effort_twist_xy(
+        ux, uy, f_max, params.linear_gain_mps, params.angular_gain_radps,
+        params.pivot_compensation, pivot[1],
+    )  # fmt: skip
+
+
+def effort_twist_xy(
+    ux: float,
+    uy: float,
+    f_max: float,
+    linear_gain: float,
+    angular_gain: float,
+    compensate: bool,
+    pivot_y: float,
+) -> tuple[float, float]:
+    """:func:`effort_to_twist` on plain numbers."""
+    omega = angular_gain * uy / f_max
+    v = linear_gain * ux / f_max
+    if compensate:
+        v += omega * pivot_y
     return v, omega
