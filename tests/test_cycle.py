@@ -1,5 +1,6 @@
 """The PIA cycle end to end, on a kinematic pair."""
 
+import dataclasses
 import functools
 import math
 
@@ -10,6 +11,7 @@ from hypothesis import strategies as st
 
 from cocarry import CycleParams, Mode, Perception, PIACycle, Pose2D, Role, Twist2D, Wrench2D
 from cocarry.control.limits import within_limits
+from cocarry.control.monitor import clear_on_grid
 from cocarry.errors import GoalBlockedError
 from cocarry.model import desired_force
 from cocarry.params import AwarenessParams, IntentionParams
@@ -538,6 +540,52 @@ def _shortcut_cycle():
 )
 def test_the_grid_shortcut_of_the_collision_monitor_never_says_clear_when_it_is_not(points, within):
     cycle = _shortcut_cycle()
-    if cycle._clear_on_grid(points, within):
+    if clear_on_grid(points, within, cycle._grid_clearance):
         for point in points:  # the exact look-up finds nothing within reach either
             assert cycle.obstacles.border_vectors([point], within, near=point[:2]) == []
+
+
+# --- the compiled tick ------------------------------------------------------------------
+
+
+def _wander(enabled: bool, seed: int, mode: Mode, monkeypatch) -> KinematicPair:
+    """A pair pushed about at random for 12 s: near the block and the walls, through a
+    virtual obstacle and a narrow passage, with the compiled tick or the plain one."""
+    from cocarry import jit
+
+    monkeypatch.setattr(jit, "ENABLED", enabled)
+    rng = np.random.default_rng(seed)
+    pushes = rng.normal(0.0, 25.0, (40, 2))
+    pair = KinematicPair(
+        PIACycle(TWO_ROUTES, goal=(6.6, 2.85), params=CycleParams(mode=mode)), x=0.7, y=2.1
+    )
+    for k, push in enumerate(pushes):
+        force = (float(push[0]) + 25.0, float(push[1]))
+        if k == 8:
+            pair.press(3)  # route not allowed: a disc of the environment
+        if k == 20:
+            pair.press(2)  # narrow passage: the other formation
+        pair.run(0.3, constant(*force))
+    return pair
+
+
+@pytest.mark.parametrize("mode", [Mode.PIA, Mode.SLAVE])
+def test_the_compiled_tick_gives_the_same_bits_as_the_plain_one(mode, monkeypatch):
+    from cocarry import cycle as cycle_module
+
+    if cycle_module._tick_functions() is None:
+        pytest.skip("needs the fast extra (numba)")
+    for seed in (0, 1):
+        compiled = _wander(True, seed, mode, monkeypatch)
+        plain = _wander(False, seed, mode, monkeypatch)
+        assert compiled.commands == plain.commands
+        for a, b in zip(compiled.infos, plain.infos, strict=True):
+            for f in dataclasses.fields(a):
+                if f.name not in ("route", "projections", "hypotheses"):
+                    assert getattr(a, f.name) == getattr(b, f.name), (a.t, f.name)
+            assert np.array_equal(a.route.points, b.route.points), a.t
+    events = {e.split(":")[0] for i in plain.infos for e in i.events}
+    assert "collision monitor" in events  # all of it ran
+    if mode is Mode.PIA:
+        assert "accepted route_not_allowed" in events
+        assert any(i.formation is Formation.IN_LINE for i in plain.infos)

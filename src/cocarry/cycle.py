@@ -17,20 +17,21 @@ itself; the same object runs against a simulator, a recording or a robot.
 from __future__ import annotations
 
 import math
+import types
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
-from cocarry.control.action import command_from_force
+from cocarry import jit
+from cocarry.control.action import drive
 from cocarry.control.limits import limit_twist
 from cocarry.control.pd import PDState
 from cocarry.control.watchdog import input_fault
 from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.info import CycleInfo
 from cocarry.model.awareness import desired_force_xy, human_contribution_xy
-from cocarry.model.environment import attraction_xy, environment_force_xy, repulsion_sum_xy
 from cocarry.model.explicit import (
     ActiveIntention,
     Environment,
@@ -39,20 +40,13 @@ from cocarry.model.explicit import (
     split_expired,
 )
 from cocarry.model.inference import HYPOTHESES, BeliefTracker, expected_direction
-from cocarry.model.intention import (
-    cos_angle_xy,
-    human_force_at_sensor_xy,
-    implicit_intention_xy,
-    point_acceleration_xy,
-    rotate_xy,
-    saturate_xy,
-    sensor_to_object_xy,
-)
+from cocarry.model.intention import implicit_intention_xy, rotate_xy
+from cocarry.model.pair import Body, body_points, env_forces, sense
 from cocarry.model.projection import LazyProjections, project
 from cocarry.model.roles import RoleState, classify_roles, update_roles
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid, rasterise
-from cocarry.planning.obstacles import ObstacleMap
+from cocarry.planning.obstacles import ObstacleMap, border_vectors_packed
 from cocarry.planning.route import Route, narrow_stretch, pick_waypoint
 from cocarry.planning.search import CostField, GridPlanner
 from cocarry.types import (
@@ -67,6 +61,20 @@ from cocarry.types import (
 
 _NOMINAL_DT = 0.01
 _MAX_DT = 0.2
+_PLAIN = types.SimpleNamespace(sense=sense, drive=drive)
+_compiled: list = []  # the tick's compiled twins, made on first use (see cocarry.jit)
+
+
+def _tick_functions() -> types.SimpleNamespace | None:
+    """The compiled :func:`~cocarry.model.pair.sense` and :func:`~cocarry.control.action.drive`
+    (with the extra ``fast``), or None: the plain ones then run, with the same results."""
+    if not jit.ENABLED:
+        return None
+    if not _compiled:
+        _compiled.append(
+            jit.compile_family([sense, drive], replace={"border_vectors": border_vectors_packed})
+        )
+    return _compiled[0]
 
 
 @dataclass
@@ -141,6 +149,19 @@ class PIACycle:
         self._sight = np.zeros(self.grid.shape, dtype=bool)
         self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._field_for(apply_intentions((), self.goal))  # fails early on a bad goal
+        self._body: dict[Formation, Body] = {
+            f: (*self._c_offsets[f], g.grasp_x_m, g.grasp_y_m, g.robot_radius_m,
+                g.human_radius_m, g.bar_length_m)
+            for f in Formation
+        }  # fmt: skip
+        c = p.controller
+        self._controller = (
+            c.k_p, c.k_d, c.derivative_tau_s, c.linear_gain_mps, c.angular_gain_radps,
+            c.pivot_compensation,
+        )  # fmt: skip
+        res = self.grid.resolution_m
+        self._grid_clearance = (self.grid.clearance_m, self.grid.x0, self.grid.y0, res)
+        self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self.reset()
 
     def reset(self) -> None:
@@ -339,15 +360,7 @@ class PIACycle:
         self, x: float, y: float, th: float, formation: Formation
     ) -> tuple[tuple[float, float], list[tuple[float, float, float]]]:
         """Frame C's origin and the pair's body points (x, y, radius) for a robot pose."""
-        g = self.params.geometry
-        ox, oy = self._c_offset(formation)
-        cx, cy = rotate_xy(ox, oy, th)
-        hx, hy = rotate_xy(2 * ox - g.grasp_x_m, 2 * oy - g.grasp_y_m, th)
-        return (x + cx, y + cy), [
-            (x, y, g.robot_radius_m),
-            (x + cx, y + cy, 0.05),
-            (x + hx, y + hy, g.human_radius_m),
-        ]
+        return body_points(x, y, th, self._body[formation])
 
     def _c_offset(self, formation: Formation) -> tuple[float, float]:
         """Frame C's origin (the bar's midpoint) in the robot frame, for a formation."""
@@ -374,50 +387,22 @@ class PIACycle:
         target: tuple[float, float],
         env: Environment,
     ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
-        """``(repulsion, goal force, F_E^norm)`` in frame C.
+        """``(repulsion, goal force, F_E^norm)`` in frame C: :func:`~cocarry.model.pair.env_forces`
+        in ``env``, pulling the control point (see :meth:`_control_offset`) to ``target``."""
+        attract = env.attraction and self.params.mode is not Mode.SLAVE
+        control = self._control_offset(env.formation)
+        force = self.params.force.as_tuple
+        return env_forces(self.obstacles, points, c, th, target, env.discs, control, attract, force)
 
-        Repulsion comes from the nearest border of each obstacle to any of the pair's
-        ``points`` (the robot's base first). The goal pulls the control point towards
-        ``target`` (see :meth:`_control_offset`).
-        """
-        fp = self.params.force
-        borders = self.obstacles.border_vectors(points, fp.d_max_m, near=c)
-        for dx, dy, radius in env.discs:
-            best = math.inf
-            vec = (0.0, 0.0)
-            for px, py, rad in points:
-                rx, ry = dx - px, dy - py
-                dist = math.hypot(rx, ry)
-                gap = dist - radius - rad
-                if gap < best and dist > 0:
-                    best, vec = gap, (rx / dist, ry / dist)
-            if best < fp.d_max_m:
-                length = max(best, 1e-6)
-                borders.append((vec[0] * length, vec[1] * length))
-        rotated = [rotate_xy(bx, by, -th) for bx, by in borders]
-        rep = repulsion_sum_xy(rotated, fp.f_rep_max_N, fp.d_max_m, fp.obstacle_weighting)
-        ox, oy = rotate_xy(*self._control_offset(env.formation), th)
-        px, py = points[0][0] + ox, points[0][1] + oy
-        gx, gy = rotate_xy(target[0] - px, target[1] - py, -th)
-        goal = attraction_xy(gx, gy, fp.f_att_max_N, fp.d_goal_m)
-        att = goal if env.attraction and self.params.mode is not Mode.SLAVE else (0.0, 0.0)
-        return rep, goal, environment_force_xy(rep, att, fp.w_rep, fp.w_att)
-
-    def _human_force(self, p: Perception, dt: float, formation: Formation) -> tuple[float, float]:
-        """Eqs 8-10: the human's force in frame C, with the bar's inertia discounted."""
-        s = self._s
-        g = self.params.geometry
-        v, omega = p.robot_twist.v, p.robot_twist.omega
-        if s.t_prev is not None and dt > 0:
-            dv, domega = (v - s.v_meas) / dt, (omega - s.omega_meas) / dt
-        else:
-            dv = domega = 0.0
-        ox, oy = self._c_offset(formation)
-        ax, ay = point_acceleration_xy(v, omega, dv, domega, ox, oy)
-        ax, ay = rotate_xy(ax, ay, -p.sensor_yaw)  # into the sensor frame
-        hx, hy = human_force_at_sensor_xy(p.wrench.fx, p.wrench.fy, g.bar_mass_kg, ax, ay)
-        hx, hy = sensor_to_object_xy(hx, hy, p.sensor_yaw)
-        return hx, hy
+    def _tick_inputs(self, env: Environment) -> tuple[types.SimpleNamespace, object, object]:
+        """The tick's functions and what they take for the obstacles and ``env``'s discs:
+        the compiled twins take the map's packed tables and the discs as an array."""
+        compiled = _tick_functions()
+        if compiled is None:
+            return _PLAIN, self.obstacles, env.discs
+        if self._discs[0] != env.discs:
+            self._discs = (env.discs, np.array(env.discs, dtype=float).reshape(-1, 3))
+        return compiled, self.obstacles.packed(), self._discs[1]
 
     # --- the tick -----------------------------------------------------------------------
 
@@ -467,26 +452,43 @@ class PIACycle:
         except PlanningError as err:
             return self._stop(p, dt, f"no route: {err}", events)
 
-        g = params.geometry
-        points = [
-            (x, y, g.robot_radius_m),
-            (c[0], c[1], 0.05),
-            (p.human.x, p.human.y, g.human_radius_m),
-        ]
-        f_rep, f_goal, f_env = self._env_forces(points, c, th, s.waypoint, env)
-        raw = self._human_force(p, dt, env.formation)
-        if math.hypot(*raw) > params.safety_force_N:
+        # perception (eqs 2-7) and the human's force (eqs 8-10), in frame C
+        tick, obstacles, discs = self._tick_inputs(env)
+        twist = (p.robot_twist.v, p.robot_twist.omega)
+        if s.t_prev is not None and dt > 0:
+            accel = ((twist[0] - s.v_meas) / dt, (twist[1] - s.omega_meas) / dt)
+        else:
+            accel = (0.0, 0.0)
+        body = self._body[env.formation]
+        control = self._control_offset(env.formation)
+        human = (p.human.x, p.human.y)
+        rx, ry, gx, gy, ex, ey, _, _, raw, hx, hy, force, cos_phi = tick.sense(
+            obstacles,
+            (x, y, th),
+            c,
+            human,
+            body,
+            s.waypoint,
+            discs,
+            control,
+            env.attraction and params.mode is not Mode.SLAVE,
+            params.force.as_tuple,
+            twist,
+            accel,
+            self._c_offset(env.formation),
+            p.sensor_yaw,
+            (p.wrench.fx, p.wrench.fy),
+            params.geometry.bar_mass_kg,
+        )
+        f_rep, f_goal, f_env, f_h = (rx, ry), (gx, gy), (ex, ey), (hx, hy)
+        if raw > params.safety_force_N:
             # power and force limiting (ISO/TS 15066): a pull this hard is no intention
             return self._stop(
                 p,
                 dt,
-                f"force {math.hypot(*raw):.0f} N above the safety "
-                f"limit of {params.safety_force_N:.0f} N",
+                f"force {raw:.0f} N above the safety limit of {params.safety_force_N:.0f} N",
                 events,
             )
-        f_h = saturate_xy(raw[0], raw[1], params.force.f_max_N)
-        force = math.hypot(*f_h)
-        cos_phi = cos_angle_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
 
         suggested, immediate = classify_roles(params.mode, env.kinds, force, cos_phi, params.roles)
         s.roles = update_roles(s.roles, suggested, immediate, t, params.roles.min_dwell_s)
@@ -515,31 +517,28 @@ class PIACycle:
             ux = uy = 0.0
             reason = "goal reached"
         else:
-            v, omega, s.pd, ux, uy = command_from_force(
-                f_des[0],
-                f_des[1],
-                s.pd,
-                s.v_cmd,
-                s.omega_cmd,
+            # the PD controller, the limits and the collision monitor (Section VI)
+            pd = s.pd
+            v, omega, e_x, e_y, de_x, de_y, ux, uy, scale = tick.drive(
+                f_des,
+                (pd.error_x, pd.error_y, pd.d_error_x, pd.d_error_y, pd.started),
+                (s.v_cmd, s.omega_cmd),
                 dt,
                 params.force.f_max_N,
-                params.controller,
-                params.limits,
-                self._control_offset(env.formation),
+                self._controller,
+                params.limits.as_tuple,
+                control,
+                obstacles,
+                self._grid_clearance,
+                (x, y, th),
+                c,
+                human,
+                body,
+                (params.stop_zone_m, params.slow_zone_m),
             )
+            s.pd = PDState(e_x, e_y, de_x, de_y, True)
             reason = ""
-            scale = self._monitor(x, y, th, v, omega, points, c, env)
-            if scale < 1.0:
-                # the collision monitor: slow down, and stop, before contact
-                v, omega = limit_twist(
-                    scale * v,
-                    scale * omega,
-                    s.v_cmd,
-                    s.omega_cmd,
-                    dt,
-                    params.limits,
-                    coordinated=scale > 0.0,
-                )
+            if scale < 1.0:  # the collision monitor slows down, and stops, before contact
                 reason = "collision monitor: " + ("stop" if scale == 0.0 else "slow")
                 if s.monitor != reason:
                     events.append(reason)
@@ -614,83 +613,6 @@ class PIACycle:
             "belief": s.belief,
             "hypotheses": s.hypotheses,
         }
-
-    def _monitor(
-        self,
-        x: float,
-        y: float,
-        th: float,
-        v: float,
-        omega: float,
-        points: list[tuple[float, float, float]],
-        c: tuple[float, float],
-        env: Environment,
-    ) -> float:
-        """Speed factor of the collision monitor (Nav2's idea).
-
-        When the robot, the bar or the person is near an obstacle and the command would
-        bring it closer, the speed is capped so that braking at the deceleration limit
-        still ends ``stop_zone_m`` short of contact (``v ≤ sqrt(2·a·(d - stop))``), and
-        the robot is held within ``stop_zone_m``; it looks at least ``slow_zone_m`` ahead.
-        Moving away is always allowed. Returns 1 when nothing needs doing.
-        """
-        sp = self.params
-        if sp.slow_zone_m <= 0.0:
-            return 1.0
-        a = sp.limits.accel_max_mps2
-        reach = sp.stop_zone_m + max(sp.slow_zone_m, v * v / (2 * a) + 0.05)
-        body = self._with_bar(points, x, y, th, c)
-        if self._clear_on_grid(body, reach):
-            return 1.0
-        near = self._clearance(body, c, reach)
-        if near >= reach:
-            return 1.0
-        tau = 0.1  # how far ahead the command is judged (s), to tell approaching from leaving
-        heading = th + omega * tau / 2
-        x1, y1 = x + v * tau * math.cos(heading), y + v * tau * math.sin(heading)
-        th1 = th + omega * tau
-        c1, moved = self._body_points(x1, y1, th1, env.formation)
-        later = self._clearance(self._with_bar(moved, x1, y1, th1, c1), c1, reach)
-        if later >= near:
-            return 1.0
-        allowed = math.sqrt(2 * a * max(0.0, near - sp.stop_zone_m))
-        speed = max(abs(v), abs(omega) * sp.geometry.bar_length_m, 1e-9)
-        return min(1.0, allowed / speed)
-
-    def _with_bar(self, points, x: float, y: float, th: float, c: tuple[float, float]):
-        """The body points plus the bar's two ends (the bar is thin: 2 cm)."""
-        g = self.params.geometry
-        gx, gy = rotate_xy(g.grasp_x_m, g.grasp_y_m, th)
-        grasp = (x + gx, y + gy)
-        far = (2 * c[0] - grasp[0], 2 * c[1] - grasp[1])
-        return [*points, (grasp[0], grasp[1], 0.02), (far[0], far[1], 0.02)]
-
-    def _clear_on_grid(self, points: list[tuple[float, float, float]], within: float) -> bool:
-        """True when the clearance grid alone shows every body point more than ``within``
-        from any obstacle or wall. The grid's clearance (from a cell's centre to the nearest
-        occupied centre, less half a cell) is at most about two cells more than the exact
-        distance from any point of the cell, so it is trusted only with that margin: when
-        this says clear, the exact look-up would too."""
-        grid = self.grid
-        res = grid.resolution_m
-        margin = 2.0 * res
-        clearance = grid.clearance_m
-        rows, cols = clearance.shape
-        x0, y0 = grid.x0, grid.y0
-        for px, py, rad in points:
-            col = math.floor((px - x0) / res)
-            row = math.floor((py - y0) / res)
-            if not (0 <= row < rows and 0 <= col < cols):
-                return False  # off the grid: let the exact look-up judge
-            if float(clearance[row, col]) - rad - margin < within:
-                return False
-        return True
-
-    def _clearance(
-        self, points: list[tuple[float, float, float]], c: tuple[float, float], within: float
-    ) -> float:
-        vectors = self.obstacles.border_vectors(points, within, near=c)
-        return min((math.hypot(vx, vy) for vx, vy in vectors), default=within)
 
     def _off_map(self, p: Perception) -> str:
         """A position far outside the map is a bad reading, not a place to go."""

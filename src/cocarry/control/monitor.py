@@ -1,0 +1,104 @@
+"""The collision monitor (Nav2's idea): slow down, and stop, before the pair touches.
+
+When the robot, the bar or the person is near an obstacle and the command would bring it
+closer, the speed is capped so that braking at the deceleration limit still ends
+``stop_zone_m`` short of contact (``v ≤ sqrt(2·a·(d - stop))``), and the robot is held
+within ``stop_zone_m``; it looks at least ``slow_zone_m`` ahead. Moving away is always
+allowed. Plain numbers, compiled as they stand with the extra ``fast`` (as
+:mod:`cocarry.model.pair`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cocarry.model.intention import rotate_xy
+from cocarry.model.pair import Body, body_points
+from cocarry.planning.obstacles import border_vectors
+
+Points = list[tuple[float, float, float]]
+# The clearance grid for the quick check: clearance (m) per cell, x0, y0 and cell size (m).
+GridClearance = tuple[np.ndarray, float, float, float]
+
+
+def with_bar(points: Points, x: float, y: float, th: float, c: tuple[float, float], body: Body):
+    """The body points plus the bar's two ends (the bar is thin: 2 cm)."""
+    gx, gy = rotate_xy(body[2], body[3], th)
+    grasp = (x + gx, y + gy)
+    far = (2 * c[0] - grasp[0], 2 * c[1] - grasp[1])
+    out = list(points)
+    out.append((grasp[0], grasp[1], 0.02))
+    out.append((far[0], far[1], 0.02))
+    return out
+
+
+def clear_on_grid(points: Points, within: float, grid: GridClearance) -> bool:
+    """True when the clearance grid alone shows every body point more than ``within``
+    from any obstacle or wall. The grid's clearance (from a cell's centre to the nearest
+    occupied centre, less half a cell) is at most about two cells more than the exact
+    distance from any point of the cell, so it is trusted only with that margin: when
+    this says clear, the exact look-up would too."""
+    clearance, x0, y0, res = grid
+    margin = 2.0 * res
+    rows, cols = clearance.shape
+    for px, py, rad in points:
+        col = math.floor((px - x0) / res)
+        row = math.floor((py - y0) / res)
+        if not (0 <= row < rows and 0 <= col < cols):
+            return False  # off the grid: let the exact look-up judge
+        if float(clearance[row, col]) - rad - margin < within:
+            return False
+    return True
+
+
+def clearance(obstacles, points: Points, c: tuple[float, float], within: float) -> float:
+    """The smallest clearance of the body ``points`` (m), or ``within`` if none is lower."""
+    vectors = border_vectors(obstacles, points, within, c)
+    near = math.inf
+    for vx, vy in vectors:
+        d = math.hypot(vx, vy)
+        if d < near:
+            near = d
+    return near if len(vectors) > 0 else within
+
+
+def monitor_scale(
+    obstacles,
+    grid: GridClearance,
+    pose: tuple[float, float, float],
+    twist: tuple[float, float],
+    points: Points,
+    c: tuple[float, float],
+    body: Body,
+    zones: tuple[float, float],
+    accel_max: float,
+) -> float:
+    """The factor (0 to 1) for the command ``twist = (v, ω)`` at ``pose``: 1 when nothing
+    needs doing. ``points`` and ``c`` are the pair's body points and frame C's origin
+    now, ``zones`` ``(stop_zone_m, slow_zone_m)``, ``accel_max`` the braking limit."""
+    stop_zone, slow_zone = zones
+    if slow_zone <= 0.0:
+        return 1.0
+    x, y, th = pose
+    v, omega = twist
+    a = accel_max
+    reach = stop_zone + max(slow_zone, v * v / (2 * a) + 0.05)
+    here = with_bar(points, x, y, th, c, body)
+    if clear_on_grid(here, reach, grid):
+        return 1.0
+    near = clearance(obstacles, here, c, reach)
+    if near >= reach:
+        return 1.0
+    tau = 0.1  # how far ahead the command is judged (s), to tell approaching from leaving
+    heading = th + omega * tau / 2
+    x1, y1 = x + v * tau * math.cos(heading), y + v * tau * math.sin(heading)
+    th1 = th + omega * tau
+    c1, moved = body_points(x1, y1, th1, body)
+    later = clearance(obstacles, with_bar(moved, x1, y1, th1, c1, body), c1, reach)
+    if later >= near:
+        return 1.0
+    allowed = math.sqrt(2 * a * max(0.0, near - stop_zone))
+    speed = max(abs(v), abs(omega) * body[6], 1e-9)
+    return min(1.0, allowed / speed)
