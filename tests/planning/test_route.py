@@ -48,3 +48,55 @@ def test_unit_samples_are_linspace_value_for_value():
 
     for n in range(2, 3000):
         assert np.array_equal(unit_samples(n), np.linspace(0.0, 1.0, n)), n
+
+
+def _both(monkeypatch, call):
+    """``call()`` with the compiled loops and with numpy's versions."""
+    from cocarry import jit
+    from cocarry.planning import route as route_module
+
+    if route_module._loops() is None:
+        pytest.skip("needs the fast extra (numba)")
+    compiled = call()
+    monkeypatch.setattr(jit, "ENABLED", False)
+    plain = call()
+    monkeypatch.setattr(jit, "ENABLED", True)
+    return compiled, plain
+
+
+def test_the_compiled_route_look_ups_give_numpys_values(monkeypatch):
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        n = int(rng.integers(1, 400))
+        points = np.cumsum(rng.normal(0.0, 0.05, (n, 2)), axis=0) + rng.uniform(0, 5, 2)
+        if n > 3:
+            points[n // 2] = points[n // 3]  # a tie: the first of them counts
+        route = Route.from_points(points)
+        x, y = (float(v) for v in points[int(rng.integers(n))] + rng.normal(0, 0.3, 2))
+        compiled, plain = _both(
+            monkeypatch, lambda r=route, x=x, y=y: (r.progress(x, y), r.distance_to(x, y))
+        )
+        assert compiled == plain
+    loop = Route.from_points(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 0.0]]))
+    compiled, plain = _both(monkeypatch, lambda: loop.progress(0.0, 0.0))
+    assert compiled == plain == 0.0  # of two nearest points, the first
+
+
+def test_the_compiled_line_of_sight_gives_numpys_answer(monkeypatch):
+    obstacles = ObstacleMap((0, 0, 6, 4), [box(3.0, 2.0, 1.0, 0.8), box(1.2, 3.2, 0.3, 0.3)])
+    grid = rasterise(obstacles, 0.05)
+    field = GridPlanner(grid).plan((5.5, 0.5), 0.3)
+    blocked = field.blocked
+    rng = np.random.default_rng(5)
+    answers = set()
+    for _ in range(3000):
+        a = tuple(float(v) for v in rng.uniform(-0.2, [6.2, 4.2]))
+        b = tuple(float(v) for v in a + rng.normal(0.0, 1.5, 2))
+        compiled, plain = _both(
+            monkeypatch, lambda a=a, b=b: line_of_sight(blocked, grid.occupied, grid, a, b)
+        )
+        assert compiled == plain, (a, b)
+        # which case of the answer it was: clear, through an obstacle, out of a band
+        hits = [blocked[grid.cell_of(*p)] for p in np.linspace(a, b, 50)]
+        answers.add((plain, hits[0], any(hits)))
+    assert {(True, False, False), (False, False, True), (True, True, True)} <= answers

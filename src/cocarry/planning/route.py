@@ -41,6 +41,9 @@ class Route:
 
     def progress(self, x: float, y: float) -> float:
         """Arc length (m) of the route point nearest to ``(x, y)``."""
+        loops = _loops()
+        if loops is not None:
+            return float(self.s[loops.nearest_index(self.xs, self.ys, x, y)])
         d2 = (self.xs - x) ** 2 + (self.ys - y) ** 2
         return float(self.s[int(np.argmin(d2))])
 
@@ -53,6 +56,9 @@ class Route:
 
     def distance_to(self, x: float, y: float) -> float:
         """Distance (m) from ``(x, y)`` to the nearest route point."""
+        loops = _loops()
+        if loops is not None:
+            return loops.nearest_distance(self.xs, self.ys, x, y)
         dx, dy = self.xs - x, self.ys - y
         d2 = dx * dx + dy * dy
         # the smallest hypot is among the points whose squared distance is within
@@ -82,6 +88,10 @@ def line_of_sight(
     A start that is already inside the blocked band (the pair close to a wall) may leave it
     along the segment, as long as it crosses no occupied cell while doing so.
     """
+    loops = _loops()
+    if loops is not None:
+        shape = (grid.x0, grid.y0, grid.resolution_m)
+        return loops.sight_along(blocked, occupied, shape, a[0], a[1], b[0], b[1])
     length = math.hypot(b[0] - a[0], b[1] - a[1])
     n = max(2, math.ceil(length / (0.5 * grid.resolution_m)) + 1)
     t = unit_samples(n)
@@ -160,3 +170,83 @@ def narrow_stretch(
     rest = tight[first:]
     last = first + (int(np.argmin(rest)) - 1 if not rest.all() else rest.size - 1)
     return float(route.s[idx[first]]), float(route.s[idx[last]])
+
+
+# --- the same look-ups as loops, compiled with the extra ``fast`` ------------------------
+# numpy's versions above cost a microsecond or two per call whatever the size; these are
+# their element-by-element twins (the same values to the last bit, tested), which only
+# pay off compiled, so the plain source keeps numpy's.
+
+_compiled: list = []
+
+
+def _loops():
+    """The compiled loops, or None (no numba, or :data:`cocarry.jit.ENABLED` off)."""
+    from cocarry import jit
+
+    if not jit.ENABLED:
+        return None
+    if not _compiled:
+        _compiled.append(jit.compile_family([nearest_index, nearest_distance, sight_along]))
+    return _compiled[0]
+
+
+def nearest_index(xs, ys, x, y):  # pragma: no cover - compiled
+    """``np.argmin((xs - x) ** 2 + (ys - y) ** 2)``: the first of the nearest points."""
+    best = math.inf
+    k = 0
+    for i in range(len(xs)):
+        dx, dy = xs[i] - x, ys[i] - y
+        d2 = dx * dx + dy * dy
+        if d2 < best:
+            best, k = d2, i
+    return k
+
+
+def nearest_distance(xs, ys, x, y):  # pragma: no cover - compiled
+    """:meth:`Route.distance_to`: ``hypot`` (numpy's) of the points whose squared distance
+    is within rounding of the smallest."""
+    low = math.inf
+    for i in range(len(xs)):
+        dx, dy = xs[i] - x, ys[i] - y
+        d2 = dx * dx + dy * dy
+        if d2 < low:
+            low = d2
+    near = low * (1.0 + 1e-9)
+    best = math.inf
+    for i in range(len(xs)):
+        dx, dy = xs[i] - x, ys[i] - y
+        if dx * dx + dy * dy <= near:
+            d = np.hypot(dx, dy)
+            if d < best:
+                best = d
+    return best
+
+
+def sight_along(blocked, occupied, shape, ax, ay, bx, by):  # pragma: no cover - compiled
+    """:func:`line_of_sight` sample by sample; ``shape`` is ``(x0, y0, resolution)``."""
+    x0, y0, res = shape
+    rows, cols = blocked.shape
+    length = math.hypot(bx - ax, by - ay)
+    n = max(2, math.ceil(length / (0.5 * res)) + 1)
+    step = 1.0 / (n - 1)
+    any_hit = any_occupied = hit_after_free = seen_free = False
+    for k in range(n):
+        t = 1.0 if k == n - 1 else k * step
+        c = int((ax + t * (bx - ax) - x0) / res)
+        r = int((ay + t * (by - ay) - y0) / res)
+        c = min(max(c, 0), cols - 1)
+        r = min(max(r, 0), rows - 1)
+        if occupied[r, c]:
+            any_occupied = True
+        if blocked[r, c]:
+            any_hit = True
+            if seen_free:
+                hit_after_free = True
+        else:
+            seen_free = True
+        if any_hit and any_occupied:
+            return False
+    if not any_hit:
+        return True
+    return seen_free and not hit_after_free  # only a leading blocked stretch
