@@ -162,6 +162,7 @@ class PIACycle:
         res = self.grid.resolution_m
         self._grid_clearance = (self.grid.clearance_m, self.grid.x0, self.grid.y0, res)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
+        self._tick: tuple[types.SimpleNamespace, object] | None = None
         self.reset()
 
     def reset(self) -> None:
@@ -396,13 +397,21 @@ class PIACycle:
 
     def _tick_inputs(self, env: Environment) -> tuple[types.SimpleNamespace, object, object]:
         """The tick's functions and what they take for the obstacles and ``env``'s discs:
-        the compiled twins take the map's packed tables and the discs as an array."""
-        compiled = _tick_functions()
-        if compiled is None:
-            return _PLAIN, self.obstacles, env.discs
-        if self._discs[0] != env.discs:
+        the compiled twins take the map's packed tables and the discs as an array. Chosen
+        at the first tick (:data:`cocarry.jit.ENABLED` is read then)."""
+        if self._tick is None:
+            compiled = _tick_functions()
+            self._tick = (
+                (_PLAIN, self.obstacles)
+                if compiled is None
+                else (compiled, self.obstacles.packed())
+            )
+        tick, obstacles = self._tick
+        if tick is _PLAIN:
+            return tick, obstacles, env.discs
+        if self._discs[0] is not env.discs:
             self._discs = (env.discs, np.array(env.discs, dtype=float).reshape(-1, 3))
-        return compiled, self.obstacles.packed(), self._discs[1]
+        return tick, obstacles, self._discs[1]
 
     # --- the tick -----------------------------------------------------------------------
 

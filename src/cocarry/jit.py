@@ -113,9 +113,6 @@ def hypot_matches(twin: Callable[[float, float], float], n: int = 20000) -> bool
     return all(twin(a, b) == math.hypot(a, b) for a, b in pairs)
 
 
-_MATH_NAMES = ("cos", "sin", "exp", "sqrt", "atan2", "floor", "isfinite", "isinf", "isnan")
-
-
 def compile_family(
     functions: Sequence[Callable], replace: dict[str, Callable] | None = None
 ) -> types.SimpleNamespace | None:
@@ -137,11 +134,10 @@ def compile_family(
     members = _members([hypot, _split, *functions], swaps)
     stamps = _stamp(members)
     jit = njit(cache=stamps is not None, error_model="python")
-    exact = types.ModuleType("cocarry_exact_math")
-    for name in _MATH_NAMES:
-        setattr(exact, name, getattr(math, name))
-    exact.inf, exact.nan, exact.pi = math.inf, math.nan, math.pi
-    exact.frexp, exact.ldexp = math.frexp, math.ldexp
+    exact = types.ModuleType("cocarry_exact_math")  # math, with CPython's hypot below
+    for name in dir(math):
+        if not name.startswith("_"):
+            setattr(exact, name, getattr(math, name))
     split = jit(_rebound(_split, _split.__globals__, stamps))
     exact.hypot = jit(_rebound(hypot, dict(hypot.__globals__, _split=split), stamps))
     if not hypot_matches(exact.hypot):  # pragma: no cover - a CPython we do not know

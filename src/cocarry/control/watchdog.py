@@ -26,11 +26,13 @@ def input_fault(perception: Perception, timeout_s: float) -> str:
         and math.isfinite(perception.robot_twist.omega)
     ):
         return "odometry or grasp angle is not finite"
-    if perception.handle is not None and not all(math.isfinite(c) for c in perception.handle):
+    handle = perception.handle
+    if handle is not None and not (math.isfinite(handle[0]) and math.isfinite(handle[1])):
         return "handle position is not finite"
-    for name, stamp in (("wrench", perception.wrench_stamp), ("pose", perception.pose_stamp)):
-        if stamp is None:
-            continue
-        if not math.isfinite(stamp) or abs(t - stamp) > timeout_s:
-            return f"{name} is stale"
+    stamp = perception.wrench_stamp
+    if stamp is not None and not (math.isfinite(stamp) and abs(t - stamp) <= timeout_s):
+        return "wrench is stale"
+    stamp = perception.pose_stamp
+    if stamp is not None and not (math.isfinite(stamp) and abs(t - stamp) <= timeout_s):
+        return "pose is stale"
     return ""

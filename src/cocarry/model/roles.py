@@ -41,23 +41,29 @@ def classify_roles(
     strong = force_N >= params.weak_force_N
     opposing = strong and cos_phi <= params.adversarial_cos
     if mode is Mode.SLAVE:
-        return Roles(Role.MASTER, Role.SLAVE), True
+        return _HUMAN_LEADS, True
     if mode is Mode.TEACHER:
-        return Roles(Role.ADVERSARIAL if opposing else Role.SLAVE, Role.MASTER), not opposing
+        return (_OPPOSED, False) if opposing else (_ROBOT_TEACHES, True)
     if IntentionKind.TAKE_CONTROL in explicit:
-        return Roles(Role.MASTER, Role.SLAVE), True
+        return _HUMAN_LEADS, True
     if IntentionKind.NARROW_PASSAGE in explicit:
-        return Roles(Role.COLLABORATIVE, Role.COLLABORATIVE), True
+        return _TOGETHER, True
     if not strong:
-        return Roles(Role.NEUTRAL, Role.MASTER), False
+        return _ROBOT_LEADS, False
     if cos_phi >= params.collaborative_cos:
-        return Roles(Role.COLLABORATIVE, Role.COLLABORATIVE), False
+        return _TOGETHER, False
     if opposing:
-        return Roles(Role.ADVERSARIAL, Role.MASTER), False
-    return Roles(Role.NEUTRAL, Role.MASTER), False
+        return _OPPOSED, False
+    return _ROBOT_LEADS, False
 
 
-_START = Roles(Role.NEUTRAL, Role.MASTER)
+# the pairs of roles there are (immutable, so each tick can hand out the same ones)
+_HUMAN_LEADS = Roles(Role.MASTER, Role.SLAVE)
+_ROBOT_TEACHES = Roles(Role.SLAVE, Role.MASTER)
+_TOGETHER = Roles(Role.COLLABORATIVE, Role.COLLABORATIVE)
+_ROBOT_LEADS = Roles(Role.NEUTRAL, Role.MASTER)
+_OPPOSED = Roles(Role.ADVERSARIAL, Role.MASTER)
+_START = _ROBOT_LEADS
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,6 +85,8 @@ def update_roles(
     Roles that a command set (``immediate``) switch at once, and so does the end of one.
     """
     if suggested == state.current:
+        if state.candidate == suggested and state.from_command == immediate:
+            return state  # nothing waits out a dwell: when the current roles began is moot
         return RoleState(state.current, suggested, t, state.switches, immediate)
     if immediate or state.from_command:
         return RoleState(suggested, suggested, t, state.switches + 1, immediate)
