@@ -13,7 +13,8 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   ``peak_mib`` (peak resident memory of the process that planned, interpreter included)
   and ``growth_mib`` (of it, what set-up and query added);
 - ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
-  wall second, one core) with ``volunteer1``, seed 0, and ``tick_us``: the mean tick's
+  wall second, one core, the compiled code loaded first) with ``volunteer1``, seed 0,
+  and ``tick_us``: the mean tick's
   time in ``person_and_sensor``, ``cycle`` and ``record_and_world`` (recording the tick
   and the world's step);
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
@@ -172,6 +173,16 @@ def bench_simulation(scenario: str) -> dict[str, Any]:
     }
 
 
+def _warm_up() -> None:
+    """Compile (or load from numba's cache) what the simulation runs compiled, so that
+    no episode is timed with the compiler in it: the simulator's speed, once running."""
+    from cocarry.cycle import _tick_functions
+    from cocarry.sim.freeflight import _compiled
+
+    _tick_functions()
+    _compiled()
+
+
 def bench_import() -> float:
     start = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import cocarry"], check=True)
@@ -260,6 +271,7 @@ def run_bench(full: bool = False, progress=None, scaling: bool = False) -> dict[
         say(f"planner on {name}")
         out["planner"].append(bench_planner(name, cols, rows))
     out["simulation"] = []
+    _warm_up()
     for scenario in BUILTIN:
         say(f"simulation of {scenario}")
         out["simulation"].append(bench_simulation(scenario))
