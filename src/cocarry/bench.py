@@ -174,13 +174,18 @@ def bench_simulation(scenario: str) -> dict[str, Any]:
 
 
 def _warm_up() -> None:
-    """Compile (or load from numba's cache) what the simulation runs compiled, so that
-    no episode is timed with the compiler in it: the simulator's speed, once running."""
-    from cocarry.cycle import _tick_functions
-    from cocarry.sim.freeflight import _compiled
+    """Run the start of an episode untimed: numba compiles (or loads from its cache) on
+    the first call, so no scenario is timed with the compiler in it."""
+    from cocarry.experiments.episode import Episode
+    from cocarry.humans import get_profile
+    from cocarry.scenarios import load_scenario
 
-    _tick_functions()
-    _compiled()
+    episode = Episode(load_scenario("paper1"), get_profile("volunteer1"), 0)
+    for _ in range(200):
+        episode.perceive()
+        episode.decide()
+        if episode.advance():
+            break
 
 
 def bench_import() -> float:

@@ -24,6 +24,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 ENABLED = True  # tests turn the compiled paths off to run the plain source
+_exact: list = []  # the stand-in for math inside compiled code, made on first use
 
 _VELTKAMP = 134217729.0  # 2**27 + 1: splits a double into two 26-bit halves
 _DBL_MIN = 2.2250738585072014e-308
@@ -134,13 +135,16 @@ def compile_family(
     members = _members([hypot, _split, *functions], swaps)
     stamps = _stamp(members)
     jit = njit(cache=stamps is not None, error_model="python")
-    exact = types.ModuleType("cocarry_exact_math")  # math, with CPython's hypot below
-    for name in dir(math):
-        if not name.startswith("_"):
-            setattr(exact, name, getattr(math, name))
-    split = jit(_rebound(_split, _split.__globals__, stamps))
-    exact.hypot = jit(_rebound(hypot, dict(hypot.__globals__, _split=split), stamps))
-    if not hypot_matches(exact.hypot):  # pragma: no cover - a CPython we do not know
+    if not _exact:  # one stand-in for math per process, checked once
+        exact = types.ModuleType("cocarry_exact_math")  # math, with CPython's hypot below
+        for name in dir(math):
+            if not name.startswith("_"):
+                setattr(exact, name, getattr(math, name))
+        split = jit(_rebound(_split, _split.__globals__, stamps))
+        exact.hypot = jit(_rebound(hypot, dict(hypot.__globals__, _split=split), stamps))
+        _exact.append(exact if hypot_matches(exact.hypot) else None)
+    exact = _exact[0]
+    if exact is None:  # pragma: no cover - a CPython we do not know
         return None
     twins: dict[Callable, Callable] = {}
 
