@@ -210,6 +210,46 @@ def next_cell_of(v, blocked, cost, lengths, rows, cols, dist, dr, dc):  # pragma
     return best
 
 
+@njit(cache=True, error_model="numpy")
+def walk_chain(  # pragma: no cover
+    start, known, known_at, blocked, cost, lengths, rows, cols, dist, dr, dc, x0, y0, res
+):
+    """The walk of ``CostField._chain`` in one call: the cells from ``start`` along the
+    next cells (:func:`next_cell_of`) up to the source or the first cell in ``known``
+    (sorted), the ``known_at`` entry of that cell (-1 if none), the cells' centres (as
+    ``OccupancyGrid.centres``) and the lengths of the steps between them and on to the
+    cell joined (as ``np.hypot`` of the differences)."""
+    out = np.empty(64, dtype=np.int64)
+    m = 0
+    node = start
+    joined = -1
+    for _ in range(rows * cols):
+        i = np.searchsorted(known, node)
+        if i < known.size and known[i] == node:
+            joined = known_at[i]
+            break
+        if m == out.size:
+            grown = np.empty(2 * m, dtype=np.int64)
+            grown[:m] = out
+            out = grown
+        out[m] = node
+        m += 1
+        node = next_cell_of(node, blocked, cost, lengths, rows, cols, dist, dr, dc)
+        if node == NO_PRED:
+            break
+    ends = m + 1 if joined >= 0 else m  # the centres the steps run between
+    centres = np.empty((ends, 2))
+    for k in range(ends):
+        cell = out[k] if k < m else node
+        r = cell // cols
+        centres[k, 0] = x0 + (cell - r * cols + 0.5) * res
+        centres[k, 1] = y0 + (r + 0.5) * res
+    steps = np.empty(max(ends - 1, 0))
+    for k in range(ends - 1):
+        steps[k] = np.hypot(centres[k + 1, 0] - centres[k, 0], centres[k + 1, 1] - centres[k, 1])
+    return out[:m], joined, centres[:m], steps
+
+
 class LazySearch:
     """The state of one field's search from its goal, resumed by each query."""
 
@@ -262,6 +302,14 @@ class LazySearch:
         if self.size:
             self.towards(-1)
         assert self.size == 0
+
+    def walk(self, start: int, known: np.ndarray, known_at: np.ndarray, grid) -> tuple:
+        """:func:`walk_chain` from ``start`` over this search's distances, on ``grid``."""
+        cells, joined, centres, steps = walk_chain(
+            start, known, known_at, self.blocked, self.cost, self.lengths, self.rows,
+            self.cols, self.dist, _DR, _DC, grid.x0, grid.y0, grid.resolution_m,
+        )  # fmt: skip
+        return cells, int(joined), centres, steps
 
     def next_of(self, v: int) -> int:
         return int(

@@ -36,6 +36,7 @@ Disc = tuple[float, float, float]  # x, y, radius (m)
 
 _STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 _NO_PRED = -9999
+_NONE = np.zeros(0, dtype=np.int64)  # no chain known yet
 
 
 @dataclass(frozen=True)
@@ -86,12 +87,6 @@ class CostField:
             self.search.towards(cell)
         return float(self.dist[cell])
 
-    def _next(self, cell: int) -> int:
-        if self.pred is not None:
-            return int(self.pred[cell])
-        assert self.search is not None
-        return self.search.next_of(cell)
-
     def _chain(
         self, start: int
     ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
@@ -105,36 +100,45 @@ class CostField:
         """
         memo = self._memo
         last: NDArray[np.int64] | None = memo.get("cells")
-        where: dict[int, int] = memo.get("where", {})
-        nxt = self._next
-        cells = []
-        node = start
-        joined = -1
-        for _ in range(self.dist.size):
-            if node in where:
-                joined = where[node]
-                break
-            cells.append(node)
-            node = nxt(node)
-            if node == _NO_PRED:
-                break
-        new = np.asarray(cells, dtype=np.int64)
-        if joined >= 0 and not cells:  # the start is on the last chain: a view of it
+        if self.search is not None:  # compiled: the walk, centres and steps in one call
+            known, known_at = memo.get("known", (_NONE, _NONE))
+            new, joined, head, head_steps = self.search.walk(start, known, known_at, self.grid)
+        else:
+            where: dict[int, int] = memo.get("where", {})
+            cells = []
+            node = start
+            joined = -1
+            for _ in range(self.dist.size):
+                if node in where:
+                    joined = where[node]
+                    break
+                cells.append(node)
+                node = int(self.pred[node])  # type: ignore[index]
+                if node == _NO_PRED:
+                    break
+            new = np.asarray(cells, dtype=np.int64)
+            head = self.grid.centres(new)
+            if joined >= 0 and new.size:
+                head_steps = _step_lengths(np.concatenate([head, memo["centres"][joined:][:1]]))
+            else:
+                head_steps = _step_lengths(head)
+        if joined >= 0 and not new.size:  # the start is on the last chain: a view of it
             assert last is not None
             return last[joined:], memo["centres"][joined:], memo["steps"][joined:]
-        head = self.grid.centres(new)
         if joined >= 0:
             assert last is not None
-            tail = memo["centres"][joined:]
-            head_steps = np.concatenate([head, tail[:1]])
             chain = np.concatenate([new, last[joined:]])
-            centres = np.concatenate([head, tail])
-            steps = np.concatenate([_step_lengths(head_steps), memo["steps"][joined:]])
+            centres = np.concatenate([head, memo["centres"][joined:]])
+            steps = np.concatenate([head_steps, memo["steps"][joined:]])
         else:
-            chain, centres, steps = new, head, _step_lengths(head)
-        if len(cells) > 8 or last is None:  # a new stretch: remember this chain instead
+            chain, centres, steps = new, head, head_steps
+        if new.size > 8 or last is None:  # a new stretch: remember this chain instead
             memo["cells"] = chain
-            memo["where"] = {int(c): i for i, c in enumerate(chain)}
+            if self.search is not None:  # sorted, with each cell's place in the chain
+                order = np.argsort(chain, kind="stable")
+                memo["known"] = (chain[order], order)
+            else:
+                memo["where"] = {int(c): i for i, c in enumerate(chain)}
             memo["centres"] = centres
             memo["steps"] = steps
         return chain, centres, steps
