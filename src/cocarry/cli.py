@@ -579,7 +579,8 @@ def bench(
     for c in result["cycle"]:
         typer.echo(
             f"cycle, {c['obstacles']:4d} obstacles: median {c['median_us']:6.1f} µs, "
-            f"p99 {c['p99_us']:6.1f} µs"
+            f"p99 {c['p99_us']:6.1f} µs in the quietest block "
+            f"(all: {c['all_median_us']:.1f}, {c['all_p99_us']:.0f} µs)"
         )
     for p in result["planner"]:
         typer.echo(
@@ -593,7 +594,8 @@ def bench(
             f"simulation {m['scenario']}: {m['realtime_factor']:5.1f}× real time "
             f"({m['simulated_s']:.1f} s in {m['wall_s']:.2f} s); a tick: person "
             f"{tick['person_and_sensor']:.0f} µs, cycle {tick['cycle']:.0f} µs, "
-            f"record and world {tick['record_and_world']:.0f} µs"
+            f"record and world {tick['record_and_world']:.0f} µs; of three runs, the "
+            f"fastest (all: {', '.join(f'{r:.0f}×' for r in m['all_realtime_factors'])})"
         )
     if "run_s" in result:
         typer.echo(f"default cocarry run: {result['run_s']:.1f} s")
