@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from cocarry import jit
 from cocarry.params import PairGeometry
 from cocarry.planning import ObstacleMap, box, rasterise
 from cocarry.sim import ArmParams, HumanAction, SimParams, World, freeflight
@@ -28,7 +29,7 @@ def make_pair(start, obstacles=(), arm=None):
 
 def drive_both(fast, reference, rng, ticks, v_mean=0.3, omega_sd=0.3, formations=False):
     """Random commands and hand movements, the same for both worlds; every state equal."""
-    used = {"free": 0, "pymunk": 0}
+    used = {"free": 0, "pymunk": 0, "clamped": 0}
     free_calls = fast._step_free
 
     def counted(*args):
@@ -60,6 +61,7 @@ def drive_both(fast, reference, rng, ticks, v_mean=0.3, omega_sd=0.3, formations
         )
         a, b = fast.step(command, action), reference.step(command, action)
         assert a == b, f"tick {k}: free flight {a} != pymunk {b}"
+        used["clamped"] += math.hypot(*a.human_force) == pytest.approx(fast.arm.max_force_N)
     used["pymunk"] = ticks - used["free"]
     assert fast.contacts == reference.contacts
     return used
@@ -72,7 +74,7 @@ def kernel(request, monkeypatch):
         if freeflight._compiled() is None:
             pytest.skip("needs the fast extra (numba)")
     else:
-        monkeypatch.setattr(freeflight, "COMPILED", False)
+        monkeypatch.setattr(jit, "ENABLED", False)
     return request.param
 
 
@@ -83,22 +85,13 @@ def test_random_driving_in_the_open_is_bit_identical(seed, kernel):
     assert used["free"] > 600  # the open arena is mostly free flight
 
 
-def test_a_weak_arm_at_its_limit_falls_back_to_the_plain_source(kernel, monkeypatch):
-    # 3 N of strength: the person's force is clamped on most substeps, where the compiled
-    # kernel, lacking CPython's hypot, hands the tick to the plain source
-    freeflight._compiled()
-    plain_ticks = []
-    original = freeflight._flight
-
-    def counted(*args):
-        plain_ticks.append(1)
-        return original(*args)
-
-    monkeypatch.setattr(freeflight, "_flight", counted)
+def test_a_weak_arm_at_its_limit_is_still_bit_identical(kernel):
+    # 3 N of strength: the person's force is clamped on most substeps, where its norm
+    # decides; the compiled kernel has CPython's hypot, so it agrees to the last bit too
     fast, reference = make_pair(Pose2D(2.0, 3.0, 0.0), arm=ArmParams(400.0, 40.0, 3.0))
     used = drive_both(fast, reference, np.random.default_rng(7), 400)
     assert used["free"] > 300
-    assert len(plain_ticks) > 100  # every free tick in the plain source, or the fall-backs
+    assert used["clamped"] > 200  # at the limit, where the norm decides
 
 
 def test_driving_into_a_wall_hands_over_to_pymunk_and_back(kernel):

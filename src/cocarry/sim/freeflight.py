@@ -12,13 +12,9 @@ in ``tests/sim/test_freeflight.py``). Contacts are pymunk's alone; the world han
 to pymunk before anything can touch (:meth:`cocarry.sim.world.World.step`).
 
 With the extra ``fast`` the same source runs compiled by numba (8–11 µs a tick instead of
-36; most of what is left is the call).
-Everything in it is IEEE arithmetic, ``%`` with Python's sign rule, ``sqrt`` and the C
-library's ``cos``/``sin`` — which CPython's ``math`` calls too — except ``math.hypot``:
-CPython computes its own, the compiled code the C library's, and the two differ in the
-last bit for about 0.6 % of arguments. The compiled kernel therefore never uses a norm's
-value: it checks ``sqrt(x² + y²)`` well below the arm's reach and strength (where neither
-can clamp) and otherwise hands the tick to the plain source.
+36; most of what is left is the call), through :func:`cocarry.jit.compile_family`:
+IEEE arithmetic, ``%`` with Python's sign rule, the C library's ``cos``/``sin`` (which
+CPython's ``math`` calls too) and CPython's own ``hypot``, so the same bits either way.
 
 Pymunk's transform of a body with its centre of gravity at the origin is
 ``x_world = cos a · x + tx`` (and so on) with ``(tx, ty)`` the position, and the velocity
@@ -32,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+
+from cocarry import jit
 
 # Layout of the kernel's arrays. state: robot x, y, angle; bar x, y, angle, vx, vy, ω;
 # person x, y; v, ω, arm yaw command; then what the last substep applied: grip force x, y,
@@ -109,13 +107,9 @@ class Constants:
         )  # fmt: skip
 
 
-def _flight(st, kc, u, n, grip, has_force, exact):  # pragma: no cover - also compiled
+def flight(st, kc, u, n, grip, has_force):  # pragma: no cover - also compiled
     """``n`` substeps on ``st`` in place (layout ``_STATE``; ``kc`` the constants, ``u``
-    the inputs, layout ``_INPUT``). Returns False, leaving ``st`` half-way, when ``exact``
-    is off and a norm lies near its limit: the compiled kernel has no CPython
-    ``math.hypot`` (the C library's differs in the last bit now and then), so it computes
-    ``sqrt(x² + y²)`` and trusts it only far from the arm's reach and strength, where the
-    clamp cannot go either way and the norm's value is not used."""
+    the inputs, layout ``_INPUT``)."""
     h, lag, step_yaw, grasp_x, grasp_y, half = kc[0], kc[1], kc[2], kc[3], kc[4], kc[5]
     k_grip, c_grip, k_arm, c_arm, m_inv, i_inv = kc[6], kc[7], kc[8], kc[9], kc[10], kc[11]
     reach_max, k_h, c_h, f_max = kc[12], kc[13], kc[14], kc[15]
@@ -163,24 +157,14 @@ def _flight(st, kc, u, n, grip, has_force, exact):  # pragma: no cover - also co
         ey = ps * half + pc * 0.0 + py
         evx, evy = pvx + -(ey - py) * pw, pvy + (ex - px) * pw
         ax, ay = hand_x - bx, hand_y - by
-        if exact:
-            reach = math.hypot(ax, ay)
-        else:
-            reach = math.sqrt(ax * ax + ay * ay)
-            if not reach < reach_max * (1.0 - 1e-9):
-                return False
+        reach = math.hypot(ax, ay)
         if reach > reach_max:
             ax, ay = ax * reach_max / reach, ay * reach_max / reach
         fhx = k_h * (bx + ax - ex) + c_h * (hvx - evx)
         fhy = k_h * (by + ay - ey) + c_h * (hvy - evy)
         hand_x += hvx * h
         hand_y += hvy * h
-        if exact:
-            norm = math.hypot(fhx, fhy)
-        else:
-            norm = math.sqrt(fhx * fhx + fhy * fhy)
-            if not norm < f_max * (1.0 - 1e-9):
-                return False
+        norm = math.hypot(fhx, fhy)
         if norm > f_max:
             fhx, fhy = fhx * f_max / norm, fhy * f_max / norm
         if not grip:
@@ -212,21 +196,18 @@ def _flight(st, kc, u, n, grip, has_force, exact):  # pragma: no cover - also co
     )
     st[9], st[10], st[11], st[12], st[13] = bx, by, v, omega, arm_cmd
     st[14], st[15], st[16], st[17], st[18] = fgx, fgy, torque, fhx, fhy
-    return True
 
 
-COMPILED = True  # use the compiled kernel when numba is installed (tests turn it off)
 _kernel: list = []  # compiled on first use: importing numba costs 0.4 s, not at import
 
 
 def _compiled():
+    """The compiled :func:`flight`, or None (no numba, or :data:`cocarry.jit.ENABLED` off)."""
+    if not jit.ENABLED:
+        return None
     if not _kernel:
-        try:
-            from numba import njit
-        except ImportError:  # pragma: no cover - exercised where numba is absent
-            _kernel.append(None)
-        else:
-            _kernel.append(njit(cache=True, error_model="python")(_flight))
+        family = jit.compile_family([flight])
+        _kernel.append(None if family is None else family.flight)
     return _kernel[0]
 
 
@@ -247,8 +228,7 @@ def substeps(
     velocity, ``kc`` ``k.array()`` if the caller keeps it. Returns ``(v, ω, arm_yaw_cmd,
     grip_force, arm_torque, human_force)`` of the last substep, as
     :meth:`cocarry.sim.world.World._step_pymunk` leaves them. Compiled with the extra
-    ``fast`` (falling back to the plain source for a tick with a norm near its limit);
-    the same bits either way.
+    ``fast``; the same bits either way.
     """
     v, omega, v_cmd, omega_cmd, arm_cmd, target_yaw = drive
     state = [
@@ -257,24 +237,15 @@ def substeps(
     ]  # fmt: skip
     fx, fy = force if force is not None else (0.0, 0.0)
     inputs = [v_cmd, omega_cmd, target_yaw, *hand, walk[0], walk[1], fx, fy]
-    done = False
-    kernel = _compiled() if COMPILED else None
+    kernel = _compiled()
     if kernel is not None:
         st = np.array(state)
-        if kernel(
-            st,
-            kc if kc is not None else k.array(),
-            np.array(inputs),
-            k.substeps,
-            grip,
-            force is not None,
-            False,
-        ):
-            state = st.tolist()
-            done = True
-    if not done:
+        constants = kc if kc is not None else k.array()
+        kernel(st, constants, np.array(inputs), k.substeps, grip, force is not None)
+        state = st.tolist()
+    else:
         kl = (kc if kc is not None else k.array()).tolist()
-        _flight(state, kl, inputs, k.substeps, grip, force is not None, True)
+        flight(state, kl, inputs, k.substeps, grip, force is not None)
     (b.robot_x, b.robot_y, b.robot_a, b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy,
      b.bar_w, b.human_x, b.human_y) = state[:11]  # fmt: skip
     return (
