@@ -316,7 +316,7 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
     ax.axhline(25, color="tab:blue", lw=0.8, ls=":", label="budget: median 25 µs")
     ax.axhline(150, color="tab:orange", lw=0.8, ls=":", label="budget: p99 150 µs")
     ax.set(xscale="log", yscale="log", xlabel="polygon obstacles in the map", ylabel="µs")
-    ax.set_title("PIACycle.step (no replanning)")
+    ax.set_title("PIACycle.step (no replanning; quietest block)")
     ax.legend(fontsize=7)
     ax = axes[1]
     cells = [p["cells"] for p in result["planner"]]
