@@ -212,7 +212,9 @@ def _stamp(members: Sequence[Callable]) -> dict[str, str] | None:
                 path = folder / f"{Path(name).stem}_{k}.py"
                 text = f"{texts[name]}\n# cocarry.jit family {digest}\n"
                 if not path.exists() or path.read_text() != text:
-                    path.write_text(text)
+                    part = path.with_suffix(f".{os.getpid()}.part")
+                    part.write_text(text)
+                    os.replace(part, path)  # whole, for processes compiling at once
                 stamps[name] = str(path)
         except OSError:
             continue
