@@ -149,21 +149,62 @@ class PIACycle:
         self._sight = np.zeros(self.grid.shape, dtype=bool)
         self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._field_for(apply_intentions((), self.goal))  # fails early on a bad goal
+        # what the tick's functions take, as floats (a parameter given as an int would
+        # otherwise make numba compile again, mid-run)
         self._body: dict[Formation, Body] = {
-            f: (*self._c_offsets[f], g.grasp_x_m, g.grasp_y_m, g.robot_radius_m,
-                g.human_radius_m, g.bar_length_m)
+            f: tuple(float(v) for v in (*self._c_offsets[f], g.grasp_x_m, g.grasp_y_m,
+                     g.robot_radius_m, g.human_radius_m, g.bar_length_m))
             for f in Formation
         }  # fmt: skip
         c = p.controller
         self._controller = (
-            c.k_p, c.k_d, c.derivative_tau_s, c.linear_gain_mps, c.angular_gain_radps,
-            c.pivot_compensation,
+            *(float(v) for v in (c.k_p, c.k_d, c.derivative_tau_s, c.linear_gain_mps,
+              c.angular_gain_radps)),
+            bool(c.pivot_compensation),
         )  # fmt: skip
-        res = self.grid.resolution_m
-        self._grid_clearance = (self.grid.clearance_m, self.grid.x0, self.grid.y0, res)
+        grid_ = self.grid
+        self._grid_clearance = (
+            grid_.clearance_m,
+            float(grid_.x0),
+            float(grid_.y0),
+            float(grid_.resolution_m),
+        )
+        self._zones = (float(p.stop_zone_m), float(p.slow_zone_m))
+        self._bar_mass = float(g.bar_mass_kg)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._tick: tuple[types.SimpleNamespace, object] | None = None
         self.reset()
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Run the tick's compiled functions once, on the goal, so that numba compiles
+        them (or loads them from its cache) now rather than in the first control period
+        (on a robot, seconds without a command). Nothing it computes is kept."""
+        env = apply_intentions((), self.goal)
+        field_ = self._field_for(env)
+        gx, gy = self.goal
+        route = field_.route(gx, gy)
+        self._waypoint_of(route, field_, gx, gy, self._sight_mask(field_))
+        route.distance_to(gx, gy)
+        for key in ("cells", "known", "where", "centres", "steps"):
+            field_._memo.pop(key, None)  # the route from the goal is not one to build on
+        tick, obstacles, discs = self._tick_inputs(env)
+        if tick is _PLAIN:
+            return
+        p = self.params
+        pose, zero = (gx, gy, 0.0), (0.0, 0.0)
+        body = self._body[env.formation]
+        control = self._control_offset(env.formation)
+        tick.sense(
+            obstacles, pose, self.goal, self.goal, body, self.goal, discs, control, True,
+            p.force.as_tuple, zero, zero, self._c_offset(env.formation), 0.0, zero,
+            self._bar_mass,
+        )  # fmt: skip
+        tick.drive(
+            zero, (0.0, 0.0, 0.0, 0.0, False), zero, _NOMINAL_DT, p.force.as_tuple[7],
+            self._controller, p.limits.as_tuple, control, obstacles, self._grid_clearance,
+            pose, self.goal, self.goal, body, self._zones,
+        )  # fmt: skip
 
     def reset(self) -> None:
         """Forget everything about the episode so far (the map and plans stay cached)."""
@@ -487,7 +528,7 @@ class PIACycle:
             self._c_offset(env.formation),
             p.sensor_yaw,
             (p.wrench.fx, p.wrench.fy),
-            params.geometry.bar_mass_kg,
+            self._bar_mass,
         )
         f_rep, f_goal, f_env, f_h = (rx, ry), (gx, gy), (ex, ey), (hx, hy)
         if raw > params.safety_force_N:
@@ -533,7 +574,7 @@ class PIACycle:
                 (pd.error_x, pd.error_y, pd.d_error_x, pd.d_error_y, pd.started),
                 (s.v_cmd, s.omega_cmd),
                 dt,
-                params.force.f_max_N,
+                params.force.as_tuple[7],
                 self._controller,
                 params.limits.as_tuple,
                 control,
@@ -543,7 +584,7 @@ class PIACycle:
                 c,
                 human,
                 body,
-                (params.stop_zone_m, params.slow_zone_m),
+                self._zones,
             )
             s.pd = PDState(e_x, e_y, de_x, de_y, True)
             reason = ""

@@ -80,14 +80,14 @@ class ForceParams:
         f_max)``, for :func:`cocarry.model.pair.sense` (numbers only: compiled code takes a
         text argument slowly)."""
         return (
-            self.d_max_m,
-            self.f_rep_max_N,
+            float(self.d_max_m),
+            float(self.f_rep_max_N),
             self.obstacle_weighting == "magnitude",
-            self.f_att_max_N,
-            self.d_goal_m,
-            self.w_rep,
-            self.w_att,
-            self.f_max_N,
+            float(self.f_att_max_N),
+            float(self.d_goal_m),
+            float(self.w_rep),
+            float(self.w_att),
+            float(self.f_max_N),
         )
 
 
@@ -290,11 +290,11 @@ class LimitParams:
     def as_tuple(self) -> tuple[float, float, float, float, float]:
         """``(v_min, v_max, omega_max, accel_max, alpha_max)``, for the compiled limits."""
         return (
-            self.v_min_mps,
-            self.v_max_mps,
-            self.omega_max_radps,
-            self.accel_max_mps2,
-            self.alpha_max_radps2,
+            float(self.v_min_mps),
+            float(self.v_max_mps),
+            float(self.omega_max_radps),
+            float(self.accel_max_mps2),
+            float(self.alpha_max_radps2),
         )
 
 

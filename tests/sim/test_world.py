@@ -99,3 +99,25 @@ def test_a_bar_driven_into_a_wall_registers_a_contact_and_does_not_pass():
     assert [c.body for c in world.contacts].count("bar") >= 1
     assert penetration < 0.05  # the bar is pushed back, it does not tunnel through
     assert state.handle[0] < 3.0 or state.handle[1] < 1.7  # still on the near side, or swung under
+
+
+def test_the_bodies_clearance_from_the_grid_compiled_and_plain():
+    from cocarry import jit
+    from cocarry.sim import world as world_module
+
+    obstacles = ObstacleMap((0.0, 0.0, 4.0, 3.0), [box(2.0, 1.5, 0.6, 0.4)])
+    grid = rasterise(obstacles, 0.05)
+    compiled = jit.compile_family([world_module.body_clearance])
+    rng = np.random.default_rng(2)
+    for _ in range(500):
+        rx, ry, bx, by, nx, ny, hx, hy = (float(v) for v in rng.uniform(-0.3, 4.3, 8))
+        args = (grid.clearance_m, grid.x0, grid.y0, grid.resolution_m)
+        args += (rx, ry, bx, by, nx, ny, hx, hy, 0.3, 0.25, 0.02)
+        plain = world_module.body_clearance(*args)
+        # by hand: each point's cell, clipped to the grid, less its radius
+        points = [(rx, ry, 0.3), (bx, by, 0.25)] + [
+            (nx + f * (hx - nx), ny + f * (hy - ny), 0.02) for f in (0.0, 0.25, 0.5, 0.75, 1.0)
+        ]
+        assert plain == min(float(grid.clearance_m[grid.cell_of(x, y)]) - r for x, y, r in points)
+        if compiled is not None:
+            assert compiled.body_clearance(*args) == plain

@@ -211,6 +211,14 @@ def _compiled():
     return _kernel[0]
 
 
+def warm_up(kc: np.ndarray) -> None:
+    """Compile the kernel (or load it from numba's cache) now, with no substep run: a
+    simulated robot in real time should not stall seconds on its first free tick."""
+    kernel = _compiled()
+    if kernel is not None:
+        kernel(np.zeros(19), kc, np.zeros(11), 0, True, False)
+
+
 def substeps(
     b: Bodies,
     k: Constants,

@@ -133,8 +133,6 @@ class World:
         self.geometry = geometry
         self.grid = grid
         self._grid_x0, self._grid_y0, self._grid_res = grid.x0, grid.y0, grid.resolution_m
-        self._grid_shape = grid.shape
-        self._clearance_item = grid.clearance_m.item  # a float, as float() of the element
         self.arm = arm
         self.t = 0.0
         self.contacts: list[Contact] = []
@@ -215,6 +213,8 @@ class World:
             max_force=arm.max_force_N,
         )
         self._flight_array = self._flight.array()
+        if free_flight:
+            freeflight.warm_up(self._flight_array)
         self._bodies: freeflight.Bodies | None = None  # holds the state while pymunk is stale
         self._pymunk_stale = False
         self._walk: tuple[float, float] = (0.0, 0.0)
@@ -436,14 +436,6 @@ class World:
             for d, r in zip(shapely.distance(target, bodies).tolist(), radii, strict=True)
         )
 
-    def _clearance(self, x: float, y: float) -> float:
-        """The grid's clearance (m) at ``(x, y)`` (its cell clipped to the grid, as
-        :meth:`OccupancyGrid.cell_of` does)."""
-        col = math.floor((x - self._grid_x0) / self._grid_res)
-        row = math.floor((y - self._grid_y0) / self._grid_res)
-        rows, cols = self._grid_shape
-        return self._clearance_item(min(max(row, 0), rows - 1), min(max(col, 0), cols - 1))
-
     def _make_state(self) -> WorldState:
         g = self.geometry
         half = g.bar_length_m / 2
@@ -472,17 +464,12 @@ class World:
         fx, fy = -self._grip_force[0], -self._grip_force[1]
         c, s = math.cos(bar_angle), math.sin(bar_angle)
         wrench = Wrench2D(c * fx + s * fy, -s * fx + c * fy, -self._arm_torque)
-        at = self._clearance
-        bar_r = self.params.bar_radius_m
-        clearance = min(
-            at(rx, ry) - g.robot_radius_m,
-            at(bx, by) - g.human_radius_m,
-            at(nx, ny) - bar_r,
-            at(nx + 1 / 4 * (hx - nx), ny + 1 / 4 * (hy - ny)) - bar_r,
-            at(nx + 2 / 4 * (hx - nx), ny + 2 / 4 * (hy - ny)) - bar_r,
-            at(nx + 3 / 4 * (hx - nx), ny + 3 / 4 * (hy - ny)) - bar_r,
-            at(nx + 4 / 4 * (hx - nx), ny + 4 / 4 * (hy - ny)) - bar_r,
-        )
+        compiled = _compiled()
+        clearance = (body_clearance if compiled is None else compiled.body_clearance)(
+            self.grid.clearance_m, self._grid_x0, self._grid_y0, self._grid_res,
+            rx, ry, bx, by, nx, ny, hx, hy,
+            g.robot_radius_m, g.human_radius_m, self.params.bar_radius_m,
+        )  # fmt: skip
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
         return WorldState(
@@ -501,3 +488,42 @@ class World:
             clearance_m=clearance,
             contacts=len(self.contacts),
         )
+
+
+def body_clearance(clearance, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy, robot_r, human_r, bar_r):
+    """The grid's clearance (m) of the robot at ``(rx, ry)``, the person at ``(bx, by)``
+    and five points along the bar from its near end ``(nx, ny)`` to its far end ``(hx,
+    hy)``, less each one's radius: the smallest. A point's cell is clipped to the grid, as
+    :meth:`OccupancyGrid.cell_of` does. Plain numbers, compiled with the extra ``fast``."""
+    rows, cols = clearance.shape
+    best = math.inf
+    for k in range(7):
+        if k == 0:
+            x, y, r = rx, ry, robot_r
+        elif k == 1:
+            x, y, r = bx, by, human_r
+        elif k == 2:
+            x, y, r = nx, ny, bar_r
+        else:
+            f = (k - 2) / 4
+            x, y, r = nx + f * (hx - nx), ny + f * (hy - ny), bar_r
+        col = min(max(math.floor((x - x0) / res), 0), cols - 1)
+        row = min(max(math.floor((y - y0) / res), 0), rows - 1)
+        d = float(clearance[row, col]) - r
+        if d < best:
+            best = d
+    return best
+
+
+_twins: list = []
+
+
+def _compiled():
+    """The compiled :func:`body_clearance`, or None (no numba, or compiled code off)."""
+    from cocarry import jit
+
+    if not jit.ENABLED:
+        return None
+    if not _twins:
+        _twins.append(jit.compile_family([body_clearance]))
+    return _twins[0]
