@@ -48,7 +48,7 @@ def assert_stops_and_resumes(result, reason: str, begins: float, ends: float) ->
     assert np.all(np.abs(v[during]) <= bound + 1e-9)
     rest_by = start + v0 / LIMITS.accel_max_mps2 + 0.02
     assert np.all(np.abs(v[during & (t > rest_by)]) < 1e-9)
-    assert not faults[t > ends + 0.05].any() or result.metrics["end_reason"] == "goal reached"
+    assert not any(faults[t > ends + 0.05]) or result.metrics["end_reason"] == "goal reached"
     assert result.metrics["success"] and result.metrics["collisions"] == 0  # resumed, reached
     assert result.metrics["safety_stops"] >= 1 and result.metrics["time_stopped_s"] > 0
     assert_within_limits(result)
