@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from cocarry import jit
 from cocarry.planning.grid import OccupancyGrid
 
 
@@ -182,8 +183,6 @@ _compiled: list = []
 
 def _loops():
     """The compiled loops, or None (no numba, or :data:`cocarry.jit.ENABLED` off)."""
-    from cocarry import jit
-
     if not jit.ENABLED:
         return None
     if not _compiled:

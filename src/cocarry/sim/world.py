@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import pymunk
 import shapely
 
+from cocarry import jit
 from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
@@ -520,8 +521,6 @@ _twins: list = []
 
 def _compiled():
     """The compiled :func:`body_clearance`, or None (no numba, or compiled code off)."""
-    from cocarry import jit
-
     if not jit.ENABLED:
         return None
     if not _twins:
