@@ -7,17 +7,16 @@ x forward, y left), in newtons. Positions are in the map frame, in metres.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 from cocarry.model.explicit import ActiveIntention
 from cocarry.params import HYPOTHESES
 from cocarry.planning.route import Route
-from cocarry.types import Formation, Mode, Projection, Roles
+from cocarry.types import Formation, Mode, Projection, Roles, record
 
 XY = tuple[float, float]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class CycleInfo:
     """One tick's intermediate quantities (see the module doc for frames and units)."""
 
@@ -82,14 +81,22 @@ class CycleInfo:
             "w_e": self.w_e,
             "role_human": self.roles.human.value,
             "role_robot": self.roles.robot.value,
-            "intentions": "+".join(sorted(i.kind.value for i in self.intentions)),
+            "intentions": _kinds(self.intentions, inferred_only=False),
             "events": " | ".join(self.events),
             "replans": self.replans,
             "route_switches": self.route_switches,
             "button_presses": self.button_presses,
-            "inferred": "+".join(sorted(i.kind.value for i in self.intentions if i.inferred)),
-            **{
-                f"belief_{name}": (self.belief[k] if self.belief else "")
-                for k, name in enumerate(HYPOTHESES)
-            },
+            "inferred": _kinds(self.intentions, inferred_only=True),
+            **(dict(zip(_BELIEF_KEYS, self.belief, strict=True)) if self.belief else _NO_BELIEF),
         }
+
+
+_BELIEF_KEYS = tuple(f"belief_{name}" for name in HYPOTHESES)
+_NO_BELIEF = dict.fromkeys(_BELIEF_KEYS, "")
+
+
+def _kinds(intentions: tuple[ActiveIntention, ...], inferred_only: bool) -> str:
+    """The intentions' kinds (of the inferred ones only, if asked), sorted, joined by +."""
+    if not intentions:
+        return ""
+    return "+".join(sorted(i.kind.value for i in intentions if i.inferred or not inferred_only))

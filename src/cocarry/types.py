@@ -7,9 +7,47 @@ x forward, y left, angles counter-clockwise. World-frame quantities are in the m
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import TypeVar
+
+_T = TypeVar("_T")
+
+
+def record(cls: type[_T]) -> type[_T]:
+    """``cls`` as a frozen, slotted dataclass that is quick to make.
+
+    A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``;
+    this one sets the slots through their descriptors, which takes half the time (the
+    records of a simulated tick have some eighty fields). Everything else is the
+    dataclass's own: the same signature, defaults, equality, hash, ``repr`` and
+    ``dataclasses.replace``, and assigning a field still raises. Fields take plain
+    defaults only (no ``default_factory``) and there is no ``__post_init__``.
+    """
+    cls = dataclass(frozen=True, slots=True)(cls)
+    if hasattr(cls, "__post_init__"):
+        raise TypeError(f"record {cls.__name__} cannot have __post_init__")
+    names = [f.name for f in dataclasses.fields(cls)]
+    scope: dict[str, object] = {}
+    params = []
+    for f in dataclasses.fields(cls):
+        if f.default_factory is not dataclasses.MISSING:
+            raise TypeError(f"record {cls.__name__}.{f.name} cannot have a default_factory")
+        scope[f"_set_{f.name}"] = cls.__dict__[f.name].__set__
+        if f.default is dataclasses.MISSING:
+            params.append(f.name)
+        else:
+            scope[f"_default_{f.name}"] = f.default
+            params.append(f"{f.name}=_default_{f.name}")
+    body = "".join(f"    _set_{n}(self, {n})\n" for n in names) or "    pass\n"
+    exec(f"def __init__(self, {', '.join(params)}):\n{body}", scope)
+    init = scope["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"  # type: ignore[attr-defined]
+    init.__annotations__ = dict(cls.__init__.__annotations__)  # type: ignore[attr-defined]
+    cls.__init__ = init  # type: ignore[misc]
+    return cls
 
 
 class Role(StrEnum):
@@ -45,7 +83,7 @@ class IntentionKind(StrEnum):
     ROUTE_NOT_ALLOWED = "route_not_allowed"
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Pose2D:
     """A planar pose: position in metres, heading ``theta`` in radians (CCW from +x)."""
 
@@ -57,7 +95,7 @@ class Pose2D:
         return math.isfinite(self.x) and math.isfinite(self.y) and math.isfinite(self.theta)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Twist2D:
     """Base velocity in the robot frame: forward speed ``v`` (m/s), yaw rate ``omega`` (rad/s)."""
 
@@ -68,7 +106,7 @@ class Twist2D:
         return math.isfinite(self.v) and math.isfinite(self.omega)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Wrench2D:
     """Planar force (N) and torque about z (N·m) in the frame the reading names."""
 
@@ -80,7 +118,7 @@ class Wrench2D:
         return math.isfinite(self.fx) and math.isfinite(self.fy) and math.isfinite(self.tz)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Perception:
     """What the robot knows at one control tick.
 
@@ -105,7 +143,7 @@ class Perception:
     handle: tuple[float, float] | None = None
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Command:
     """What the cycle asks of the robot's base and arm at one tick.
 
@@ -122,7 +160,7 @@ class Command:
     reason: str = ""
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Roles:
     """The role of each agent at one tick."""
 
@@ -130,7 +168,7 @@ class Roles:
     robot: Role
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Projection:
     """Where one option (an explicit intention, or none) takes the pair.
 

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from cocarry.params import ControllerParams
+from cocarry.types import record
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class PDState:
     """The controller's memory: last error and its low-passed derivative (N, N/s)."""
 

@@ -8,6 +8,7 @@ figures are computed from the trace alone.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -49,6 +50,12 @@ class EpisodeResult:
         return np.array([row[name] for row in self.trace])
 
 
+@functools.lru_cache(maxsize=256)
+def _buttons_text(buttons: tuple[bool, ...]) -> str:
+    """The buttons' states as a string of 0s and 1s (button 1 first)."""
+    return "".join("1" if b else "0" for b in buttons)
+
+
 def _row(
     state: WorldState, info: CycleInfo, command: Command, action: HumanAction
 ) -> dict[str, Any]:
@@ -79,7 +86,7 @@ def _row(
         "wrench_fx": state.wrench.fx,
         "wrench_fy": state.wrench.fy,
         "wrench_tz": state.wrench.tz,
-        "buttons": "".join("1" if b else "0" for b in action.buttons),
+        "buttons": _buttons_text(action.buttons),
         "contacts": state.contacts,
         "clearance_m": state.clearance_m,
     }

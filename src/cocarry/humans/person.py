@@ -37,6 +37,7 @@ from cocarry.params import PairGeometry, PlannerParams
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.route import Route
+from cocarry.sim.noise import NormalBlocks
 from cocarry.sim.world import HumanAction, WorldState, standing_slot
 from cocarry.types import Mode
 
@@ -86,7 +87,7 @@ class SimulatedPerson:
         self.task = task
         self.geometry = geometry
         self._obstacles = obstacles
-        self._rng = rng
+        self._noise_draws = NormalBlocks(rng, 2)  # the person owns rng: it draws ahead
         self._dt = dt
         self._planner = PersonalPlanner(obstacles, planner_params)
         self._grid = grid
@@ -312,7 +313,7 @@ class SimulatedPerson:
         force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving)
         # noise: an Ornstein-Uhlenbeck process per axis
         k = dt / p.noise_tau_s
-        r0, r1 = self._rng.normal(0.0, 1.0, 2).tolist()
+        r0, r1 = self._noise_draws.next()
         gain = p.noise_N * math.sqrt(2 * k)
         n0, n1 = self._noise
         self._noise = (n0 + (-n0 * k + gain * r0), n1 + (-n1 * k + gain * r1))

@@ -9,14 +9,13 @@ formation, "take control" drops the goal's attraction so the human's force leads
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
-from cocarry.types import Formation, IntentionKind
+from cocarry.types import Formation, IntentionKind, record
 
 Disc = tuple[float, float, float]
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class ActiveIntention:
     """An accepted explicit intention and the change of environment it makes."""
 
@@ -31,7 +30,7 @@ class ActiveIntention:
         return max(0.0, self.t_end - t)
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Environment:
     """What the robot's task looks like once the active intentions are applied."""
 

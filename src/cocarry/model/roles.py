@@ -20,10 +20,8 @@ mode or an explicit command switch at once, since they are not a noisy reading.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from cocarry.params import RoleParams
-from cocarry.types import IntentionKind, Mode, Role, Roles
+from cocarry.types import IntentionKind, Mode, Role, Roles, record
 
 
 def classify_roles(
@@ -66,7 +64,7 @@ _OPPOSED = Roles(Role.ADVERSARIAL, Role.MASTER)
 _START = _ROBOT_LEADS
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class RoleState:
     """Reported roles, and a candidate waiting out its dwell time."""
 

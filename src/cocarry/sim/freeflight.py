@@ -24,12 +24,11 @@ of a world point ``p`` is ``v + ω · perp(p - position)``; those are the formul
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pymunk
-
-from cocarry import jit
 
 # Layout of the kernel's arrays. state: robot x, y, angle; bar x, y, angle, vx, vy, ω;
 # person x, y; v, ω, arm yaw command; then what the last substep applied: grip force x, y,
@@ -37,41 +36,34 @@ from cocarry import jit
 # hand vx, vy, walk vx, vy, fault force x, y.
 
 
-@dataclass(slots=True)
-class Bodies:
-    """The bodies' state in free flight (map frame, SI): what pymunk would hold."""
+def read(
+    robot: pymunk.Body, bar: pymunk.Body, human: pymunk.Body, drive: tuple[float, float, float]
+) -> list[float]:
+    """The kernel's state (the layout above) from pymunk's bodies and ``drive``, the
+    world's ``(v, ω, arm yaw command)``; what the last substep applied starts at zero."""
+    (rx, ry), (bx, by), (vx, vy), (hx, hy) = (
+        robot.position,
+        bar.position,
+        bar.velocity,
+        human.position,
+    )
+    v, omega, arm_cmd = drive
+    return [
+        rx, ry, robot.angle, bx, by, bar.angle, vx, vy, bar.angular_velocity, hx, hy,
+        v, omega, arm_cmd, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]  # fmt: skip
 
-    robot_x: float
-    robot_y: float
-    robot_a: float
-    bar_x: float
-    bar_y: float
-    bar_a: float
-    bar_vx: float
-    bar_vy: float
-    bar_w: float
-    human_x: float
-    human_y: float
 
-    @classmethod
-    def read(cls, robot: pymunk.Body, bar: pymunk.Body, human: pymunk.Body) -> Bodies:
-        (rx, ry), (bx, by), (vx, vy), (hx, hy) = (
-            robot.position,
-            bar.position,
-            bar.velocity,
-            human.position,
-        )
-        return cls(rx, ry, robot.angle, bx, by, bar.angle, vx, vy, bar.angular_velocity, hx, hy)
-
-    def write(self, robot: pymunk.Body, bar: pymunk.Body, human: pymunk.Body) -> None:
-        """Hand the state back to pymunk (forces and torques are zero between substeps)."""
-        robot.position = (self.robot_x, self.robot_y)
-        robot.angle = self.robot_a
-        bar.position = (self.bar_x, self.bar_y)
-        bar.angle = self.bar_a
-        bar.velocity = (self.bar_vx, self.bar_vy)
-        bar.angular_velocity = self.bar_w
-        human.position = (self.human_x, self.human_y)
+def write(st: Sequence[float], robot: pymunk.Body, bar: pymunk.Body, human: pymunk.Body) -> None:
+    """Hand the kernel's state back to pymunk (forces and torques are zero between
+    substeps)."""
+    robot.position = (float(st[0]), float(st[1]))
+    robot.angle = float(st[2])
+    bar.position = (float(st[3]), float(st[4]))
+    bar.angle = float(st[5])
+    bar.velocity = (float(st[6]), float(st[7]))
+    bar.angular_velocity = float(st[8])
+    human.position = (float(st[9]), float(st[10]))
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,71 +188,3 @@ def flight(st, kc, u, n, grip, has_force):  # pragma: no cover - also compiled
     )
     st[9], st[10], st[11], st[12], st[13] = bx, by, v, omega, arm_cmd
     st[14], st[15], st[16], st[17], st[18] = fgx, fgy, torque, fhx, fhy
-
-
-_kernel: list = []  # compiled on first use: importing numba costs 0.4 s, not at import
-
-
-def _compiled():
-    """The compiled :func:`flight`, or None (no numba, or :data:`cocarry.jit.ENABLED` off)."""
-    if not jit.ENABLED:
-        return None
-    if not _kernel:
-        family = jit.compile_family([flight])
-        _kernel.append(None if family is None else family.flight)
-    return _kernel[0]
-
-
-def warm_up(kc: np.ndarray) -> None:
-    """Compile the kernel (or load it from numba's cache) now, with no substep run: a
-    simulated robot in real time should not stall seconds on its first free tick."""
-    kernel = _compiled()
-    if kernel is not None:
-        kernel(np.zeros(19), kc, np.zeros(11), 0, True, False)
-
-
-def substeps(
-    b: Bodies,
-    k: Constants,
-    drive: tuple[float, float, float, float, float, float],
-    hand: tuple[float, float, float, float],
-    walk: tuple[float, float],
-    grip: bool,
-    force: tuple[float, float] | None,
-    kc: np.ndarray | None = None,
-) -> tuple[float, float, float, tuple[float, float], float, tuple[float, float]]:
-    """Advance ``b`` in place by ``k.substeps`` substeps.
-
-    ``drive`` is ``(v, ω, v_cmd, ω_cmd, arm_yaw_cmd, target_yaw)``, ``hand`` is
-    ``(hand_x, hand_y, hand_vx, hand_vy)`` (map frame), ``walk`` the person's body
-    velocity, ``kc`` ``k.array()`` if the caller keeps it. Returns ``(v, ω, arm_yaw_cmd,
-    grip_force, arm_torque, human_force)`` of the last substep, as
-    :meth:`cocarry.sim.world.World._step_pymunk` leaves them. Compiled with the extra
-    ``fast``; the same bits either way.
-    """
-    v, omega, v_cmd, omega_cmd, arm_cmd, target_yaw = drive
-    state = [
-        b.robot_x, b.robot_y, b.robot_a, b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy,
-        b.bar_w, b.human_x, b.human_y, v, omega, arm_cmd, 0.0, 0.0, 0.0, 0.0, 0.0,
-    ]  # fmt: skip
-    fx, fy = force if force is not None else (0.0, 0.0)
-    inputs = [v_cmd, omega_cmd, target_yaw, *hand, walk[0], walk[1], fx, fy]
-    kernel = _compiled()
-    if kernel is not None:
-        st = np.array(state)
-        constants = kc if kc is not None else k.array()
-        kernel(st, constants, np.array(inputs), k.substeps, grip, force is not None)
-        state = st.tolist()
-    else:
-        kl = (kc if kc is not None else k.array()).tolist()
-        flight(state, kl, inputs, k.substeps, grip, force is not None)
-    (b.robot_x, b.robot_y, b.robot_a, b.bar_x, b.bar_y, b.bar_a, b.bar_vx, b.bar_vy,
-     b.bar_w, b.human_x, b.human_y) = state[:11]  # fmt: skip
-    return (
-        state[11],
-        state[12],
-        state[13],
-        (state[14], state[15]),
-        state[16],
-        (state[17], state[18]),
-    )

@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from cocarry.sim.noise import NormalBlocks
 from cocarry.sim.params import SensorParams
 from cocarry.types import Wrench2D
 
 
 class ForceSensor:
-    """Samples the true wrench at ``rate_hz`` and holds it; randomness from ``rng`` only."""
+    """Samples the true wrench at ``rate_hz`` and holds it; randomness from ``rng`` only.
+
+    The sensor owns ``rng``: it draws its noise ahead, a block of samples at a time.
+    """
 
     def __init__(self, params: SensorParams, rng: np.random.Generator) -> None:
         self.params = params
-        self._rng = rng
+        self._noise = NormalBlocks(rng, 3)
         self._next_sample = 0.0
         self._reading = Wrench2D()
         self._stamp = 0.0
@@ -22,7 +26,8 @@ class ForceSensor:
         """The reading at time ``t`` and the time it was sampled."""
         p = self.params
         if t + 1e-9 >= self._next_sample:
-            nx, ny, nt = self._rng.normal(0.0, 1.0, 3) * p.noise_N
+            r0, r1, r2 = self._noise.next()
+            nx, ny, nt = r0 * p.noise_N, r1 * p.noise_N, r2 * p.noise_N
             lim = p.saturation_N
             fx = min(lim, max(-lim, true.fx + p.bias_N[0] + nx))
             fy = min(lim, max(-lim, true.fy + p.bias_N[1] + ny))

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 import pymunk
 import shapely
 
@@ -27,8 +28,9 @@ from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.sim import freeflight
+from cocarry.sim.freeflight import flight
 from cocarry.sim.params import SimParams
-from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D
+from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D, record
 
 _WALL, _ROBOT, _BAR, _HUMAN = 1, 2, 3, 4
 _PAIR_GROUP = 1
@@ -60,7 +62,7 @@ class ArmParams:
     reach_m: float = 0.8
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class HumanAction:
     """What the person does this tick: walk, hold their hand, press buttons.
 
@@ -78,7 +80,7 @@ class HumanAction:
     force: tuple[float, float] | None = None  # a force applied as is (a fault), not by the arm
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class Contact:
     """A contact that began: when, which body (``bar``, ``robot``, ``human``), where."""
 
@@ -88,7 +90,7 @@ class Contact:
     y: float
 
 
-@dataclass(frozen=True, slots=True)
+@record
 class WorldState:
     """The true state of the world after a tick (map frame, SI)."""
 
@@ -133,7 +135,6 @@ class World:
         self.free_flight = free_flight
         self.geometry = geometry
         self.grid = grid
-        self._grid_x0, self._grid_y0, self._grid_res = grid.x0, grid.y0, grid.resolution_m
         self.arm = arm
         self.t = 0.0
         self.contacts: list[Contact] = []
@@ -214,11 +215,23 @@ class World:
             max_force=arm.max_force_N,
         )
         self._flight_array = self._flight.array()
-        if free_flight:
-            freeflight.warm_up(self._flight_array)
-        self._bodies: freeflight.Bodies | None = None  # holds the state while pymunk is stale
+        # the grid's origin and cell, and the radii of robot, person and bar
+        self._clearance_constants = (
+            grid.x0, grid.y0, grid.resolution_m,
+            g.robot_radius_m, g.human_radius_m, params.bar_radius_m,
+        )  # fmt: skip
+        # free flight's state (freeflight's layout) while pymunk is stale, and its tick:
+        # compiled (loaded or compiled now, not in the first free tick) or plain
+        self._free: list[float] | np.ndarray | None = None
         self._pymunk_stale = False
-        self._walk: tuple[float, float] = (0.0, 0.0)
+        compiled = _compiled()
+        self._free_tick = free_tick if compiled is None else compiled.free_tick
+        self._body_clearance = body_clearance if compiled is None else compiled.body_clearance
+        if compiled is not None and free_flight:  # numba compiles on the first call
+            self._free_tick(
+                np.zeros(19), self._flight_array, np.zeros(11), 0, True, False,
+                grid.clearance_m, self._clearance_constants,
+            )  # fmt: skip
         self._state = self._make_state()
 
     # --- construction ---------------------------------------------------------------------
@@ -291,8 +304,8 @@ class World:
         if self.free_flight and self._far_from_everything(action):
             return self._step_free(command, action)
         if self._pymunk_stale:
-            assert self._bodies is not None
-            self._bodies.write(self._robot, self._bar, self._human)
+            assert self._free is not None
+            freeflight.write(self._free, self._robot, self._bar, self._human)
             self._pymunk_stale = False
         return self._step_pymunk(command, action)
 
@@ -309,43 +322,72 @@ class World:
         return fastest * self.params.dt < _FREE_FLIGHT_TRAVEL_M
 
     def _step_free(self, command: Command, action: HumanAction) -> WorldState:
-        if not self._pymunk_stale:
-            self._bodies = freeflight.Bodies.read(self._robot, self._bar, self._human)
-            self._pymunk_stale = True
-        bodies = self._bodies
-        assert bodies is not None
         k = self._flight
+        tick = self._free_tick
+        if not self._pymunk_stale:
+            st = freeflight.read(
+                self._robot, self._bar, self._human, (self._v, self._omega, self._arm_yaw_cmd)
+            )
+            self._free = st if tick is free_tick else np.array(st)
+            self._pymunk_stale = True
         self._v_cmd, self._omega_cmd = command.v, command.omega
-        bx0, by0 = bodies.human_x, bodies.human_y
         walk = action.walk_velocity
         hand_v = action.hand_velocity if action.hand_velocity is not None else walk
-        drive = (
-            self._v,
-            self._omega,
-            self._v_cmd,
-            self._omega_cmd,
-            self._arm_yaw_cmd,
+        fx, fy = action.force if action.force is not None else (0.0, 0.0)
+        st = self._free
+        inputs = [
+            command.v,
+            command.omega,
             self.geometry.bar_yaw(command.formation),
-        )
-        hand = (bx0 + action.hand_offset[0], by0 + action.hand_offset[1], hand_v[0], hand_v[1])
+            st[9] + action.hand_offset[0],  # the hand, from the body at the tick's start
+            st[10] + action.hand_offset[1],
+            hand_v[0],
+            hand_v[1],
+            walk[0],
+            walk[1],
+            fx,
+            fy,
+        ]
         (
-            self._v,
-            self._omega,
-            self._arm_yaw_cmd,
-            self._grip_force,
-            self._arm_torque,
-            self._human_force,
-        ) = freeflight.substeps(
-            bodies, k, drive, hand, walk, action.grip, action.force, self._flight_array
-        )
+            self._v, self._omega, self._arm_yaw_cmd,
+            gfx, gfy, self._arm_torque, hfx, hfy,
+            rx, ry, th, bx, by, heading, bar_angle,
+            nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, clearance,
+        ) = tick(
+            st,
+            self._flight_array,
+            inputs if tick is free_tick else np.array(inputs),
+            k.substeps,
+            action.grip,
+            action.force is not None,
+            self.grid.clearance_m,
+            self._clearance_constants,
+        )  # fmt: skip
+        self._grip_force, self._human_force = (gfx, gfy), (hfx, hfy)
         for _ in range(k.substeps):
             self.t += k.h
         self.t = round(self.t, 9)
-        self._walk = walk
         # nothing touches in free flight (that is its condition)
         for touching in self._touching.values():
             touching.shapes.clear()
-        self._state = self._make_state()
+        if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
+            clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
+        self._state = WorldState(
+            t=self.t,
+            robot=Pose2D(rx, ry, th),
+            robot_twist=Twist2D(self._v, self._omega),
+            human=Pose2D(bx, by, heading),
+            human_velocity=(walk[0], walk[1]),
+            bar_angle=bar_angle,
+            grasp=(nx, ny),
+            handle=(hx, hy),
+            handle_velocity=(evx, evy),
+            human_force=self._human_force,
+            wrench=Wrench2D(wfx, wfy, wtz),
+            arm_yaw=arm_yaw,
+            clearance_m=clearance,
+            contacts=len(self.contacts),
+        )
         return self._state
 
     def _step_pymunk(self, command: Command, action: HumanAction) -> WorldState:
@@ -438,38 +480,28 @@ class World:
         )
 
     def _make_state(self) -> WorldState:
+        """The state from pymunk's bodies (free flight's :func:`free_tick` has its own)."""
         g = self.geometry
         half = g.bar_length_m / 2
-        if self._pymunk_stale:
-            b = self._bodies
-            assert b is not None
-            rx, ry, th, bar_angle = b.robot_x, b.robot_y, b.robot_a, b.bar_a
-            c, s = math.cos(bar_angle), math.sin(bar_angle)
-            hx, hy = c * half + -s * 0.0 + b.bar_x, s * half + c * 0.0 + b.bar_y
-            nx, ny = c * -half + -s * 0.0 + b.bar_x, s * -half + c * 0.0 + b.bar_y
-            ev = (b.bar_vx + -(hy - b.bar_y) * b.bar_w, b.bar_vy + (hx - b.bar_x) * b.bar_w)
-            bx, by = b.human_x, b.human_y
-            hv = self._walk
-        else:
-            rx, ry = self._robot.position
-            th = self._robot.angle
-            bar = self._bar
-            bar_angle = bar.angle
-            hx, hy = bar.local_to_world((half, 0.0))
-            nx, ny = bar.local_to_world((-half, 0.0))
-            ev = bar.velocity_at_world_point((hx, hy))
-            bx, by = self._human.position
-            hv = self._human.velocity
+        assert not self._pymunk_stale
+        rx, ry = self._robot.position
+        th = self._robot.angle
+        bar = self._bar
+        bar_angle = bar.angle
+        hx, hy = bar.local_to_world((half, 0.0))
+        nx, ny = bar.local_to_world((-half, 0.0))
+        ev = bar.velocity_at_world_point((hx, hy))
+        bx, by = self._human.position
+        hv = self._human.velocity
         heading = math.atan2(hv[1], hv[0]) if math.hypot(*hv) > 0.05 else th
         # the bar pushes the robot with minus the force the wrist applies to it
         fx, fy = -self._grip_force[0], -self._grip_force[1]
         c, s = math.cos(bar_angle), math.sin(bar_angle)
         wrench = Wrench2D(c * fx + s * fy, -s * fx + c * fy, -self._arm_torque)
-        compiled = _compiled()
-        clearance = (body_clearance if compiled is None else compiled.body_clearance)(
-            self.grid.clearance_m, self._grid_x0, self._grid_y0, self._grid_res,
-            rx, ry, bx, by, nx, ny, hx, hy,
-            g.robot_radius_m, g.human_radius_m, self.params.bar_radius_m,
+        x0, y0, res, robot_r, human_r, bar_r = self._clearance_constants
+        clearance = self._body_clearance(
+            self.grid.clearance_m, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy,
+            robot_r, human_r, bar_r,
         )  # fmt: skip
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
@@ -516,13 +548,52 @@ def body_clearance(clearance, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy, robot
     return best
 
 
+def free_tick(st, kc, u, n, grip, has_force, clearance, cc):
+    """``n`` substeps of free flight on ``st`` in place (:func:`~cocarry.sim.freeflight.flight`,
+    its layouts), then the world's state from it.
+
+    Returns the world's ``(v, ω, arm yaw command)``, what the last substep applied (grip
+    force x, y, arm torque, person's force x, y), and the state: robot x, y, θ; person x,
+    y, heading; bar angle; its near end x, y and far end x, y; the far end's velocity x,
+    y; the wrench on the robot in the sensor frame (fx, fy, τ); the arm's yaw; the grid's
+    clearance (:func:`body_clearance`, ``cc`` its constants). The arithmetic of
+    :meth:`World._make_state`, in its order, on free flight's bodies. Plain numbers,
+    compiled with the extra ``fast``.
+    """
+    flight(st, kc, u, n, grip, has_force)
+    half = kc[5]
+    rx, ry, th, px, py, bar_angle, pvx, pvy, pw = (
+        st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7], st[8],
+    )  # fmt: skip
+    bx, by = st[9], st[10]
+    c, s = math.cos(bar_angle), math.sin(bar_angle)
+    hx, hy = c * half + -s * 0.0 + px, s * half + c * 0.0 + py
+    nx, ny = c * -half + -s * 0.0 + px, s * -half + c * 0.0 + py
+    evx, evy = pvx + -(hy - py) * pw, pvy + (hx - px) * pw
+    wx, wy = u[7], u[8]  # the person walks at their walking velocity
+    heading = math.atan2(wy, wx) if math.hypot(wx, wy) > 0.05 else th
+    # the bar pushes the robot with minus the force the wrist applies to it
+    fx, fy = -st[14], -st[15]
+    wfx, wfy, wtz = c * fx + s * fy, -s * fx + c * fy, -st[16]
+    arm_yaw = (bar_angle - th + math.pi) % (2 * math.pi) - math.pi
+    near = body_clearance(
+        clearance, cc[0], cc[1], cc[2], rx, ry, bx, by, nx, ny, hx, hy, cc[3], cc[4], cc[5]
+    )
+    return (
+        st[11], st[12], st[13], st[14], st[15], st[16], st[17], st[18],
+        rx, ry, th, bx, by, heading, bar_angle,
+        nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, near,
+    )  # fmt: skip
+
+
 _twins: list = []
 
 
 def _compiled():
-    """The compiled :func:`body_clearance`, or None (no numba, or compiled code off)."""
+    """The compiled :func:`free_tick` and :func:`body_clearance`, or None (no numba, or
+    compiled code off)."""
     if not jit.ENABLED:
         return None
     if not _twins:
-        _twins.append(jit.compile_family([body_clearance]))
+        _twins.append(jit.compile_family([free_tick, body_clearance]))
     return _twins[0]
