@@ -378,7 +378,8 @@ class PIACycle:
             < 2 * self.params.planner.goal_tolerance_m
         )
         events.extend("completed narrow_passage" for _ in done)
-        s.intentions = tuple(i for i in kept if i not in done)
+        if expired or done:  # otherwise the same intentions: keep the tuple
+            s.intentions = tuple(i for i in kept if i not in done)
         mapping = self.params.intention.buttons
         for index in rising_edges(s.buttons, p.buttons):
             if p.t - s.pressed_at.get(index, -math.inf) < self.params.intention.debounce_s:
@@ -490,7 +491,7 @@ class PIACycle:
             c = self._body_points(x, y, th, env.formation)[0]
         presses_before = s.button_presses
         self._handle_intentions(p, c[0], c[1], events)
-        if s.env is not None and s.intentions == s.env_from:
+        if s.env is not None and (s.intentions is s.env_from or s.intentions == s.env_from):
             env = s.env  # the intentions it was made from: the same environment
         else:
             env = apply_intentions(s.intentions, self.goal)

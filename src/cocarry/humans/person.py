@@ -106,6 +106,7 @@ class SimulatedPerson:
         self._quiet_until = -math.inf
         self._noise = (0.0, 0.0)
         self._sign_bounds: dict[int, tuple[float, float, float, float]] = {}
+        self._passage_bounds = tuple(tuple(p.region.bounds) for p in task.passages)
         self._walk = (0.0, 0.0)
         self._press_at: dict[int, float] = {}
         self._presses: dict[int, int] = {}
@@ -258,14 +259,14 @@ class SimulatedPerson:
                 and t - self._holding.get(route_index, t) > 2 * p.patience_s
             ):
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
-        for passage in self.task.passages:
-            near = passage.region.distance(shapely.Point(c)) < _PASSAGE_NOTICE_M
+        for passage, bounds in zip(self.task.passages, self._passage_bounds, strict=True):
             if bar_in_line:
                 self._was_in_line = True
             elif self._was_in_line:
                 self._passage_done = True  # through it, and back side by side
             if self._passage_done:
                 continue
+            near = _nearer_than(passage.region, bounds, c, _PASSAGE_NOTICE_M)
             if near and not bar_in_line and not self._passage_pressed:
                 self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
                 self._passage_pressed = True
@@ -401,6 +402,25 @@ class SimulatedPerson:
         miss = min(1.0, n / _WANTED_SPEED)  # 1 when stopped or going the wrong way
         f = (p.dissent_fraction * p.max_force_N - p.push_N) * level * miss
         return plan[0] * p.push_N + ux * f, plan[1] * p.push_N + uy * f
+
+
+def _nearer_than(
+    region: shapely.Polygon,
+    bounds: tuple[float, float, float, float],
+    point: tuple[float, float],
+    limit_m: float,
+) -> bool:
+    """Whether ``region`` is nearer than ``limit_m`` to ``point``, as GEOS measures it.
+
+    The region lies inside its bounding box ``bounds``, so a box at least ``limit_m``
+    away (with a margin far above rounding) answers without GEOS, which costs a few
+    microseconds.
+    """
+    x0, y0, x1, y1 = bounds
+    x, y = point
+    if math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) >= limit_m + 1e-9:
+        return False
+    return bool(region.distance(shapely.Point(point)) < limit_m)
 
 
 def _limit(x: float, y: float, limit: float) -> tuple[float, float]:
