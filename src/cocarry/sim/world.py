@@ -140,6 +140,10 @@ class World:
         self.contacts: list[Contact] = []
         self._walls = obstacles.arena.exterior
         self._union = obstacles.union if obstacles.polygons else None
+        # what the exact clearance measures from: walls and obstacles, one per row
+        self._targets = np.array(
+            [self._walls] if self._union is None else [self._walls, self._union], dtype=object
+        )[:, None]
         self._space = space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         self._add_static(obstacles)
@@ -189,6 +193,7 @@ class World:
         self._human_force = (0.0, 0.0)
         self._touching = {name: _Touching() for name in ("robot", "human", "bar")}
         space.on_collision(_BAR, _WALL, begin=self._bar_begin, separate=self._bar_separate)
+        self._radii = np.array([g.robot_radius_m, g.human_radius_m, params.bar_radius_m])
         h = params.dt / params.substeps
         inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
         self._flight = freeflight.Constants(
@@ -469,15 +474,11 @@ class World:
         far: tuple[float, float],
     ) -> float:
         """Smallest distance (m) from robot, person and bar to any obstacle or wall."""
-        g = self.geometry
-        bodies = [shapely.Point(robot), shapely.Point(human), shapely.LineString([near, far])]
-        radii = (g.robot_radius_m, g.human_radius_m, self.params.bar_radius_m)
-        targets = [self._walls] if self._union is None else [self._walls, self._union]
-        return min(  # one GEOS call per target for all three bodies
-            d - r
-            for target in targets
-            for d, r in zip(shapely.distance(target, bodies).tolist(), radii, strict=True)
-        )
+        bodies = np.empty(3, dtype=object)  # made by shapely's array functions: quicker
+        bodies[:2] = shapely.points([robot, human])
+        bodies[2] = shapely.linestrings([near, far])
+        # one GEOS call for every target and body; each distance less the body's radius
+        return min((shapely.distance(self._targets, bodies) - self._radii).ravel().tolist())
 
     def _make_state(self) -> WorldState:
         """The state from pymunk's bodies (free flight's :func:`free_tick` has its own)."""
