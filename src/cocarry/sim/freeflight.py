@@ -11,10 +11,12 @@ around each pymunk call costs the most of: same inputs, same bits (tested agains
 in ``tests/sim/test_freeflight.py``). Contacts are pymunk's alone; the world hands back
 to pymunk before anything can touch (:meth:`cocarry.sim.world.World.step`).
 
-With the extra ``fast`` the same source runs compiled by numba (8–11 µs a tick instead of
-36; most of what is left is the call), through :func:`cocarry.jit.compile_family`:
-IEEE arithmetic, ``%`` with Python's sign rule, the C library's ``cos``/``sin`` (which
-CPython's ``math`` calls too) and CPython's own ``hypot``, so the same bits either way.
+With the extra ``fast`` the same source runs compiled by numba, together with the
+world's state it leaves (:func:`cocarry.sim.world.free_tick`: about 3 µs for a tick's
+five substeps and the state, against 36 µs for the substeps as plain Python), through
+:func:`cocarry.jit.compile_family`: IEEE arithmetic, ``%`` with Python's sign rule, the C
+library's ``cos``/``sin``/``atan2`` (which CPython's ``math`` calls too) and CPython's own
+``hypot``, so the same bits either way.
 
 Pymunk's transform of a body with its centre of gravity at the origin is
 ``x_world = cos a · x + tx`` (and so on) with ``(tx, ty)`` the position, and the velocity
