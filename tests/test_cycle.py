@@ -589,3 +589,35 @@ def test_the_compiled_tick_gives_the_same_bits_as_the_plain_one(mode, monkeypatc
     if mode is Mode.PIA:
         assert "accepted route_not_allowed" in events
         assert any(i.formation is Formation.IN_LINE for i in plain.infos)
+
+
+def test_a_goal_and_poses_given_as_ints_give_the_plain_ticks_bits(monkeypatch):
+    # the compiled tick calls machine code for the argument types of its warm-up, all
+    # floats: ints must arrive as the same floats, and no float may be cut to an int
+    from cocarry import cycle as cycle_module
+    from cocarry import jit
+
+    if cycle_module._tick_functions() is None:
+        pytest.skip("needs the fast extra (numba)")
+
+    def run(enabled):
+        monkeypatch.setattr(jit, "ENABLED", enabled)
+        cycle = PIACycle(TWO_ROUTES, goal=(6, 3))
+        out = []
+        for k in range(60):
+            perception = Perception(
+                t=k / 100,
+                robot=Pose2D(1, 2, 0),
+                human=Pose2D(1, 3),
+                wrench=Wrench2D(0, -12 + k % 7, 0),
+                robot_twist=Twist2D(0.25 * (k % 3), -0.125),
+                sensor_yaw=2,
+                handle=(1, 3),
+            )
+            out.append(cycle.step(perception))
+        return out
+
+    compiled, plain = run(True), run(False)
+    assert [c for c, _ in compiled] == [c for c, _ in plain]
+    assert [i.f_des for _, i in compiled] == [i.f_des for _, i in plain]
+    assert any(c.v != 0.0 for c, _ in plain)

@@ -94,3 +94,12 @@ def _norm(a: float, b: float) -> float:
 
 def _norm_of_sum(a: float, b: float, k: float) -> float:
     return _swapped(math.hypot(a, b)) + k
+
+
+def test_a_fixed_twin_skips_the_dispatch_and_computes_the_same():
+    twin = _family()._norm_of_sum
+    fast = jit.fixed(twin, (1.0, 2.0, 0.5))
+    assert fast is not twin  # numba's entry point for (float64, float64, float64)
+    args = _arguments(2000)
+    assert all(_same(fast(a, b, 0.25), twin(a, b, 0.25)) for a, b in args)
+    assert fast(3, 4, 1) == 7.0  # ints are taken as the floats of the example's types

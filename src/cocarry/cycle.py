@@ -182,7 +182,7 @@ class PIACycle:
         (on a robot, seconds without a command). Nothing it computes is kept."""
         env = apply_intentions((), self.goal)
         field_ = self._field_for(env)
-        gx, gy = self.goal
+        gx, gy = float(self.goal[0]), float(self.goal[1])  # of the types the tick has
         route = field_.route(gx, gy)
         self._waypoint_of(route, field_, gx, gy, self._sight_mask(field_))
         route.distance_to(gx, gy)
@@ -192,19 +192,26 @@ class PIACycle:
         if tick is _PLAIN:
             return
         p = self.params
-        pose, zero = (gx, gy, 0.0), (0.0, 0.0)
+        goal, pose, zero = (gx, gy), (gx, gy, 0.0), (0.0, 0.0)
         body = self._body[env.formation]
         control = self._control_offset(env.formation)
-        tick.sense(
-            obstacles, pose, self.goal, self.goal, body, self.goal, discs, control, True,
+        sense_args = (
+            obstacles, pose, goal, goal, body, goal, discs, control, True,
             p.force.as_tuple, zero, zero, self._c_offset(env.formation), 0.0, zero,
             self._bar_mass,
         )  # fmt: skip
-        tick.drive(
+        drive_args = (
             zero, (0.0, 0.0, 0.0, 0.0, False), zero, _NOMINAL_DT, p.force.as_tuple[7],
             self._controller, p.limits.as_tuple, control, obstacles, self._grid_clearance,
-            pose, self.goal, self.goal, body, self._zones,
+            pose, goal, goal, body, self._zones,
         )  # fmt: skip
+        tick.sense(*sense_args)
+        tick.drive(*drive_args)
+        # from here on the tick calls the machine code for these types directly
+        fast = types.SimpleNamespace(
+            sense=jit.fixed(tick.sense, sense_args), drive=jit.fixed(tick.drive, drive_args)
+        )
+        self._tick = (fast, obstacles)
 
     def reset(self) -> None:
         """Forget everything about the episode so far (the map and plans stay cached)."""

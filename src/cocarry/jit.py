@@ -159,6 +159,25 @@ def compile_family(
     return types.SimpleNamespace(**{f.__name__: twin(f) for f in functions})
 
 
+def fixed(twin: Callable, example: Sequence[object]) -> Callable:
+    """``twin`` (a compiled function) for the types of the arguments ``example``, as a
+    function that skips numba's dispatch.
+
+    On every call numba types each argument before it picks the machine code, tuples in
+    Python: for the tick's functions that is about 1.5 µs a call, more than some of them
+    compute. Every call of the result must pass arguments of ``example``'s types (a float
+    where the example had an int would be cut to an int), so make the example of the
+    types the real calls have. ``twin`` itself where numba offers no entry point.
+    """
+    try:
+        from numba import typeof
+
+        entry = twin.compile(tuple(typeof(a) for a in example))  # type: ignore[attr-defined]
+    except Exception:  # pragma: no cover - a numba without the entry point
+        return twin
+    return entry if callable(entry) else twin
+
+
 def _callees(plain: Callable, swaps: dict[str, Callable]) -> list[tuple[str, Callable]]:
     """The globals of ``plain`` that the family compiles too: cocarry's functions, and
     whatever ``swaps`` puts in their place."""

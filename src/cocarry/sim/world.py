@@ -232,11 +232,13 @@ class World:
         compiled = _compiled()
         self._free_tick = free_tick if compiled is None else compiled.free_tick
         self._body_clearance = body_clearance if compiled is None else compiled.body_clearance
-        if compiled is not None and free_flight:  # numba compiles on the first call
-            self._free_tick(
-                np.zeros(19), self._flight_array, np.zeros(11), 0, True, False,
+        if compiled is not None and free_flight:  # numba compiles on the first call: now
+            example = (
+                np.zeros(19), self._flight_array, np.zeros(11), params.substeps, True, False,
                 grid.clearance_m, self._clearance_constants,
             )  # fmt: skip
+            self._free_tick(*example)
+            self._free_tick = jit.fixed(compiled.free_tick, example)
         self._state = self._make_state()
 
     # --- construction ---------------------------------------------------------------------
