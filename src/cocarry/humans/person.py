@@ -107,6 +107,9 @@ class SimulatedPerson:
         self._noise = (0.0, 0.0)
         self._sign_bounds: dict[int, tuple[float, float, float, float]] = {}
         self._passage_bounds = tuple(tuple(p.region.bounds) for p in task.passages)
+        self._passage_vertices = tuple(
+            tuple(map(tuple, shapely.get_coordinates(p.region).tolist())) for p in task.passages
+        )
         self._walk = (0.0, 0.0)
         self._press_at: dict[int, float] = {}
         self._presses: dict[int, int] = {}
@@ -259,14 +262,16 @@ class SimulatedPerson:
                 and t - self._holding.get(route_index, t) > 2 * p.patience_s
             ):
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
-        for passage, bounds in zip(self.task.passages, self._passage_bounds, strict=True):
+        for passage, bounds, vertices in zip(
+            self.task.passages, self._passage_bounds, self._passage_vertices, strict=True
+        ):
             if bar_in_line:
                 self._was_in_line = True
             elif self._was_in_line:
                 self._passage_done = True  # through it, and back side by side
             if self._passage_done:
                 continue
-            near = _nearer_than(passage.region, bounds, c, _PASSAGE_NOTICE_M)
+            near = _nearer_than(passage.region, bounds, vertices, c, _PASSAGE_NOTICE_M)
             if near and not bar_in_line and not self._passage_pressed:
                 self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
                 self._passage_pressed = True
@@ -407,19 +412,23 @@ class SimulatedPerson:
 def _nearer_than(
     region: shapely.Polygon,
     bounds: tuple[float, float, float, float],
+    vertices: tuple[tuple[float, float], ...],
     point: tuple[float, float],
     limit_m: float,
 ) -> bool:
     """Whether ``region`` is nearer than ``limit_m`` to ``point``, as GEOS measures it.
 
-    The region lies inside its bounding box ``bounds``, so a box at least ``limit_m``
-    away (with a margin far above rounding) answers without GEOS, which costs a few
-    microseconds.
+    GEOS costs several microseconds a call, and two bounds settle most points without it
+    (each with a margin far above rounding): the region lies inside its bounding box
+    ``bounds``, so it is no nearer than the box; and its ``vertices`` are points of it,
+    so it is no farther than the nearest of them.
     """
     x0, y0, x1, y1 = bounds
     x, y = point
     if math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) >= limit_m + 1e-9:
         return False
+    if min(math.hypot(vx - x, vy - y) for vx, vy in vertices) < limit_m - 1e-9:
+        return True
     return bool(region.distance(shapely.Point(point)) < limit_m)
 
 
