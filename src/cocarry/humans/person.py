@@ -269,16 +269,16 @@ class SimulatedPerson:
                 self._was_in_line = True
             elif self._was_in_line:
                 self._passage_done = True  # through it, and back side by side
-            if self._passage_done:
+            if self._passage_done or bar_in_line:
+                continue  # what follows is for a pair side by side, short of the passage
+            if not _nearer_than(passage.region, bounds, vertices, c, _PASSAGE_NOTICE_M):
                 continue
-            near = _nearer_than(passage.region, bounds, vertices, c, _PASSAGE_NOTICE_M)
-            if near and not bar_in_line and not self._passage_pressed:
+            if not self._passage_pressed:
                 self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
                 self._passage_pressed = True
-            if self._passage_pressed and not bar_in_line and near:
-                index = self._button_index("narrow_passage")
-                if index is not None and t - self._holding.get(index, t) > 5.0:
-                    self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
+            index = self._button_index("narrow_passage")
+            if index is not None and t - self._holding.get(index, t) > 5.0:
+                self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
 
     # --- the tick -----------------------------------------------------------------------
 
