@@ -1,9 +1,14 @@
 """The simulated person's geometry shortcuts answer as GEOS does."""
 
+import math
+
 import numpy as np
+import pytest
 import shapely
 
-from cocarry.humans.person import _nearer_than
+from cocarry.humans.person import _nearer_than, hold_and_walk
+from cocarry.planning import ObstacleMap, box, rasterise
+from cocarry.sim.world import standing_slot
 
 
 def test_a_region_nearer_than_a_limit_as_geos_says_with_or_without_its_box():
@@ -34,3 +39,49 @@ def test_a_region_nearer_than_a_limit_as_geos_says_with_or_without_its_box():
     bounds, vertices = tuple(triangle.bounds), tuple(triangle.exterior.coords)
     assert not _nearer_than(triangle, bounds, vertices, (4.2, 5.6), 0.3)
     assert _nearer_than(triangle, bounds, vertices, (5.0, 4.0), 0.3)  # 0.24 m off an edge
+
+
+def _constants(grid, noise_gain=0.4):
+    # tick, noise rate, noise gain, strength, walking speed and acceleration, arm
+    # stiffness, the clearance they need, the grid's origin and cell
+    return (0.01, 0.01 / 0.5, noise_gain, 60.0, 1.2, 3.0, 400.0, 0.33, grid.x0, grid.y0,
+            grid.resolution_m)  # fmt: skip
+
+
+def test_hold_and_walk_by_hand_in_the_open():
+    grid = rasterise(ObstacleMap((0.0, 0.0, 8.0, 6.0), []), 0.05)
+    k = _constants(grid, noise_gain=0.0)
+    # no tremor, a 20 N pull: the hand 5 cm ahead of the bar's end (20 N / 400 N/m)
+    handle, body = (4.0, 3.0), (4.1, 3.2)
+    out = hold_and_walk((20.0, 0.0), (0.0, 0.0), (1.0, -1.0), k, handle, 0.0, 0.0,
+                        (0.0, 0.0), body, (0.0, 0.0), grid.clearance_m)  # fmt: skip
+    n0, n1, walk_x, walk_y, hand_x, hand_y = out
+    assert (n0, n1) == (0.0, 0.0)
+    assert (hand_x, hand_y) == pytest.approx((4.05 - 4.1, 3.0 - 3.2))
+    # the slot is 0.1 m past the hand along the bar, 0.15 m back: (3.95, 3.0); they want
+    # 4 × (slot - body) = (-0.6, -0.8) m/s, 1 m/s within 1.2, and get there at 3 m/s²
+    assert math.hypot(walk_x, walk_y) == pytest.approx(0.03)
+    assert walk_x / walk_y == pytest.approx(0.75)
+
+
+def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
+    from cocarry import jit
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 4.0, 3.0), [box(2.0, 1.5, 0.6, 0.4)]), 0.05)
+    compiled = jit.compile_family([hold_and_walk])
+    if compiled is None:
+        pytest.skip("needs the fast extra (numba)")
+    rng = np.random.default_rng(4)
+    k = _constants(grid)
+    stepped = 0
+    for _ in range(2000):
+        v = rng.uniform(-1.0, 1.0, 14).tolist()
+        handle = (2.0 + 2.2 * v[0], 1.5 + 1.7 * v[1])  # also past the walls
+        args = ((80 * v[2], 80 * v[3]), (v[4], v[5]), (v[6], v[7]), k, handle, 3 * v[8],
+                3 * v[9], (v[10], v[11]), (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]),
+                (v[12], v[13]), grid.clearance_m)  # fmt: skip
+        plain = hold_and_walk(*args)
+        assert compiled.hold_and_walk(*args) == plain
+        slot = standing_slot(handle, args[5], args[6])
+        stepped += float(grid.clearance_m[grid.cell_of(*slot)]) < k[7]
+    assert stepped > 200  # many slots were stepped out of walls and the block

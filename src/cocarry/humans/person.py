@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from cocarry import jit
 from cocarry.humans.knowledge import Passage, PersonalPlanner, Sign, can_see, direction_along
 from cocarry.humans.profiles import HumanProfile
 from cocarry.params import PairGeometry, PlannerParams
@@ -91,6 +92,24 @@ class SimulatedPerson:
         self._dt = dt
         self._planner = PersonalPlanner(obstacles, planner_params)
         self._grid = grid
+        k = dt / profile.noise_tau_s
+        self._body_constants = tuple(
+            float(v)
+            for v in (
+                dt, k, profile.noise_N * math.sqrt(2 * k), profile.max_force_N,
+                profile.walk_speed_mps, profile.walk_accel_mps2, profile.arm_stiffness_N_per_m,
+                geometry.human_radius_m + 0.08, grid.x0, grid.y0, grid.resolution_m,
+            )
+        )  # fmt: skip
+        self._hold_and_walk = hold_and_walk
+        compiled = _compiled()
+        if compiled is not None:  # compile (or load) now, for arguments of the tick's types
+            example = (
+                (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), self._body_constants, (0.0, 0.0), 0.0, 0.0,
+                (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), grid.clearance_m,
+            )  # fmt: skip
+            compiled.hold_and_walk(*example)
+            self._hold_and_walk = jit.fixed(compiled.hold_and_walk, example)
         self._inflation = (
             geometry.in_line_inflation_m if task.passages else geometry.side_by_side_inflation_m
         )
@@ -284,7 +303,6 @@ class SimulatedPerson:
 
     def act(self, s: WorldState) -> HumanAction:
         """Decide this tick's walking, hand position and buttons from the visible world."""
-        p = self.profile
         t = s.t
         dt = self._dt
         c = ((s.grasp[0] + s.handle[0]) / 2, (s.grasp[1] + s.handle[1]) / 2)
@@ -317,55 +335,20 @@ class SimulatedPerson:
             # intention, so they walk round behind it and only push gently along
             agree = True
         force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving)
-        # noise: an Ornstein-Uhlenbeck process per axis
-        k = dt / p.noise_tau_s
         r0, r1 = self._noise_draws.next()
-        gain = p.noise_N * math.sqrt(2 * k)
-        n0, n1 = self._noise
-        self._noise = (n0 + (-n0 * k + gain * r0), n1 + (-n1 * k + gain * r1))
-        fx, fy = force[0] + self._noise[0], force[1] + self._noise[1]
-        norm = math.hypot(fx, fy)
-        if norm > p.max_force_N:
-            fx, fy = fx * p.max_force_N / norm, fy * p.max_force_N / norm
-
-        # walk to keep their place at the bar's end; hold the hand where the force needs it
-        slot = self._clear_of_obstacles(standing_slot(s.handle, s.bar_angle, s.robot.theta))
-        wx = s.handle_velocity[0] + _TRACK_GAIN * (slot[0] - s.human.x)
-        wy = s.handle_velocity[1] + _TRACK_GAIN * (slot[1] - s.human.y)
-        wx, wy = _limit(wx, wy, p.walk_speed_mps)
-        ax, ay = _limit((wx - self._walk[0]) / dt, (wy - self._walk[1]) / dt, p.walk_accel_mps2)
-        self._walk = (self._walk[0] + ax * dt, self._walk[1] + ay * dt)
-        hand = (
-            s.handle[0] + fx / p.arm_stiffness_N_per_m,
-            s.handle[1] + fy / p.arm_stiffness_N_per_m,
-        )
+        n0, n1, walk_x, walk_y, hand_x, hand_y = self._hold_and_walk(
+            force, self._noise, (r0, r1), self._body_constants,
+            s.handle, s.bar_angle, s.robot.theta, s.handle_velocity,
+            (s.human.x, s.human.y), self._walk, self._grid.clearance_m,
+        )  # fmt: skip
+        self._noise = (n0, n1)
+        self._walk = (walk_x, walk_y)
         return HumanAction(
             walk_velocity=self._walk,
-            hand_offset=(hand[0] - s.human.x, hand[1] - s.human.y),
+            hand_offset=(hand_x, hand_y),
             buttons=buttons,
             hand_velocity=s.handle_velocity,  # the arm moves the hand along with the bar
         )
-
-    def _clear_of_obstacles(self, slot: tuple[float, float]) -> tuple[float, float]:
-        """Step a standing place out of walls and obstacles, along the clearance gradient."""
-        grid = self._grid
-        need = self.geometry.human_radius_m + 0.08
-        x, y = slot
-        for _ in range(3):
-            row, col = grid.cell_of(x, y)
-            clearance = grid.clearance_m.item(row, col)
-            if clearance >= need:
-                break
-            rows, cols = grid.shape
-            c = grid.clearance_m
-            gx = float(c[row, min(col + 1, cols - 1)] - c[row, max(col - 1, 0)])
-            gy = float(c[min(row + 1, rows - 1), col] - c[max(row - 1, 0), col])
-            n = math.hypot(gx, gy)
-            if n == 0.0:
-                break
-            x += gx / n * (need - clearance)
-            y += gy / n * (need - clearance)
-        return x, y
 
     def _intent(
         self,
@@ -430,6 +413,66 @@ def _nearer_than(
     if min(math.hypot(vx - x, vy - y) for vx, vy in vertices) < limit_m - 1e-9:
         return True
     return bool(region.distance(shapely.Point(point)) < limit_m)
+
+
+def hold_and_walk(force, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid):
+    """The person's hand and feet this tick, from the force they mean (N, map frame).
+
+    The force gets their tremor, an Ornstein-Uhlenbeck process per axis (``noise`` its
+    state, ``draws`` this tick's standard normal samples), and is held within their
+    strength. They walk to keep their place at the bar's end (the standing slot, stepped
+    out of walls and obstacles along the grid's clearance gradient), within their speed
+    and acceleration, and hold the hand where the arm's spring gives the force.
+
+    ``k`` holds the person's constants: tick (s), noise rate ``dt / τ``, noise gain, their
+    strength (N), walking speed (m/s) and acceleration (m/s²), arm stiffness (N/m), the
+    clearance they need (m), and the grid's origin and cell (m). ``body`` and ``walk`` are
+    the body's position and last walking velocity; ``grid`` the clearance (m, per cell).
+    Returns the tremor's new state, the walking velocity and the hand's offset from the
+    body. Plain numbers, compiled with the extra ``fast``.
+    """
+    dt, rate, gain, max_force, walk_speed, walk_accel, arm_k, need, x0, y0, res = k
+    n0, n1 = noise
+    n0, n1 = n0 + (-n0 * rate + gain * draws[0]), n1 + (-n1 * rate + gain * draws[1])
+    fx, fy = force[0] + n0, force[1] + n1
+    norm = math.hypot(fx, fy)
+    if norm > max_force:
+        fx, fy = fx * max_force / norm, fy * max_force / norm
+    # their place at the bar's end, out of walls and obstacles
+    x, y = standing_slot(handle, bar_angle, heading)
+    rows, cols = grid.shape
+    for _ in range(3):
+        col = min(max(math.floor((x - x0) / res), 0), cols - 1)
+        row = min(max(math.floor((y - y0) / res), 0), rows - 1)
+        clearance = float(grid[row, col])
+        if clearance >= need:
+            break
+        gx = float(grid[row, min(col + 1, cols - 1)] - grid[row, max(col - 1, 0)])
+        gy = float(grid[min(row + 1, rows - 1), col] - grid[max(row - 1, 0), col])
+        n = math.hypot(gx, gy)
+        if n == 0.0:
+            break
+        x += gx / n * (need - clearance)
+        y += gy / n * (need - clearance)
+    wx = handle_v[0] + _TRACK_GAIN * (x - body[0])
+    wy = handle_v[1] + _TRACK_GAIN * (y - body[1])
+    wx, wy = _limit(wx, wy, walk_speed)
+    ax, ay = _limit((wx - walk[0]) / dt, (wy - walk[1]) / dt, walk_accel)
+    walk_x, walk_y = walk[0] + ax * dt, walk[1] + ay * dt
+    hand_x, hand_y = handle[0] + fx / arm_k, handle[1] + fy / arm_k
+    return n0, n1, walk_x, walk_y, hand_x - body[0], hand_y - body[1]
+
+
+_twins: list = []
+
+
+def _compiled():
+    """The compiled :func:`hold_and_walk`, or None (no numba, or compiled code off)."""
+    if not jit.ENABLED:
+        return None
+    if not _twins:
+        _twins.append(jit.compile_family([hold_and_walk]))
+    return _twins[0]
 
 
 def _limit(x: float, y: float, limit: float) -> tuple[float, float]:
