@@ -132,7 +132,9 @@ class SimulatedPerson:
         self._walk = (0.0, 0.0)
         self._press_at: dict[int, float] = {}
         self._presses: dict[int, int] = {}
-        self._holding: dict[int, float] = {}
+        self._holding: dict[int, float] = {}  # each button's last press
+        self._last_press = -math.inf
+        self._released = (False,) * max(5, len(task.buttons))
         self._passage_pressed = False
         self._was_in_line = False
         self._passage_done = False
@@ -246,11 +248,14 @@ class SimulatedPerson:
         self._press_at[index] = t + self.profile.reaction_s
 
     def _buttons(self, t: float) -> tuple[bool, ...]:
-        pressed = [False] * max(5, len(self.task.buttons))
+        if not self._press_at and t - self._last_press >= _HOLD_BUTTON_S:
+            return self._released  # nothing due, every button let go (the common tick)
+        pressed = [False] * len(self._released)
         for index, when in list(self._press_at.items()):
             if t >= when:
                 del self._press_at[index]
                 self._holding[index] = t
+                self._last_press = t
                 self._presses[index] = self._presses.get(index, 0) + 1
                 self._quiet_until = t + 1.5  # give the robot time to act on it
                 self._impatience_s = 0.0
