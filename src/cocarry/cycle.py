@@ -372,7 +372,10 @@ class PIACycle:
         if not s.intentions and not any(p.buttons):
             s.buttons = tuple(p.buttons)  # nothing active, nothing pressed: nothing to do
             return
-        kept, expired = split_expired(s.intentions, p.t)
+        if any(p.t >= i.t_end for i in s.intentions):
+            kept, expired = split_expired(s.intentions, p.t)
+        else:
+            kept, expired = s.intentions, ()
         for gone in expired:
             events.append(f"expired {gone.kind.value}")
         # a narrow passage is done once its sub-goal is reached
@@ -384,11 +387,14 @@ class PIACycle:
             and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy)
             < 2 * self.params.planner.goal_tolerance_m
         )
-        events.extend("completed narrow_passage" for _ in done)
         if expired or done:  # otherwise the same intentions: keep the tuple
+            events.extend("completed narrow_passage" for _ in done)
             s.intentions = tuple(i for i in kept if i not in done)
+        buttons = tuple(p.buttons)
+        if buttons == s.buttons:
+            return  # no button went down
         mapping = self.params.intention.buttons
-        for index in rising_edges(s.buttons, p.buttons):
+        for index in rising_edges(s.buttons, buttons):
             if p.t - s.pressed_at.get(index, -math.inf) < self.params.intention.debounce_s:
                 continue  # a contact bouncing, not a new press
             s.pressed_at[index] = p.t
@@ -402,7 +408,7 @@ class PIACycle:
                 )
             else:
                 self._press(kind, p.t, cx, cy, events)
-        s.buttons = tuple(p.buttons)
+        s.buttons = buttons
 
     # --- forces -------------------------------------------------------------------------
 
