@@ -103,3 +103,25 @@ def test_a_fixed_twin_skips_the_dispatch_and_computes_the_same():
     args = _arguments(2000)
     assert all(_same(fast(a, b, 0.25), twin(a, b, 0.25)) for a, b in args)
     assert fast(3, 4, 1) == 7.0  # ints are taken as the floats of the example's types
+
+
+def test_settle_freezes_once_and_later_garbage_is_still_collected():
+    import subprocess
+    import sys
+
+    code = """
+import gc
+from cocarry import jit
+assert gc.get_freeze_count() == 0
+jit.settle()
+frozen = gc.get_freeze_count()
+assert frozen > 0
+jit.settle()  # once per process
+assert gc.get_freeze_count() == frozen
+a = []; a.append(a); del a  # a cycle made after settling
+assert gc.collect() >= 1
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"

@@ -189,7 +189,8 @@ def _time_episode(scenario: str) -> dict[str, Any]:
 
 def _warm_up() -> None:
     """Run the start of an episode untimed: numba compiles (or loads from its cache) on
-    the first call, so no scenario is timed with the compiler in it."""
+    the first call, so no scenario is timed with the compiler in it. Then settle the
+    process (:func:`cocarry.jit.settle`), as the episode workers of ``cocarry run`` do."""
     from cocarry.experiments.episode import Episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
@@ -200,6 +201,10 @@ def _warm_up() -> None:
         episode.decide()
         if episode.advance():
             break
+    del episode
+    from cocarry import jit
+
+    jit.settle()  # as the episode workers do after their first episode
 
 
 def bench_import() -> float:

@@ -16,6 +16,7 @@ Numba is imported on first use (it costs 0.4 s), and nothing here is needed with
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
 import types
@@ -176,6 +177,22 @@ def fixed(twin: Callable, example: Sequence[object]) -> Callable:
     except Exception:  # pragma: no cover - a numba without the entry point
         return twin
     return entry if callable(entry) else twin
+
+
+def settle() -> None:
+    """Leave everything alive now out of the garbage collector's full passes, once per
+    process (:func:`gc.freeze`, after a :func:`gc.collect`).
+
+    numba and LLVM hold some 130 000 objects that live as long as the process, and each
+    full collection walks every one of them: about 50 ms here, one in every few
+    episodes, which is a tick's worth of time spread over each. The processes that run
+    episodes call this after their first (the episode workers, the bench). What stays
+    alive is never collected afterwards, so call it when the process holds only what it
+    keeps; later garbage is collected as usual.
+    """
+    if gc.get_freeze_count() == 0:
+        gc.collect()
+        gc.freeze()
 
 
 def _callees(plain: Callable, swaps: dict[str, Callable]) -> list[tuple[str, Callable]]:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from cocarry import __version__
+from cocarry import __version__, jit
 from cocarry.errors import CocarryError
 from cocarry.scenarios.loader import BUILTIN
 
@@ -94,7 +94,8 @@ def run_spec(
     """Run one episode and write its files under ``out``; return its metrics. With
     ``record`` (a folder), also write the episode's ROS 2 bag there.
 
-    A top-level function, so process pools and Dask workers can call it.
+    A top-level function, so process pools and Dask workers can call it. After its
+    first episode the process settles (:func:`cocarry.jit.settle`).
     """
     from cocarry.experiments.episode import run_episode
     from cocarry.experiments.outputs import write_episode
@@ -117,6 +118,7 @@ def run_spec(
         figure=figures,
         extra_run={"inputs_hash": inputs_hash(spec), "overrides": list(spec.overrides)},
     )
+    jit.settle()
     return result.metrics
 
 
