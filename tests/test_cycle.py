@@ -621,3 +621,25 @@ def test_a_goal_and_poses_given_as_ints_give_the_plain_ticks_bits(monkeypatch):
     assert [c for c, _ in compiled] == [c for c, _ in plain]
     assert [i.f_des for _, i in compiled] == [i.f_des for _, i in plain]
     assert any(c.v != 0.0 for c, _ in plain)
+
+
+@pytest.mark.parametrize(
+    ("robot", "human", "handle", "off"),
+    [
+        ((1.0, 2.0), (1.0, 3.0), (1.0, 3.0), False),
+        ((-0.9, 2.0), (1.0, 3.0), None, False),  # within a metre of the map: a reading
+        ((-1.1, 2.0), (1.0, 3.0), None, True),
+        ((1.0, 2.0), (1.0, 99.0), (1.0, 3.0), True),
+        ((1.0, 2.0), (1.0, 3.0), (1.0, -1.2), True),
+    ],
+)
+def test_a_pose_far_outside_the_map_stops_the_robot(robot, human, handle, off):
+    assert TWO_ROUTES.bounds[:2] == (0, 0)  # the cases above are placed for this corner
+    cycle = PIACycle(TWO_ROUTES, goal=(6.6, 2.85))
+    p = Perception(
+        t=0.0, robot=Pose2D(*robot), human=Pose2D(*human), wrench=Wrench2D(), handle=handle
+    )
+    command, info = cycle.step(p)
+    assert (info.fault == "pose is outside the map") is off
+    if off:
+        assert command.stopping and (command.v, command.omega) == (0.0, 0.0)

@@ -141,6 +141,8 @@ class PIACycle:
         if obstacles.reach_m < reach:
             obstacles = ObstacleMap(obstacles.bounds, obstacles.polygons, reach_m=reach)
         self.obstacles = obstacles
+        bx0, by0, bx1, by1 = obstacles.bounds
+        self._near_map = (bx0 - 1.0, by0 - 1.0, bx1 + 1.0, by1 + 1.0)
         self.goal = (float(goal[0]), float(goal[1]))
         self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
         self.planner = GridPlanner(self.grid, p.planner)
@@ -680,15 +682,17 @@ class PIACycle:
 
     def _off_map(self, p: Perception) -> str:
         """A position far outside the map is a bad reading, not a place to go."""
-        x0, y0, x1, y1 = self.obstacles.bounds
-        margin = 1.0
-        points = [(p.robot.x, p.robot.y), (p.human.x, p.human.y)]
-        if p.handle is not None:
-            points.append(p.handle)
-        for x, y in points:
-            if not (x0 - margin <= x <= x1 + margin and y0 - margin <= y <= y1 + margin):
-                return "pose is outside the map"
-        return ""
+        x0, y0, x1, y1 = self._near_map  # the map's bounds and a metre beyond
+        r, h, handle = p.robot, p.human, p.handle
+        if (
+            x0 <= r.x <= x1
+            and y0 <= r.y <= y1
+            and x0 <= h.x <= x1
+            and y0 <= h.y <= y1
+            and (handle is None or (x0 <= handle[0] <= x1 and y0 <= handle[1] <= y1))
+        ):
+            return ""
+        return "pose is outside the map"
 
     def _at_goal(self, t: float, c: tuple[float, float], f_des: tuple[float, float]) -> bool:
         """Within the goal tolerance, or settled in the equilibrium just short of it.
