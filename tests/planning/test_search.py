@@ -172,3 +172,24 @@ def test_distance_to_a_route_is_the_smallest_hypot(points, x, y):
     route = Route.from_points(np.array(points))
     pts = np.array(points)
     assert route.distance_to(x, y) == float(np.min(np.hypot(pts[:, 0] - x, pts[:, 1] - y)))
+
+
+@pytest.mark.parametrize("engine", ["scipy", "numba"])
+def test_a_route_from_the_goals_own_cell_and_its_neighbours(engine):
+    # one-cell and two-cell chains: the start and the goal are the route's only points
+    from cocarry.planning import kernels
+
+    if engine == "numba" and not kernels.HAVE_NUMBA:
+        pytest.skip("needs the fast extra (numba)")
+    planner = GridPlanner(rasterise(ObstacleMap((0, 0, 4, 3), []), 0.05), engine=engine)
+    field = planner.plan((2.0125, 1.5125), 0.3)
+    for x, y in [(2.01, 1.51), (2.02, 1.52), (2.06, 1.51), (2.06, 1.56), (1.96, 1.46)]:
+        route = field.route(x, y)
+        fresh = Route.from_points(field.route_from(x, y))
+        assert route.points[0].tolist() == [x, y]
+        assert route.points[-1].tolist() == [2.0125, 1.5125]
+        assert len(route.points) <= 3
+        assert np.array_equal(route.points, fresh.points)
+        assert np.array_equal(route.s, fresh.s)
+        assert np.array_equal(route.xs, route.points[:, 0])
+        assert np.array_equal(route.ys, route.points[:, 1])

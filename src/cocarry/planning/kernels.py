@@ -61,6 +61,9 @@ STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 NO_PRED = -9999
 _DR = np.array([s[0] for s in STEPS], dtype=np.int64)
 _DC = np.array([s[1] for s in STEPS], dtype=np.int64)
+_NONE = np.zeros(0, dtype=np.int64)  # no chain known yet
+_NO_CENTRES = np.zeros((0, 2))
+_NO_STEPS = np.zeros(0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -250,6 +253,52 @@ def walk_chain(  # pragma: no cover
     return out[:m], joined, centres[:m], steps
 
 
+@njit(cache=True, error_model="numpy")
+def route_along(  # pragma: no cover
+    start, x, y, gx, gy, known, known_at, last_centres, last_steps,
+    blocked, cost, lengths, rows, cols, dist, dr, dc, x0, y0, res,
+):  # fmt: skip
+    """:func:`walk_chain` and the route it makes, in one call: the walk's four results,
+    then the route's points (k, 2), their arc lengths and the points' two columns.
+
+    The points are the chain's centres (the walk's, then the last chain's from the cell
+    joined, whose centres and step lengths are ``last_centres`` and ``last_steps``), the
+    first replaced by ``(x, y)`` and the last by the goal (added after a one-cell chain).
+    The arc lengths are ``Route.from_points``'s: the centres' step lengths inside,
+    ``np.hypot`` of the differences at the two ends, summed in order as ``np.cumsum``.
+    """
+    cells, joined, head, head_steps = walk_chain(
+        start, known, known_at, blocked, cost, lengths, rows, cols, dist, dr, dc, x0, y0, res
+    )
+    m = cells.size
+    tail = last_centres.shape[0] - joined if joined >= 0 else 0
+    n = max(m + tail, 2)
+    points = np.empty((n, 2))
+    for i in range(m):
+        points[i, 0] = head[i, 0]
+        points[i, 1] = head[i, 1]
+    for i in range(tail):
+        points[m + i, 0] = last_centres[joined + i, 0]
+        points[m + i, 1] = last_centres[joined + i, 1]
+    points[0, 0] = x
+    points[0, 1] = y
+    points[n - 1, 0] = gx
+    points[n - 1, 1] = gy
+    s = np.empty(n)
+    s[0] = 0.0
+    total = 0.0
+    for i in range(n - 1):
+        if i == 0 or i == n - 2:  # the steps from the exact start and to the exact goal
+            step = np.hypot(points[i + 1, 0] - points[i, 0], points[i + 1, 1] - points[i, 1])
+        elif i < head_steps.size:
+            step = head_steps[i]
+        else:
+            step = last_steps[joined + i - head_steps.size]
+        total += step
+        s[i + 1] = total
+    return cells, joined, head, head_steps, points, s, points[:, 0].copy(), points[:, 1].copy()
+
+
 class LazySearch:
     """The state of one field's search from its goal, resumed by each query."""
 
@@ -310,6 +359,17 @@ class LazySearch:
             self.cols, self.dist, _DR, _DC, grid.x0, grid.y0, grid.resolution_m,
         )  # fmt: skip
         return cells, int(joined), centres, steps
+
+    def route(self, start: int, x: float, y: float, goal: tuple[float, float], memo, grid):
+        """:func:`route_along` from ``start`` on ``grid``, joining the chain in ``memo`` (a
+        field's: ``known``, ``known_at``, ``centres`` and ``steps``)."""
+        known, known_at = memo.get("known", (_NONE, _NONE))
+        return route_along(
+            start, x, y, goal[0], goal[1], known, known_at,
+            memo.get("centres", _NO_CENTRES), memo.get("steps", _NO_STEPS),
+            self.blocked, self.cost, self.lengths, self.rows, self.cols, self.dist, _DR, _DC,
+            grid.x0, grid.y0, grid.resolution_m,
+        )  # fmt: skip
 
     def next_of(self, v: int) -> int:
         return int(

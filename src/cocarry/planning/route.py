@@ -27,6 +27,20 @@ class Route:
         object.__setattr__(self, "ys", np.ascontiguousarray(self.points[:, 1]))
 
     @classmethod
+    def of_columns(
+        cls,
+        points: NDArray[np.float64],
+        s: NDArray[np.float64],
+        xs: NDArray[np.float64],
+        ys: NDArray[np.float64],
+    ) -> Route:
+        """``Route(points, s)`` given its columns ``xs``, ``ys`` as well (contiguous copies
+        of ``points[:, 0]`` and ``points[:, 1]``), without making them again."""
+        route = object.__new__(cls)
+        route.__dict__.update(points=points, s=s, xs=xs, ys=ys)
+        return route
+
+    @classmethod
     def from_points(cls, points: NDArray[np.float64]) -> Route:
         pts = np.asarray(points, dtype=float)
         steps = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)

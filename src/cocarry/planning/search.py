@@ -125,6 +125,20 @@ class CostField:
         if joined >= 0 and not new.size:  # the start is on the last chain: a view of it
             assert last is not None
             return last[joined:], memo["centres"][joined:], memo["steps"][joined:]
+        return self._remember(new, joined, head, head_steps)
+
+    def _remember(
+        self,
+        new: NDArray[np.int64],
+        joined: int,
+        head: NDArray[np.float64],
+        head_steps: NDArray[np.float64],
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+        """The chain of a walk (its new cells, centres and step lengths, joining the last
+        chain at ``joined``, or not when -1), kept as the last chain when it has a new
+        stretch (more than 8 new cells) or is the first."""
+        memo = self._memo
+        last = memo.get("cells")
         if joined >= 0:
             assert last is not None
             chain = np.concatenate([new, last[joined:]])
@@ -178,7 +192,15 @@ class CostField:
     def route(self, x: float, y: float, search_radius_m: float = 1.5) -> Route:
         """:meth:`route_from` as a :class:`Route` (the same as ``Route.from_points`` of it,
         with the step lengths of the part it shares with the last route reused)."""
-        points, centre_steps = self._route_points(self._start_cell(x, y, search_radius_m), x, y)
+        start = self._start_cell(x, y, search_radius_m)
+        if self.search is not None:  # compiled: the walk and the route in one call
+            new, joined, head, head_steps, points, s, xs, ys = self.search.route(
+                start, x, y, self.goal, self._memo, self.grid
+            )
+            if new.size > 8 or "cells" not in self._memo:
+                self._remember(new, int(joined), head, head_steps)
+            return Route.of_columns(points, s, xs, ys)
+        points, centre_steps = self._route_points(start, x, y)
         m = len(points)
         if m == 2:
             steps = _step_lengths(points)
