@@ -105,6 +105,21 @@ def test_a_fixed_twin_skips_the_dispatch_and_computes_the_same():
     assert fast(3, 4, 1) == 7.0  # ints are taken as the floats of the example's types
 
 
+def test_a_fixed_twin_is_made_once_per_kinds_of_arguments():
+    twin = _family()._norm_of_sum
+    fast = jit.fixed(twin, (1.0, 2.0, 0.5))
+    assert jit.fixed(twin, (7.0, -3.0, 2.0)) is fast  # the same types: the same entry
+    as_ints = jit.fixed(twin, (1, 2, 1))
+    assert as_ints is not fast and as_ints(3, 4, 1) == 7.0
+    assert jit.fixed(twin, (1, 2, 1)) is as_ints
+    # arrays are told apart by dtype, dimensions and layout, tuples element by element
+    c, strided = np.zeros((4, 2)), np.zeros((4, 2))[:, 0]
+    assert jit._kind(c) != jit._kind(c.T) != jit._kind(strided)
+    assert jit._kind(c) != jit._kind(c.astype(np.float32))
+    assert jit._kind((1.0, (True, 2))) == (float, (bool, (int, True)))
+    assert jit._kind((1.0, "text")) is None  # not one of the tick's: typed by numba each time
+
+
 def test_settle_freezes_once_and_later_garbage_is_still_collected():
     import subprocess
     import sys

@@ -170,13 +170,42 @@ def fixed(twin: Callable, example: Sequence[object]) -> Callable:
     where the example had an int would be cut to an int), so make the example of the
     types the real calls have. ``twin`` itself where numba offers no entry point.
     """
+    key = _kind(tuple(example))
+    if key is not None and (twin, key) in _entries:
+        return _entries[twin, key]
     try:
         from numba import typeof
 
         entry = twin.compile(tuple(typeof(a) for a in example))  # type: ignore[attr-defined]
     except Exception:  # pragma: no cover - a numba without the entry point
         return twin
-    return entry if callable(entry) else twin
+    fast = entry if callable(entry) else twin
+    if key is not None:
+        _entries[twin, key] = fast
+    return fast
+
+
+_entries: dict[tuple[Callable, object], Callable] = {}  # fixed()'s, by twin and kinds
+
+
+def _kind(value: object) -> object:
+    """What numba's type of ``value`` depends on, for the values the tick passes (floats,
+    ints, bools, arrays and tuples of them), or None for anything else. numba's own
+    ``typeof`` takes a few milliseconds for a tick's arguments; this takes microseconds,
+    so each episode's :func:`fixed` finds the entry point of the first."""
+    kind = type(value)
+    if kind is tuple:
+        inner = tuple(_kind(v) for v in value)  # type: ignore[attr-defined]
+        return None if None in inner else inner
+    if kind is float or kind is bool:
+        return kind
+    if kind is int:
+        return kind, value.bit_length() < 63  # type: ignore[attr-defined]
+    if kind is np.ndarray:
+        a: np.ndarray = value  # type: ignore[assignment]
+        f = a.flags
+        return a.dtype.str, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned
+    return None
 
 
 def settle() -> None:

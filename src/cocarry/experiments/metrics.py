@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 import itertools
 import math
+import operator
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -65,7 +66,9 @@ def press_latencies(buttons: Sequence[str], events: Sequence[str], t: np.ndarray
     previous = "0" * len(buttons[0]) if buttons else ""
     pending: list[float] = []
     for now, evs, time in zip(buttons, events, t, strict=True):
-        if any(b == "1" and (i >= len(previous) or previous[i] == "0") for i, b in enumerate(now)):
+        if now != previous and any(
+            b == "1" and (i >= len(previous) or previous[i] == "0") for i, b in enumerate(now)
+        ):
             pending.append(float(time))
         if pending and "replanned" in evs.split(" | "):
             out += [float(time) - p for p in pending]
@@ -74,20 +77,32 @@ def press_latencies(buttons: Sequence[str], events: Sequence[str], t: np.ndarray
     return out
 
 
-def _stops(trace: Sequence[dict[str, Any]]) -> int:
+def _stops(faults: Sequence[str]) -> int:
     """How many times a guard stopped the robot (a fault starting after a tick without)."""
     count, before = 0, ""
-    for row in trace:
-        if row["fault"] and not before:
+    for fault in faults:
+        if fault and not before:
             count += 1
-        before = row["fault"]
+        before = fault
     return count
+
+
+_NUMBERS = (
+    "t", "human_force_N", "robot_x", "robot_y", "human_fx", "human_fy", "handle_vx",
+    "handle_vy", "bar_angle", "clearance_m", "v", "omega",
+)  # fmt: skip
+_TEXTS = ("role_human", "role_robot", "buttons", "events", "fault")
+_USED = operator.itemgetter(*_NUMBERS, *_TEXTS)
 
 
 def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) -> dict[str, Any]:
     """The contract fields of ``episode.json`` (DESIGN.md) and the rest of the protocol's."""
     trace = result.trace
-    col = result.column
+    # the columns used, in one pass over the rows: a pass per column costs a cache miss
+    # per row and column
+    values = dict(zip(_NUMBERS + _TEXTS, zip(*map(_USED, trace), strict=True), strict=True))
+    columns = {name: np.array(values[name], dtype=float) for name in _NUMBERS}
+    col = columns.__getitem__
     t = col("t")
     force = col("human_force_N")
     x, y = col("robot_x"), col("robot_y")
@@ -99,11 +114,9 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
     fx, fy = col("human_fx"), col("human_fy")
     positive, negative = work(fx, fy, col("handle_vx"), col("handle_vy"), dt)
     axial = along_bar(fx, fy, col("bar_angle"))
-    human_roles = [row["role_human"] for row in trace]
+    human_roles = values["role_human"]
     switches, dwell = role_segments(human_roles, dt)
-    latencies = press_latencies(
-        [row["buttons"] for row in trace], [row["events"] for row in trace], t
-    )
+    latencies = press_latencies(values["buttons"], values["events"], t)
     sign_seen = [
         e["t"]
         for e in result.events
@@ -153,7 +166,7 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "rms_jerk_mps3": rms_jerk(col("v"), dt),
         "rms_angular_jerk_radps3": rms_jerk(col("omega"), dt),
         "roles": role_fractions(human_roles),
-        "robot_roles": role_fractions([row["role_robot"] for row in trace]),
+        "robot_roles": role_fractions(values["role_robot"]),
         "role_switches": switches,
         "mean_role_dwell_s": dwell,
         "button_presses": int(last["button_presses"]),
@@ -163,8 +176,8 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "intentions_accepted": sum(
             1 for e in result.events if e["source"] == "robot" and e["text"].startswith("accepted")
         ),
-        "safety_stops": _stops(trace),
-        "time_stopped_s": sum(dt for row in trace if row["fault"]),
+        "safety_stops": _stops(values["fault"]),
+        "time_stopped_s": sum(dt for fault in values["fault"] if fault),
         "sign_seen_s": sign_seen[0] if sign_seen else None,
         "sign_to_replan_s": None if replan_after is None else round(replan_after - seen, 6),
         "effort_sign_to_replan_Ns": effort_to_replan,
