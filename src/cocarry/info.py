@@ -55,13 +55,14 @@ class CycleInfo:
     hypotheses: tuple[Projection, ...] = ()
 
     def row(self) -> dict[str, float | int | str | bool]:
-        """A flat record of the scalar quantities, for a trace file."""
+        """A flat record of the scalar quantities, for a trace file (an enum's ``_value_``
+        is its ``value``, without the property's cost)."""
         return {
             "t": self.t,
             "dt": self.dt,
             "fault": self.fault,
             "goal_reached": self.goal_reached,
-            "formation": self.formation.value,
+            "formation": self.formation._value_,
             "c_x": self.c_origin[0],
             "c_y": self.c_origin[1],
             "waypoint_x": self.waypoint[0],
@@ -79,8 +80,8 @@ class CycleInfo:
             "f_des_x": self.f_des[0],
             "f_des_y": self.f_des[1],
             "w_e": self.w_e,
-            "role_human": self.roles.human.value,
-            "role_robot": self.roles.robot.value,
+            "role_human": self.roles.human._value_,
+            "role_robot": self.roles.robot._value_,
             "intentions": _kinds(self.intentions, inferred_only=False),
             "events": " | ".join(self.events),
             "replans": self.replans,

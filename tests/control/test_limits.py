@@ -60,6 +60,53 @@ def test_watchdog_flags_nan_and_stale_input():
     assert "time" in input_fault(_p(t=math.nan), 0.1)
 
 
+finite_or_huge = st.sampled_from([0.0, 1.0, -2.5, 1e308, -1e308])
+not_finite = st.tuples(st.integers(0, 14), st.sampled_from([math.inf, -math.inf, math.nan]))
+
+
+@given(
+    st.lists(finite_or_huge, min_size=15, max_size=15),
+    st.lists(not_finite, max_size=2),
+    st.booleans(),
+    st.sampled_from([None, 0.0, 0.05, -0.05, 0.15, math.nan, math.inf]),  # stamps' ages
+    st.sampled_from([None, 0.0, 0.1, -0.2, 0.5, math.nan, -math.inf]),
+)
+def test_the_watchdogs_shortcut_says_what_the_check_by_check_says(
+    v, bad, handle, wrench_at, pose_at
+):
+    # the sum of x * 0.0 over the readings is 0.0 exactly when all are finite, however
+    # large (1e308 + 1e308 would overflow; 0.0 + 0.0 does not)
+    from cocarry.control.watchdog import _why
+    from cocarry.types import Twist2D
+
+    for i, value in bad:
+        v[i] = value
+    p = Perception(
+        t=v[0], robot=Pose2D(v[1], v[2], v[3]), human=Pose2D(v[4], v[5], v[6]),
+        wrench=Wrench2D(v[7], v[8], v[9]), robot_twist=Twist2D(v[10], v[11]),
+        sensor_yaw=v[12], handle=(v[13], v[14]) if handle else None,
+        wrench_stamp=None if wrench_at is None else v[0] - wrench_at,
+        pose_stamp=None if pose_at is None else v[0] - pose_at,
+    )  # fmt: skip
+    assert input_fault(p, 0.1) == _why(p, 0.1)
+
+
+def test_each_reading_not_finite_alone_is_caught_by_the_shortcut():
+    from cocarry.control.watchdog import _why
+    from cocarry.types import Twist2D
+
+    for i in range(15):
+        for value in (math.inf, -math.inf, math.nan):
+            v = [1.0] * 15
+            v[i] = value
+            p = Perception(
+                t=v[0], robot=Pose2D(v[1], v[2], v[3]), human=Pose2D(v[4], v[5], v[6]),
+                wrench=Wrench2D(v[7], v[8], v[9]), robot_twist=Twist2D(v[10], v[11]),
+                sensor_yaw=v[12], handle=(v[13], v[14]), wrench_stamp=1.0, pose_stamp=None,
+            )  # fmt: skip
+            assert input_fault(p, 0.1) == _why(p, 0.1) != ""
+
+
 def test_an_uncoordinated_stop_brakes_each_axis_at_its_limit():
     # from (0.5 m/s, 0.8 rad/s), 0.01 s: -0.008 m/s and -0.015 rad/s, independently
     v, w = limit_twist(0.0, 0.0, 0.5, 0.8, 0.01, L, coordinated=False)

@@ -13,6 +13,25 @@ def input_fault(perception: Perception, timeout_s: float) -> str:
     Non-finite values count as missing. A stamp older than ``timeout_s`` (or from the
     future by more than that) is stale; a missing stamp means "measured now".
     """
+    p = perception
+    t, w, r, h, twist, handle = p.t, p.wrench, p.robot, p.human, p.robot_twist, p.handle
+    hx, hy = (0.0, 0.0) if handle is None else handle
+    wrench_at, pose_at = p.wrench_stamp, p.pose_stamp
+    # the usual tick at once: x * 0.0 is 0.0 for a finite x and NaN for any other, and
+    # the time and the stamps are then finite too when they are within the timeout
+    if (
+        t * 0.0 + w.fx * 0.0 + w.fy * 0.0 + w.tz * 0.0 + r.x * 0.0 + r.y * 0.0
+        + r.theta * 0.0 + h.x * 0.0 + h.y * 0.0 + h.theta * 0.0 + p.sensor_yaw * 0.0
+        + twist.v * 0.0 + twist.omega * 0.0 + hx * 0.0 + hy * 0.0
+    ) == 0.0 and (wrench_at is None or abs(t - wrench_at) <= timeout_s) and (
+        pose_at is None or abs(t - pose_at) <= timeout_s
+    ):  # fmt: skip
+        return ""
+    return _why(perception, timeout_s)
+
+
+def _why(perception: Perception, timeout_s: float) -> str:
+    """:func:`input_fault` check by check, naming the first that fails."""
     t = perception.t
     if not math.isfinite(t):
         return "time stamp is not finite"

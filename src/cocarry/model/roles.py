@@ -82,13 +82,16 @@ def update_roles(
 
     Roles that a command set (``immediate``) switch at once, and so does the end of one.
     """
-    if suggested == state.current:
-        if state.candidate == suggested and state.from_command == immediate:
+    # the pairs are mostly this module's own: ``is`` settles most comparisons at once
+    if suggested is state.current or suggested == state.current:
+        if (
+            state.candidate is suggested or state.candidate == suggested
+        ) and state.from_command == immediate:
             return state  # nothing waits out a dwell: when the current roles began is moot
         return RoleState(state.current, suggested, t, state.switches, immediate)
     if immediate or state.from_command:
         return RoleState(suggested, suggested, t, state.switches + 1, immediate)
-    if suggested != state.candidate:
+    if suggested is not state.candidate and suggested != state.candidate:
         return RoleState(state.current, suggested, t, state.switches)
     if t - state.candidate_since_s >= min_dwell_s:
         return RoleState(suggested, suggested, t, state.switches + 1)
