@@ -175,6 +175,7 @@ class PIACycle:
         self._bar_mass = float(g.bar_mass_kg)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._tick: tuple[types.SimpleNamespace, object] | None = None
+        self._env_inputs: tuple[object, ...] = (None,)  # see _inputs_for
         self.reset()
         self._warm_up()
 
@@ -470,6 +471,17 @@ class PIACycle:
             self._discs = (env.discs, np.array(env.discs, dtype=float).reshape(-1, 3))
         return tick, obstacles, self._discs[1]
 
+    def _inputs_for(self, env: Environment) -> tuple[object, ...]:
+        """What the tick's functions take that follows from ``env`` alone: ``env``, then
+        :meth:`_tick_inputs`, the body, the control point, frame C's origin (robot frame)
+        and whether the goal attracts. Kept while the environment stays."""
+        f = env.formation
+        attract = env.attraction and self.params.mode is not Mode.SLAVE
+        return (
+            env, *self._tick_inputs(env), self._body[f], self._control_offset(f),
+            self._c_offset(f), attract,
+        )  # fmt: skip
+
     # --- the tick -----------------------------------------------------------------------
 
     def step(
@@ -519,14 +531,14 @@ class PIACycle:
             return self._stop(p, dt, f"no route: {err}", events)
 
         # perception (eqs 2-7) and the human's force (eqs 8-10), in frame C
-        tick, obstacles, discs = self._tick_inputs(env)
+        if self._env_inputs[0] is not env:
+            self._env_inputs = self._inputs_for(env)
+        _, tick, obstacles, discs, body, control, c_offset, attract = self._env_inputs
         twist = (p.robot_twist.v, p.robot_twist.omega)
         if s.t_prev is not None and dt > 0:
             accel = ((twist[0] - s.v_meas) / dt, (twist[1] - s.omega_meas) / dt)
         else:
             accel = (0.0, 0.0)
-        body = self._body[env.formation]
-        control = self._control_offset(env.formation)
         human = (p.human.x, p.human.y)
         rx, ry, gx, gy, ex, ey, _, _, raw, hx, hy, force, cos_phi = tick.sense(
             obstacles,
@@ -537,11 +549,11 @@ class PIACycle:
             s.waypoint,
             discs,
             control,
-            env.attraction and params.mode is not Mode.SLAVE,
+            attract,
             params.force.as_tuple,
             twist,
             accel,
-            self._c_offset(env.formation),
+            c_offset,
             p.sensor_yaw,
             (p.wrench.fx, p.wrench.fy),
             self._bar_mass,
@@ -660,12 +672,23 @@ class PIACycle:
             effort=(ux, uy),
             roles=roles,
             suggested_roles=suggested,
-            **self._bookkeeping(events),
+            # what _bookkeeping gives, written out: this runs every tick
+            intentions=s.intentions,
+            events=tuple(events),
+            route=s.route,
+            replans=s.replans,
+            route_switches=s.route_switches,
+            button_presses=s.button_presses,
+            role_switches=s.roles.switches,
+            projections=s.projections,
+            belief=s.belief,
+            hypotheses=s.hypotheses,
         )
         return command, info
 
     def _bookkeeping(self, events: list[str]) -> dict[str, object]:
-        """The fields of ``CycleInfo`` that report the cycle's memory rather than this tick."""
+        """The fields of ``CycleInfo`` that report the cycle's memory rather than this tick
+        (:meth:`step` writes them out as well)."""
         s = self._s
         return {
             "intentions": s.intentions,
