@@ -45,6 +45,7 @@ from cocarry.model.pair import Body, body_points, env_forces, sense
 from cocarry.model.projection import LazyProjections, project
 from cocarry.model.roles import RoleState, classify_roles, update_roles
 from cocarry.params import CycleParams
+from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap, border_vectors_packed
 from cocarry.planning.route import Route, narrow_stretch, pick_waypoint
@@ -228,7 +229,7 @@ class PIACycle:
         if key not in self._fields:
             if len(self._fields) > 16:
                 self._fields.clear()
-            self._fields[key] = self.planner.plan(env.goal, inflation, env.discs)
+            self._fields[key] = shared.field(self.planner, env.goal, inflation, env.discs)
         return self._fields[key]
 
     def _sight_of(self, field_: CostField) -> np.ndarray:
@@ -880,7 +881,7 @@ class PIACycle:
         if key not in cache:
             if len(cache) >= 4:
                 cache.pop(next(iter(cache)))
-            cache[key] = self.planner.plan(env.goal, inflation, env.discs)
+            cache[key] = shared.field(self.planner, env.goal, inflation, env.discs)
         return cache[key]
 
     def _rollout(

@@ -11,7 +11,7 @@ from shapely.geometry import Polygon
 
 from cocarry.errors import PlanningError
 from cocarry.params import PlannerParams
-from cocarry.planning.grid import rasterise
+from cocarry.planning import shared
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.route import Route
 from cocarry.planning.search import CostField, GridPlanner
@@ -72,7 +72,7 @@ class PersonalPlanner:
                 [*self._obstacles.polygons, *self._forbidden],
                 reach_m=self._obstacles.reach_m,
             )
-            self._planners[key] = GridPlanner(rasterise(m, self._params.resolution_m), self._params)
+            self._planners[key] = shared.planner(m, self._params)
         return self._planners[key]
 
     def route(
@@ -82,7 +82,7 @@ class PersonalPlanner:
         try:
             key = (len(self._forbidden), (float(goal[0]), float(goal[1])), inflation_m)
             if key not in self._fields:
-                self._fields[key] = self._planner().plan(goal, inflation_m)
+                self._fields[key] = shared.field(self._planner(), goal, inflation_m)
             field = self._fields[key]
             return field.route(start[0], start[1], search_radius_m=3.0)
         except PlanningError:

@@ -7,8 +7,10 @@ occupied cell or wall (0 in an occupied cell), accurate to about one cell.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -31,6 +33,17 @@ class OccupancyGrid:
     @property
     def shape(self) -> tuple[int, int]:
         return self.occupied.shape  # type: ignore[return-value]
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """A digest of the grid's contents: grids equal cell for cell have equal ones
+        (the grid's arrays are not changed after it is made)."""
+        digest = hashlib.blake2b(digest_size=20)
+        digest.update(np.array([self.x0, self.y0, self.resolution_m], dtype=np.float64).tobytes())
+        digest.update(np.array(self.shape, dtype=np.int64).tobytes())
+        digest.update(np.ascontiguousarray(self.occupied, dtype=np.bool_).tobytes())
+        digest.update(np.ascontiguousarray(self.clearance_m, dtype=np.float32).tobytes())
+        return digest.hexdigest()
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """The (row, col) holding ``(x, y)``, clipped to the grid."""

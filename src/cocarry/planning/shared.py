@@ -1,0 +1,98 @@
+"""Cost fields and planners shared by the episodes of one process.
+
+Each episode builds its robot's cycle and its person afresh, and each plans the same few
+fields on the same map: towards the task's goal for each formation, and the person's own
+with the regions they learn are forbidden. A field gives the full Dijkstra's values
+whatever was asked of it before (:mod:`cocarry.planning.kernels`), so the field one
+episode planned serves the next on an equal grid unchanged, already searched as far as
+the last one needed, and the results are the same as with a field of its own (tested).
+
+The caches are small and least-recently-used, hold only grids of up to a million cells
+(a large map's field is too big to keep around), and are safe to use from threads.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Sequence
+from typing import TypeVar
+
+from cocarry.params import PlannerParams
+from cocarry.planning.grid import rasterise
+from cocarry.planning.obstacles import ObstacleMap
+from cocarry.planning.search import CostField, Disc, GridPlanner
+
+MAX_CELLS = 1_000_000  # larger grids are planned afresh each time
+_MAX_FIELDS = 32
+_MAX_PLANNERS = 8
+
+_T = TypeVar("_T")
+_lock = threading.Lock()
+_fields: OrderedDict[Hashable, CostField] = OrderedDict()
+_planners: OrderedDict[Hashable, GridPlanner] = OrderedDict()
+
+
+def field(
+    planner: GridPlanner, goal: tuple[float, float], inflation_m: float, discs: Sequence[Disc] = ()
+) -> CostField:
+    """``planner.plan(goal, inflation_m, discs)``, or the field planned before for an equal
+    grid, planner and request."""
+    grid = planner.grid
+    if grid.occupied.size > MAX_CELLS:
+        return planner.plan(goal, inflation_m, discs)
+    key = (
+        grid.fingerprint,
+        planner.engine,
+        planner.params,
+        (float(goal[0]), float(goal[1])),
+        float(inflation_m),
+        tuple(tuple(float(v) for v in d) for d in discs),
+    )
+    return _cached(_fields, _MAX_FIELDS, key, lambda: planner.plan(goal, inflation_m, discs))
+
+
+def planner(obstacles: ObstacleMap, params: PlannerParams) -> GridPlanner:
+    """A planner on ``obstacles`` rasterised at ``params.resolution_m``, or the one made
+    before for an equal map and parameters."""
+    key = (
+        tuple(float(v) for v in obstacles.bounds),
+        tuple(p.wkb for p in obstacles.polygons),
+        float(obstacles.reach_m),
+        params,
+    )
+
+    def make() -> GridPlanner:
+        return GridPlanner(rasterise(obstacles, params.resolution_m), params)
+
+    made = _cached(_planners, _MAX_PLANNERS, key, make)
+    if made.grid.occupied.size > MAX_CELLS:  # too big to keep: made afresh next time
+        with _lock:
+            _planners.pop(key, None)
+    return made
+
+
+def clear() -> None:
+    """Forget every shared field and planner."""
+    with _lock:
+        _fields.clear()
+        _planners.clear()
+
+
+def _cached(
+    cache: OrderedDict[Hashable, _T], size: int, key: Hashable, make: Callable[[], _T]
+) -> _T:
+    with _lock:
+        if key in cache:
+            cache.move_to_end(key)
+            return cache[key]
+    value = make()  # outside the lock: planning takes a while (an error is not kept)
+    with _lock:
+        value = cache.setdefault(key, value)
+        cache.move_to_end(key)
+        while len(cache) > size:
+            cache.popitem(last=False)
+    return value
+
+
+__all__ = ["MAX_CELLS", "clear", "field", "planner"]
