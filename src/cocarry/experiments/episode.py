@@ -60,37 +60,42 @@ def _row(
     state: WorldState, info: CycleInfo, command: Command, action: HumanAction
 ) -> dict[str, Any]:
     fx, fy = state.human_force
+    robot, twist, human = state.robot, state.robot_twist, state.human
+    grasp, handle, hv, wrench = state.grasp, state.handle, state.handle_velocity, state.wrench
     row: dict[str, Any] = {
-        "t": round(state.t, 6),
-        "robot_x": state.robot.x,
-        "robot_y": state.robot.y,
-        "robot_theta": state.robot.theta,
-        "v": state.robot_twist.v,
-        "omega": state.robot_twist.omega,
+        "t": state.t,  # the cycle's record gives it (rounded below when it does not)
+        "robot_x": robot.x,
+        "robot_y": robot.y,
+        "robot_theta": robot.theta,
+        "v": twist.v,
+        "omega": twist.omega,
         "v_cmd": command.v,
         "omega_cmd": command.omega,
         "stopping": command.stopping,
-        "human_x": state.human.x,
-        "human_y": state.human.y,
-        "grasp_x": state.grasp[0],
-        "grasp_y": state.grasp[1],
-        "handle_x": state.handle[0],
-        "handle_y": state.handle[1],
-        "handle_vx": state.handle_velocity[0],
-        "handle_vy": state.handle_velocity[1],
+        "human_x": human.x,
+        "human_y": human.y,
+        "grasp_x": grasp[0],
+        "grasp_y": grasp[1],
+        "handle_x": handle[0],
+        "handle_y": handle[1],
+        "handle_vx": hv[0],
+        "handle_vy": hv[1],
         "bar_angle": state.bar_angle,
         "arm_yaw": state.arm_yaw,
         "human_fx": fx,
         "human_fy": fy,
         "human_force_N": math.hypot(fx, fy),
-        "wrench_fx": state.wrench.fx,
-        "wrench_fy": state.wrench.fy,
-        "wrench_tz": state.wrench.tz,
+        "wrench_fx": wrench.fx,
+        "wrench_fy": wrench.fy,
+        "wrench_tz": wrench.tz,
         "buttons": _buttons_text(action.buttons),
         "contacts": state.contacts,
         "clearance_m": state.clearance_m,
     }
-    row.update(info.row())
+    cycle = info.row()
+    if "t" not in cycle:
+        row["t"] = round(state.t, 6)
+    row.update(cycle)
     return row
 
 
@@ -178,23 +183,25 @@ class Episode:
     def perceive(self) -> Perception:
         """The person acts on the world as they see it and the robot's sensors read it."""
         state = self.state
-        action = self.faults.act(self.person.act(state), state)
+        faults = self.faults if self.faults.faults else None  # none: nothing to apply
+        action = self.person.act(state)
+        if faults is not None:
+            action = faults.act(action, state)
         wrench, stamp = self.sensor.read(state.t, state.wrench)
         self.action = action
-        self.perception = self.faults.perceive(
-            Perception(
-                t=state.t,
-                robot=state.robot,
-                human=state.human,
-                wrench=wrench,
-                robot_twist=state.robot_twist,
-                sensor_yaw=state.arm_yaw,
-                buttons=action.buttons,
-                wrench_stamp=stamp,
-                pose_stamp=state.t,
-                handle=state.handle,
-            )
+        perception = Perception(
+            t=state.t,
+            robot=state.robot,
+            human=state.human,
+            wrench=wrench,
+            robot_twist=state.robot_twist,
+            sensor_yaw=state.arm_yaw,
+            buttons=action.buttons,
+            wrench_stamp=stamp,
+            pose_stamp=state.t,
+            handle=state.handle,
         )
+        self.perception = perception if faults is None else faults.perceive(perception)
         return self.perception
 
     def decide(self, weights: tuple[float, float] | None = None) -> tuple[Command, CycleInfo]:
@@ -228,9 +235,10 @@ class Episode:
         for text in info.events:
             result.events.append({"t": state.t, "source": "robot", "text": text})
         log = self.person.log
-        for t_log, text in log[self._person_log_seen :]:
-            result.events.append({"t": t_log, "source": "person", "text": text})
-        self._person_log_seen = len(log)
+        if len(log) > self._person_log_seen:  # (mostly nothing new)
+            for t_log, text in log[self._person_log_seen :]:
+                result.events.append({"t": t_log, "source": "person", "text": text})
+            self._person_log_seen = len(log)
         last = self._last_route_id
         if (
             info.route is not None

@@ -234,12 +234,13 @@ class World:
         self._body_clearance = body_clearance if compiled is None else compiled.body_clearance
         if compiled is not None and free_flight:  # numba compiles on the first call: now
             example = (
-                np.zeros(19), self._flight_array, np.zeros(11), params.substeps, True, False,
+                np.zeros(19), self._flight_array, (0.0,) * 11, params.substeps, True, False,
                 grid.clearance_m, self._clearance_constants,
             )  # fmt: skip
             self._free_tick(*example)
             self._free_tick = jit.fixed(compiled.free_tick, example)
         self._state = self._make_state()
+        self._bar_yaws = {f: float(geometry.bar_yaw(f)) for f in Formation}
 
     # --- construction ---------------------------------------------------------------------
 
@@ -342,10 +343,10 @@ class World:
         hand_v = action.hand_velocity if action.hand_velocity is not None else walk
         fx, fy = action.force if action.force is not None else (0.0, 0.0)
         st = self._free
-        inputs = [
+        inputs = (  # numbers: the compiled tick takes them as eleven floats
             command.v,
             command.omega,
-            self.geometry.bar_yaw(command.formation),
+            self._bar_yaws[command.formation],
             st[9] + action.hand_offset[0],  # the hand, from the body at the tick's start
             st[10] + action.hand_offset[1],
             hand_v[0],
@@ -354,7 +355,7 @@ class World:
             walk[1],
             fx,
             fy,
-        ]
+        )
         (
             self._v, self._omega, self._arm_yaw_cmd,
             gfx, gfy, self._arm_torque, hfx, hfy,
@@ -363,7 +364,7 @@ class World:
         ) = tick(
             st,
             self._flight_array,
-            inputs if tick is free_tick else np.array(inputs),
+            inputs,
             k.substeps,
             action.grip,
             action.force is not None,
