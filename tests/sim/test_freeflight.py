@@ -106,12 +106,18 @@ def test_driving_into_a_wall_hands_over_to_pymunk_and_back(kernel):
 
 
 def test_free_flight_is_only_taken_clear_of_everything():
-    # a post 6 cm beside the bar: pymunk steps
+    # a post 2.5 cm beside the bar: pymunk steps; 6.5 cm beside it: free flight
+    from cocarry.sim import world as world_module
+
+    margin = world_module._FREE_FLIGHT_MARGIN_M
     near, _ = make_pair(Pose2D(2.0, 3.0, 0.0))
     hx, hy = near.state().handle
-    near, _ = make_pair(Pose2D(2.0, 3.0, 0.0), [box(hx + 0.13, hy - 0.4, 0.05, 0.05)])
-    assert 0.0 < near.state().clearance_m < 0.1
+    near, _ = make_pair(Pose2D(2.0, 3.0, 0.0), [box(hx + 0.07, hy - 0.4, 0.05, 0.05)])
+    assert 0.0 < near.state().clearance_m < margin
     assert not near._far_from_everything(HumanAction())
+    beside, _ = make_pair(Pose2D(2.0, 3.0, 0.0), [box(hx + 0.11, hy - 0.4, 0.05, 0.05)])
+    assert margin < beside.state().clearance_m < 0.1
+    assert beside._far_from_everything(HumanAction())
     fast2, _ = make_pair(Pose2D(2.0, 3.0, 0.0))
     assert fast2._far_from_everything(HumanAction())
     # fast movers are not trusted to free flight

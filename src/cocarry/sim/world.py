@@ -35,8 +35,13 @@ from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D, record
 _WALL, _ROBOT, _BAR, _HUMAN = 1, 2, 3, 4
 _PAIR_GROUP = 1
 # Free flight only when every body is this far from any wall or obstacle (m) and nothing
-# moves more than _FREE_FLIGHT_TRAVEL_M within the tick: contacts stay pymunk's.
-_FREE_FLIGHT_MARGIN_M = 0.1
+# moves more than _FREE_FLIGHT_TRAVEL_M within the tick at the speeds it starts with:
+# contacts stay pymunk's. What the tick's accelerations add to the travel is a few
+# millimetres (the person's strength, even a 300 N over-force fault, on the bar's 2.5 kg:
+# half of 120 m/s² over 10 ms squared is 6 mm; the robot's base lags its command), so
+# the 2 cm left is slack. Below 0.15 m the clearance is the exact one (GEOS), not the
+# grid's, which is good to a cell.
+_FREE_FLIGHT_MARGIN_M = 0.05
 _FREE_FLIGHT_TRAVEL_M = 0.03
 
 
