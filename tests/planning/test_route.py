@@ -100,3 +100,68 @@ def test_the_compiled_line_of_sight_gives_numpys_answer(monkeypatch):
         hits = [blocked[grid.cell_of(*p)] for p in np.linspace(a, b, 50)]
         answers.add((plain, hits[0], any(hits)))
     assert {(True, False, False), (False, False, True), (True, True, True)} <= answers
+
+
+def test_the_compiled_interpolation_is_numpys(monkeypatch):
+    # arc lengths with repeats (a zero step), points at the knots, between, at the ends
+    from cocarry.planning import route as route_module
+
+    if route_module._loops() is None:
+        pytest.skip("needs the fast extra (numba)")
+    interp = route_module._loops().point_along
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        n = int(rng.integers(1, 60))
+        steps = rng.exponential(0.1, n - 1) * (rng.random(n - 1) > 0.2)  # some zero
+        s = np.concatenate([[0.0], np.cumsum(steps)])
+        xs, ys = rng.normal(0, 3, n), rng.normal(0, 3, n)
+        xs[rng.random(n) < 0.1] = np.inf  # a slope of inf or NaN: numpy's way around
+        ats = [*rng.uniform(-0.5, s[-1] + 0.5, 20), *s, 0.0, s[-1]]
+        for at in ats:
+            clipped = min(max(float(at), 0.0), float(s[-1]))
+            want = (float(np.interp(clipped, s, xs)), float(np.interp(clipped, s, ys)))
+            got = interp(s, xs, ys, float(at))
+            assert np.array_equal(got, want, equal_nan=True), (s, xs, at)
+
+
+def test_the_compiled_waypoint_is_the_plain_one(monkeypatch):
+    obstacles = ObstacleMap((0, 0, 8, 6), [box(4.0, 3.0, 1.0, 2.0), box(2.0, 1.2, 0.5, 0.5)])
+    grid = rasterise(obstacles, 0.05)
+    field = GridPlanner(grid).plan((7.2, 5.2), 0.3)
+    rng = np.random.default_rng(21)
+    seen = set()
+    for k in range(400):
+        x, y = (float(v) for v in rng.uniform((0.4, 0.4), (7.6, 5.6)))
+        if not field.reachable(x, y):
+            continue
+        route = field.route(x, y)
+        ahead, step = float(rng.choice([0.0, 0.3, 1.5, 20.0])), float(rng.choice([0.25, 0.1]))
+        goal = field.blocked if k % 2 else None
+        qx, qy = x + float(rng.normal(0, 0.2)), y + float(rng.normal(0, 0.2))
+        compiled, plain = _both(
+            monkeypatch,
+            lambda r=route, a=ahead, s=step, g=goal, qx=qx, qy=qy: pick_waypoint(
+                r, qx, qy, field.blocked, grid, a, step_m=s, goal_blocked=g
+            ),
+        )
+        assert compiled == plain, (x, y, ahead, step)
+        seen.add((plain[2] == route.length_m, plain[2] == route.progress(qx, qy) + step))
+    assert len(seen) >= 2  # the goal itself, a point along, the fallback ahead
+
+
+def test_the_candidates_are_numpys_arange():
+    # waypoint_along's count and values, written out, against np.arange(end, s0, -step)
+    import math
+
+    rng = np.random.default_rng(4)
+    for _ in range(20000):
+        s0 = float(rng.uniform(0, 30))
+        end = s0 + float(rng.choice([0.0, rng.uniform(0, 2), rng.uniform(0, 1e-12)]))
+        step = float(rng.choice([0.25, 0.1, rng.uniform(0.01, 1.0)]))
+        want = np.arange(end, s0, -step).tolist()
+        span = (s0 - end) / -step
+        count = max(math.ceil(span), 0) if span != 0.0 or s0 == end else 1
+        second = end + -step
+        delta = second - end
+        got = [end if i == 0 else (second if i == 1 else end + i * delta) for i in range(count)]
+        assert got == want, (end, s0, step)

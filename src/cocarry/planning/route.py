@@ -64,6 +64,9 @@ class Route:
 
     def point_at(self, s: float) -> tuple[float, float]:
         """The point at arc length ``s``, clipped to the route."""
+        loops = _loops()
+        if loops is not None:
+            return loops.point_along(self.s, self.xs, self.ys, float(s))
         s = min(max(s, 0.0), self.length_m)
         x = float(np.interp(s, self.s, self.xs))
         y = float(np.interp(s, self.s, self.ys))
@@ -145,6 +148,15 @@ def pick_waypoint(
     is used. The route's last point, the goal, is checked against ``goal_blocked`` when
     given (a goal may sit closer to a wall than a line of sight's safety margin).
     """
+    loops = _loops()
+    if loops is not None:
+        shape = (grid.x0, grid.y0, grid.resolution_m)
+        has_goal = goal_blocked is not None
+        return loops.waypoint_along(
+            route.s, route.xs, route.ys, float(x), float(y), blocked, grid.occupied,
+            goal_blocked if has_goal else blocked, has_goal, shape, float(max_ahead_m),
+            float(step_m),
+        )  # fmt: skip
     s0 = route.progress(x, y)
     end = min(route.length_m, s0 + max_ahead_m)
     if goal_blocked is not None and end >= route.length_m:
@@ -200,7 +212,11 @@ def _loops():
     if not jit.ENABLED:
         return None
     if not _compiled:
-        _compiled.append(jit.compile_family([nearest_index, nearest_distance, sight_along]))
+        _compiled.append(
+            jit.compile_family(
+                [nearest_index, nearest_distance, sight_along, point_along, waypoint_along]
+            )
+        )
     return _compiled[0]
 
 
@@ -263,3 +279,70 @@ def sight_along(blocked, occupied, shape, ax, ay, bx, by):  # pragma: no cover -
     if not any_hit:
         return True
     return seen_free and not hit_after_free  # only a leading blocked stretch
+
+
+def interp_at(x, xp, fp):  # pragma: no cover - compiled
+    """``np.interp(x, xp, fp)`` for one ``x`` within ``[xp[0], xp[-1]]`` (xp ascending),
+    as numpy computes it: the interval ``xp[j] <= x < xp[j + 1]`` (the last such ``j``
+    where values repeat), ``fp[j]`` at a knot, else ``slope·(x - xp[j]) + fp[j]``, and
+    from the right end when that is NaN."""
+    n = len(xp)
+    if n == 1 or x == xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n  # the first index whose value exceeds x
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    j = lo - 1
+    if j < 0:
+        return fp[0]
+    if j >= n - 1:
+        return fp[n - 1]
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    value = slope * (x - xp[j]) + fp[j]
+    if math.isnan(value):
+        value = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(value) and fp[j] == fp[j + 1]:
+            value = fp[j]
+    return value
+
+
+def point_along(s, xs, ys, at):  # pragma: no cover - compiled
+    """:meth:`Route.point_at` on the route's arc lengths and columns."""
+    at = min(max(at, 0.0), s[len(s) - 1])
+    return interp_at(at, s, xs), interp_at(at, s, ys)
+
+
+def waypoint_along(
+    s, xs, ys, x, y, blocked, occupied, goal_blocked, has_goal, shape, max_ahead, step
+):  # pragma: no cover - compiled
+    """:func:`pick_waypoint` on the route's arc lengths and columns; ``goal_blocked`` is
+    read only when ``has_goal``. The candidates are ``np.arange(end, s0, -step)``'s:
+    ``ceil((s0 - end) / -step)`` of them, the first two ``end`` and ``end - step``, the
+    rest ``end + i·delta`` with ``delta`` the difference of the first two, as numpy fills
+    them."""
+    n = len(s)
+    length = s[n - 1]
+    s0 = s[nearest_index(xs, ys, x, y)]
+    end = min(length, s0 + max_ahead)
+    if has_goal and end >= length:
+        gx, gy = xs[n - 1], ys[n - 1]
+        if sight_along(goal_blocked, occupied, shape, x, y, gx, gy):
+            return gx, gy, length
+    span = (s0 - end) / -step
+    count = max(math.ceil(span), 0) if span != 0.0 or s0 == end else 1
+    second = end + -step
+    delta = second - end
+    for i in range(count):
+        at = end if i == 0 else (second if i == 1 else end + i * delta)
+        wx, wy = point_along(s, xs, ys, at)
+        if sight_along(blocked, occupied, shape, x, y, wx, wy):
+            return wx, wy, at
+    at = min(length, s0 + step)
+    wx, wy = point_along(s, xs, ys, at)
+    return wx, wy, at
