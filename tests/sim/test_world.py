@@ -121,3 +121,21 @@ def test_the_bodies_clearance_from_the_grid_compiled_and_plain():
         assert plain == min(float(grid.clearance_m[grid.cell_of(x, y)]) - r for x, y, r in points)
         if compiled is not None:
             assert compiled.body_clearance(*args) == plain
+
+
+def test_the_exact_clearance_is_geos_distance_from_new_geometries():
+    # the world moves its own body geometries to each call's coordinates: the distances
+    # are those of geometries made afresh, call after call (and inside an obstacle, 0)
+    from shapely.geometry import Point
+
+    world = make_world([box(4.0, 3.0, 1.0, 0.8), Point(2.0, 4.5).buffer(0.4)])
+    targets = [world._walls, world._union]
+    radii = world._radii
+    rng = np.random.default_rng(9)
+    for _ in range(2000):
+        robot, human, near, far = (tuple(float(v) for v in p) for p in rng.uniform(-0.5, 8, (4, 2)))
+        bodies = [shapely.Point(robot), shapely.Point(human), shapely.LineString([near, far])]
+        want = min(
+            shapely.distance(t, b) - r for t in targets for b, r in zip(bodies, radii, strict=True)
+        )
+        assert world._exact_clearance(robot, human, near, far) == want

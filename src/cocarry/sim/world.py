@@ -199,6 +199,10 @@ class World:
         self._touching = {name: _Touching() for name in ("robot", "human", "bar")}
         space.on_collision(_BAR, _WALL, begin=self._bar_begin, separate=self._bar_separate)
         self._radii = np.array([g.robot_radius_m, g.human_radius_m, params.bar_radius_m])
+        self._bodies = np.empty(3, dtype=object)  # robot, person and bar, for GEOS
+        self._bodies[:2] = shapely.points([(0.0, 0.0), (0.0, 0.0)])
+        self._bodies[2] = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])
+        self._body_coords = np.zeros((4, 2))
         h = params.dt / params.substeps
         inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
         self._flight = freeflight.Constants(
@@ -482,9 +486,11 @@ class World:
         far: tuple[float, float],
     ) -> float:
         """Smallest distance (m) from robot, person and bar to any obstacle or wall."""
-        bodies = np.empty(3, dtype=object)  # made by shapely's array functions: quicker
-        bodies[:2] = shapely.points([robot, human])
-        bodies[2] = shapely.linestrings([near, far])
+        # the bodies' geometries are the world's own, moved to this tick's coordinates
+        # (in place: making new ones costs twice as much); the same geometries as new ones
+        coords = self._body_coords
+        coords[:] = (robot, human, near, far)
+        bodies = shapely.set_coordinates(self._bodies, coords)
         # one GEOS call for every target and body; each distance less the body's radius
         return min((shapely.distance(self._targets, bodies) - self._radii).ravel().tolist())
 
