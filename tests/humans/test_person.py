@@ -85,3 +85,27 @@ def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
         slot = standing_slot(handle, args[5], args[6])
         stepped += float(grid.clearance_m[grid.cell_of(*slot)]) < k[7]
     assert stepped > 200  # many slots were stepped out of walls and the block
+
+
+def test_heading_into_a_forbidden_region_as_geos_says_of_a_new_line():
+    # the person moves their own look-ahead line to each tick's pair and heading
+    from cocarry.experiments.episode import Episode
+    from cocarry.humans import get_profile
+    from cocarry.humans.person import _LOOK_AHEAD_M
+    from cocarry.scenarios import load_scenario
+
+    loaded = load_scenario("paper3")
+    person = Episode(loaded, get_profile("volunteer1"), 0).person
+    person._seen.add(0)  # they have read the sign
+    region = loaded.signs[0].forbidden
+    rng = np.random.default_rng(2)
+    answers = []
+    for _ in range(3000):
+        c = tuple(float(v) for v in rng.uniform((0.0, 0.0), (7.8, 5.7)))
+        a = float(rng.uniform(-math.pi, math.pi))
+        d = (math.cos(a), math.sin(a))
+        end = (c[0] + _LOOK_AHEAD_M * d[0], c[1] + _LOOK_AHEAD_M * d[1])
+        want = bool(shapely.intersects(region, shapely.LineString([c, end])))
+        assert person._heading_into_forbidden(c, d) == want
+        answers.append(want)
+    assert 300 < sum(answers) < 2700

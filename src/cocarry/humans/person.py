@@ -130,6 +130,8 @@ class SimulatedPerson:
             tuple(map(tuple, shapely.get_coordinates(p.region).tolist())) for p in task.passages
         )
         self._walk = (0.0, 0.0)
+        self._ray = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])  # where they look ahead
+        self._ray_coords = np.zeros((2, 2))
         self._press_at: dict[int, float] = {}
         self._presses: dict[int, int] = {}
         self._holding: dict[int, float] = {}  # each button's last press
@@ -175,8 +177,10 @@ class SimulatedPerson:
             bx0, by0, bx1, by1 = self._bounds(i)
             if bx0 > x1 or bx1 < x0 or by0 > y1 or by1 < y0:
                 continue  # boxes apart: no intersection (what GEOS would say, without it)
-            if ray is None:
-                ray = shapely.LineString([c, end])
+            if ray is None:  # their own line, moved here (in place: cheaper than a new one)
+                self._ray_coords[0] = c
+                self._ray_coords[1] = end
+                ray = shapely.set_coordinates(self._ray, self._ray_coords)
             if shapely.intersects(region, ray):
                 return True
         return False
