@@ -330,11 +330,13 @@ class World:
         state = self._state
         if state.clearance_m <= _FREE_FLIGHT_MARGIN_M:
             return False
+        handle, twist = state.handle_velocity, state.robot_twist
+        walk, hand = action.walk_velocity, action.hand_velocity or (0.0, 0.0)
         fastest = max(
-            math.hypot(*state.handle_velocity),
-            abs(state.robot_twist.v) + abs(state.robot_twist.omega) * self.geometry.bar_length_m,
-            math.hypot(*action.walk_velocity),
-            math.hypot(*(action.hand_velocity or (0.0, 0.0))),
+            math.hypot(handle[0], handle[1]),
+            abs(twist.v) + abs(twist.omega) * self.geometry.bar_length_m,
+            math.hypot(walk[0], walk[1]),
+            math.hypot(hand[0], hand[1]),
         )
         return fastest * self.params.dt < _FREE_FLIGHT_TRAVEL_M
 
@@ -347,6 +349,9 @@ class World:
             )
             self._free = st if tick is free_tick else np.array(st)
             self._pymunk_stale = True
+            # nothing touches in free flight (that is its condition)
+            for touching in self._touching.values():
+                touching.shapes.clear()
         self._v_cmd, self._omega_cmd = command.v, command.omega
         walk = action.walk_velocity
         hand_v = action.hand_velocity if action.hand_velocity is not None else walk
@@ -381,12 +386,10 @@ class World:
             self._clearance_constants,
         )  # fmt: skip
         self._grip_force, self._human_force = (gfx, gfy), (hfx, hfy)
+        t, h = self.t, k.h
         for _ in range(k.substeps):
-            self.t += k.h
-        self.t = round(self.t, 9)
-        # nothing touches in free flight (that is its condition)
-        for touching in self._touching.values():
-            touching.shapes.clear()
+            t += h
+        self.t = round(t, 9)
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
         self._state = WorldState(
