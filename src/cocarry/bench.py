@@ -14,9 +14,12 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   ``peak_mib`` (peak resident memory of the process that planned, interpreter included)
   and ``growth_mib`` (of it, what set-up and query added);
 - ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
-  wall second, one core, the compiled code loaded first) of the fastest of three runs
-  with ``volunteer1``, seed 0 (``all_realtime_factors``: each run's), and its
-  ``tick_us``: the mean tick's time in ``person_and_sensor``, ``cycle`` and
+  wall second, one core, the compiled code loaded first; the episode's set-up and its
+  metrics included) of the fastest of five runs with ``volunteer1``, seed 0, taken in
+  five rounds over the scenarios (``all_realtime_factors``: each run's, in order; the
+  first run of a scenario plans its cost fields, the later ones find them planned, as
+  the episodes after the first in a process do, see ``cocarry.planning.shared``), and
+  its ``tick_us``: the mean tick's time in ``person_and_sensor``, ``cycle`` and
   ``record_and_world`` (recording the tick and the world's step);
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
 - ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
@@ -37,6 +40,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -145,9 +149,23 @@ def bench_planner(name: str, cols: int, rows: int) -> dict[str, Any]:
 
 def bench_simulation(scenario: str, repeats: int = 3) -> dict[str, Any]:
     """The fastest of ``repeats`` runs of :func:`_time_episode`, with every run's factor."""
-    runs = [_time_episode(scenario) for _ in range(repeats)]
-    best = max(runs, key=lambda r: r["realtime_factor"])
-    return {**best, "all_realtime_factors": [r["realtime_factor"] for r in runs]}
+    return bench_simulations([scenario], repeats)[0]
+
+
+def bench_simulations(scenarios: Sequence[str], rounds: int = 5) -> list[dict[str, Any]]:
+    """For each scenario, the fastest of ``rounds`` runs of :func:`_time_episode`, with
+    every run's factor in the order run. The rounds take the scenarios in turn, so the
+    runs of one scenario are spread over the whole measurement: a minute in which the
+    machine is busy with something else slows one run of each, not all of them."""
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name in scenarios}
+    for _ in range(rounds):
+        for name in scenarios:
+            runs[name].append(_time_episode(name))
+    out = []
+    for name in scenarios:
+        best = max(runs[name], key=lambda r: r["realtime_factor"])
+        out.append({**best, "all_realtime_factors": [r["realtime_factor"] for r in runs[name]]})
+    return out
 
 
 def _time_episode(scenario: str) -> dict[str, Any]:
@@ -294,11 +312,9 @@ def run_bench(full: bool = False, progress=None, scaling: bool = False) -> dict[
     for name, cols, rows in grids:
         say(f"planner on {name}")
         out["planner"].append(bench_planner(name, cols, rows))
-    out["simulation"] = []
     _warm_up()
-    for scenario in BUILTIN:
-        say(f"simulation of {scenario}")
-        out["simulation"].append(bench_simulation(scenario))
+    say(f"simulation of {', '.join(BUILTIN)}, five rounds")
+    out["simulation"] = bench_simulations(BUILTIN)
     if full:
         say("the default cocarry run")
         out["run_s"] = bench_run()

@@ -32,3 +32,21 @@ def test_unmeasured_budgets_are_none_and_minimum_budgets_fail_below():
     assert b["planner_4000x4000_mib"]["met"] is None
     assert b["cycle_median_ratio_1000_to_10"]["met"] is False  # 3.0 > 1.5
     assert b["simulation_min_realtime_factor"]["met"] is False  # the slowest scenario counts
+
+
+def test_simulation_rounds_take_the_scenarios_in_turn_and_keep_the_fastest(monkeypatch):
+    from cocarry import bench
+
+    order, factors = [], iter([10.0, 20.0, 30.0, 25.0, 5.0, 40.0])
+
+    def timed(name):
+        order.append(name)
+        return {"scenario": name, "realtime_factor": next(factors)}
+
+    monkeypatch.setattr(bench, "_time_episode", timed)
+    out = bench.bench_simulations(["a", "b"], rounds=3)
+    assert order == ["a", "b", "a", "b", "a", "b"]
+    assert [r["scenario"] for r in out] == ["a", "b"]
+    assert [r["realtime_factor"] for r in out] == [30.0, 40.0]
+    assert out[0]["all_realtime_factors"] == [10.0, 30.0, 5.0]
+    assert out[1]["all_realtime_factors"] == [20.0, 25.0, 40.0]
