@@ -26,7 +26,7 @@ import numpy as np
 
 from cocarry import jit
 from cocarry.control.action import drive
-from cocarry.control.limits import limit_twist
+from cocarry.control.limits import limit_twist, limit_twist_xy
 from cocarry.control.pd import PDState
 from cocarry.control.watchdog import input_fault
 from cocarry.errors import InvalidInputError, PlanningError
@@ -43,7 +43,16 @@ from cocarry.model.inference import HYPOTHESES, BeliefTracker, expected_directio
 from cocarry.model.intention import implicit_intention_xy, rotate_xy
 from cocarry.model.pair import Body, body_points, env_forces, sense
 from cocarry.model.projection import LazyProjections, project
-from cocarry.model.roles import RoleState, classify_roles, update_roles
+from cocarry.model.roles import (
+    MODES,
+    OPPOSED,
+    PAIRS,
+    RoleState,
+    classify_numbers,
+    role_numbers,
+    role_state,
+    update_numbers,
+)
 from cocarry.params import CycleParams
 from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
@@ -57,25 +66,114 @@ from cocarry.types import (
     Mode,
     Perception,
     Projection,
-    Role,
 )
 
 _NOMINAL_DT = 0.01
 _MAX_DT = 0.2
-_PLAIN = types.SimpleNamespace(sense=sense, drive=drive)
 _compiled: list = []  # the tick's compiled twins, made on first use (see cocarry.jit)
 
 
 def _tick_functions() -> types.SimpleNamespace | None:
-    """The compiled :func:`~cocarry.model.pair.sense` and :func:`~cocarry.control.action.drive`
-    (with the extra ``fast``), or None: the plain ones then run, with the same results."""
+    """The compiled :func:`decide` (with the extra ``fast``), or None: the plain one then
+    runs, with the same results."""
     if not jit.ENABLED:
         return None
     if not _compiled:
         _compiled.append(
-            jit.compile_family([sense, drive], replace={"border_vectors": border_vectors_packed})
+            jit.compile_family([decide], replace={"border_vectors": border_vectors_packed})
         )
     return _compiled[0]
+
+
+def decide(
+    obstacles, pose, c, human, body, waypoint, discs, control, attract, force, twist, accel,
+    c_offset, sensor_yaw, wrench, bar_mass,
+    mode, explicit, roles, role_params, t, weights, adversarial_gain,
+    goal, goal_params, settled_since, goal_reached,
+    pd, previous, dt, controller, limits, grid, zones,
+):  # fmt: skip
+    """One tick of perception, awareness and action on plain numbers, in the cycle's order.
+
+    :func:`~cocarry.model.pair.sense` (eqs 2-10, its first sixteen arguments); the roles
+    (:func:`~cocarry.model.roles.classify_numbers` with ``mode``'s number, ``explicit`` as
+    (take control, narrow passage) active and ``role_params`` as (weak force,
+    collaborative cos, adversarial cos, min dwell), then
+    :func:`~cocarry.model.roles.update_numbers` on ``roles``); the implicit intention and
+    the desired force (eqs 11, 13-15, with ``weights`` ``(w_E, w_h)``, ``w_E`` times
+    ``adversarial_gain`` and no potentiation for an adversarial human, no human term for
+    the teacher); the goal test (``goal`` the task's, ``goal_params`` the planner's
+    (tolerance, settle radius, settle force, settle time), ``settled_since`` NaN when not
+    resting, tested unless ``goal_reached`` or a narrow passage is active); then, unless
+    at the goal, :func:`~cocarry.control.action.drive` on the desired force, and at the goal
+    the quickest coordinated stop.
+
+    Returns sense's forces ``(rx, ry, gx, gy, ex, ey, raw, hx, hy, |f_h|, cos φ)``, the
+    suggested pair and whether at once, the new role numbers (five), ``(i_im, w_E, w_h,
+    f_des x, y, F_H x, y)``, ``(arrived, settled_since)`` and drive's nine numbers (at the
+    goal the PD's are zero and the monitor's factor 1).
+    """
+    rx, ry, gx, gy, ex, ey, _, _, raw, hx, hy, magnitude, cos_phi = sense(
+        obstacles, pose, c, human, body, waypoint, discs, control, attract, force, twist,
+        accel, c_offset, sensor_yaw, wrench, bar_mass,
+    )  # fmt: skip
+    weak, collaborative, adversarial, dwell = role_params
+    suggested, immediate = classify_numbers(
+        mode, explicit[0], explicit[1], magnitude, cos_phi, (weak, collaborative, adversarial)
+    )
+    current, candidate, since, switches, from_command = update_numbers(
+        roles, suggested, immediate, t, dwell
+    )
+    w_e, w_h = weights
+    i_im = implicit_intention_xy(hx, hy, gx, gy)
+    if current == OPPOSED:  # situation D: the robot favours the task
+        w_e *= adversarial_gain
+        i_im = 0.0
+    if mode == 1:  # teacher: the human's force is no input
+        fdx, fdy = desired_force_xy(ex, ey, 0.0, 0.0, i_im, w_e, w_h)
+    else:
+        fdx, fdy = desired_force_xy(ex, ey, hx, hy, i_im, w_e, w_h)
+    fhx, fhy = human_contribution_xy(hx, hy, i_im)
+    arrived = False
+    if not goal_reached and not explicit[1]:
+        arrived, settled_since = at_goal(t, c, (fdx, fdy), goal, goal_params, settled_since)
+    if goal_reached or arrived:
+        v, omega = limit_twist_xy(0.0, 0.0, previous[0], previous[1], dt, limits, True)
+        e_x = e_y = de_x = de_y = ux = uy = 0.0
+        scale = 1.0
+    else:
+        v, omega, e_x, e_y, de_x, de_y, ux, uy, scale = drive(
+            (fdx, fdy), pd, previous, dt, force[7], controller, limits, control, obstacles,
+            grid, pose, c, human, body, zones,
+        )  # fmt: skip
+    return (
+        rx, ry, gx, gy, ex, ey, raw, hx, hy, magnitude, cos_phi,
+        suggested, immediate, current, candidate, since, switches, from_command,
+        i_im, w_e, w_h, fdx, fdy, fhx, fhy, arrived, settled_since,
+        v, omega, e_x, e_y, de_x, de_y, ux, uy, scale,
+    )  # fmt: skip
+
+
+def at_goal(t, c, f_des, goal, params, settled_since):
+    """Within the goal tolerance, or settled in the equilibrium just short of it, and
+    since when the pair has rested (NaN: it has not).
+
+    The paper notes that obstacles near the goal move the pair's equilibrium to some
+    distance short of it; resting there (``|F_Des|`` under the settle force for the
+    settle time) within the settle radius counts as arriving. ``params`` is
+    ``(goal_tolerance_m, settle_radius_m, settle_force_N, settle_s)``.
+    """
+    tolerance, radius, settle_force, settle_s = params
+    dist = math.hypot(goal[0] - c[0], goal[1] - c[1])
+    if dist < tolerance:
+        return True, settled_since
+    if dist < radius and math.hypot(f_des[0], f_des[1]) < settle_force:
+        if math.isnan(settled_since):
+            settled_since = t
+        return t - settled_since >= settle_s, settled_since
+    return False, math.nan
+
+
+_PLAIN = types.SimpleNamespace(decide=decide)
 
 
 @dataclass
@@ -101,7 +199,7 @@ class _State:
     route_switches: int = 0
     button_presses: int = 0
     goal_reached: bool = False
-    settled_since: float | None = None
+    settled_since: float = math.nan  # since when resting near the goal (NaN: not)
     fault: str = ""
     monitor: str = ""
     pressed_at: dict[int, float] = field(default_factory=dict)
@@ -173,6 +271,19 @@ class PIACycle:
             float(grid_.resolution_m),
         )
         self._zones = (float(p.stop_zone_m), float(p.slow_zone_m))
+        r, aw, pp = p.roles, p.awareness, p.planner
+        self._mode = MODES.index(p.mode)
+        self._role_params = tuple(
+            float(v)
+            for v in (r.weak_force_N, r.collaborative_cos, r.adversarial_cos, r.min_dwell_s)
+        )
+        self._weights = (float(aw.w_e), float(aw.w_h))
+        self._adversarial_gain = float(aw.adversarial_w_e_gain)
+        self._goal_params = tuple(
+            float(v)
+            for v in (pp.goal_tolerance_m, pp.settle_radius_m, pp.settle_force_N, pp.settle_s)
+        )
+        self._roles: tuple[RoleState | None, tuple] = (None, ())  # see step
         self._bar_mass = float(g.bar_mass_kg)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._tick: tuple[types.SimpleNamespace, object] | None = None
@@ -199,23 +310,18 @@ class PIACycle:
         goal, pose, zero = (gx, gy), (gx, gy, 0.0), (0.0, 0.0)
         body = self._body[env.formation]
         control = self._control_offset(env.formation)
-        sense_args = (
+        args = (
             obstacles, pose, goal, goal, body, goal, discs, control, True,
             p.force.as_tuple, zero, zero, self._c_offset(env.formation), 0.0, zero,
             self._bar_mass,
+            self._mode, (False, False), role_numbers(RoleState()), self._role_params, 0.0,
+            self._weights, self._adversarial_gain, goal, self._goal_params, math.nan, False,
+            (0.0, 0.0, 0.0, 0.0, False), zero, _NOMINAL_DT, self._controller,
+            p.limits.as_tuple, self._grid_clearance, self._zones,
         )  # fmt: skip
-        drive_args = (
-            zero, (0.0, 0.0, 0.0, 0.0, False), zero, _NOMINAL_DT, p.force.as_tuple[7],
-            self._controller, p.limits.as_tuple, control, obstacles, self._grid_clearance,
-            pose, goal, goal, body, self._zones,
-        )  # fmt: skip
-        tick.sense(*sense_args)
-        tick.drive(*drive_args)
+        tick.decide(*args)
         # from here on the tick calls the machine code for these types directly
-        fast = types.SimpleNamespace(
-            sense=jit.fixed(tick.sense, sense_args), drive=jit.fixed(tick.drive, drive_args)
-        )
-        self._tick = (fast, obstacles)
+        self._tick = (types.SimpleNamespace(decide=jit.fixed(tick.decide, args)), obstacles)
 
     def reset(self) -> None:
         """Forget everything about the episode so far (the map and plans stay cached)."""
@@ -541,25 +647,30 @@ class PIACycle:
         else:
             accel = (0.0, 0.0)
         human = (p.human.x, p.human.y)
-        rx, ry, gx, gy, ex, ey, _, _, raw, hx, hy, force, cos_phi = tick.sense(
-            obstacles,
-            (x, y, th),
-            c,
-            human,
-            body,
-            s.waypoint,
-            discs,
-            control,
-            attract,
-            params.force.as_tuple,
-            twist,
-            accel,
-            c_offset,
-            p.sensor_yaw,
-            (p.wrench.fx, p.wrench.fy),
-            self._bar_mass,
-        )
-        f_rep, f_goal, f_env, f_h = (rx, ry), (gx, gy), (ex, ey), (hx, hy)
+        if self._roles[0] is not s.roles:  # the role state's numbers, kept while it stays
+            self._roles = (s.roles, role_numbers(s.roles))
+        aw = params.awareness
+        if weights is not None:
+            weights = (float(weights[0]), float(weights[1]))
+        kinds = env.kinds
+        narrow = IntentionKind.NARROW_PASSAGE in kinds
+        pd = s.pd
+        (
+            rx, ry, gx, gy, ex, ey, raw, hx, hy, _, cos_phi,
+            suggested, _, *role_numbers_now, i_im, w_e, w_h, fdx, fdy, fhx, fhy,
+            arrived, settled_since, v, omega, e_x, e_y, de_x, de_y, ux, uy, scale,
+        ) = tick.decide(
+            obstacles, (x, y, th), c, human, body, s.waypoint, discs, control, attract,
+            params.force.as_tuple, twist, accel, c_offset, p.sensor_yaw,
+            (p.wrench.fx, p.wrench.fy), self._bar_mass,
+            self._mode, (IntentionKind.TAKE_CONTROL in kinds, narrow), self._roles[1],
+            self._role_params, t, weights or self._weights, self._adversarial_gain,
+            self.goal, self._goal_params, s.settled_since, s.goal_reached,
+            (pd.error_x, pd.error_y, pd.d_error_x, pd.d_error_y, pd.started),
+            (s.v_cmd, s.omega_cmd), dt, self._controller, params.limits.as_tuple,
+            self._grid_clearance, self._zones,
+        )  # fmt: skip
+        f_rep, f_goal, f_env, f_h, f_des = (rx, ry), (gx, gy), (ex, ey), (hx, hy), (fdx, fdy)
         if raw > params.safety_force_N:
             # power and force limiting (ISO/TS 15066): a pull this hard is no intention
             return self._stop(
@@ -569,52 +680,23 @@ class PIACycle:
                 events,
             )
 
-        suggested, immediate = classify_roles(params.mode, env.kinds, force, cos_phi, params.roles)
-        s.roles = update_roles(s.roles, suggested, immediate, t, params.roles.min_dwell_s)
+        # the roles (Section V), with the dwell rule
+        numbers = tuple(role_numbers_now)
+        if numbers != self._roles[1]:
+            s.roles = role_state(numbers)
+            self._roles = (s.roles, numbers)
         roles = s.roles.current
+        suggested_roles = PAIRS[suggested]
 
-        aw = params.awareness
-        w_e, w_h = weights if weights is not None else (aw.w_e, aw.w_h)
-        i_im = implicit_intention_xy(f_h[0], f_h[1], f_goal[0], f_goal[1])
-        if roles.human is Role.ADVERSARIAL:
-            w_e *= aw.adversarial_w_e_gain  # situation D: the robot favours the task
-            i_im = 0.0
-        f_human_term = f_h if params.mode is not Mode.TEACHER else (0.0, 0.0)
-        f_des = desired_force_xy(
-            f_env[0], f_env[1], f_human_term[0], f_human_term[1], i_im, w_e, w_h
-        )
-
-        if (
-            not s.goal_reached
-            and IntentionKind.NARROW_PASSAGE not in env.kinds
-            and self._at_goal(t, c, f_des)
-        ):
+        # the goal test, the PD controller, the limits and the collision monitor (VI)
+        if not s.goal_reached and not narrow:
+            s.settled_since = settled_since
+        if arrived:
             s.goal_reached = True
             events.append("goal reached")
         if s.goal_reached:
-            v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, params.limits)
-            ux = uy = 0.0
             reason = "goal reached"
         else:
-            # the PD controller, the limits and the collision monitor (Section VI)
-            pd = s.pd
-            v, omega, e_x, e_y, de_x, de_y, ux, uy, scale = tick.drive(
-                f_des,
-                (pd.error_x, pd.error_y, pd.d_error_x, pd.d_error_y, pd.started),
-                (s.v_cmd, s.omega_cmd),
-                dt,
-                params.force.as_tuple[7],
-                self._controller,
-                params.limits.as_tuple,
-                control,
-                obstacles,
-                self._grid_clearance,
-                (x, y, th),
-                c,
-                human,
-                body,
-                self._zones,
-            )
             s.pd = PDState(e_x, e_y, de_x, de_y, True)
             reason = ""
             if scale < 1.0:  # the collision monitor slows down, and stops, before contact
@@ -666,13 +748,13 @@ class PIACycle:
             f_h=f_h,
             i_im=i_im,
             cos_phi=cos_phi,
-            f_human_contribution=human_contribution_xy(f_h[0], f_h[1], i_im),
+            f_human_contribution=(fhx, fhy),
             f_des=f_des,
             w_e=w_e,
             w_h=w_h,
             effort=(ux, uy),
             roles=roles,
-            suggested_roles=suggested,
+            suggested_roles=suggested_roles,
             # what _bookkeeping gives, written out: this runs every tick
             intentions=s.intentions,
             events=tuple(events),
@@ -717,25 +799,6 @@ class PIACycle:
         ):
             return ""
         return "pose is outside the map"
-
-    def _at_goal(self, t: float, c: tuple[float, float], f_des: tuple[float, float]) -> bool:
-        """Within the goal tolerance, or settled in the equilibrium just short of it.
-
-        The paper notes that obstacles near the goal move the pair's equilibrium to some
-        distance short of it; resting there (``|F_Des|`` under ``settle_force_N`` for
-        ``settle_s``) within ``settle_radius_m`` counts as arriving.
-        """
-        pp = self.params.planner
-        s = self._s
-        dist = math.hypot(self.goal[0] - c[0], self.goal[1] - c[1])
-        if dist < pp.goal_tolerance_m:
-            return True
-        if dist < pp.settle_radius_m and math.hypot(*f_des) < pp.settle_force_N:
-            if s.settled_since is None:
-                s.settled_since = t
-            return t - s.settled_since >= pp.settle_s
-        s.settled_since = None
-        return False
 
     def _stop(
         self, p: Perception, dt: float, reason: str, events: list[str]
