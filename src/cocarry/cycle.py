@@ -284,6 +284,7 @@ class PIACycle:
             for v in (pp.goal_tolerance_m, pp.settle_radius_m, pp.settle_force_N, pp.settle_s)
         )
         self._roles: tuple[RoleState | None, tuple] = (None, ())  # see step
+        self._watch: tuple[object, float, tuple] = (None, math.inf, ())  # _handle_intentions
         self._bar_mass = float(g.bar_mass_kg)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._tick: tuple[types.SimpleNamespace, object] | None = None
@@ -482,21 +483,32 @@ class PIACycle:
         if not s.intentions and not any(p.buttons):
             s.buttons = tuple(p.buttons)  # nothing active, nothing pressed: nothing to do
             return
-        if any(p.t >= i.t_end for i in s.intentions):
+        watch = self._watch
+        if watch[0] is not s.intentions:  # the earliest end and the sub-goals, per tuple
+            subgoals = tuple(
+                i.subgoal
+                for i in s.intentions
+                if i.kind is IntentionKind.NARROW_PASSAGE and i.subgoal
+            )
+            ends = [i.t_end for i in s.intentions]
+            watch = self._watch = (s.intentions, min(ends, default=math.inf), subgoals)
+        if p.t >= watch[1]:  # one has run out
             kept, expired = split_expired(s.intentions, p.t)
         else:
             kept, expired = s.intentions, ()
         for gone in expired:
             events.append(f"expired {gone.kind.value}")
         # a narrow passage is done once its sub-goal is reached
-        done = tuple(
-            i
-            for i in kept
-            if i.kind is IntentionKind.NARROW_PASSAGE
-            and i.subgoal
-            and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy)
-            < 2 * self.params.planner.goal_tolerance_m
-        )
+        near = 2 * self.params.planner.goal_tolerance_m
+        done: tuple[ActiveIntention, ...] = ()
+        if any(math.hypot(x - cx, y - cy) < near for x, y in watch[2]):
+            done = tuple(
+                i
+                for i in kept
+                if i.kind is IntentionKind.NARROW_PASSAGE
+                and i.subgoal
+                and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy) < near
+            )
         if expired or done:  # otherwise the same intentions: keep the tuple
             events.extend("completed narrow_passage" for _ in done)
             s.intentions = tuple(i for i in kept if i not in done)

@@ -87,12 +87,12 @@ class CycleInfo:
             "w_e": self.w_e,
             "role_human": roles.human._value_,
             "role_robot": roles.robot._value_,
-            "intentions": _kinds(intentions, inferred_only=False) if intentions else "",
+            "intentions": _kinds(intentions, inferred_only=False),
             "events": " | ".join(self.events),
             "replans": self.replans,
             "route_switches": self.route_switches,
             "button_presses": self.button_presses,
-            "inferred": _kinds(intentions, inferred_only=True) if intentions else "",
+            "inferred": _kinds(intentions, inferred_only=True),
             **(dict(zip(_BELIEF_KEYS, self.belief, strict=True)) if self.belief else _NO_BELIEF),
         }
 
@@ -105,4 +105,15 @@ def _kinds(intentions: tuple[ActiveIntention, ...], inferred_only: bool) -> str:
     """The intentions' kinds (of the inferred ones only, if asked), sorted, joined by +."""
     if not intentions:
         return ""
+    global _last_kinds
+    last = _last_kinds  # one tuple, read and replaced whole (safe across threads)
+    if last[0] is not intentions:  # the cycle keeps its tuple while the intentions stay
+        last = _last_kinds = (intentions, _joined(intentions, False), _joined(intentions, True))
+    return last[2] if inferred_only else last[1]
+
+
+def _joined(intentions: tuple[ActiveIntention, ...], inferred_only: bool) -> str:
     return "+".join(sorted(i.kind.value for i in intentions if i.inferred or not inferred_only))
+
+
+_last_kinds: tuple = (None, "", "")  # the last intentions _kinds saw, and their texts
