@@ -55,50 +55,40 @@ class CycleInfo:
     hypotheses: tuple[Projection, ...] = ()
 
     def row(self) -> dict[str, float | int | str | bool]:
-        """A flat record of the scalar quantities, for a trace file (an enum's ``_value_``
-        is its ``value``, without the property's cost)."""
+        """A flat record of the scalar quantities, for a trace file: :data:`ROW_KEYS` and
+        :meth:`row_values`."""
+        return dict(zip(ROW_KEYS, self.row_values(), strict=True))
+
+    def row_values(self) -> tuple[float | int | str | bool, ...]:
+        """The values of :meth:`row`, in the order of :data:`ROW_KEYS` (an enum's
+        ``_value_`` is its ``value``, without the property's cost)."""
         c, w, rep, goal, env, h, des = (
             self.c_origin, self.waypoint, self.f_rep, self.f_goal, self.f_env, self.f_h,
             self.f_des,
         )  # fmt: skip
         roles, intentions = self.roles, self.intentions
-        return {
-            "t": self.t,
-            "dt": self.dt,
-            "fault": self.fault,
-            "goal_reached": self.goal_reached,
-            "formation": self.formation._value_,
-            "c_x": c[0],
-            "c_y": c[1],
-            "waypoint_x": w[0],
-            "waypoint_y": w[1],
-            "f_rep_x": rep[0],
-            "f_rep_y": rep[1],
-            "f_goal_x": goal[0],
-            "f_goal_y": goal[1],
-            "f_env_x": env[0],
-            "f_env_y": env[1],
-            "f_h_x": h[0],
-            "f_h_y": h[1],
-            "i_im": self.i_im,
-            "cos_phi": self.cos_phi,
-            "f_des_x": des[0],
-            "f_des_y": des[1],
-            "w_e": self.w_e,
-            "role_human": roles.human._value_,
-            "role_robot": roles.robot._value_,
-            "intentions": _kinds(intentions, inferred_only=False),
-            "events": " | ".join(self.events),
-            "replans": self.replans,
-            "route_switches": self.route_switches,
-            "button_presses": self.button_presses,
-            "inferred": _kinds(intentions, inferred_only=True),
-            **(dict(zip(_BELIEF_KEYS, self.belief, strict=True)) if self.belief else _NO_BELIEF),
-        }
+        return (
+            self.t, self.dt, self.fault, self.goal_reached, self.formation._value_,
+            c[0], c[1], w[0], w[1], rep[0], rep[1], goal[0], goal[1], env[0], env[1],
+            h[0], h[1], self.i_im, self.cos_phi, des[0], des[1], self.w_e,
+            roles.human._value_, roles.robot._value_,
+            _kinds(intentions, inferred_only=False), " | ".join(self.events),
+            self.replans, self.route_switches, self.button_presses,
+            _kinds(intentions, inferred_only=True),
+            *(self.belief or _NO_BELIEF),
+        )  # fmt: skip
 
 
 _BELIEF_KEYS = tuple(f"belief_{name}" for name in HYPOTHESES)
-_NO_BELIEF = dict.fromkeys(_BELIEF_KEYS, "")
+_NO_BELIEF = ("",) * len(_BELIEF_KEYS)
+ROW_KEYS = (
+    "t", "dt", "fault", "goal_reached", "formation", "c_x", "c_y", "waypoint_x",
+    "waypoint_y", "f_rep_x", "f_rep_y", "f_goal_x", "f_goal_y", "f_env_x", "f_env_y",
+    "f_h_x", "f_h_y", "i_im", "cos_phi", "f_des_x", "f_des_y", "w_e", "role_human",
+    "role_robot", "intentions", "events", "replans", "route_switches", "button_presses",
+    "inferred", *_BELIEF_KEYS,
+)  # fmt: skip
+"""The columns of :meth:`CycleInfo.row`, in order (``t`` first)."""
 
 
 def _kinds(intentions: tuple[ActiveIntention, ...], inferred_only: bool) -> str:

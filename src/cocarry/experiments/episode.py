@@ -18,9 +18,10 @@ import numpy as np
 
 from cocarry.cycle import PIACycle
 from cocarry.experiments.metrics import episode_metrics
+from cocarry.experiments.trace import Trace
 from cocarry.humans.person import SimulatedPerson, Task
 from cocarry.humans.profiles import HumanProfile
-from cocarry.info import CycleInfo
+from cocarry.info import ROW_KEYS, CycleInfo
 from cocarry.scenarios.loader import LoadedScenario
 from cocarry.sim.faults import FaultInjector, faults_from
 from cocarry.sim.sensor import ForceSensor
@@ -39,7 +40,7 @@ class EpisodeResult:
     scenario: str
     human: str
     seed: int
-    trace: list[dict[str, Any]] = field(default_factory=list)
+    trace: Trace = field(default_factory=Trace)
     routes: list[dict[str, Any]] = field(default_factory=list)  # {t, reason, points}
     events: list[dict[str, Any]] = field(default_factory=list)  # {t, source, text}
     contacts: list[dict[str, Any]] = field(default_factory=list)
@@ -47,7 +48,7 @@ class EpisodeResult:
     metrics: dict[str, Any] = field(default_factory=dict)
 
     def column(self, name: str) -> np.ndarray:
-        return np.array([row[name] for row in self.trace])
+        return np.array(self.trace.column(name))
 
 
 @functools.lru_cache(maxsize=256)
@@ -97,6 +98,34 @@ def _row(
         row["t"] = round(state.t, 6)
     row.update(cycle)
     return row
+
+
+# _row's columns for the cycle's own record: its "t" (the cycle's) first, the world's,
+# then the rest of the record's
+TRACE_COLUMNS = (
+    "t", "robot_x", "robot_y", "robot_theta", "v", "omega", "v_cmd", "omega_cmd",
+    "stopping", "human_x", "human_y", "grasp_x", "grasp_y", "handle_x", "handle_y",
+    "handle_vx", "handle_vy", "bar_angle", "arm_yaw", "human_fx", "human_fy",
+    "human_force_N", "wrench_fx", "wrench_fy", "wrench_tz", "buttons", "contacts",
+    "clearance_m", *ROW_KEYS[1:],
+)  # fmt: skip
+
+
+def _row_values(
+    state: WorldState, info: CycleInfo, command: Command, action: HumanAction
+) -> tuple[Any, ...]:
+    """:func:`_row`'s values for the cycle's own record, in the order of TRACE_COLUMNS."""
+    fx, fy = state.human_force
+    robot, twist, human = state.robot, state.robot_twist, state.human
+    grasp, handle, hv, wrench = state.grasp, state.handle, state.handle_velocity, state.wrench
+    cycle = info.row_values()
+    return (
+        cycle[0], robot.x, robot.y, robot.theta, twist.v, twist.omega, command.v,
+        command.omega, command.stopping, human.x, human.y, grasp[0], grasp[1], handle[0],
+        handle[1], hv[0], hv[1], state.bar_angle, state.arm_yaw, fx, fy, math.hypot(fx, fy),
+        wrench.fx, wrench.fy, wrench.tz, _buttons_text(action.buttons), state.contacts,
+        state.clearance_m, *cycle[1:],
+    )  # fmt: skip
 
 
 class Episode:
@@ -231,7 +260,13 @@ class Episode:
         result = self.result
         if self.recorder is not None:
             self.recorder.tick(perception, command, info, params.geometry)
-        result.trace.append(_row(state, info, command, action))
+        trace = result.trace
+        if type(info) is CycleInfo and (trace.columns is None or trace.columns is TRACE_COLUMNS):
+            if trace.columns is None:
+                result.trace = trace = Trace(TRACE_COLUMNS)
+            trace.append_values(_row_values(state, info, command, action))
+        else:  # a stand-in for the cycle's record (the live rig's): its own columns
+            trace.append(_row(state, info, command, action))
         for text in info.events:
             result.events.append({"t": state.t, "source": "robot", "text": text})
         log = self.person.log

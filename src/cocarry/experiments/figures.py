@@ -93,7 +93,7 @@ def trajectory_figure(result: EpisodeResult, loaded: LoadedScenario, path: Path)
     cx, cy = result.column("c_x"), result.column("c_y")
     rx, ry = result.column("robot_x"), result.column("robot_y")
     hx, hy = result.column("human_x"), result.column("human_y")
-    roles = [row["role_human"] for row in result.trace]
+    roles = result.trace.column("role_human")
     segments = np.stack(
         [np.column_stack([cx[:-1], cy[:-1]]), np.column_stack([cx[1:], cy[1:]])], axis=1
     )

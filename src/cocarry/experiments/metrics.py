@@ -5,7 +5,6 @@ from __future__ import annotations
 import collections
 import itertools
 import math
-import operator
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -92,15 +91,13 @@ _NUMBERS = (
     "handle_vy", "bar_angle", "clearance_m", "v", "omega",
 )  # fmt: skip
 _TEXTS = ("role_human", "role_robot", "buttons", "events", "fault")
-_USED = operator.itemgetter(*_NUMBERS, *_TEXTS)
 
 
 def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) -> dict[str, Any]:
     """The contract fields of ``episode.json`` (DESIGN.md) and the rest of the protocol's."""
     trace = result.trace
-    # the columns used, in one pass over the rows: a pass per column costs a cache miss
-    # per row and column
-    values = dict(zip(_NUMBERS + _TEXTS, zip(*map(_USED, trace), strict=True), strict=True))
+    # the columns used, in one pass over the rows
+    values = dict(zip(_NUMBERS + _TEXTS, trace.columns_of(*_NUMBERS, *_TEXTS), strict=True))
     columns = {name: np.array(values[name], dtype=float) for name in _NUMBERS}
     col = columns.__getitem__
     t = col("t")

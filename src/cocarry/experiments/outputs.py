@@ -39,10 +39,11 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 def trace_csv(result: EpisodeResult) -> bytes:
     buffer = io.StringIO()
-    if result.trace:
-        writer = csv.DictWriter(buffer, fieldnames=list(result.trace[0]), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(result.trace)
+    trace = result.trace
+    if trace:
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(trace.columns)
+        writer.writerows(trace.values())
     return buffer.getvalue().encode("utf-8")
 
 

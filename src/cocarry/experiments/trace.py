@@ -1,0 +1,107 @@
+"""An episode's trace: one row per control tick, kept as tuples under one set of columns.
+
+Rows read as dicts (``trace[i]``, iterating), as they did when they were stored as
+dicts; a column or several are read without making any (:meth:`Trace.column`,
+:meth:`Trace.columns`). A tuple of a tick's values is a third of a dict of them, and the
+episode makes one a tick.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any, overload
+
+
+class Trace(Sequence[dict[str, Any]]):
+    """Rows of the same columns, in order; ``columns`` is None until the first row."""
+
+    __slots__ = ("_index", "_rows", "columns")
+
+    def __init__(self, columns: Sequence[str] | None = None) -> None:
+        self.columns: tuple[str, ...] | None = None if columns is None else tuple(columns)
+        self._rows: list[tuple[Any, ...]] = []
+        self._index: dict[str, int] = {}
+        if self.columns is not None:
+            self._index_columns()
+
+    def _index_columns(self) -> None:
+        assert self.columns is not None
+        if len(set(self.columns)) != len(self.columns):
+            raise ValueError(f"a trace's columns must differ, got {self.columns}")
+        self._index = {name: i for i, name in enumerate(self.columns)}
+
+    def append(self, row: Mapping[str, Any]) -> None:
+        """Add a row given as a mapping with the trace's columns (the first sets them)."""
+        if self.columns is None:
+            self.columns = tuple(row)
+            self._index_columns()
+        elif tuple(row) != self.columns:
+            raise ValueError(
+                f"a row's columns differ from the trace's: {sorted(set(row) ^ set(self.columns))}"
+                if set(row) != set(self.columns)
+                else "a row's columns are in another order than the trace's"
+            )
+        self._rows.append(tuple(row.values()))
+
+    def append_values(self, values: tuple[Any, ...]) -> None:
+        """Add a row given as its values, in the order of ``columns`` (already set)."""
+        self._rows.append(values)
+
+    def values(self) -> list[tuple[Any, ...]]:
+        """The rows as tuples of values, in the order of ``columns``."""
+        return self._rows
+
+    def column(self, name: str) -> list[Any]:
+        """One column's values, tick by tick."""
+        return list(map(operator.itemgetter(self._position(name)), self._rows))
+
+    def columns_of(self, *names: str) -> list[tuple[Any, ...]]:
+        """Several columns' values (a tuple each, tick by tick), in one pass over the rows."""
+        if not names:
+            return []
+        if not self._rows:
+            return [() for _ in names]
+        picked = operator.itemgetter(*(self._position(n) for n in names))
+        if len(names) == 1:
+            return [tuple(map(picked, self._rows))]
+        return list(zip(*map(picked, self._rows), strict=True))
+
+    def _position(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            raise KeyError(f"the trace has no column {name!r}") from None
+
+    def _row(self, values: tuple[Any, ...]) -> dict[str, Any]:
+        assert self.columns is not None
+        return dict(zip(self.columns, values, strict=True))
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    @overload
+    def __getitem__(self, i: int) -> dict[str, Any]: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[dict[str, Any]]: ...
+    def __getitem__(self, i: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
+        if isinstance(i, slice):
+            return [self._row(v) for v in self._rows[i]]
+        return self._row(self._rows[i])
+
+    def __iter__(self) -> Iterator[dict[str, Any]]:
+        return map(self._row, self._rows)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Trace):
+            return (not self._rows and not other._rows) or (
+                self.columns == other.columns and self._rows == other._rows
+            )
+        if isinstance(other, Sequence) and not isinstance(other, str | bytes):
+            return len(other) == len(self) and all(a == b for a, b in zip(self, other, strict=True))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"Trace({len(self)} rows of {len(self.columns or ())} columns)"

@@ -1,0 +1,66 @@
+"""The episode's trace: rows kept as tuples, read as dicts."""
+
+import csv
+import io
+
+import pytest
+
+from cocarry.experiments.episode import TRACE_COLUMNS, Episode, _row, _row_values
+from cocarry.experiments.outputs import trace_csv
+from cocarry.experiments.trace import Trace
+from cocarry.humans import get_profile
+from cocarry.scenarios import load_scenario
+
+
+def test_rows_read_back_as_the_dicts_they_were():
+    trace = Trace()
+    rows = [{"t": 0.01 * k, "role": "neutral" if k % 2 else "master", "n": k} for k in range(5)]
+    for row in rows:
+        trace.append(row)
+    assert trace.columns == ("t", "role", "n")
+    assert len(trace) == 5 and bool(trace)
+    assert trace[0] == rows[0] and trace[-1] == rows[-1]
+    assert list(trace) == rows and trace == rows
+    assert trace[1:4:2] == [rows[1], rows[3]]
+    assert trace.column("role") == [r["role"] for r in rows]
+    assert trace.columns_of("n", "t") == [tuple(range(5)), tuple(0.01 * k for k in range(5))]
+    assert trace.columns_of("n") == [tuple(range(5))]
+    other = Trace(("t", "role", "n"))
+    for row in rows:
+        other.append_values(tuple(row.values()))
+    assert other == trace and trace != rows[:4]
+    assert not Trace() and Trace() == Trace(("x",)) == []
+
+
+def test_a_row_of_other_columns_is_refused_by_name():
+    trace = Trace()
+    trace.append({"t": 0.0, "v": 1.0})
+    with pytest.raises(ValueError, match=r"differ from the trace's: \['w'\]"):
+        trace.append({"t": 0.0, "v": 1.0, "w": 2.0})
+    with pytest.raises(ValueError, match="another order"):
+        trace.append({"v": 1.0, "t": 0.0})
+    with pytest.raises(KeyError, match="no column 'speed'"):
+        trace.column("speed")
+    assert len(trace) == 1  # nothing half-added
+    with pytest.raises(ValueError, match="must differ"):
+        Trace(("t", "t"))
+
+
+def test_the_episodes_row_values_are_its_row_and_the_file_is_dictwriters():
+    episode = Episode(load_scenario("paper4"), get_profile("volunteer1"), 0)
+    rows = []
+    for _ in range(400):  # into the buttons: intentions, events
+        episode.perceive()
+        episode.decide()
+        rows.append(_row(episode.state, episode.info, episode.command, episode.action))
+        values = _row_values(episode.state, episode.info, episode.command, episode.action)
+        assert dict(zip(TRACE_COLUMNS, values, strict=True)) == rows[-1]
+        assert tuple(rows[-1]) == TRACE_COLUMNS
+        episode.advance()
+    assert any(r["events"] for r in rows) and any(r["buttons"] != "00000" for r in rows)
+    assert episode.result.trace == rows
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    assert trace_csv(episode.result) == buffer.getvalue().encode("utf-8")
