@@ -85,33 +85,77 @@ def _tick_functions() -> types.SimpleNamespace | None:
     return _compiled[0]
 
 
+def pack(
+    body, control, attract, force, c_offset, bar_mass, mode, role_params, adversarial_gain,
+    goal, goal_params, controller, limits, grid_frame, zones,
+):  # fmt: skip
+    """What :func:`decide` takes that stays while the environment does, as one list of
+    numbers (bools as 0 or 1): one argument instead of fifty, each of which compiled
+    code would otherwise take apart on every call. :func:`unpack` gives it back.
+    ``grid_frame`` is the grid's origin and cell, the rest as :func:`decide` names them."""
+    return [
+        *body, *control, float(attract), *force[:2], float(force[2]), *force[3:], *c_offset,
+        bar_mass, float(mode), *role_params, adversarial_gain, *goal, *goal_params,
+        *controller[:5], float(controller[5]), *limits, *grid_frame, *zones,
+    ]  # fmt: skip
+
+
+def unpack(k):
+    """:func:`pack`'s arguments from its list (or an array of it)."""
+    return (
+        (k[0], k[1], k[2], k[3], k[4], k[5], k[6]),  # body
+        (k[7], k[8]),  # control
+        k[9] != 0.0,  # attract
+        (k[10], k[11], k[12] != 0.0, k[13], k[14], k[15], k[16], k[17]),  # force
+        (k[18], k[19]),  # c_offset
+        k[20],  # bar_mass
+        int(k[21]),  # mode
+        (k[22], k[23], k[24], k[25]),  # role_params
+        k[26],  # adversarial_gain
+        (k[27], k[28]),  # goal
+        (k[29], k[30], k[31], k[32]),  # goal_params
+        (k[33], k[34], k[35], k[36], k[37], k[38] != 0.0),  # controller
+        (k[39], k[40], k[41], k[42], k[43]),  # limits
+        (k[44], k[45], k[46]),  # grid_frame
+        (k[47], k[48]),  # zones
+    )
+
+
 def decide(
-    obstacles, pose, c, human, body, waypoint, discs, control, attract, force, twist, accel,
-    c_offset, sensor_yaw, wrench, bar_mass,
-    mode, explicit, roles, role_params, t, weights, adversarial_gain,
-    goal, goal_params, settled_since, goal_reached,
-    pd, previous, dt, controller, limits, grid, zones,
+    k, obstacles, clearance, discs, pose, c, human, waypoint, twist, accel, sensor_yaw,
+    wrench, explicit, roles, t, weights, settled_since, goal_reached, pd, previous, dt,
 ):  # fmt: skip
     """One tick of perception, awareness and action on plain numbers, in the cycle's order.
 
-    :func:`~cocarry.model.pair.sense` (eqs 2-10, its first sixteen arguments); the roles
-    (:func:`~cocarry.model.roles.classify_numbers` with ``mode``'s number, ``explicit`` as
-    (take control, narrow passage) active and ``role_params`` as (weak force,
-    collaborative cos, adversarial cos, min dwell), then
-    :func:`~cocarry.model.roles.update_numbers` on ``roles``); the implicit intention and
-    the desired force (eqs 11, 13-15, with ``weights`` ``(w_E, w_h)``, ``w_E`` times
-    ``adversarial_gain`` and no potentiation for an adversarial human, no human term for
-    the teacher); the goal test (``goal`` the task's, ``goal_params`` the planner's
-    (tolerance, settle radius, settle force, settle time), ``settled_since`` NaN when not
-    resting, tested unless ``goal_reached`` or a narrow passage is active); then, unless
-    at the goal, :func:`~cocarry.control.action.drive` on the desired force, and at the goal
-    the quickest coordinated stop.
+    ``k`` holds what stays while the environment does (:func:`pack`): the pair's body, the
+    control point, whether the goal attracts, the force parameters, frame C's origin and
+    the bar's mass (as :func:`~cocarry.model.pair.sense` takes them), the mode's number,
+    the role parameters (weak force, collaborative cos, adversarial cos, min dwell), the
+    adversarial gain of ``w_E``, the task's goal, the goal test's parameters (tolerance,
+    settle radius, settle force, settle time), the controller, the limits, the grid's
+    frame (with ``clearance``, the grid as the collision monitor takes it) and the
+    monitor's zones (as :func:`~cocarry.control.action.drive` takes them).
+
+    In order: :func:`~cocarry.model.pair.sense` (eqs 2-10); the roles
+    (:func:`~cocarry.model.roles.classify_numbers`, ``explicit`` as (take control, narrow
+    passage) active, then :func:`~cocarry.model.roles.update_numbers` on ``roles``); the
+    implicit intention and the desired force (eqs 11, 13-15, with ``weights`` ``(w_E,
+    w_h)``, ``w_E`` times the adversarial gain and no potentiation for an adversarial
+    human, no human term for the teacher); the goal test (:func:`at_goal`,
+    ``settled_since`` NaN when not resting, unless ``goal_reached`` or a narrow passage is
+    active); then, unless at the goal, :func:`~cocarry.control.action.drive` on the
+    desired force, and at the goal the quickest coordinated stop.
 
     Returns sense's forces ``(rx, ry, gx, gy, ex, ey, raw, hx, hy, |f_h|, cos φ)``, the
     suggested pair and whether at once, the new role numbers (five), ``(i_im, w_E, w_h,
     f_des x, y, F_H x, y)``, ``(arrived, settled_since)`` and drive's nine numbers (at the
     goal the PD's are zero and the monitor's factor 1).
     """
+    (
+        body, control, attract, force, c_offset, bar_mass, mode, role_params,
+        adversarial_gain, goal, goal_params, controller, limits, grid_frame, zones,
+    ) = unpack(k)  # fmt: skip
+    grid = (clearance, grid_frame[0], grid_frame[1], grid_frame[2])
     rx, ry, gx, gy, ex, ey, _, _, raw, hx, hy, magnitude, cos_phi = sense(
         obstacles, pose, c, human, body, waypoint, discs, control, attract, force, twist,
         accel, c_offset, sensor_yaw, wrench, bar_mass,
@@ -307,18 +351,12 @@ class PIACycle:
         tick, obstacles, discs = self._tick_inputs(env)
         if tick is _PLAIN:
             return
-        p = self.params
         goal, pose, zero = (gx, gy), (gx, gy, 0.0), (0.0, 0.0)
-        body = self._body[env.formation]
-        control = self._control_offset(env.formation)
         args = (
-            obstacles, pose, goal, goal, body, goal, discs, control, True,
-            p.force.as_tuple, zero, zero, self._c_offset(env.formation), 0.0, zero,
-            self._bar_mass,
-            self._mode, (False, False), role_numbers(RoleState()), self._role_params, 0.0,
-            self._weights, self._adversarial_gain, goal, self._goal_params, math.nan, False,
-            (0.0, 0.0, 0.0, 0.0, False), zero, _NOMINAL_DT, self._controller,
-            p.limits.as_tuple, self._grid_clearance, self._zones,
+            np.array(self._constants(env), dtype=np.float64), obstacles, self.grid.clearance_m,
+            discs, pose, goal, goal, goal, zero, zero, 0.0, zero, (False, False),
+            role_numbers(RoleState()), 0.0, self._weights, math.nan, False,
+            (0.0, 0.0, 0.0, 0.0, False), zero, _NOMINAL_DT,
         )  # fmt: skip
         tick.decide(*args)
         # from here on the tick calls the machine code for these types directly
@@ -591,14 +629,24 @@ class PIACycle:
         return tick, obstacles, self._discs[1]
 
     def _inputs_for(self, env: Environment) -> tuple[object, ...]:
-        """What the tick's functions take that follows from ``env`` alone: ``env``, then
-        :meth:`_tick_inputs`, the body, the control point, frame C's origin (robot frame)
-        and whether the goal attracts. Kept while the environment stays."""
+        """What the tick's function takes that follows from ``env`` alone: ``env``, then
+        :meth:`_tick_inputs` and :func:`pack`'s constants (a list for the plain function,
+        an array for the compiled one). Kept while the environment stays."""
+        tick, obstacles, discs = self._tick_inputs(env)
+        constants = self._constants(env)
+        if tick is not _PLAIN:
+            constants = np.array(constants, dtype=np.float64)
+        return env, tick, obstacles, discs, constants
+
+    def _constants(self, env: Environment) -> list[float]:
         f = env.formation
-        attract = env.attraction and self.params.mode is not Mode.SLAVE
-        return (
-            env, *self._tick_inputs(env), self._body[f], self._control_offset(f),
-            self._c_offset(f), attract,
+        p = self.params
+        return pack(
+            self._body[f], self._control_offset(f),
+            env.attraction and p.mode is not Mode.SLAVE, p.force.as_tuple, self._c_offset(f),
+            self._bar_mass, self._mode, self._role_params, self._adversarial_gain, self.goal,
+            self._goal_params, self._controller, p.limits.as_tuple, self._grid_clearance[1:],
+            self._zones,
         )  # fmt: skip
 
     # --- the tick -----------------------------------------------------------------------
@@ -652,7 +700,7 @@ class PIACycle:
         # perception (eqs 2-7) and the human's force (eqs 8-10), in frame C
         if self._env_inputs[0] is not env:
             self._env_inputs = self._inputs_for(env)
-        _, tick, obstacles, discs, body, control, c_offset, attract = self._env_inputs
+        _, tick, obstacles, discs, constants = self._env_inputs
         twist = (p.robot_twist.v, p.robot_twist.omega)
         if s.t_prev is not None and dt > 0:
             accel = ((twist[0] - s.v_meas) / dt, (twist[1] - s.omega_meas) / dt)
@@ -672,15 +720,12 @@ class PIACycle:
             suggested, _, *role_numbers_now, i_im, w_e, w_h, fdx, fdy, fhx, fhy,
             arrived, settled_since, v, omega, e_x, e_y, de_x, de_y, ux, uy, scale,
         ) = tick.decide(
-            obstacles, (x, y, th), c, human, body, s.waypoint, discs, control, attract,
-            params.force.as_tuple, twist, accel, c_offset, p.sensor_yaw,
-            (p.wrench.fx, p.wrench.fy), self._bar_mass,
-            self._mode, (IntentionKind.TAKE_CONTROL in kinds, narrow), self._roles[1],
-            self._role_params, t, weights or self._weights, self._adversarial_gain,
-            self.goal, self._goal_params, s.settled_since, s.goal_reached,
+            constants, obstacles, self.grid.clearance_m, discs, (x, y, th), c, human,
+            s.waypoint, twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy),
+            (IntentionKind.TAKE_CONTROL in kinds, narrow), self._roles[1], t,
+            weights or self._weights, s.settled_since, s.goal_reached,
             (pd.error_x, pd.error_y, pd.d_error_x, pd.d_error_y, pd.started),
-            (s.v_cmd, s.omega_cmd), dt, self._controller, params.limits.as_tuple,
-            self._grid_clearance, self._zones,
+            (s.v_cmd, s.omega_cmd), dt,
         )  # fmt: skip
         f_rep, f_goal, f_env, f_h, f_des = (rx, ry), (gx, gy), (ex, ey), (hx, hy), (fdx, fdy)
         if raw > params.safety_force_N:
