@@ -643,3 +643,22 @@ def test_a_pose_far_outside_the_map_stops_the_robot(robot, human, handle, off):
     assert (info.fault == "pose is outside the map") is off
     if off:
         assert command.stopping and (command.v, command.omega) == (0.0, 0.0)
+
+
+def test_the_tick_constants_unpack_to_what_was_packed():
+    import numpy as np
+
+    from cocarry.cycle import pack, unpack
+
+    args = (
+        tuple(float(v) for v in range(7)), (7.5, 8.5), True,
+        (1.0, 2.0, False, 3.0, 4.0, 5.0, 6.0, 7.0), (0.1, 0.2), 2.5, 2,
+        (5.0, 0.5, -0.5, 0.4), 1.5, (6.0, 2.5), (0.25, 0.5, 5.0, 1.0),
+        (1.0, 2.0, 0.05, 0.8, 1.2, True), (-0.2, 0.8, 1.0, 0.8, 1.5), (0.0, -0.1, 0.05),
+        (0.3, 0.6),
+    )  # fmt: skip
+    packed = pack(*args)
+    assert len(packed) == 49 and all(type(v) is float for v in packed)
+    assert unpack(packed) == args
+    back = unpack(np.array(packed))  # the compiled tick's form, read here by numpy
+    assert back == args and type(back[6]) is int
