@@ -23,8 +23,8 @@ def test_rows_read_back_as_the_dicts_they_were():
     assert list(trace) == rows and trace == rows
     assert trace[1:4:2] == [rows[1], rows[3]]
     assert trace.column("role") == [r["role"] for r in rows]
-    assert trace.columns_of("n", "t") == [tuple(range(5)), tuple(0.01 * k for k in range(5))]
-    assert trace.columns_of("n") == [tuple(range(5))]
+    assert trace.columns_of("n", "t") == [list(range(5)), [0.01 * k for k in range(5)]]
+    assert trace.columns_of("n") == [list(range(5))] and trace.columns_of() == []
     other = Trace(("t", "role", "n"))
     for row in rows:
         other.append_values(tuple(row.values()))

@@ -56,16 +56,10 @@ class Trace(Sequence[dict[str, Any]]):
         """One column's values, tick by tick."""
         return list(map(operator.itemgetter(self._position(name)), self._rows))
 
-    def columns_of(self, *names: str) -> list[tuple[Any, ...]]:
-        """Several columns' values (a tuple each, tick by tick), in one pass over the rows."""
-        if not names:
-            return []
-        if not self._rows:
-            return [() for _ in names]
-        picked = operator.itemgetter(*(self._position(n) for n in names))
-        if len(names) == 1:
-            return [tuple(map(picked, self._rows))]
-        return list(zip(*map(picked, self._rows), strict=True))
+    def columns_of(self, *names: str) -> list[list[Any]]:
+        """Several columns' values (a list each, tick by tick)."""
+        rows = self._rows
+        return [list(map(operator.itemgetter(self._position(n)), rows)) for n in names]
 
     def _position(self, name: str) -> int:
         try:
