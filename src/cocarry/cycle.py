@@ -227,7 +227,7 @@ class _State:
     omega_cmd: float = 0.0
     v_meas: float = 0.0
     omega_meas: float = 0.0
-    pd: PDState = field(default_factory=PDState)
+    pd: tuple[float, float, float, float, bool] = (0.0, 0.0, 0.0, 0.0, False)  # PDState's
     buttons: tuple[bool, ...] = ()
     intentions: tuple[ActiveIntention, ...] = ()
     env: Environment | None = None
@@ -714,7 +714,6 @@ class PIACycle:
             weights = (float(weights[0]), float(weights[1]))
         kinds = env.kinds
         narrow = IntentionKind.NARROW_PASSAGE in kinds
-        pd = s.pd
         (
             rx, ry, gx, gy, ex, ey, raw, hx, hy, _, cos_phi,
             suggested, _, *role_numbers_now, i_im, w_e, w_h, fdx, fdy, fhx, fhy,
@@ -724,8 +723,7 @@ class PIACycle:
             s.waypoint, twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy),
             (IntentionKind.TAKE_CONTROL in kinds, narrow), self._roles[1], t,
             weights or self._weights, s.settled_since, s.goal_reached,
-            (pd.error_x, pd.error_y, pd.d_error_x, pd.d_error_y, pd.started),
-            (s.v_cmd, s.omega_cmd), dt,
+            s.pd, (s.v_cmd, s.omega_cmd), dt,
         )  # fmt: skip
         f_rep, f_goal, f_env, f_h, f_des = (rx, ry), (gx, gy), (ex, ey), (hx, hy), (fdx, fdy)
         if raw > params.safety_force_N:
@@ -754,7 +752,7 @@ class PIACycle:
         if s.goal_reached:
             reason = "goal reached"
         else:
-            s.pd = PDState(e_x, e_y, de_x, de_y, True)
+            s.pd = (e_x, e_y, de_x, de_y, True)
             reason = ""
             if scale < 1.0:  # the collision monitor slows down, and stops, before contact
                 reason = "collision monitor: " + ("stop" if scale == 0.0 else "slow")
@@ -777,7 +775,7 @@ class PIACycle:
                     (w_e, w_h),
                     s.intentions,
                     s.waypoint,
-                    s.pd,
+                    PDState(*s.pd),
                     self.goal,
                 )
             )
@@ -870,7 +868,7 @@ class PIACycle:
         s.v_cmd, s.omega_cmd = v, omega
         if p.robot_twist.is_finite():
             s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
-        s.pd = PDState()
+        s.pd = (0.0, 0.0, 0.0, 0.0, False)  # a PDState's at rest
         formation = s.env.formation if s.env else Formation.SIDE_BY_SIDE
         if s.fault != reason:
             events.append(f"safe stop: {reason}")  # once, when a stop (or its cause) begins
