@@ -39,7 +39,7 @@ from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.route import Route
 from cocarry.sim.noise import NormalBlocks
-from cocarry.sim.world import HumanAction, WorldState, standing_slot
+from cocarry.sim.world import HumanAction, WorldState, move_geometries, standing_slot
 from cocarry.types import Mode
 
 _PLAN_PERIOD_S = 0.2
@@ -130,7 +130,8 @@ class SimulatedPerson:
             tuple(map(tuple, shapely.get_coordinates(p.region).tolist())) for p in task.passages
         )
         self._walk = (0.0, 0.0)
-        self._ray = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])  # where they look ahead
+        self._ray = np.empty(1, dtype=object)  # the line they look ahead along
+        self._ray[0] = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])
         self._ray_coords = np.zeros((2, 2))
         self._press_at: dict[int, float] = {}
         self._presses: dict[int, int] = {}
@@ -180,7 +181,7 @@ class SimulatedPerson:
             if ray is None:  # their own line, moved here (in place: cheaper than a new one)
                 self._ray_coords[0] = c
                 self._ray_coords[1] = end
-                ray = shapely.set_coordinates(self._ray, self._ray_coords)
+                ray = move_geometries(self._ray, self._ray_coords)[0]
             if shapely.intersects(region, ray):
                 return True
         return False

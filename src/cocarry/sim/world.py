@@ -45,6 +45,20 @@ _FREE_FLIGHT_MARGIN_M = 0.05
 _FREE_FLIGHT_TRAVEL_M = 0.03
 
 
+def move_geometries(geometries: np.ndarray, coords: np.ndarray) -> np.ndarray:
+    """``shapely.set_coordinates(geometries, coords)`` for an object array of geometries
+    and a C-contiguous float64 array of all their coordinates, in place: shapely's own
+    function, less the checks and copies of its Python wrapper (a few microseconds a
+    call), where its C function is there to call."""
+    if _SET_COORDINATES is None:  # pragma: no cover - a shapely without the C function
+        return shapely.set_coordinates(geometries, coords)
+    _SET_COORDINATES(geometries, coords)
+    return geometries
+
+
+_SET_COORDINATES = getattr(getattr(shapely, "lib", None), "set_coordinates", None)
+
+
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
@@ -493,7 +507,7 @@ class World:
         # (in place: making new ones costs twice as much); the same geometries as new ones
         coords = self._body_coords
         coords[:] = (robot, human, near, far)
-        bodies = shapely.set_coordinates(self._bodies, coords)
+        bodies = move_geometries(self._bodies, coords)
         # one GEOS call for every target and body; each distance less the body's radius
         return min((shapely.distance(self._targets, bodies) - self._radii).ravel().tolist())
 
