@@ -78,3 +78,20 @@ def test_a_record_refuses_what_it_cannot_set_directly():
 
             def __post_init__(self) -> None:
                 pass
+
+
+def test_a_record_pickles_and_copies_as_itself():
+    import copy
+    import pickle
+
+    p = Perception(1.0, Pose2D(1.0, 2.0), Pose2D(0.0, 0.0, 1.0), Wrench2D(1.0), buttons=(True,))
+    for twin in (copy.copy(p), copy.deepcopy(p), pickle.loads(pickle.dumps(p))):
+        assert twin == p and type(twin) is Perception and type(twin.robot) is Pose2D
+    assert copy.deepcopy(p).robot is not p.robot
+
+
+def test_a_record_is_an_instance_of_its_class_only():
+    s = Sample(1.0)
+    assert type(s) is Sample and type(s).__mro__ == (Sample, object)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        object.__getattribute__(s, "__class__").__setattr__(s, "b", ())

@@ -19,35 +19,51 @@ _T = TypeVar("_T")
 def record(cls: type[_T]) -> type[_T]:
     """``cls`` as a frozen, slotted dataclass that is quick to make.
 
-    A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``;
-    this one sets the slots through their descriptors, which takes half the time (the
-    records of a simulated tick have some eighty fields). Everything else is the
-    dataclass's own: the same signature, defaults, equality, hash, ``repr`` and
-    ``dataclasses.replace``, and assigning a field still raises. Fields take plain
-    defaults only (no ``default_factory``) and there is no ``__post_init__``.
+    A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``, a
+    call per field (the records of a simulated tick have some eighty fields). A record is
+    made as a plain slotted object of the same layout, whose fields are set as any
+    attribute is, and then becomes an instance of ``cls`` (``__class__`` assignment
+    between classes of the same slots): a third of the dataclass's cost. Everything else
+    is the dataclass's own: the same signature, defaults, equality, hash, ``repr``,
+    ``dataclasses.replace`` and pickling, and assigning a field still raises. Fields take
+    plain defaults only (no ``default_factory``), there is no ``__post_init__``, and a
+    record is not subclassed.
     """
     cls = dataclass(frozen=True, slots=True)(cls)
     if hasattr(cls, "__post_init__"):
         raise TypeError(f"record {cls.__name__} cannot have __post_init__")
-    names = [f.name for f in dataclasses.fields(cls)]
-    scope: dict[str, object] = {}
+    fields = dataclasses.fields(cls)
+    names = tuple(f.name for f in fields)
+    # the same slots, settable: what a record is while it is filled in
+    filler = type(f"{cls.__name__}Filler", (), {"__slots__": names, "__module__": cls.__module__})
+    scope: dict[str, object] = {"_make": object.__new__, "_filler": filler}
     params = []
-    for f in dataclasses.fields(cls):
+    for f in fields:
         if f.default_factory is not dataclasses.MISSING:
             raise TypeError(f"record {cls.__name__}.{f.name} cannot have a default_factory")
-        scope[f"_set_{f.name}"] = cls.__dict__[f.name].__set__
         if f.default is dataclasses.MISSING:
             params.append(f.name)
         else:
             scope[f"_default_{f.name}"] = f.default
             params.append(f"{f.name}=_default_{f.name}")
-    body = "".join(f"    _set_{n}(self, {n})\n" for n in names) or "    pass\n"
-    exec(f"def __init__(self, {', '.join(params)}):\n{body}", scope)
-    init = scope["__init__"]
-    init.__qualname__ = f"{cls.__qualname__}.__init__"  # type: ignore[attr-defined]
-    init.__annotations__ = dict(cls.__init__.__annotations__)  # type: ignore[attr-defined]
-    cls.__init__ = init  # type: ignore[misc]
+    body = "".join(f"    _record.{n} = {n}\n" for n in names)
+    exec(
+        f"def __new__(_cls, {', '.join(params)}):\n    _record = _make(_filler)\n{body}"
+        "    _record.__class__ = _cls\n    return _record\n",
+        scope,
+    )
+    new = scope["__new__"]
+    new.__qualname__ = f"{cls.__qualname__}.__new__"  # type: ignore[attr-defined]
+    new.__annotations__ = dict(cls.__init__.__annotations__)  # type: ignore[attr-defined]
+    cls.__new__ = staticmethod(new)  # type: ignore[assignment]
+    del cls.__init__  # object's, which takes what __new__ took
+    cls.__reduce__ = _reduce_record  # type: ignore[assignment]
     return cls
+
+
+def _reduce_record(self: object) -> tuple[type, tuple[object, ...]]:
+    """Pickle and copy a record as its class called with its fields."""
+    return type(self), tuple(getattr(self, f.name) for f in dataclasses.fields(self))  # type: ignore[arg-type]
 
 
 class Role(StrEnum):
