@@ -67,12 +67,10 @@ class PersonalPlanner:
     def _planner(self) -> GridPlanner:
         key = frozenset(range(len(self._forbidden)))
         if key not in self._planners:
-            m = ObstacleMap(
-                self._obstacles.bounds,
-                [*self._obstacles.polygons, *self._forbidden],
-                reach_m=self._obstacles.reach_m,
+            m = self._obstacles
+            self._planners[key] = shared.planner_for(
+                m.bounds, [*m.polygons, *self._forbidden], m.reach_m, self._params
             )
-            self._planners[key] = shared.planner(m, self._params)
         return self._planners[key]
 
     def route(

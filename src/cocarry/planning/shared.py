@@ -18,6 +18,8 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
 from typing import TypeVar
 
+from shapely.geometry import Polygon
+
 from cocarry.params import PlannerParams
 from cocarry.planning.grid import rasterise
 from cocarry.planning.obstacles import ObstacleMap
@@ -55,14 +57,23 @@ def field(
 def planner(obstacles: ObstacleMap, params: PlannerParams) -> GridPlanner:
     """A planner on ``obstacles`` rasterised at ``params.resolution_m``, or the one made
     before for an equal map and parameters."""
+    return planner_for(obstacles.bounds, obstacles.polygons, obstacles.reach_m, params)
+
+
+def planner_for(
+    bounds: Sequence[float], polygons: Sequence[Polygon], reach_m: float, params: PlannerParams
+) -> GridPlanner:
+    """:func:`planner` for the map ``ObstacleMap(bounds, polygons, reach_m=reach_m)``,
+    which is only made when no planner for an equal one is kept."""
     key = (
-        tuple(float(v) for v in obstacles.bounds),
-        tuple(p.wkb for p in obstacles.polygons),
-        float(obstacles.reach_m),
+        tuple(float(v) for v in bounds),
+        tuple(p.wkb for p in polygons),
+        float(reach_m),
         params,
     )
 
     def make() -> GridPlanner:
+        obstacles = ObstacleMap(tuple(bounds), list(polygons), reach_m=reach_m)
         return GridPlanner(rasterise(obstacles, params.resolution_m), params)
 
     made = _cached(_planners, _MAX_PLANNERS, key, make)
@@ -95,4 +106,4 @@ def _cached(
     return value
 
 
-__all__ = ["MAX_CELLS", "clear", "field", "planner"]
+__all__ = ["MAX_CELLS", "clear", "field", "planner", "planner_for"]
