@@ -139,3 +139,20 @@ def test_the_exact_clearance_is_geos_distance_from_new_geometries():
             shapely.distance(t, b) - r for t in targets for b, r in zip(bodies, radii, strict=True)
         )
         assert world._exact_clearance(robot, human, near, far) == want
+
+
+def test_the_clock_is_rounded_to_the_nanosecond_as_round_does():
+    from cocarry.sim.world import round_ns
+
+    rng = np.random.default_rng(3)
+    values = [
+        *rng.uniform(0.0, 1000.0, 50_000), *rng.uniform(-1.0, 1.0, 20_000),
+        *(k * 0.002 for k in range(50_000)),
+        *(k * 0.01 + 1e-12 * rng.normal() for k in range(20_000)),
+        *((k + 0.5) * 1e-9 for k in range(-1000, 20_000)),  # halves: round's own decision
+        1e7, 4.1e6, 0.0, -0.0, -1e-12, 1e-12, 5e-324, math.inf, -math.inf,
+    ]  # fmt: skip
+    for v in map(float, values):
+        got, want = round_ns(v), round(v, 9)
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), v
+    assert math.isnan(round_ns(math.nan))

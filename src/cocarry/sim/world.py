@@ -59,6 +59,21 @@ def move_geometries(geometries: np.ndarray, coords: np.ndarray) -> np.ndarray:
 _SET_COORDINATES = getattr(getattr(shapely, "lib", None), "set_coordinates", None)
 
 
+def round_ns(t: float) -> float:
+    """``round(t, 9)``, quicker: the nearest integer ``n`` to ``t·10⁹`` and then ``n / 10⁹``,
+    which is the double nearest to ``n`` nanoseconds (one correctly rounded division of
+    exact numbers), as ``round`` gives it. That ``n`` is ``round``'s own unless ``t·10⁹``
+    lies near a half (then ``round`` itself decides, as it does for huge or non-finite
+    times). Python's ``round`` with digits goes through decimal digits: a microsecond a
+    tick."""
+    y = t * 1e9
+    if abs(y) < 4e15:  # within 2**52: n and n / 10**9 are exact and correctly rounded
+        n = round(y)
+        if abs(y - n) < 0.25:  # far from a half: the product's rounding cannot matter
+            return n / 1e9 if n else 0.0 * t  # (a zero keeps t's sign, as round's does)
+    return round(t, 9)
+
+
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
@@ -403,7 +418,7 @@ class World:
         t, h = self.t, k.h
         for _ in range(k.substeps):
             t += h
-        self.t = round(t, 9)
+        self.t = round_ns(t)
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
         self._state = WorldState(
@@ -486,7 +501,7 @@ class World:
             self._arm_torque = torque
             self._human_force = (fhx, fhy)
             self.t += h
-        self.t = round(self.t, 9)
+        self.t = round_ns(self.t)
         self._query_contacts("robot", self._robot_shape)
         self._query_contacts("human", self._human_shape)
         self._state = self._make_state()
