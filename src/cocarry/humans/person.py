@@ -291,6 +291,8 @@ class SimulatedPerson:
                 and t - self._holding.get(route_index, t) > 2 * p.patience_s
             ):
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
+        if not self.task.passages:
+            return
         for passage, bounds, vertices in zip(
             self.task.passages, self._passage_bounds, self._passage_vertices, strict=True
         ):

@@ -21,17 +21,17 @@ class ForceSensor:
         self._next_sample = 0.0
         self._reading = Wrench2D()
         self._stamp = 0.0
+        lim = params.saturation_N
+        self._constants = (params.noise_N, lim, -lim, *params.bias_N[:2], 1.0 / params.rate_hz)
 
     def read(self, t: float, true: Wrench2D) -> tuple[Wrench2D, float]:
         """The reading at time ``t`` and the time it was sampled."""
-        p = self.params
         if t + 1e-9 >= self._next_sample:
+            noise, lim, low, bias_x, bias_y, period = self._constants
             r0, r1, r2 = self._noise.next()
-            nx, ny, nt = r0 * p.noise_N, r1 * p.noise_N, r2 * p.noise_N
-            lim = p.saturation_N
-            fx = min(lim, max(-lim, true.fx + p.bias_N[0] + nx))
-            fy = min(lim, max(-lim, true.fy + p.bias_N[1] + ny))
-            self._reading = Wrench2D(fx, fy, true.tz + 0.1 * nt)
+            fx = min(lim, max(low, true.fx + bias_x + r0 * noise))
+            fy = min(lim, max(low, true.fy + bias_y + r1 * noise))
+            self._reading = Wrench2D(fx, fy, true.tz + 0.1 * (r2 * noise))
             self._stamp = t
-            self._next_sample = t + 1.0 / p.rate_hz
+            self._next_sample = t + period
         return self._reading, self._stamp
