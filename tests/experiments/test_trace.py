@@ -64,3 +64,27 @@ def test_the_episodes_row_values_are_its_row_and_the_file_is_dictwriters():
     writer.writeheader()
     writer.writerows(rows)
     assert trace_csv(episode.result) == buffer.getvalue().encode("utf-8")
+
+
+def test_number_columns_are_kept_as_doubles_and_read_as_numpy_reads_them():
+    import numpy as np
+
+    trace = Trace(("t", "v", "role"), numbers=("v", "t"))
+    rows = [(0.01 * k, k % 3 if k % 2 else 0.1 * k, "master") for k in range(50)]  # ints too
+    for row in rows:
+        trace.append_values(row)
+    t, v = trace.numbers("t", "v")
+    assert np.array_equal(t, np.array([r[0] for r in rows], dtype=float))
+    assert np.array_equal(v, np.array([r[1] for r in rows], dtype=float))
+    assert t.dtype == np.float64 and t.flags.writeable
+    (role,) = trace.columns_of("role")
+    assert role == ["master"] * 50
+    with pytest.raises(TypeError, match=r"not numbers: \{'v': 'fast'\}"):
+        trace.append_values((0.5, "fast", "master"))
+    assert len(trace) == 50 and np.array_equal(trace.numbers("v")[0], v)  # nothing half-kept
+    plain = Trace(("t", "v", "role"))  # no doubles kept: the same numbers from the rows
+    for row in rows:
+        plain.append_values(row)
+    assert all(np.array_equal(a, b) for a, b in zip(plain.numbers("t", "v"), (t, v), strict=True))
+    with pytest.raises(ValueError, match="only when its columns are given"):
+        Trace(numbers=("t",))

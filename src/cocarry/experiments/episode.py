@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from cocarry.cycle import PIACycle
-from cocarry.experiments.metrics import episode_metrics
+from cocarry.experiments.metrics import NUMBERS, episode_metrics
 from cocarry.experiments.trace import Trace
 from cocarry.humans.person import SimulatedPerson, Task
 from cocarry.humans.profiles import HumanProfile
@@ -263,7 +263,7 @@ class Episode:
         trace = result.trace
         if type(info) is CycleInfo and (trace.columns is None or trace.columns is TRACE_COLUMNS):
             if trace.columns is None:
-                result.trace = trace = Trace(TRACE_COLUMNS)
+                result.trace = trace = Trace(TRACE_COLUMNS, numbers=NUMBERS)
             trace.append_values(_row_values(state, info, command, action))
         else:  # a stand-in for the cycle's record (the live rig's): its own columns
             trace.append(_row(state, info, command, action))

@@ -86,10 +86,11 @@ def _stops(faults: Sequence[str]) -> int:
     return count
 
 
-_NUMBERS = (
+NUMBERS = (
     "t", "human_force_N", "robot_x", "robot_y", "human_fx", "human_fy", "handle_vx",
     "handle_vy", "bar_angle", "clearance_m", "v", "omega",
 )  # fmt: skip
+"""The number columns the metrics read (an episode's trace keeps them as doubles too)."""
 _TEXTS = ("role_human", "role_robot", "buttons", "events", "fault")
 
 
@@ -97,8 +98,8 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
     """The contract fields of ``episode.json`` (DESIGN.md) and the rest of the protocol's."""
     trace = result.trace
     # the columns used, in one pass over the rows
-    values = dict(zip(_NUMBERS + _TEXTS, trace.columns_of(*_NUMBERS, *_TEXTS), strict=True))
-    columns = {name: np.array(values[name], dtype=float) for name in _NUMBERS}
+    values = dict(zip(_TEXTS, trace.columns_of(*_TEXTS), strict=True))
+    columns = dict(zip(NUMBERS, trace.numbers(*NUMBERS), strict=True))
     col = columns.__getitem__
     t = col("t")
     force = col("human_force_N")
