@@ -282,7 +282,7 @@ class PIACycle:
             raise InvalidInputError(f"goal must be finite, got {goal}")
         reach = p.force.d_max_m + p.geometry.bar_length_m + p.geometry.robot_radius_m + 0.5
         if obstacles.reach_m < reach:
-            obstacles = ObstacleMap(obstacles.bounds, obstacles.polygons, reach_m=reach)
+            obstacles = shared.obstacles(obstacles.bounds, obstacles.polygons, reach)
         self.obstacles = obstacles
         bx0, by0, bx1, by1 = obstacles.bounds
         self._near_map = (bx0 - 1.0, by0 - 1.0, bx1 + 1.0, by1 + 1.0)

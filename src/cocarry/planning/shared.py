@@ -1,4 +1,4 @@
-"""Cost fields and planners shared by the episodes of one process.
+"""Cost fields, planners and obstacle maps shared by the episodes of one process.
 
 Each episode builds its robot's cycle and its person afresh, and each plans the same few
 fields on the same map: towards the task's goal for each formation, and the person's own
@@ -33,6 +33,7 @@ _T = TypeVar("_T")
 _lock = threading.Lock()
 _fields: OrderedDict[Hashable, CostField] = OrderedDict()
 _planners: OrderedDict[Hashable, GridPlanner] = OrderedDict()
+_maps: OrderedDict[Hashable, ObstacleMap] = OrderedDict()
 
 
 def field(
@@ -83,11 +84,24 @@ def planner_for(
     return made
 
 
+def obstacles(bounds: Sequence[float], polygons: Sequence[Polygon], reach_m: float) -> ObstacleMap:
+    """``ObstacleMap(bounds, polygons, reach_m=reach_m)``, or the one made before for an
+    equal map (an obstacle map does not change once made)."""
+    key = (tuple(float(v) for v in bounds), tuple(p.wkb for p in polygons), float(reach_m))
+    return _cached(
+        _maps,
+        _MAX_PLANNERS,
+        key,
+        lambda: ObstacleMap(tuple(bounds), list(polygons), reach_m=reach_m),
+    )
+
+
 def clear() -> None:
     """Forget every shared field and planner."""
     with _lock:
         _fields.clear()
         _planners.clear()
+        _maps.clear()
 
 
 def _cached(
@@ -106,4 +120,4 @@ def _cached(
     return value
 
 
-__all__ = ["MAX_CELLS", "clear", "field", "planner", "planner_for"]
+__all__ = ["MAX_CELLS", "clear", "field", "obstacles", "planner", "planner_for"]

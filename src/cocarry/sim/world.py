@@ -16,6 +16,7 @@ robot (+π/2 side by side, π in line).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -72,6 +73,17 @@ def round_ns(t: float) -> float:
         if abs(y - n) < 0.25:  # far from a half: the product's rounding cannot matter
             return n / 1e9 if n else 0.0 * t  # (a zero keeps t's sign, as round's does)
     return round(t, 9)
+
+
+@functools.lru_cache(maxsize=256)
+def _triangles(wkb: bytes) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """The corners of a polygon's constrained Delaunay triangles (the polygon as WKB): the
+    same for the same polygon, so each episode's world takes them from the first's."""
+    poly = shapely.from_wkb(wkb)
+    return tuple(
+        tuple(tri.exterior.coords)[:-1]
+        for tri in shapely.constrained_delaunay_triangles(poly).geoms
+    )
 
 
 def _wrap(angle: float) -> float:
@@ -296,8 +308,7 @@ class World:
         for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
             shapes.append(pymunk.Segment(space.static_body, a, b, r))
         for poly in obstacles.polygons:
-            for tri in shapely.constrained_delaunay_triangles(poly).geoms:
-                pts = list(tri.exterior.coords)[:-1]
+            for pts in _triangles(poly.wkb):
                 shapes.append(pymunk.Poly(space.static_body, pts))
         for shape in shapes:
             shape.collision_type = _WALL
