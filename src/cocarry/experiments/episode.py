@@ -158,6 +158,7 @@ class Episode:
         arm = ArmParams(
             profile.arm_stiffness_N_per_m, profile.arm_damping_N_s_per_m, profile.max_force_N
         )
+        self._faults = self.faults if self.faults.faults else None
         self.world = World(
             loaded.obstacles, loaded.grid, params.geometry, sim, loaded.start, loaded.formation, arm
         )
@@ -212,7 +213,7 @@ class Episode:
     def perceive(self) -> Perception:
         """The person acts on the world as they see it and the robot's sensors read it."""
         state = self.state
-        faults = self.faults if self.faults.faults else None  # none: nothing to apply
+        faults = self._faults  # None without any: nothing to apply
         action = self.person.act(state)
         if faults is not None:
             action = faults.act(action, state)
@@ -236,7 +237,7 @@ class Episode:
     def decide(self, weights: tuple[float, float] | None = None) -> tuple[Command, CycleInfo]:
         """The cycle's command for the last perception (``weights``: eq 14's, this tick)."""
         assert self.perception is not None, "perceive() first"
-        self.command, self.info = self.cycle.step(self.perception, weights=weights)
+        self.command, self.info = self.cycle.step(self.perception, weights)
         return self.command, self.info
 
     def advance(self, command: Command | None = None, info: Any = None) -> bool:
@@ -267,31 +268,29 @@ class Episode:
             trace.append_values(_row_values(state, info, command, action))
         else:  # a stand-in for the cycle's record (the live rig's): its own columns
             trace.append(_row(state, info, command, action))
-        for text in info.events:
+        events = info.events
+        for text in events:
             result.events.append({"t": state.t, "source": "robot", "text": text})
         log = self.person.log
         if len(log) > self._person_log_seen:  # (mostly nothing new)
             for t_log, text in log[self._person_log_seen :]:
                 result.events.append({"t": t_log, "source": "person", "text": text})
             self._person_log_seen = len(log)
-        last = self._last_route_id
-        if (
-            info.route is not None
-            and id(info.route) != last
-            and (last is None or "replanned" in info.events or "route switched" in info.events)
-        ):
-            why = (
-                "start" if last is None else ("replan" if "replanned" in info.events else "switch")
-            )
-            result.routes.append(
-                {"t": state.t, "reason": why, "points": info.route.points.tolist()}
-            )
-        if info.route is not None:
-            self._last_route_id = id(info.route)
+        route = info.route
+        if route is not None:
+            last, now = self._last_route_id, id(route)
+            if now != last and (
+                last is None or "replanned" in events or "route switched" in events
+            ):
+                why = "start" if last is None else ("replan" if "replanned" in events else "switch")
+                result.routes.append({"t": state.t, "reason": why, "points": route.points.tolist()})
+            self._last_route_id = now
 
-        c = ((state.grasp[0] + state.handle[0]) / 2, (state.grasp[1] + state.handle[1]) / 2)
-        tolerance = params.planner.goal_tolerance_m
-        at_goal = info.goal_reached or math.hypot(s.goal[0] - c[0], s.goal[1] - c[1]) < tolerance
+        at_goal = info.goal_reached
+        if not at_goal:
+            (ax, ay), (bx, by) = state.grasp, state.handle
+            cx, cy = (ax + bx) / 2, (ay + by) / 2
+            at_goal = math.hypot(s.goal[0] - cx, s.goal[1] - cy) < params.planner.goal_tolerance_m
         if (
             at_goal
             and abs(state.robot_twist.v) < _SETTLE_SPEED
