@@ -539,7 +539,7 @@ class PIACycle:
         # a narrow passage is done once its sub-goal is reached
         near = 2 * self.params.planner.goal_tolerance_m
         done: tuple[ActiveIntention, ...] = ()
-        if any(math.hypot(x - cx, y - cy) < near for x, y in watch[2]):
+        if watch[2] and any(math.hypot(x - cx, y - cy) < near for x, y in watch[2]):
             done = tuple(
                 i
                 for i in kept
@@ -630,13 +630,16 @@ class PIACycle:
 
     def _inputs_for(self, env: Environment) -> tuple[object, ...]:
         """What the tick's function takes that follows from ``env`` alone: ``env``, then
-        :meth:`_tick_inputs` and :func:`pack`'s constants (a list for the plain function,
-        an array for the compiled one). Kept while the environment stays."""
+        :meth:`_tick_inputs`, :func:`pack`'s constants (a list for the plain function,
+        an array for the compiled one) and whether take control and a narrow passage are
+        active. Kept while the environment stays."""
         tick, obstacles, discs = self._tick_inputs(env)
         constants = self._constants(env)
         if tick is not _PLAIN:
             constants = np.array(constants, dtype=np.float64)
-        return env, tick, obstacles, discs, constants
+        kinds = env.kinds  # take control and narrow passage: active or not
+        explicit = (IntentionKind.TAKE_CONTROL in kinds, IntentionKind.NARROW_PASSAGE in kinds)
+        return env, tick, obstacles, discs, constants, explicit
 
     def _constants(self, env: Environment) -> list[float]:
         f = env.formation
@@ -700,7 +703,7 @@ class PIACycle:
         # perception (eqs 2-7) and the human's force (eqs 8-10), in frame C
         if self._env_inputs[0] is not env:
             self._env_inputs = self._inputs_for(env)
-        _, tick, obstacles, discs, constants = self._env_inputs
+        _, tick, obstacles, discs, constants, _ = self._env_inputs
         twist = (p.robot_twist.v, p.robot_twist.omega)
         if s.t_prev is not None and dt > 0:
             accel = ((twist[0] - s.v_meas) / dt, (twist[1] - s.omega_meas) / dt)
@@ -712,8 +715,8 @@ class PIACycle:
         aw = params.awareness
         if weights is not None:
             weights = (float(weights[0]), float(weights[1]))
-        kinds = env.kinds
-        narrow = IntentionKind.NARROW_PASSAGE in kinds
+        explicit = self._env_inputs[5]
+        narrow = explicit[1]
         (
             rx, ry, gx, gy, ex, ey, raw, hx, hy, _, cos_phi,
             suggested, _, *role_numbers_now, i_im, w_e, w_h, fdx, fdy, fhx, fhy,
@@ -721,7 +724,7 @@ class PIACycle:
         ) = tick.decide(
             constants, obstacles, self.grid.clearance_m, discs, (x, y, th), c, human,
             s.waypoint, twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy),
-            (IntentionKind.TAKE_CONTROL in kinds, narrow), self._roles[1], t,
+            explicit, self._roles[1], t,
             weights or self._weights, s.settled_since, s.goal_reached,
             s.pd, (s.v_cmd, s.omega_cmd), dt,
         )  # fmt: skip
