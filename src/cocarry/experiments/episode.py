@@ -57,75 +57,46 @@ def _buttons_text(buttons: tuple[bool, ...]) -> str:
     return "".join("1" if b else "0" for b in buttons)
 
 
-def _row(
-    state: WorldState, info: CycleInfo, command: Command, action: HumanAction
-) -> dict[str, Any]:
+# the world's and the command's columns of a trace row, after its "t"
+WORLD_COLUMNS = (
+    "robot_x", "robot_y", "robot_theta", "v", "omega", "v_cmd", "omega_cmd", "stopping",
+    "human_x", "human_y", "grasp_x", "grasp_y", "handle_x", "handle_y", "handle_vx",
+    "handle_vy", "bar_angle", "arm_yaw", "human_fx", "human_fy", "human_force_N",
+    "wrench_fx", "wrench_fy", "wrench_tz", "buttons", "contacts", "clearance_m",
+)  # fmt: skip
+# a row's columns with the cycle's own record: its "t" first, the world's, then its others
+TRACE_COLUMNS = ("t", *WORLD_COLUMNS, *ROW_KEYS[1:])
+
+
+def _world_values(state: WorldState, command: Command, action: HumanAction) -> tuple[Any, ...]:
+    """The values of WORLD_COLUMNS."""
     fx, fy = state.human_force
     robot, twist, human = state.robot, state.robot_twist, state.human
     grasp, handle, hv, wrench = state.grasp, state.handle, state.handle_velocity, state.wrench
-    row: dict[str, Any] = {
-        "t": state.t,  # the cycle's record gives it (rounded below when it does not)
-        "robot_x": robot.x,
-        "robot_y": robot.y,
-        "robot_theta": robot.theta,
-        "v": twist.v,
-        "omega": twist.omega,
-        "v_cmd": command.v,
-        "omega_cmd": command.omega,
-        "stopping": command.stopping,
-        "human_x": human.x,
-        "human_y": human.y,
-        "grasp_x": grasp[0],
-        "grasp_y": grasp[1],
-        "handle_x": handle[0],
-        "handle_y": handle[1],
-        "handle_vx": hv[0],
-        "handle_vy": hv[1],
-        "bar_angle": state.bar_angle,
-        "arm_yaw": state.arm_yaw,
-        "human_fx": fx,
-        "human_fy": fy,
-        "human_force_N": math.hypot(fx, fy),
-        "wrench_fx": wrench.fx,
-        "wrench_fy": wrench.fy,
-        "wrench_tz": wrench.tz,
-        "buttons": _buttons_text(action.buttons),
-        "contacts": state.contacts,
-        "clearance_m": state.clearance_m,
-    }
-    cycle = info.row()
-    if "t" not in cycle:
-        row["t"] = round(state.t, 6)
-    row.update(cycle)
-    return row
-
-
-# _row's columns for the cycle's own record: its "t" (the cycle's) first, the world's,
-# then the rest of the record's
-TRACE_COLUMNS = (
-    "t", "robot_x", "robot_y", "robot_theta", "v", "omega", "v_cmd", "omega_cmd",
-    "stopping", "human_x", "human_y", "grasp_x", "grasp_y", "handle_x", "handle_y",
-    "handle_vx", "handle_vy", "bar_angle", "arm_yaw", "human_fx", "human_fy",
-    "human_force_N", "wrench_fx", "wrench_fy", "wrench_tz", "buttons", "contacts",
-    "clearance_m", *ROW_KEYS[1:],
-)  # fmt: skip
+    return (
+        robot.x, robot.y, robot.theta, twist.v, twist.omega, command.v, command.omega,
+        command.stopping, human.x, human.y, grasp[0], grasp[1], handle[0], handle[1], hv[0],
+        hv[1], state.bar_angle, state.arm_yaw, fx, fy, math.hypot(fx, fy), wrench.fx,
+        wrench.fy, wrench.tz, _buttons_text(action.buttons), state.contacts, state.clearance_m,
+    )  # fmt: skip
 
 
 def _row_values(
     state: WorldState, info: CycleInfo, command: Command, action: HumanAction
 ) -> tuple[Any, ...]:
-    """:func:`_row`'s values for the cycle's own record, in the order of TRACE_COLUMNS."""
-    fx, fy = state.human_force
-    robot, twist, human = state.robot, state.robot_twist, state.human
-    grasp, handle, hv, wrench = state.grasp, state.handle, state.handle_velocity, state.wrench
+    """A trace row's values with the cycle's own record, in the order of TRACE_COLUMNS."""
     cycle = info.row_values()
-    return (
-        cycle[0], robot.x, robot.y, robot.theta, twist.v, twist.omega, command.v,
-        command.omega, command.stopping, human.x, human.y, grasp[0], grasp[1], handle[0],
-        handle[1], hv[0], hv[1], state.bar_angle, state.arm_yaw, fx, fy, math.hypot(fx, fy),
-        wrench.fx, wrench.fy, wrench.tz, _buttons_text(action.buttons), state.contacts,
-        state.clearance_m, *cycle[1:],
-    )  # fmt: skip
+    return (cycle[0], *_world_values(state, command, action), *cycle[1:])
+
+
+def _row(state: WorldState, info: Any, command: Command, action: HumanAction) -> dict[str, Any]:
+    """A trace row with anything that has the cycle record's ``row()`` (its columns after
+    the world's, its "t" first, or the world's time to the microsecond without one)."""
+    cycle = info.row()
+    row: dict[str, Any] = {"t": cycle["t"] if "t" in cycle else round(state.t, 6)}
+    row.update(zip(WORLD_COLUMNS, _world_values(state, command, action), strict=True))
+    row.update(cycle)
+    return row
 
 
 class Episode:
