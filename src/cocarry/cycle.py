@@ -791,39 +791,39 @@ class PIACycle:
             events.append("resumed: input is good again")
             s.fault = ""
         command = Command(v, omega, env.formation, stopping=s.goal_reached, reason=reason)
-        info = CycleInfo(
-            t=t,
-            dt=dt,
-            mode=params.mode,
-            fault="",
-            goal_reached=s.goal_reached,
-            formation=env.formation,
-            c_origin=c,
-            waypoint=s.waypoint,
-            f_rep=f_rep,
-            f_goal=f_goal,
-            f_env=f_env,
-            f_h=f_h,
-            i_im=i_im,
-            cos_phi=cos_phi,
-            f_human_contribution=(fhx, fhy),
-            f_des=f_des,
-            w_e=w_e,
-            w_h=w_h,
-            effort=(ux, uy),
-            roles=roles,
-            suggested_roles=suggested_roles,
+        info = CycleInfo(  # positional, in its fields' order: a keyword costs 30 ns
+            t,  # t
+            dt,  # dt
+            params.mode,  # mode
+            "",  # fault
+            s.goal_reached,  # goal_reached
+            env.formation,  # formation
+            c,  # c_origin
+            s.waypoint,  # waypoint
+            f_rep,  # f_rep
+            f_goal,  # f_goal
+            f_env,  # f_env
+            f_h,  # f_h
+            i_im,  # i_im
+            cos_phi,  # cos_phi
+            (fhx, fhy),  # f_human_contribution
+            f_des,  # f_des
+            w_e,  # w_e
+            w_h,  # w_h
+            (ux, uy),  # effort
+            roles,  # roles
+            suggested_roles,  # suggested_roles
             # what _bookkeeping gives, written out: this runs every tick
-            intentions=s.intentions,
-            events=tuple(events),
-            route=s.route,
-            replans=s.replans,
-            route_switches=s.route_switches,
-            button_presses=s.button_presses,
-            role_switches=s.roles.switches,
-            projections=s.projections,
-            belief=s.belief,
-            hypotheses=s.hypotheses,
+            s.intentions,  # intentions
+            tuple(events),  # events
+            s.route,  # route
+            s.replans,  # replans
+            s.route_switches,  # route_switches
+            s.button_presses,  # button_presses
+            s.roles.switches,  # role_switches
+            s.projections,  # projections
+            s.belief,  # belief
+            s.hypotheses,  # hypotheses
         )
         return command, info
 

@@ -190,17 +190,17 @@ class Episode:
             action = faults.act(action, state)
         wrench, stamp = self.sensor.read(state.t, state.wrench)
         self.action = action
-        perception = Perception(
-            t=state.t,
-            robot=state.robot,
-            human=state.human,
-            wrench=wrench,
-            robot_twist=state.robot_twist,
-            sensor_yaw=state.arm_yaw,
-            buttons=action.buttons,
-            wrench_stamp=stamp,
-            pose_stamp=state.t,
-            handle=state.handle,
+        perception = Perception(  # positional, in its fields' order
+            state.t,  # t
+            state.robot,  # robot
+            state.human,  # human
+            wrench,  # wrench
+            state.robot_twist,  # robot_twist
+            state.arm_yaw,  # sensor_yaw
+            action.buttons,  # buttons
+            stamp,  # wrench_stamp
+            state.t,  # pose_stamp
+            state.handle,  # handle
         )
         self.perception = perception if faults is None else faults.perceive(perception)
         return self.perception

@@ -355,11 +355,11 @@ class SimulatedPerson:
         )  # fmt: skip
         self._noise = (n0, n1)
         self._walk = (walk_x, walk_y)
-        return HumanAction(
-            walk_velocity=self._walk,
-            hand_offset=(hand_x, hand_y),
-            buttons=buttons,
-            hand_velocity=s.handle_velocity,  # the arm moves the hand along with the bar
+        return HumanAction(  # positional, in its fields' order
+            self._walk,  # walk_velocity
+            (hand_x, hand_y),  # hand_offset
+            buttons,  # buttons
+            s.handle_velocity,  # hand_velocity: the arm moves the hand along with the bar
         )
 
     def _intent(

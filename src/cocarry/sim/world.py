@@ -432,21 +432,21 @@ class World:
         self.t = round_ns(t)
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
-        self._state = WorldState(
-            t=self.t,
-            robot=Pose2D(rx, ry, th),
-            robot_twist=Twist2D(self._v, self._omega),
-            human=Pose2D(bx, by, heading),
-            human_velocity=(walk[0], walk[1]),
-            bar_angle=bar_angle,
-            grasp=(nx, ny),
-            handle=(hx, hy),
-            handle_velocity=(evx, evy),
-            human_force=self._human_force,
-            wrench=Wrench2D(wfx, wfy, wtz),
-            arm_yaw=arm_yaw,
-            clearance_m=clearance,
-            contacts=len(self.contacts),
+        self._state = WorldState(  # positional, in its fields' order
+            self.t,  # t
+            Pose2D(rx, ry, th),  # robot
+            Twist2D(self._v, self._omega),  # robot_twist
+            Pose2D(bx, by, heading),  # human
+            (walk[0], walk[1]),  # human_velocity
+            bar_angle,  # bar_angle
+            (nx, ny),  # grasp
+            (hx, hy),  # handle
+            (evx, evy),  # handle_velocity
+            self._human_force,  # human_force
+            Wrench2D(wfx, wfy, wtz),  # wrench
+            arm_yaw,  # arm_yaw
+            clearance,  # clearance_m
+            len(self.contacts),  # contacts
         )
         return self._state
 
