@@ -330,6 +330,7 @@ class PIACycle:
         self._roles: tuple[RoleState | None, tuple] = (None, ())  # see step
         self._watch: tuple[object, float, tuple] = (None, math.inf, ())  # _handle_intentions
         self._bar_mass = float(g.bar_mass_kg)
+        self._grasp = (g.grasp_x_m, g.grasp_y_m)  # as given: the arithmetic is rotate_xy's
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._tick: tuple[types.SimpleNamespace, object] | None = None
         self._env_inputs: tuple[object, ...] = (None,)  # see _inputs_for
@@ -680,10 +681,13 @@ class PIACycle:
 
         x, y, th = p.robot.x, p.robot.y, p.robot.theta
         env = s.env or apply_intentions(s.intentions, self.goal)
-        if p.handle is not None:
-            g = params.geometry
-            gx, gy = rotate_xy(g.grasp_x_m, g.grasp_y_m, th)
-            c = ((x + gx + p.handle[0]) / 2, (y + gy + p.handle[1]) / 2)
+        if p.handle is not None:  # the gripper (rotate_xy of its offset, written out)
+            ax, ay = self._grasp
+            ct, st = math.cos(th), math.sin(th)
+            c = (
+                (x + (ct * ax - st * ay) + p.handle[0]) / 2,
+                (y + (st * ax + ct * ay) + p.handle[1]) / 2,
+            )
         else:
             c = self._body_points(x, y, th, env.formation)[0]
         presses_before = s.button_presses
