@@ -317,16 +317,18 @@ class SimulatedPerson:
         """Decide this tick's walking, hand position and buttons from the visible world."""
         t = s.t
         dt = self._dt
-        c = ((s.grasp[0] + s.handle[0]) / 2, (s.grasp[1] + s.handle[1]) / 2)
-        self._look(t, (s.human.x, s.human.y))
+        (ax, ay), (bx, by) = s.grasp, s.handle
+        c = ((ax + bx) / 2, (ay + by) / 2)
+        body = (s.human.x, s.human.y)
+        heading = s.robot.theta
+        self._look(t, body)
         self._plan(t, c)
         self._watch_pair(c)
-        speed = math.hypot(*self._pair_velocity)
+        vx, vy = self._pair_velocity
+        speed = math.hypot(vx, vy)
         moving = speed >= 0.08
-        if moving:  # hardly moving: read the robot's intent from its heading instead
-            pair_dir = (self._pair_velocity[0] / speed, self._pair_velocity[1] / speed)
-        else:
-            pair_dir = (math.cos(s.robot.theta), math.sin(s.robot.theta))
+        # hardly moving: they read the robot's intent from its heading instead
+        pair_dir = (vx / speed, vy / speed) if moving else (math.cos(heading), math.sin(heading))
         plan = self._plan_dir
         cos_agree = pair_dir[0] * plan[0] + pair_dir[1] * plan[1]
         agree = self._agreement(
@@ -340,7 +342,8 @@ class SimulatedPerson:
         self._decide_buttons(t, c, agree, bar_in_line)
         buttons = self._buttons(t)
 
-        goal_dist = math.hypot(self.task.goal[0] - c[0], self.task.goal[1] - c[1])
+        goal = self.task.goal
+        goal_dist = math.hypot(goal[0] - c[0], goal[1] - c[1])
         taper = min(1.0, goal_dist / 0.8)
         if abs(s.arm_yaw) > 1.9:
             # the bar is turning in line or is in line: the robot has taken up their
@@ -350,8 +353,8 @@ class SimulatedPerson:
         r0, r1 = self._noise_draws.next()
         n0, n1, walk_x, walk_y, hand_x, hand_y = self._hold_and_walk(
             force, self._noise, (r0, r1), self._body_constants,
-            s.handle, s.bar_angle, s.robot.theta, s.handle_velocity,
-            (s.human.x, s.human.y), self._walk, self._grid.clearance_m,
+            s.handle, s.bar_angle, heading, s.handle_velocity, body, self._walk,
+            self._grid.clearance_m,
         )  # fmt: skip
         self._noise = (n0, n1)
         self._walk = (walk_x, walk_y)
