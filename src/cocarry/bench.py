@@ -364,7 +364,8 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
     sims = result["simulation"]
     ax.bar([m["scenario"] for m in sims], [m["realtime_factor"] for m in sims], color="tab:green")
     ax.axhline(200, color="black", lw=0.8, ls=":", label="budget: 200×")
-    ax.set(yscale="log", ylabel="simulated s per wall s (one core)")
+    ax.set(ylim=(0, 1.15 * max([200.0, *(m["realtime_factor"] for m in sims)])))
+    ax.set(ylabel="simulated s per wall s (one core)")
     ax.set_title("simulation, volunteer1")
     ax.legend(fontsize=7)
     fig.tight_layout()
