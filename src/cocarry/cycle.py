@@ -518,10 +518,9 @@ class PIACycle:
         return True
 
     def _handle_intentions(self, p: Perception, cx: float, cy: float, events: list[str]) -> None:
+        """Expiry, completed passages and presses, when an intention is active or a button
+        is down (:meth:`step` skips the rest)."""
         s = self._s
-        if not s.intentions and not any(p.buttons):
-            s.buttons = tuple(p.buttons)  # nothing active, nothing pressed: nothing to do
-            return
         watch = self._watch
         if watch[0] is not s.intentions:  # the earliest end and the sub-goals, per tuple
             subgoals = tuple(
@@ -691,7 +690,10 @@ class PIACycle:
         else:
             c = self._body_points(x, y, th, env.formation)[0]
         presses_before = s.button_presses
-        self._handle_intentions(p, c[0], c[1], events)
+        if s.intentions or any(p.buttons):
+            self._handle_intentions(p, c[0], c[1], events)
+        else:  # nothing active, nothing pressed: nothing to do
+            s.buttons = tuple(p.buttons)
         if s.env is not None and (s.intentions is s.env_from or s.intentions == s.env_from):
             env = s.env  # the intentions it was made from: the same environment
         else:

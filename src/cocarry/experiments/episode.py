@@ -86,7 +86,8 @@ def _row_values(
 ) -> tuple[Any, ...]:
     """A trace row's values with the cycle's own record, in the order of TRACE_COLUMNS."""
     cycle = info.row_values()
-    return (cycle[0], *_world_values(state, command, action), *cycle[1:])
+    # concatenated, not unpacked into a new tuple: quicker for some sixty values
+    return (cycle[0],) + _world_values(state, command, action) + cycle[1:]  # noqa: RUF005
 
 
 def _row(state: WorldState, info: Any, command: Command, action: HumanAction) -> dict[str, Any]:
