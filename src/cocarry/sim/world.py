@@ -285,7 +285,7 @@ class World:
         if compiled is not None and free_flight:  # numba compiles on the first call: now
             example = (
                 np.zeros(19), self._flight_array, (0.0,) * 11, params.substeps, True, False,
-                grid.clearance_m, self._clearance_constants,
+                grid.clearance_m, self._clearance_constants, 0.0,
             )  # fmt: skip
             self._free_tick(*example)
             self._free_tick = jit.fixed(compiled.free_tick, example)
@@ -414,7 +414,7 @@ class World:
             self._v, self._omega, self._arm_yaw_cmd,
             gfx, gfy, self._arm_torque, hfx, hfy,
             rx, ry, th, bx, by, heading, bar_angle,
-            nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, clearance,
+            nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, clearance, t,
         ) = tick(
             st,
             self._flight_array,
@@ -424,12 +424,10 @@ class World:
             action.force is not None,
             self.grid.clearance_m,
             self._clearance_constants,
+            self.t,
         )  # fmt: skip
         self._grip_force, self._human_force = (gfx, gfy), (hfx, hfy)
-        t, h = self.t, k.h
-        for _ in range(k.substeps):
-            t += h
-        self.t = round_ns(t)
+        self.t = round_ns(float(t))  # (float: the plain tick adds the array's numbers)
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
         self._state = WorldState(  # positional, in its fields' order
@@ -606,9 +604,10 @@ def body_clearance(clearance, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy, robot
     return best
 
 
-def free_tick(st, kc, u, n, grip, has_force, clearance, cc):
+def free_tick(st, kc, u, n, grip, has_force, clearance, cc, t):
     """``n`` substeps of free flight on ``st`` in place (:func:`~cocarry.sim.freeflight.flight`,
-    its layouts), then the world's state from it.
+    its layouts), then the world's state from it, and the clock ``t`` moved on by each
+    substep in turn.
 
     Returns the world's ``(v, ω, arm yaw command)``, what the last substep applied (grip
     force x, y, arm torque, person's force x, y), and the state: robot x, y, θ; person x,
@@ -637,10 +636,13 @@ def free_tick(st, kc, u, n, grip, has_force, clearance, cc):
     near = body_clearance(
         clearance, cc[0], cc[1], cc[2], rx, ry, bx, by, nx, ny, hx, hy, cc[3], cc[4], cc[5]
     )
+    h = kc[0]
+    for _ in range(n):
+        t += h
     return (
         st[11], st[12], st[13], st[14], st[15], st[16], st[17], st[18],
         rx, ry, th, bx, by, heading, bar_angle,
-        nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, near,
+        nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, near, t,
     )  # fmt: skip
 
 
