@@ -146,6 +146,8 @@ class SimulatedPerson:
     # --- what they know and want --------------------------------------------------------
 
     def _look(self, t: float, eye: tuple[float, float]) -> None:
+        if len(self._seen) == len(self.task.signs):
+            return  # every sign read (or none to read)
         for i, sign in enumerate(self.task.signs):
             if i not in self._seen and can_see(eye, sign, self._obstacles):
                 self._seen.add(i)
@@ -173,9 +175,10 @@ class SimulatedPerson:
         x0, x1 = min(c[0], end[0]), max(c[0], end[0])
         y0, y1 = min(c[1], end[1]), max(c[1], end[1])
         ray = None
+        bounds = self._sign_bounds
         for i in self._seen:
             region = self.task.signs[i].forbidden
-            bx0, by0, bx1, by1 = self._bounds(i)
+            bx0, by0, bx1, by1 = bounds[i] if i in bounds else self._bounds(i)
             if bx0 > x1 or bx1 < x0 or by0 > y1 or by1 < y0:
                 continue  # boxes apart: no intersection (what GEOS would say, without it)
             if ray is None:  # their own line, moved here (in place: cheaper than a new one)
