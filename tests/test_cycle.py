@@ -540,7 +540,7 @@ def _shortcut_cycle():
 )
 def test_the_grid_shortcut_of_the_collision_monitor_never_says_clear_when_it_is_not(points, within):
     cycle = _shortcut_cycle()
-    if clear_on_grid(points, within, cycle._grid_clearance):
+    if clear_on_grid(points, within, (cycle.grid.clearance_m, *cycle._grid_frame)):
         for point in points:  # the exact look-up finds nothing within reach either
             assert cycle.obstacles.border_vectors([point], within, near=point[:2]) == []
 

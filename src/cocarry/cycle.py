@@ -307,13 +307,8 @@ class PIACycle:
               c.angular_gain_radps)),
             bool(c.pivot_compensation),
         )  # fmt: skip
-        grid_ = self.grid
-        self._grid_clearance = (
-            grid_.clearance_m,
-            float(grid_.x0),
-            float(grid_.y0),
-            float(grid_.resolution_m),
-        )
+        grid_ = self.grid  # its origin and cell, as the collision monitor takes them
+        self._grid_frame = (float(grid_.x0), float(grid_.y0), float(grid_.resolution_m))
         self._zones = (float(p.stop_zone_m), float(p.slow_zone_m))
         r, aw, pp = p.roles, p.awareness, p.planner
         self._mode = MODES.index(p.mode)
@@ -648,7 +643,7 @@ class PIACycle:
             self._body[f], self._control_offset(f),
             env.attraction and p.mode is not Mode.SLAVE, p.force.as_tuple, self._c_offset(f),
             self._bar_mass, self._mode, self._role_params, self._adversarial_gain, self.goal,
-            self._goal_params, self._controller, p.limits.as_tuple, self._grid_clearance[1:],
+            self._goal_params, self._controller, p.limits.as_tuple, self._grid_frame,
             self._zones,
         )  # fmt: skip
 
