@@ -91,3 +91,17 @@ def test_an_episode_after_others_on_the_map_is_the_episode_alone(name, monkeypat
         assert result.trace == alone.trace
         assert result.events == alone.events
         assert result.metrics == alone.metrics
+
+
+def test_each_thread_has_its_own_fields():
+    # a field's search moves on with each route asked of it: threads never share one
+    import threading
+
+    shared.clear()
+    planner = GridPlanner(rasterise(_map(), 0.05))
+    mine = shared.field(planner, (7.0, 5.0), 0.3)
+    theirs = []
+    worker = threading.Thread(target=lambda: theirs.append(shared.field(planner, (7.0, 5.0), 0.3)))
+    worker.start()
+    worker.join()
+    assert theirs[0] is not mine and shared.field(planner, (7.0, 5.0), 0.3) is mine

@@ -7,8 +7,9 @@ whatever was asked of it before (:mod:`cocarry.planning.kernels`), so the field 
 episode planned serves the next on an equal grid unchanged, already searched as far as
 the last one needed, and the results are the same as with a field of its own (tested).
 
-The caches are small and least-recently-used, hold only grids of up to a million cells
-(a large map's field is too big to keep around), and are safe to use from threads.
+The caches are small and least-recently-used, and hold only grids of up to a million
+cells (a large map's field is too big to keep around). Each thread has its own: a field's
+search moves on with every route asked of it, so two threads never share one.
 """
 
 from __future__ import annotations
@@ -30,10 +31,18 @@ _MAX_FIELDS = 32
 _MAX_PLANNERS = 8
 
 _T = TypeVar("_T")
-_lock = threading.Lock()
-_fields: OrderedDict[Hashable, CostField] = OrderedDict()
-_planners: OrderedDict[Hashable, GridPlanner] = OrderedDict()
-_maps: OrderedDict[Hashable, ObstacleMap] = OrderedDict()
+_local = threading.local()  # this thread's caches: fields, planners and obstacle maps
+
+
+def _caches() -> dict[str, OrderedDict]:
+    caches = getattr(_local, "caches", None)
+    if caches is None:
+        caches = _local.caches = {
+            "fields": OrderedDict(),
+            "planners": OrderedDict(),
+            "maps": OrderedDict(),
+        }
+    return caches
 
 
 def field(
@@ -52,7 +61,7 @@ def field(
         float(inflation_m),
         tuple(tuple(float(v) for v in d) for d in discs),
     )
-    return _cached(_fields, _MAX_FIELDS, key, lambda: planner.plan(goal, inflation_m, discs))
+    return _cached("fields", _MAX_FIELDS, key, lambda: planner.plan(goal, inflation_m, discs))
 
 
 def planner(obstacles: ObstacleMap, params: PlannerParams) -> GridPlanner:
@@ -77,10 +86,9 @@ def planner_for(
         obstacles = ObstacleMap(tuple(bounds), list(polygons), reach_m=reach_m)
         return GridPlanner(rasterise(obstacles, params.resolution_m), params)
 
-    made = _cached(_planners, _MAX_PLANNERS, key, make)
+    made = _cached("planners", _MAX_PLANNERS, key, make)
     if made.grid.occupied.size > MAX_CELLS:  # too big to keep: made afresh next time
-        with _lock:
-            _planners.pop(key, None)
+        _caches()["planners"].pop(key, None)
     return made
 
 
@@ -89,7 +97,7 @@ def obstacles(bounds: Sequence[float], polygons: Sequence[Polygon], reach_m: flo
     equal map (an obstacle map does not change once made)."""
     key = (tuple(float(v) for v in bounds), tuple(p.wkb for p in polygons), float(reach_m))
     return _cached(
-        _maps,
+        "maps",
         _MAX_PLANNERS,
         key,
         lambda: ObstacleMap(tuple(bounds), list(polygons), reach_m=reach_m),
@@ -97,26 +105,20 @@ def obstacles(bounds: Sequence[float], polygons: Sequence[Polygon], reach_m: flo
 
 
 def clear() -> None:
-    """Forget every shared field and planner."""
-    with _lock:
-        _fields.clear()
-        _planners.clear()
-        _maps.clear()
+    """Forget every field, planner and obstacle map this thread shares."""
+    for cache in _caches().values():
+        cache.clear()
 
 
-def _cached(
-    cache: OrderedDict[Hashable, _T], size: int, key: Hashable, make: Callable[[], _T]
-) -> _T:
-    with _lock:
-        if key in cache:
-            cache.move_to_end(key)
-            return cache[key]
-    value = make()  # outside the lock: planning takes a while (an error is not kept)
-    with _lock:
-        value = cache.setdefault(key, value)
+def _cached(name: str, size: int, key: Hashable, make: Callable[[], _T]) -> _T:
+    cache = _caches()[name]
+    if key in cache:
         cache.move_to_end(key)
-        while len(cache) > size:
-            cache.popitem(last=False)
+        return cache[key]
+    value = make()  # (an error is raised, not kept)
+    cache[key] = value
+    while len(cache) > size:
+        cache.popitem(last=False)
     return value
 
 
