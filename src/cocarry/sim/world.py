@@ -28,7 +28,7 @@ from cocarry import jit
 from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
-from cocarry.sim import freeflight
+from cocarry.sim import distance, freeflight
 from cocarry.sim.freeflight import flight
 from cocarry.sim.params import SimParams
 from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D, record
@@ -240,10 +240,12 @@ class World:
         self._touching = {name: _Touching() for name in ("robot", "human", "bar")}
         space.on_collision(_BAR, _WALL, begin=self._bar_begin, separate=self._bar_separate)
         self._radii = np.array([g.robot_radius_m, g.human_radius_m, params.bar_radius_m])
+        self._radii_tuple = tuple(self._radii.tolist())
         self._bodies = np.empty(3, dtype=object)  # robot, person and bar, for GEOS
         self._bodies[:2] = shapely.points([(0.0, 0.0), (0.0, 0.0)])
         self._bodies[2] = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])
         self._body_coords = np.zeros((4, 2))
+        self._edges = distance.edges(self._walls, self._union)  # the same, for the loops
         h = params.dt / params.substeps
         inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
         self._flight = freeflight.Constants(
@@ -282,6 +284,11 @@ class World:
         compiled = _compiled()
         self._free_tick = free_tick if compiled is None else compiled.free_tick
         self._body_clearance = body_clearance if compiled is None else compiled.body_clearance
+        self._loops = None  # the exact clearance's compiled loops (plain ones are slow)
+        if compiled is not None:
+            example = (self._edges, *(0.0,) * 8, *self._radii.tolist())
+            compiled.exact_clearance(*example)
+            self._loops = jit.fixed(compiled.exact_clearance, example)
         if compiled is not None and free_flight:  # numba compiles on the first call: now
             example = (
                 np.zeros(19), self._flight_array, (0.0,) * 11, params.substeps, True, False,
@@ -526,7 +533,14 @@ class World:
         near: tuple[float, float],
         far: tuple[float, float],
     ) -> float:
-        """Smallest distance (m) from robot, person and bar to any obstacle or wall."""
+        """Smallest distance (m) from robot, person and bar to any obstacle or wall:
+        GEOS's (``shapely.distance``), or the same doubles from compiled loops over the
+        edges (:mod:`cocarry.sim.distance`) where they are sure to match."""
+        if self._loops is not None:
+            r = self._radii_tuple
+            d = self._loops(self._edges, *robot, *human, *near, *far, r[0], r[1], r[2])
+            if d == d:  # else NaN: a body at an obstacle's edge, where GEOS decides
+                return d
         # the bodies' geometries are the world's own, moved to this tick's coordinates
         # (in place: making new ones costs twice as much); the same geometries as new ones
         coords = self._body_coords
@@ -650,10 +664,11 @@ _twins: list = []
 
 
 def _compiled():
-    """The compiled :func:`free_tick` and :func:`body_clearance`, or None (no numba, or
-    compiled code off)."""
+    """The compiled :func:`free_tick`, :func:`body_clearance` and
+    :func:`~cocarry.sim.distance.exact_clearance`, or None (no numba, or compiled code
+    off)."""
     if not jit.ENABLED:
         return None
     if not _twins:
-        _twins.append(jit.compile_family([free_tick, body_clearance]))
+        _twins.append(jit.compile_family([free_tick, body_clearance, distance.exact_clearance]))
     return _twins[0]
