@@ -150,3 +150,17 @@ def test_the_world_measures_with_the_loops():
             obstacles.arena.exterior, obstacles.union, robot, (1.0, 1.0), (1.0, 2.0),
             (1.0, 3.0), radii,
         ) == -radii[0]  # fmt: skip
+
+
+def test_a_maps_edges_are_kept_read_only():
+    from cocarry.sim.distance import map_edges
+
+    obstacles = ObstacleMap((0, 0, 8, 6), [box(4.0, 3.0, 5.0, 3.8)])
+    rows = map_edges(obstacles)
+    assert map_edges(obstacles) is rows  # kept
+    np.testing.assert_array_equal(rows, edges(obstacles.arena.exterior, obstacles.union))
+    assert rows[0, 0] == 4 and len(rows) == 9
+    with pytest.raises(ValueError):
+        rows[1, 0] = 0.0
+    empty = ObstacleMap((0, 0, 8, 6))
+    assert len(map_edges(empty)) == 5  # the walls alone

@@ -19,10 +19,13 @@ world asks GEOS.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import shapely
+
+from cocarry.planning.obstacles import ObstacleMap
 
 AMBIGUOUS_M = 1e-9  # nearer an obstacle's edge than this, GEOS's exact predicates decide
 
@@ -41,6 +44,15 @@ def edges(walls: shapely.LinearRing, obstacles: shapely.Geometry | None) -> np.n
     head = np.zeros((1, 4))
     head[0, 0] = len(rows[0])
     return np.ascontiguousarray(np.vstack([head, *rows]), dtype=np.float64)
+
+
+@functools.lru_cache(maxsize=16)
+def map_edges(obstacles: ObstacleMap) -> np.ndarray:
+    """:func:`edges` of a map's arena and obstacles, kept for the maps last asked about
+    (the episodes of a process share theirs) and read-only."""
+    rows = edges(obstacles.arena.exterior, obstacles.union if obstacles.polygons else None)
+    rows.flags.writeable = False
+    return rows
 
 
 def point_edge(px, py, ax, ay, bx, by):

@@ -245,7 +245,7 @@ class World:
         self._bodies[:2] = shapely.points([(0.0, 0.0), (0.0, 0.0)])
         self._bodies[2] = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])
         self._body_coords = np.zeros((4, 2))
-        self._edges = distance.edges(self._walls, self._union)  # the same, for the loops
+        self._edges = distance.map_edges(obstacles)  # the same, for the loops
         h = params.dt / params.substeps
         inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
         self._flight = freeflight.Constants(
