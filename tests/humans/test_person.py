@@ -1,4 +1,5 @@
-"""The simulated person's geometry shortcuts answer as GEOS does."""
+"""The simulated person: the force they mean and their hand and feet, by hand and
+compiled; their geometry shortcuts answer as GEOS does."""
 
 import math
 
@@ -6,7 +7,8 @@ import numpy as np
 import pytest
 import shapely
 
-from cocarry.humans.person import _nearer_than, hold_and_walk
+from cocarry.humans import person
+from cocarry.humans.person import _nearer_than, _style, hold_and_walk, intent, move
 from cocarry.planning import ObstacleMap, box, rasterise
 from cocarry.sim.world import standing_slot
 
@@ -85,6 +87,84 @@ def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
         slot = standing_slot(handle, args[5], args[6])
         stepped += float(grid.clearance_m[grid.cell_of(*slot)]) < k[7]
     assert stepped > 200  # many slots were stepped out of walls and the block
+
+
+_ADVERSARY, _STILL, _LEADS, _VOLUNTEER = (
+    person._ADVERSARY, person._STILL, person._LEADS, person._VOLUNTEER,
+)  # fmt: skip
+STRENGTH = (22.0, 8.0, 30.0, 2.0)  # lead (N), push (N), dissent force (N), patience (s)
+
+
+@pytest.mark.parametrize(
+    ("style", "agree", "moving", "want"),
+    [
+        (_ADVERSARY, False, True, (-30.0 * 0.6, -30.0 * 0.8)),  # against the pair's way
+        (_ADVERSARY, True, False, (0.0, 0.0)),  # not while it stands
+        (_STILL, False, True, (0.0, 0.0)),
+        (_LEADS, False, True, (22.0 * 0.5, 0.0)),  # their way, tapered to half
+        (_VOLUNTEER, True, True, (8.0 * 0.5, 0.0)),  # agreeing: a gentle push
+    ],
+)
+def test_the_force_they_mean_by_hand(style, agree, moving, want):
+    plan, pair_dir = (1.0, 0.0), (0.6, 0.8)
+    got = intent(style, STRENGTH, plan, pair_dir, agree, 0.5, moving, 0.0, (0.3, 0.4))
+    assert got == pytest.approx(want)
+
+
+def test_the_force_they_mean_when_they_disagree_by_hand():
+    # they want 0.5 m/s along +x; the pair goes 0.4 m/s along +y: the error (0.5, -0.4)
+    # is 0.64 m/s, more than the wanted speed (miss 1); impatient 1 s of 2 (level 0.5):
+    # the push 8 N along +x plus (30 - 8) x 0.5 = 11 N along the error
+    fx, fy = intent(_VOLUNTEER, STRENGTH, (1.0, 0.0), (0.0, 1.0), False, 1.0, True, 1.0,
+                    (0.0, 0.4))  # fmt: skip
+    n = math.hypot(0.5, -0.4)
+    assert (fx, fy) == pytest.approx((8.0 + 11.0 * 0.5 / n, 11.0 * -0.4 / n))
+    # a pair going their way at their pace: no error, only the push
+    assert intent(_VOLUNTEER, STRENGTH, (0.0, 1.0), (0.0, 1.0), False, 1.0, True, 1.0,
+                  (0.0, 0.5)) == pytest.approx((0.0, 8.0))  # fmt: skip
+
+
+def test_the_style_of_each_archetype_and_mode():
+    from cocarry.humans import get_profile
+    from cocarry.types import Mode
+
+    assert _style(get_profile("adversary"), Mode.SLAVE) == _ADVERSARY
+    assert _style(get_profile("follower"), Mode.PIA) == _STILL
+    assert _style(get_profile("leader"), Mode.TEACHER) == _STILL
+    assert _style(get_profile("leader"), Mode.PIA) == _LEADS
+    assert _style(get_profile("volunteer1"), Mode.SLAVE) == _LEADS
+    assert _style(get_profile("volunteer1"), Mode.PIA) == _VOLUNTEER
+
+
+def test_the_tick_compiled_and_plain():
+    # the force (every style, tapered near the goal, agreeing once the bar is in line)
+    # and the hand and feet from it, in one call: the compiled twin gives the same bits
+    from cocarry import jit
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 4.0, 3.0), [box(2.0, 1.5, 0.6, 0.4)]), 0.05)
+    compiled = jit.compile_family([move])
+    if compiled is None:
+        pytest.skip("needs the fast extra (numba)")
+    rng = np.random.default_rng(5)
+    k = _constants(grid)
+    for i in range(2000):
+        v = rng.uniform(-1.0, 1.0, 20).tolist()
+        handle = (2.0 + 2.2 * v[0], 1.5 + 1.7 * v[1])
+        plan = (math.cos(3 * v[2]), math.sin(3 * v[2])) if i % 5 else (0.0, 0.0)
+        args = (i % 4, STRENGTH, plan, (math.cos(3 * v[3]), math.sin(3 * v[3])), v[4] > 0,
+                v[5] > -0.5, 2.0 + 2.0 * v[6], (0.6 * v[7], 0.6 * v[8]), (2.0, 1.5),
+                (2.0 + v[9], 1.5 + v[10]), 3.2 * v[11], (v[12], v[13]), (v[14], v[15]), k,
+                handle, 3 * v[16], 3 * v[17], (v[18], v[19]),
+                (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]), (v[14], v[15]),
+                grid.clearance_m)  # fmt: skip
+        assert compiled.move(*args) == move(*args)
+    # by hand: in line and near the goal, a volunteer who disagreed pushes gently along
+    args = (_VOLUNTEER, STRENGTH, (1.0, 0.0), (0.0, 1.0), False, True, 1.0, (0.0, 0.4),
+            (2.4, 1.5), (2.0, 1.5), 2.5, (0.0, 0.0), (0.0, 0.0), _constants(grid, 0.0),
+            (1.0, 1.0), 0.0, 0.0, (0.0, 0.0), (1.0, 1.0), (0.0, 0.0), grid.clearance_m)  # fmt: skip
+    force = (8.0 * 0.5, 0.0)  # the push, at half: 0.4 m from the goal
+    want = hold_and_walk(force, *args[11:])
+    assert move(*args) == pytest.approx(want)
 
 
 def test_heading_into_a_forbidden_region_as_geos_says_of_a_new_line():

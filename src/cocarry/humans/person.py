@@ -101,15 +101,24 @@ class SimulatedPerson:
                 geometry.human_radius_m + 0.08, grid.x0, grid.y0, grid.resolution_m,
             )
         )  # fmt: skip
-        self._hold_and_walk = hold_and_walk
+        self._style = _style(profile, task.mode)
+        self._strength = tuple(
+            float(v)
+            for v in (
+                profile.lead_N, profile.push_N, profile.dissent_fraction * profile.max_force_N,
+                profile.patience_s,
+            )
+        )  # fmt: skip
+        self._move = move
         compiled = _compiled()
         if compiled is not None:  # compile (or load) now, for arguments of the tick's types
+            z = (0.0, 0.0)
             example = (
-                (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), self._body_constants, (0.0, 0.0), 0.0, 0.0,
-                (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), grid.clearance_m,
+                self._style, self._strength, z, z, True, True, 0.0, z, z, z, 0.0,
+                z, z, self._body_constants, z, 0.0, 0.0, z, z, z, grid.clearance_m,
             )  # fmt: skip
-            compiled.hold_and_walk(*example)
-            self._hold_and_walk = jit.fixed(compiled.hold_and_walk, example)
+            compiled.move(*example)
+            self._move = jit.fixed(compiled.move, example)
         self._inflation = (
             geometry.in_line_inflation_m if task.passages else geometry.side_by_side_inflation_m
         )
@@ -345,19 +354,12 @@ class SimulatedPerson:
         self._decide_buttons(t, c, agree, bar_in_line)
         buttons = self._buttons(t)
 
-        goal = self.task.goal
-        goal_dist = math.hypot(goal[0] - c[0], goal[1] - c[1])
-        taper = min(1.0, goal_dist / 0.8)
-        if abs(s.arm_yaw) > 1.9:
-            # the bar is turning in line or is in line: the robot has taken up their
-            # intention, so they walk round behind it and only push gently along
-            agree = True
-        force = self._intent(plan, pair_dir, cos_agree, agree, taper, moving)
         r0, r1 = self._noise_draws.next()
-        n0, n1, walk_x, walk_y, hand_x, hand_y = self._hold_and_walk(
-            force, self._noise, (r0, r1), self._body_constants,
-            s.handle, s.bar_angle, heading, s.handle_velocity, body, self._walk,
-            self._grid.clearance_m,
+        n0, n1, walk_x, walk_y, hand_x, hand_y = self._move(
+            self._style, self._strength, plan, pair_dir, agree, moving, self._impatience_s,
+            self._pair_velocity, self.task.goal, c, s.arm_yaw,
+            self._noise, (r0, r1), self._body_constants, s.handle, s.bar_angle, heading,
+            s.handle_velocity, body, self._walk, self._grid.clearance_m,
         )  # fmt: skip
         self._noise = (n0, n1)
         self._walk = (walk_x, walk_y)
@@ -367,47 +369,6 @@ class SimulatedPerson:
             buttons,  # buttons
             s.handle_velocity,  # hand_velocity: the arm moves the hand along with the bar
         )
-
-    def _intent(
-        self,
-        plan: tuple[float, float],
-        pair_dir: tuple[float, float],
-        cos_agree: float,
-        agree: bool,
-        taper: float,
-        moving: bool,
-    ) -> tuple[float, float]:
-        """The force (N, map frame) the person means to apply.
-
-        Agreeing, they push gently along their own way. Disagreeing, they add a force
-        that steers the pair's velocity towards the one they want, along
-        ``v_wanted - v_pair`` (so a pair heading the wrong way is first held back), growing
-        with that velocity error and with how long the disagreement has lasted against
-        their patience.
-        """
-        p = self.profile
-        mode = self.task.mode
-        if p.archetype == "adversary":
-            if not moving:
-                return 0.0, 0.0
-            f = p.dissent_fraction * p.max_force_N
-            return -pair_dir[0] * f, -pair_dir[1] * f
-        if mode is Mode.TEACHER or p.archetype == "follower":
-            return 0.0, 0.0
-        if mode is Mode.SLAVE:
-            f = p.lead_N * taper
-            return plan[0] * f, plan[1] * f
-        if agree or p.archetype == "leader":
-            f = (p.lead_N if p.archetype == "leader" else p.push_N) * taper
-            return plan[0] * f, plan[1] * f
-        level = min(1.0, self._impatience_s / p.patience_s)
-        vx, vy = self._pair_velocity
-        ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
-        n = math.hypot(ex, ey)
-        ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
-        miss = min(1.0, n / _WANTED_SPEED)  # 1 when stopped or going the wrong way
-        f = (p.dissent_fraction * p.max_force_N - p.push_N) * level * miss
-        return plan[0] * p.push_N + ux * f, plan[1] * p.push_N + uy * f
 
 
 def _nearer_than(
@@ -431,6 +392,75 @@ def _nearer_than(
     if min(math.hypot(vx - x, vy - y) for vx, vy in vertices) < limit_m - 1e-9:
         return True
     return bool(region.distance(shapely.Point(point)) < limit_m)
+
+
+# how a person's force follows from their archetype and the robot's mode (see _style)
+_ADVERSARY, _STILL, _LEADS, _VOLUNTEER = 0, 1, 2, 3
+
+
+def _style(profile: HumanProfile, mode: Mode) -> int:
+    """Which of :func:`intent`'s rules the person follows."""
+    if profile.archetype == "adversary":
+        return _ADVERSARY  # against the pair whenever it moves
+    if mode is Mode.TEACHER or profile.archetype == "follower":
+        return _STILL  # they let the robot lead
+    if mode is Mode.SLAVE or profile.archetype == "leader":
+        return _LEADS  # they lead, steadily
+    return _VOLUNTEER
+
+
+def intent(style, strength, plan, pair_dir, agree, taper, moving, impatience, pair_velocity):
+    """The force (N, map frame) the person means to apply.
+
+    Agreeing, they push gently along their own way ``plan``. Disagreeing, they add a force
+    that steers the pair's velocity ``pair_velocity`` towards the one they want, along
+    ``v_wanted - v_pair`` (so a pair heading the wrong way is first held back), growing
+    with that velocity error and with how long the disagreement has lasted
+    (``impatience``, s) against their patience. A leader (or a person whose robot is the
+    slave) pushes their way with their lead force; a follower (or one whose robot is the
+    teacher) not at all; an adversary against ``pair_dir`` whenever the pair moves.
+    ``strength``: their lead and push forces (N), the dissent force (the fraction of their
+    strength they disagree with, N) and their patience (s); ``taper`` fades the push
+    near the goal. Plain numbers, compiled with the extra ``fast``.
+    """
+    lead, push, dissent, patience = strength
+    if style == _ADVERSARY:
+        if not moving:
+            return 0.0, 0.0
+        return -pair_dir[0] * dissent, -pair_dir[1] * dissent
+    if style == _STILL:
+        return 0.0, 0.0
+    if style == _LEADS:
+        f = lead * taper
+        return plan[0] * f, plan[1] * f
+    if agree:
+        f = push * taper
+        return plan[0] * f, plan[1] * f
+    level = min(1.0, impatience / patience)
+    vx, vy = pair_velocity
+    ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
+    n = math.hypot(ex, ey)
+    ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
+    miss = min(1.0, n / _WANTED_SPEED)  # 1 when stopped or going the wrong way
+    f = (dissent - push) * level * miss
+    return plan[0] * push + ux * f, plan[1] * push + uy * f
+
+
+def move(
+    style, strength, plan, pair_dir, agree, moving, impatience, pair_velocity, goal, c,
+    arm_yaw, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid,
+):  # fmt: skip
+    """The tick's force (:func:`intent`, fading within 0.8 m of the ``goal`` from the
+    pair's centre ``c``) and then :func:`hold_and_walk`'s hand and feet, in one call.
+    Once the bar turns in line (``arm_yaw`` beyond 1.9 rad) they agree: the robot has
+    taken up their intention, so they walk round behind it and only push gently along.
+    Plain numbers, compiled with the extra ``fast``."""
+    taper = min(1.0, math.hypot(goal[0] - c[0], goal[1] - c[1]) / 0.8)
+    agree = agree or abs(arm_yaw) > 1.9
+    force = intent(style, strength, plan, pair_dir, agree, taper, moving, impatience, pair_velocity)
+    return hold_and_walk(
+        force, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid
+    )
 
 
 def hold_and_walk(force, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid):
@@ -485,11 +515,11 @@ _twins: list = []
 
 
 def _compiled():
-    """The compiled :func:`hold_and_walk`, or None (no numba, or compiled code off)."""
+    """The compiled :func:`move`, or None (no numba, or compiled code off)."""
     if not jit.ENABLED:
         return None
     if not _twins:
-        _twins.append(jit.compile_family([hold_and_walk]))
+        _twins.append(jit.compile_family([move]))
     return _twins[0]
 
 
