@@ -176,24 +176,24 @@ def _time_episode(scenario: str) -> dict[str, Any]:
 
     loaded = load_scenario(scenario)
     clock = time.perf_counter
-    parts = {"person_and_sensor": 0.0, "cycle": 0.0, "record_and_world": 0.0}
+    person = cycle = record = 0.0  # the tick's parts (s), in locals: the timing's own cost
     start = clock()
     episode = Episode(loaded, get_profile("volunteer1"), 0)
-    while True:
+    perceive, decide, advance = episode.perceive, episode.decide, episode.advance
+    done = False
+    while not done:
         t0 = clock()
-        episode.perceive()
+        perceive()
         t1 = clock()
-        episode.decide()
+        decide()
         t2 = clock()
-        done = episode.advance()
-        t3 = clock()
-        parts["person_and_sensor"] += t1 - t0
-        parts["cycle"] += t2 - t1
-        parts["record_and_world"] += t3 - t2
-        if done:
-            break
+        done = advance()
+        record += clock() - t2
+        person += t1 - t0
+        cycle += t2 - t1
     result = episode.finish()
     wall = clock() - start
+    parts = {"person_and_sensor": person, "cycle": cycle, "record_and_world": record}
     simulated = result.metrics["time_s"]
     ticks = max(1, len(result.trace))
     return {
