@@ -133,7 +133,7 @@ class SimulatedPerson:
         self._convinced_since: float | None = None
         self._quiet_until = -math.inf
         self._noise = (0.0, 0.0)
-        self._sign_bounds: dict[int, tuple[float, float, float, float]] = {}
+        self._sign_bounds = tuple(tuple(sign.forbidden.bounds) for sign in task.signs)
         self._passage_bounds = tuple(tuple(p.region.bounds) for p in task.passages)
         self._passage_vertices = tuple(
             tuple(map(tuple, shapely.get_coordinates(p.region).tolist())) for p in task.passages
@@ -180,28 +180,24 @@ class SimulatedPerson:
         """True when the pair is heading for a region they have read a sign for."""
         if not self._seen:
             return False
-        end = (c[0] + _LOOK_AHEAD_M * direction[0], c[1] + _LOOK_AHEAD_M * direction[1])
-        x0, x1 = min(c[0], end[0]), max(c[0], end[0])
-        y0, y1 = min(c[1], end[1]), max(c[1], end[1])
+        cx, cy = c
+        ex, ey = cx + _LOOK_AHEAD_M * direction[0], cy + _LOOK_AHEAD_M * direction[1]
+        # the ray's box: min and max as the builtins pick them (NaN included), written out
+        x0, x1 = (ex if ex < cx else cx), (ex if ex > cx else cx)
+        y0, y1 = (ey if ey < cy else cy), (ey if ey > cy else cy)
         ray = None
         bounds = self._sign_bounds
         for i in self._seen:
-            region = self.task.signs[i].forbidden
-            bx0, by0, bx1, by1 = bounds[i] if i in bounds else self._bounds(i)
+            bx0, by0, bx1, by1 = bounds[i]
             if bx0 > x1 or bx1 < x0 or by0 > y1 or by1 < y0:
                 continue  # boxes apart: no intersection (what GEOS would say, without it)
             if ray is None:  # their own line, moved here (in place: cheaper than a new one)
                 self._ray_coords[0] = c
-                self._ray_coords[1] = end
+                self._ray_coords[1] = (ex, ey)
                 ray = move_geometries(self._ray, self._ray_coords)[0]
-            if shapely.intersects(region, ray):
+            if shapely.intersects(self.task.signs[i].forbidden, ray):
                 return True
         return False
-
-    def _bounds(self, sign: int) -> tuple[float, float, float, float]:
-        if sign not in self._sign_bounds:
-            self._sign_bounds[sign] = tuple(self.task.signs[sign].forbidden.bounds)
-        return self._sign_bounds[sign]
 
     def _agreement(
         self,
