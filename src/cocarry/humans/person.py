@@ -147,6 +147,11 @@ class SimulatedPerson:
         self._holding: dict[int, float] = {}  # each button's last press
         self._last_press = -math.inf
         self._released = (False,) * max(5, len(task.buttons))
+        self._presses_buttons = task.buttons_enabled and task.mode is Mode.PIA
+        # each button's index by name (the first, as tuple.index finds it)
+        self._button_at = {
+            name: i for i, name in reversed(list(enumerate(task.buttons))) if name is not None
+        }
         self._passage_pressed = False
         self._was_in_line = False
         self._passage_done = False
@@ -244,10 +249,7 @@ class SimulatedPerson:
     # --- buttons ------------------------------------------------------------------------
 
     def _button_index(self, name: str) -> int | None:
-        try:
-            return self.task.buttons.index(name)
-        except ValueError:
-            return None
+        return self._button_at.get(name)
 
     def _schedule(self, t: float, name: str, max_presses: int, gap_s: float) -> None:
         index = self._button_index(name)
@@ -281,7 +283,7 @@ class SimulatedPerson:
     def _decide_buttons(
         self, t: float, c: tuple[float, float], agree: bool, bar_in_line: bool
     ) -> None:
-        if not self.task.buttons_enabled or self.task.mode is not Mode.PIA:
+        if not self._presses_buttons:
             return
         p = self.profile
         if (
@@ -385,8 +387,10 @@ def _nearer_than(
     x, y = point
     if math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) >= limit_m + 1e-9:
         return False
-    if min(math.hypot(vx - x, vy - y) for vx, vy in vertices) < limit_m - 1e-9:
-        return True
+    near = limit_m - 1e-9
+    for vx, vy in vertices:  # (the nearest is nearer than the limit: one is)
+        if math.hypot(vx - x, vy - y) < near:
+            return True
     return bool(region.distance(shapely.Point(point)) < limit_m)
 
 
