@@ -388,7 +388,7 @@ def _nearer_than(
     if math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) >= limit_m + 1e-9:
         return False
     near = limit_m - 1e-9
-    for vx, vy in vertices:  # (the nearest is nearer than the limit: one is)
+    for vx, vy in vertices:  # one vertex nearer than the limit will do
         if math.hypot(vx - x, vy - y) < near:
             return True
     return bool(region.distance(shapely.Point(point)) < limit_m)
