@@ -66,13 +66,20 @@ def test_hold_and_walk_by_hand_in_the_open():
     assert walk_x / walk_y == pytest.approx(0.75)
 
 
-def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
+def _compiled_by_a_block(function):
+    """A walled grid with a block in it, and ``function``'s compiled twin (the test is
+    skipped without numba)."""
     from cocarry import jit
 
     grid = rasterise(ObstacleMap((0.0, 0.0, 4.0, 3.0), [box(2.0, 1.5, 0.6, 0.4)]), 0.05)
-    compiled = jit.compile_family([hold_and_walk])
+    compiled = jit.compile_family([function])
     if compiled is None:
         pytest.skip("needs the fast extra (numba)")
+    return grid, getattr(compiled, function.__name__)
+
+
+def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
+    grid, twin = _compiled_by_a_block(hold_and_walk)
     rng = np.random.default_rng(4)
     k = _constants(grid)
     stepped = 0
@@ -83,7 +90,7 @@ def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
                 3 * v[9], (v[10], v[11]), (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]),
                 (v[12], v[13]), grid.clearance_m)  # fmt: skip
         plain = hold_and_walk(*args)
-        assert compiled.hold_and_walk(*args) == plain
+        assert twin(*args) == plain
         slot = standing_slot(handle, args[5], args[6])
         stepped += float(grid.clearance_m[grid.cell_of(*slot)]) < k[7]
     assert stepped > 200  # many slots were stepped out of walls and the block
@@ -139,12 +146,7 @@ def test_the_style_of_each_archetype_and_mode():
 def test_the_tick_compiled_and_plain():
     # the force (every style, tapered near the goal, agreeing once the bar is in line)
     # and the hand and feet from it, in one call: the compiled twin gives the same bits
-    from cocarry import jit
-
-    grid = rasterise(ObstacleMap((0.0, 0.0, 4.0, 3.0), [box(2.0, 1.5, 0.6, 0.4)]), 0.05)
-    compiled = jit.compile_family([move])
-    if compiled is None:
-        pytest.skip("needs the fast extra (numba)")
+    grid, twin = _compiled_by_a_block(move)
     rng = np.random.default_rng(5)
     k = _constants(grid)
     for i in range(2000):
@@ -157,7 +159,7 @@ def test_the_tick_compiled_and_plain():
                 handle, 3 * v[16], 3 * v[17], (v[18], v[19]),
                 (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]), (v[14], v[15]),
                 grid.clearance_m)  # fmt: skip
-        assert compiled.move(*args) == move(*args)
+        assert twin(*args) == move(*args)
     # by hand: in line and near the goal, a volunteer who disagreed pushes gently along
     args = (_VOLUNTEER, STRENGTH, (1.0, 0.0), (0.0, 1.0), False, True, 1.0, (0.0, 0.4),
             (2.4, 1.5), (2.0, 1.5), 2.5, (0.0, 0.0), (0.0, 0.0), _constants(grid, 0.0),
