@@ -369,6 +369,10 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
     ax.set_title("simulation, volunteer1")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    from cocarry.files import staged
+
+    try:
+        with staged(path, suffix=path.suffix) as tmp:
+            fig.savefig(tmp, dpi=120)
+    finally:
+        plt.close(fig)

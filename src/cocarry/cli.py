@@ -14,6 +14,7 @@ import typer
 
 from cocarry import __version__
 from cocarry.errors import CocarryError
+from cocarry.files import claim_file, claim_folder, claim_new_folder, staged
 
 app = typer.Typer(
     name="cocarry",
@@ -65,6 +66,27 @@ def scenarios(
         typer.echo(f"{name:8s} {s.robot_mode:8s} {buttons}  {summary}")
 
 
+def _claim_outputs(
+    episode: Path | None = None,
+    record: Path | None = None,
+    files: tuple[Path | None, ...] = (),
+) -> None:
+    """Refuse (exit 2) before any work an output that would replace what cocarry did not
+    write: an episode folder's files, a bag, single files."""
+    from cocarry.experiments.outputs import EPISODE_FILES
+
+    try:
+        if episode is not None:
+            claim_folder(episode, EPISODE_FILES)
+        if record is not None:
+            claim_file(record) if record.suffix == ".mcap" else claim_new_folder(record)
+        for path in files:
+            if path is not None:
+                claim_file(path)
+    except CocarryError as err:
+        _fail(str(err), 2)
+
+
 @contextlib.contextmanager
 def _recorders(record: Path | None, foxglove: Path | None, live: bool, host: str, port: int):
     """What listens to an episode: a bag, a Foxglove MCAP, a live Foxglove server."""
@@ -80,7 +102,8 @@ def _recorders(record: Path | None, foxglove: Path | None, live: bool, host: str
             fg, _, _ = _foxglove()
             context = fg.Context()
             if foxglove is not None:
-                writer = fg.open_mcap(str(foxglove), allow_overwrite=True, context=context)
+                tmp = stack.enter_context(staged(foxglove, suffix=".mcap"))
+                writer = fg.open_mcap(str(tmp), allow_overwrite=True, context=context)
                 stack.callback(writer.close)
             if live:
                 try:
@@ -151,6 +174,7 @@ def simulate(
         loaded = with_inference(loaded)
     name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
     out = out or Path("cocarry-results") / f"{name}-{human}-s{seed}"
+    _claim_outputs(out, record, (foxglove,))
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -243,6 +267,8 @@ def play(
         _fail(str(err), 2)
     name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
     out = out or Path("cocarry-results") / f"{name}-player-s{seed}"
+    elements = None if screenshot is None else screenshot.with_suffix(".elements.json")
+    _claim_outputs(out, record, (screenshot, elements))
     try:
         with _recorders(record, None, False, "127.0.0.1", 0) as recorder:
             outcome = run_play(
@@ -423,13 +449,17 @@ def replay(
     from cocarry.io.replay import replay as run_replay
     from cocarry.io.topics import Topics, load_topics
 
+    out = out or Path("cocarry-results") / f"replay-{bag.stem}"
+    _claim_outputs(out)
     try:
         names = load_topics(topics) if topics is not None else Topics()
         result, loaded = run_replay(bag, names, scenario, infer=infer)
     except CocarryError as err:
         _fail(str(err), 2)
-    out = out or Path("cocarry-results") / f"replay-{bag.stem}"
-    write_episode(result, loaded, out)
+    try:
+        write_episode(result, loaded, out)
+    except OSError as err:
+        _fail(f"{out}: cannot write results: {err.strerror}", 2)
     for warning in result.metrics.get("replay_warnings", []):
         typer.echo(f"warning: {warning}", err=True)
     m = result.metrics
@@ -482,6 +512,8 @@ def live(
     from cocarry.live.runner import LiveRunner
     from cocarry.live.session import live_session
 
+    if out is not None:
+        _claim_outputs(files=(out / "live_trace.csv", out / "live.json"))
     try:
         session = live_session(config, infer=infer)
     except CocarryError as err:
@@ -529,6 +561,7 @@ def live_rig(
     from cocarry.live.rig import Rig
     from cocarry.scenarios.loader import load_scenario
 
+    _claim_outputs(out, files=(out / "cmd_vel.csv",))
     try:
         cfg = load_live_config(config)
         loaded = load_scenario(scenario_source(cfg, config))
@@ -565,6 +598,7 @@ def bench(
 
     from cocarry.bench import plot_scaling, run_bench
 
+    _claim_outputs(files=(plot,))
     result = run_bench(
         full=full,
         progress=None if as_json else (lambda s: typer.echo(f"… {s}", err=True)),

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from cocarry.experiments.protocol import VOLUNTEERS, EpisodeSpec
+from cocarry.files import staged
 from cocarry.scenarios.loader import BUILTIN
 
 HELDOUT = ("fine-route", "cluttered")
@@ -216,5 +217,8 @@ def inference_figure(section: dict[str, Any], path: Path) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle("Inferring the unpressed intention (bars: means; dots: seeds)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with staged(path, suffix=path.suffix) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)

@@ -20,6 +20,7 @@ from typing import Any
 
 from cocarry import __version__, jit
 from cocarry.errors import CocarryError
+from cocarry.files import claim_file, claim_folder
 from cocarry.scenarios.loader import BUILTIN
 
 VOLUNTEERS = ("volunteer1", "volunteer2", "volunteer3")
@@ -105,8 +106,7 @@ def run_spec(
     if record is not None:
         from cocarry.io.record import BagRecorder
 
-        bag = Path(record) / (spec.folder.replace("episodes/", "").replace("/", "_") + ".mcap")
-        with BagRecorder(bag) as recorder:
+        with BagRecorder(bag_path(spec, Path(record))) as recorder:
             result = run_episode(loaded, get_profile(spec.human), spec.seed, recorder=recorder)
     else:
         result = run_episode(loaded, get_profile(spec.human), spec.seed)
@@ -120,6 +120,24 @@ def run_spec(
     )
     jit.settle()
     return result.metrics
+
+
+def bag_path(spec: EpisodeSpec, record: Path) -> Path:
+    """Where ``cocarry run --record DIR`` writes the bag of ``spec``."""
+    return record / (spec.folder.replace("episodes/", "").replace("/", "_") + ".mcap")
+
+
+def claim_outputs(specs: Sequence[EpisodeSpec], out: Path, record: Path | None) -> None:
+    """Before any episode runs: refuse if one would replace what cocarry did not write."""
+    from cocarry.experiments.outputs import EPISODE_FILES
+
+    claim_folder(out)
+    if record is not None:
+        claim_folder(record)
+    for spec in specs:
+        claim_folder(out / spec.folder, EPISODE_FILES)
+        if record is not None:
+            claim_file(bag_path(spec, record))
 
 
 def finished(spec: EpisodeSpec, out: Path) -> dict[str, Any] | None:
@@ -155,7 +173,6 @@ def run_specs(
     """
     if jobs < 1:
         raise ProtocolError(f"--jobs must be at least 1, got {jobs}")
-    out.mkdir(parents=True, exist_ok=True)
     results: dict[int, dict[str, Any]] = {}
     todo = []
     for i, spec in enumerate(specs):
@@ -164,6 +181,8 @@ def run_specs(
             results[i] = _without_events(done)
         else:
             todo.append(i)
+    claim_outputs([specs[i] for i in todo], out, record)
+    out.mkdir(parents=True, exist_ok=True)
     total = len(specs)
     if progress is not None:
         progress(len(results), total, None)
@@ -242,8 +261,9 @@ def run_protocol(
     ``infer`` also runs every experiment with the inference of unpressed intentions on,
     and the held-out maps, and adds their comparison to the summary and the report.
     """
-    from cocarry.experiments.summary import write_summary
+    from cocarry.experiments.summary import SUMMARY_FILES, write_summary
 
+    claim_folder(out, SUMMARY_FILES)
     specs = paper_specs(seeds)
     extra = []
     if infer:

@@ -7,7 +7,7 @@ import html
 from pathlib import Path
 from typing import Any
 
-from cocarry.experiments.outputs import write_atomic
+from cocarry.files import write_atomic
 
 _INTRO = (
     "This report reproduces the validation of Section VII of *Perception-Intention-Action "

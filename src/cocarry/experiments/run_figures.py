@@ -5,8 +5,6 @@ They read episode metrics and traces from disk only.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,6 +17,7 @@ import numpy as np
 
 from cocarry.experiments.figures import ROLE_COLOURS, draw_map
 from cocarry.experiments.summary import ROLES, read_trace
+from cocarry.files import staged
 
 Traces = Mapping[tuple[str, str, int], Path]
 VOLUNTEER_COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02")
@@ -26,14 +25,10 @@ VOLUNTEER_COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6
 
 def save(fig: plt.Figure, path: Path, dpi: int = 110) -> None:
     """Save through a temporary file, so a half-drawn figure never replaces a good one."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=dpi)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        with staged(path, suffix=path.suffix) as tmp:
+            fig.savefig(tmp, dpi=dpi)
     finally:
-        Path(tmp).unlink(missing_ok=True)
         plt.close(fig)
 
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from cocarry import __version__
-from cocarry.experiments.outputs import write_atomic
+from cocarry.files import write_atomic
 from cocarry.types import Role
 
 ROLES = [r.value for r in Role]
@@ -149,6 +149,19 @@ def read_trace(folder: Path) -> dict[str, np.ndarray]:
         values = [r[name] for r in rows]
         out[name] = np.array(values) if name == "role_human" else np.array(values, dtype=float)
     return out
+
+
+SUMMARY_FILES = (
+    "summary.json",
+    "metrics.csv",
+    "report.md",
+    "report.html",
+    "roles_map3_vs_map4.png",
+    "force_map3_vs_map4.png",
+    "trajectories.png",
+    "role_timelines.png",
+    "inference_map3.png",
+)
 
 
 def write_summary(

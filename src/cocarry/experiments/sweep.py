@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cocarry.experiments.outputs import write_atomic
 from cocarry.experiments.protocol import EpisodeSpec, Progress, ProtocolError, run_specs
+from cocarry.files import claim_folder, write_atomic
 
 PLOTTED = ("success", "time_s", "mean_human_force_N", "human_effort_Ns")
 
@@ -74,6 +74,7 @@ def run_sweep(
 ) -> list[dict[str, Any]]:
     """Run the sweep and write ``sweep.csv``, ``sweep.json`` and ``sweep.png`` into ``out``."""
     specs = sweep_specs(scenario, sets, human, seeds)
+    claim_folder(out, ("sweep.csv", "sweep.json", "sweep.png"))
     metrics = run_specs(specs, out, jobs=jobs, progress=progress, figures=False)
     paths = [p for p, _ in sets]
     rows = []

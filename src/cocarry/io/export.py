@@ -19,15 +19,13 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from cocarry.errors import CocarryError
-from cocarry.experiments.outputs import _umask_mode, write_atomic
+from cocarry.files import claim_file, staged, write_atomic
 
 FORMATS = ("parquet", "csv", "npz")
 
@@ -180,6 +178,9 @@ def export_runs(
         raise ExportError(f"--horizon must be > 0 seconds, got {horizon_s}")
     if not root.is_dir():
         raise ExportError(f"{root}: not a folder")
+    out = out or root / f"dataset.{fmt}"
+    claim_file(out)  # before the work: never over what cocarry did not write
+    claim_file(out.with_name(out.name + ".columns.json"))
     folders = find_episodes(root)
     if not folders:
         raise ExportError(f"{root}: no episodes (folders with episode.json and trace.csv)")
@@ -197,7 +198,6 @@ def export_runs(
         done += 1
     if done == 0:
         raise ExportError(f"{root}: none of the {len(folders)} episodes could be read")
-    out = out or root / f"dataset.{fmt}"
     columns = [{"name": n, "unit": u, "description": d} for n, u, d, _ in COLUMNS]
     arrays = {n: _array(table[n], kind) for n, _, _, kind in COLUMNS}
     if fmt == "csv":
@@ -252,13 +252,5 @@ def _write_parquet(out: Path, arrays: dict[str, np.ndarray], columns: list[dict]
     table = pa.Table.from_arrays(
         [pa.array(arrays[c["name"]]) for c in columns], schema=pa.schema(fields)
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.")
-    os.close(fd)
-    try:
+    with staged(out) as tmp:
         pq.write_table(table, tmp)
-        os.chmod(tmp, _umask_mode())
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -3,7 +3,8 @@
 Topics, types and frames are those of :mod:`cocarry.io.topics`; stamps are simulation
 time. A bag is built under a temporary name and renamed when the episode ends; an interrupted
 episode leaves what was recorded as ``NAME.partial.mcap`` (or ``NAME.partial``), which
-``cocarry replay`` reads up to its last complete record.
+``cocarry replay`` reads up to its last complete record. A path that holds anything
+cocarry did not write is refused before the episode starts (:mod:`cocarry.files`).
 """
 
 from __future__ import annotations
@@ -11,12 +12,14 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cocarry.errors import InvalidInputError
+from cocarry.files import OutputRefused, claim_file, claim_new_folder, commit, commit_folder
 from cocarry.info import CycleInfo
 from cocarry.io.topics import Topics
 from cocarry.types import Command, Perception
@@ -155,12 +158,14 @@ class BagRecorder:
         Writer, Storage, store = _rosbags()
         self.msg = Messages(store)
         self._store = store
+        self._single = self.path.suffix == ".mcap"
+        # before the work: never over what cocarry did not write
+        claim_file(self.path) if self._single else claim_new_folder(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = self.path.with_name(f".{self.path.name}.partial")
-        if self._tmp.exists():
-            shutil.rmtree(self._tmp) if self._tmp.is_dir() else self._tmp.unlink()
-        plugin = Storage.MCAP if self.path.suffix == ".mcap" else Storage.SQLITE3
-        self._folder = self._tmp
+        # a folder of our own to build in; rosbags wants the bag's folder not to exist yet
+        self._tmp = Path(tempfile.mkdtemp(dir=self.path.parent, prefix=f".{self.path.name}."))
+        plugin = Storage.MCAP if self._single else Storage.SQLITE3
+        self._folder = self._tmp / "bag"
         self._writer = Writer(self._folder, version=9, storage_plugin=plugin)
         self._conns: dict[str, Any] = {}
         self._route_id: int | None = None
@@ -342,13 +347,14 @@ class BagRecorder:
         if exc_type is not None:
             # an interrupted episode keeps what was recorded, under a name that says so
             target = target.with_name(f"{target.stem}.partial{target.suffix}")
-        # a ROS 2 bag is a folder; for *.mcap also put the single file where asked
-        if target.suffix == ".mcap":
-            files = sorted(self._tmp.glob("*.mcap"))
-            target.parent.mkdir(parents=True, exist_ok=True)
-            files[0].replace(target)
-            shutil.rmtree(self._tmp, ignore_errors=True)
-        else:
-            if target.exists():
-                shutil.rmtree(target)
-            self._tmp.replace(target)
+        try:
+            if self._single:
+                # a ROS 2 bag is a folder; for *.mcap put the single file where asked
+                commit(sorted(self._folder.glob("*.mcap"))[0], target)
+            else:
+                commit_folder(self._folder, target)
+        except OutputRefused:
+            if exc_type is None:
+                raise
+            return  # keep the partial bag where it was built rather than replace anything
+        shutil.rmtree(self._tmp, ignore_errors=True)

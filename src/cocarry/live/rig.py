@@ -23,7 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from cocarry.experiments.episode import Episode, EpisodeResult
-from cocarry.experiments.outputs import write_atomic, write_episode
+from cocarry.experiments.outputs import write_episode
+from cocarry.files import write_atomic
 from cocarry.humans.profiles import HumanProfile
 from cocarry.live.config import LiveConfig
 from cocarry.live.ros1 import init_node
@@ -64,7 +65,7 @@ class Rig:
         self.config = config
         self.kill_wrench_at = kill_wrench_at
         self.episode = Episode(loaded, profile, seed)
-        self.m = init_node("cocarry_rig", config.master_uri)
+        self.m = init_node("cocarry_rig", config.master_uri, host=config.host)
         rospy = self.m["rospy"]
         self.rospy = rospy
         t = config.topics

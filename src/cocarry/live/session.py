@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cocarry.experiments.outputs import write_atomic
+from cocarry.files import write_atomic
 from cocarry.live.config import LiveConfig, load_live_config, scenario_source
 from cocarry.scenarios.loader import LoadedScenario, load_scenario, parse_scenario, with_inference
 
@@ -78,7 +78,7 @@ def live_session(config_path: Path, infer: bool = False) -> LiveSession:
 
     config = load_live_config(config_path)
     loaded = load_scenario(scenario_source(config, config_path))
-    transport = Ros1Transport(config.topics, config.frames, config.master_uri)
+    transport = Ros1Transport(config.topics, config.frames, config.master_uri, config.host)
     if config.use_map_topic:
         loaded = scenario_with_grid(loaded, transport.wait_map())
     if infer:

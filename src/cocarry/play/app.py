@@ -18,6 +18,7 @@ from typing import Any
 
 from cocarry.errors import CocarryError
 from cocarry.experiments.episode import Episode, EpisodeResult
+from cocarry.files import staged, write_atomic
 from cocarry.humans.profiles import HumanProfile
 from cocarry.play.person import PlayedPerson, PlayInput
 from cocarry.play.script import ScriptEvent
@@ -268,10 +269,11 @@ class Game:
             view.draw(screen, self)
             pg.display.flip()
             if screenshot is not None:
-                screenshot.parent.mkdir(parents=True, exist_ok=True)
-                pg.image.save(screen, str(screenshot))
-                screenshot.with_suffix(".elements.json").write_text(
-                    json.dumps(view.elements, indent=1)
+                with staged(screenshot, suffix=screenshot.suffix or ".png") as tmp:
+                    pg.image.save(screen, str(tmp))
+                write_atomic(
+                    screenshot.with_suffix(".elements.json"),
+                    json.dumps(view.elements, indent=1).encode("utf-8"),
                 )
         finally:
             pg.display.quit()
