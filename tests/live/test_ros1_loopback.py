@@ -237,3 +237,66 @@ def test_no_master_is_a_clear_error(tmp_path):
     assert r.returncode == 2
     assert "no ROS master" in r.stderr and "Traceback" not in r.stderr
     assert not Path(tmp_path / "bridge").exists()
+
+
+def _listening(pid: int) -> set[str]:
+    """The local addresses on which process ``pid`` listens (TCP, from /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            link = os.readlink(fd)
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[8:-1])
+    found = set()
+    for table, width in (("tcp", 8), ("tcp6", 32)):
+        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A" and fields[9] in inodes:  # 0A: LISTEN
+                raw = fields[1].split(":")[0]
+                if width == 8:
+                    found.add(socket.inet_ntoa(bytes.fromhex(raw)[::-1]))
+                else:
+                    words = bytes.fromhex(raw)
+                    packed = b"".join(words[i : i + 4][::-1] for i in range(0, 16, 4))
+                    found.add(socket.inet_ntop(socket.AF_INET6, packed))
+    return found
+
+
+@pytest.mark.parametrize("hostname", [socket.gethostname(), "0.0.0.0"])
+def test_the_bridge_listens_on_loopback_whatever_ros_hostname_says(master, tmp_path, hostname):
+    config = _config(tmp_path, master, "paper1")
+    env = {**master, "ROS_HOSTNAME": hostname, "ROS_IP": "0.0.0.0"}
+    bridge = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cocarry",
+            "live",
+            "--config",
+            str(config),
+            "--dry-run",
+            "--duration",
+            "20",
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        addresses: set[str] = set()
+        while len(addresses) < 1 and time.monotonic() < deadline:  # XML-RPC and TCPROS
+            time.sleep(0.5)
+            addresses = _listening(bridge.pid)
+            if bridge.poll() is not None:
+                break
+        time.sleep(1.0)
+        addresses = _listening(bridge.pid)
+    finally:
+        bridge.send_signal(signal.SIGINT)
+        _, err = bridge.communicate(timeout=30)
+    assert addresses, err
+    assert addresses == {"127.0.0.1"}, addresses

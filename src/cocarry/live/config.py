@@ -3,6 +3,9 @@
 scenario: paper1              # map, goal and parameters: a built-in id or a scenario file
 rate_hz: 100                  # the control loop's rate
 master_uri: http://127.0.0.1:11311   # ROS 1 master (default: $ROS_MASTER_URI or this)
+host: 127.0.0.1               # the node's address: its servers listen on loopback only, whatever
+                              # ROS_HOSTNAME / ROS_IP say; another address makes rospy
+                              # listen on every interface (only say so on a trusted network)
 topics:                       # every key optional; these are the defaults
   wrench: /wrist_ft           # geometry_msgs/WrenchStamped, in the sensor frame
   robot_pose: /robot_pose     # geometry_msgs/PoseStamped, map frame
@@ -62,6 +65,7 @@ class LiveConfig(_Strict):
     scenario: str = "paper1"
     rate_hz: float = Field(100.0, gt=0, le=1000)
     master_uri: str | None = None
+    host: str = Field("127.0.0.1", min_length=1, pattern=r"^[A-Za-z0-9.\-:]+$")
     topics: LiveTopics = LiveTopics()
     frames: LiveFrames = LiveFrames()
     use_map_topic: bool = False

@@ -5,7 +5,9 @@ python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-std-msgs
 python3-visualization-msgs``); they install into the system's ``dist-packages``, which
 :func:`ros1` adds to the end of ``sys.path`` of a virtual environment when rospy is not
 importable otherwise (so the environment's own packages still win). The node's servers
-bind to ``ROS_IP``, which defaults to 127.0.0.1 here.
+listen on the configuration's ``host``, 127.0.0.1 unless it says otherwise: rospy reads
+``ROS_HOSTNAME`` before ``ROS_IP``, so both are set for the node, whatever the environment
+held.
 """
 
 from __future__ import annotations
@@ -35,9 +37,13 @@ class RosUnavailableError(CocarryError):
     """rospy or the message packages cannot be imported, or the master cannot be reached."""
 
 
-def ros1() -> dict[str, Any]:
-    """rospy and the message classes the bridge uses (``RosUnavailableError`` if absent)."""
-    os.environ.setdefault("ROS_IP", "127.0.0.1")
+def ros1(host: str = "127.0.0.1") -> dict[str, Any]:
+    """rospy and the message classes the bridge uses (``RosUnavailableError`` if absent);
+    the node's servers will listen on ``host``."""
+    # rospy takes its bind address from ROS_HOSTNAME, then ROS_IP: a loopback name binds
+    # loopback, anything else every interface. Neither may come from the environment.
+    os.environ["ROS_HOSTNAME"] = host
+    os.environ["ROS_IP"] = host
     try:
         import rospy
     except ImportError:
@@ -71,16 +77,19 @@ def yaw_of(q: Any) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
-def init_node(name: str, master_uri: str | None, timeout_s: float | None = None) -> dict[str, Any]:
+def init_node(
+    name: str, master_uri: str | None, timeout_s: float | None = None, host: str = "127.0.0.1"
+) -> dict[str, Any]:
     """Start a rospy node talking to ``master_uri`` (default ``$ROS_MASTER_URI``), waiting
-    ``timeout_s`` (default ``$COCARRY_MASTER_TIMEOUT_S`` or 10 s) for the master."""
+    ``timeout_s`` (default ``$COCARRY_MASTER_TIMEOUT_S`` or 10 s) for the master; its
+    servers listen on ``host``."""
     if timeout_s is None:
         timeout_s = float(os.environ.get("COCARRY_MASTER_TIMEOUT_S", "10"))
     if master_uri:
         os.environ["ROS_MASTER_URI"] = master_uri
     os.environ.setdefault("ROS_MASTER_URI", "http://127.0.0.1:11311")
     os.environ.setdefault("ROS_HOME", str(Path(tempfile.gettempdir()) / "cocarry-ros"))
-    m = ros1()
+    m = ros1(host)
     rospy = m["rospy"]
     import rosgraph
 
@@ -98,10 +107,16 @@ def init_node(name: str, master_uri: str | None, timeout_s: float | None = None)
 class Ros1Transport:
     """Subscribes to the inputs and publishes the outputs of :class:`LiveRunner`."""
 
-    def __init__(self, topics: LiveTopics, frames: Any, master_uri: str | None = None) -> None:
+    def __init__(
+        self,
+        topics: LiveTopics,
+        frames: Any,
+        master_uri: str | None = None,
+        host: str = "127.0.0.1",
+    ) -> None:
         self.topics = topics
         self.frames = frames
-        self.m = init_node("cocarry_bridge", master_uri)
+        self.m = init_node("cocarry_bridge", master_uri, host=host)
         rospy = self.m["rospy"]
         self.rospy = rospy
         self._subs: list[Any] = []
