@@ -191,3 +191,46 @@ def test_an_interrupted_recording_is_kept_and_replays(tmp_path):
     partial = tmp_path / "cut.partial.mcap"
     again, _ = replay(partial)
     assert 150 <= len(again.trace) <= 201  # the two seconds before the interruption
+
+
+class _ScenarioFrom(BagRecorder):
+    """Records a bag whose embedded scenario is something else (as a hostile bag's would be)."""
+
+    payload = ""
+
+    def _write(self, name, t, msg):
+        if name == "scenario":
+            msg = self.msg.string(self.payload)
+        super()._write(name, t, msg)
+
+
+@pytest.mark.parametrize(
+    ("payload", "needle"),
+    [
+        ('{"origin": "x", "text": "MAP"}', "may not read local files"),
+        ("not json at all", "not the JSON of a scenario"),
+        ('["a", "list"]', "not the JSON of a scenario"),
+        ('{"origin": "x", "text": 7}', "not the JSON of a scenario"),
+        ('{"origin": "x", "text": "robot_mode: [unclosed"}', "not valid YAML"),
+    ],
+)
+def test_a_bags_embedded_scenario_is_untrusted_input(tmp_path, payload, needle, monkeypatch):
+    text = load_scenario("paper4").text + "map: /dev/zero\n"
+    recorder = type(
+        "Hostile",
+        (_ScenarioFrom,),
+        {"payload": payload.replace('"MAP"', __import__("json").dumps(text))},
+    )
+    bag = tmp_path / "hostile.mcap"
+    scenario = load_scenario("paper1")
+    short = scenario.text.replace("time_limit_s: 60", "time_limit_s: 1")
+    from cocarry.scenarios.loader import parse_scenario
+
+    with recorder(bag) as rec:
+        run_episode(parse_scenario(short, "short"), get_profile("volunteer1"), 0, recorder=rec)
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["replay", str(bag), "--out", str(tmp_path / "r")])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "hostile.mcap" in lines[0], result.stderr
+    assert not (tmp_path / "r").exists()

@@ -146,15 +146,25 @@ class _Held:
         return self.items[i - 1][1] if i else None
 
 
-def _loaded_from(bag: BagData, topics: Topics, scenario: Path | None):
-    from cocarry.scenarios.loader import load_scenario, parse_scenario
+def _loaded_from(path: Path, bag: BagData, topics: Topics, scenario: Path | None):
+    from cocarry.scenarios.loader import MAX_BYTES, load_scenario, parse_scenario
 
     if scenario is not None:
         return load_scenario(scenario)
     stored = bag.topic(topics.scenario)
     if stored:
-        data = json.loads(stored[0][1].data)
-        return parse_scenario(data["text"], data["origin"])
+        # a recording is untrusted input: its scenario is checked like any file, and may
+        # not make cocarry read local files (a map: of /etc/shadow or /dev/zero)
+        where = f"{path}: {topics.scenario}"
+        try:
+            data = json.loads(getattr(stored[0][1], "data", None))
+        except (TypeError, ValueError):
+            raise BagError(f"{where}: not the JSON of a scenario") from None
+        if not (isinstance(data, dict) and isinstance(data.get("text"), str)):
+            raise BagError(f"{where}: not the JSON of a scenario ({{origin, text}})")
+        if len(data["text"]) > MAX_BYTES:
+            raise BagError(f"{where}: the scenario is longer than {MAX_BYTES:,} characters")
+        return parse_scenario(data["text"], f"{where} (scenario)", trusted=False)
     raise BagError(
         "the bag carries no scenario (/pia/scenario); give one with --scenario "
         "for the map, the goal and the parameters"
@@ -180,7 +190,7 @@ def replay(
 
     topics = topics or Topics()
     bag = read_bag(path, topics)
-    loaded = _loaded_from(bag, topics, scenario)
+    loaded = _loaded_from(path, bag, topics, scenario)
     if infer:
         loaded = with_inference(loaded)
     params = loaded.cycle_params

@@ -441,9 +441,12 @@ def _check_yaml_shape(text: str, origin: str) -> None:
         return  # parse_scenario reports it with its line
 
 
-def parse_scenario(text: str, origin: str, base_dir: Path | None = None) -> LoadedScenario:
+def parse_scenario(
+    text: str, origin: str, base_dir: Path | None = None, trusted: bool = True
+) -> LoadedScenario:
     """Validate scenario YAML ``text``; ``origin`` names it in error messages; a ``map`` is
-    found relative to ``base_dir`` (default: the working folder)."""
+    found relative to ``base_dir`` (default: the working folder). An untrusted text (one a
+    recording carries) may not name files to read: its ``map`` is refused."""
     _check_yaml_shape(text, origin)
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
@@ -472,6 +475,12 @@ def parse_scenario(text: str, origin: str, base_dir: Path | None = None) -> Load
         if "input" in first and first["type"] != "missing":
             message += f", got {first['input']!r}"
         raise loc.error(path, message) from None
+    if not trusted and scenario.map is not None:
+        raise loc.error(
+            ("map",),
+            f"{scenario.map!r}: a recording's scenario may not read local files; "
+            "give the scenario with --scenario FILE",
+        )
     scenario, map_polygons = _with_map(scenario, base_dir or Path.cwd(), loc)
     params = _cycle_params(scenario, loc)
     sim = _sim_params(scenario, loc)
