@@ -46,6 +46,11 @@ def constant(fx: float, fy: float):
     return lambda t, pair: (fx, fy)
 
 
+def said(info) -> list[str]:
+    """The texts of a tick's events, as the trace shows them."""
+    return [e.text for e in info.events]
+
+
 def at_angle(deg: float, magnitude: float):
     a = math.radians(deg)
     return constant(magnitude * math.cos(a), magnitude * math.sin(a))
@@ -137,7 +142,7 @@ def test_situation_c_accepted_narrow_passage_is_collaborative():
     pair = KinematicPair(PIACycle(PASSAGE, goal=(6.6, 2.0)), x=0.95, y=1.25)
     pair.run(0.3)
     info = pair.press(2)
-    assert any(e.startswith("accepted narrow_passage") for e in info.events)
+    assert any(e.startswith("accepted narrow_passage") for e in said(info))
     info = pair.run(0.5, at_angle(100, 15.0))  # pulling sideways to get behind the robot
     assert info.roles == Roles(Role.COLLABORATIVE, Role.COLLABORATIVE)
 
@@ -168,8 +173,8 @@ def test_route_not_allowed_puts_a_virtual_obstacle_ahead_and_replans():
     info = pair.run(1.0)
     side = _mean_side(info.route.points)
     info = pair.press(3)
-    accepted = [e for e in info.events if e.startswith("accepted route_not_allowed")]
-    assert accepted and "replanned" in info.events
+    accepted = [e for e in said(info) if e.startswith("accepted route_not_allowed")]
+    assert accepted and "replanned" in said(info)
     (intention,) = info.intentions
     vx, vy, radius = intention.disc
     assert _mean_side(info.route.points) == -side  # the other way round the block
@@ -190,12 +195,12 @@ def test_explicit_intentions_expire_on_time():
     pair.run(4.0 - 2 * pair.dt)
     assert pair.infos[-1].intentions
     info = pair.run(2 * pair.dt)
-    events = [e for i in pair.infos[-2:] for e in i.events]
+    events = [e for i in pair.infos[-2:] for e in said(i)]
     assert "expired route_not_allowed" in events
     assert not info.intentions
-    expiry_tick = next(i for i in pair.infos if "expired route_not_allowed" in i.events)
+    expiry_tick = next(i for i in pair.infos if "expired route_not_allowed" in said(i))
     assert expiry_tick.t == pytest.approx(pressed_at + 4.0, abs=1e-6)
-    assert "replanned" in expiry_tick.events
+    assert "replanned" in said(expiry_tick)
 
 
 def test_take_control_hands_the_lead_to_the_human_until_it_expires():
@@ -225,7 +230,7 @@ def test_narrow_passage_goes_through_the_gap_in_line():
     through = info.route.points[np.abs(info.route.points[:, 0] - 3.9) < 0.05]
     assert np.all(np.abs(through[:, 1] - 2.0) < 0.55)
     info = pair.run(25.0, until_goal=True)
-    events = [e for i in pair.infos for e in i.events]
+    events = [e for i in pair.infos for e in said(i)]
     assert "completed narrow_passage" in events
     assert info.goal_reached and info.formation is Formation.SIDE_BY_SIDE
     xs = np.array([p[0] for p in pair.poses])
@@ -239,14 +244,14 @@ def test_narrow_passage_goes_through_the_gap_in_line():
 def test_a_narrow_passage_press_with_no_passage_is_rejected():
     pair = pair_on_open_floor()
     info = pair.press(2)
-    assert any(e.startswith("rejected narrow_passage") for e in info.events)
+    assert any(e.startswith("rejected narrow_passage") for e in said(info))
     assert not info.intentions
 
 
 def test_unassigned_buttons_are_ignored_and_logged():
     pair = pair_on_open_floor()
     info = pair.press(4)
-    assert "button 4 is unassigned: ignored" in info.events
+    assert "button 4 is unassigned: ignored" in said(info)
     assert not info.intentions and info.button_presses == 1
 
 
@@ -433,7 +438,7 @@ def test_the_collision_monitor_stops_the_robot_before_the_wall():
     pair = _push_into_the_wall(0.08)
     closest = _closest_to_the_wall(pair)
     assert 0.0 < closest <= 0.08  # it came close, and stopped short of contact
-    events = [e for i in pair.infos for e in i.events]
+    events = [e for i in pair.infos for e in said(i)]
     assert "collision monitor: slow" in events and "collision monitor: stop" in events
     assert pair.commands[-1].v == pytest.approx(0.0, abs=1e-9)
     # it still lets the robot back away
@@ -540,7 +545,9 @@ def _shortcut_cycle():
 )
 def test_the_grid_shortcut_of_the_collision_monitor_never_says_clear_when_it_is_not(points, within):
     cycle = _shortcut_cycle()
-    if clear_on_grid(points, within, (cycle.grid.clearance_m, *cycle._grid_frame)):
+    g = cycle.grid
+    frame = (float(g.x0), float(g.y0), float(g.resolution_m))
+    if clear_on_grid(points, within, (g.clearance_m, *frame)):
         for point in points:  # the exact look-up finds nothing within reach either
             assert cycle.obstacles.border_vectors([point], within, near=point[:2]) == []
 
@@ -571,9 +578,9 @@ def _wander(enabled: bool, seed: int, mode: Mode, monkeypatch) -> KinematicPair:
 
 @pytest.mark.parametrize("mode", [Mode.PIA, Mode.SLAVE])
 def test_the_compiled_tick_gives_the_same_bits_as_the_plain_one(mode, monkeypatch):
-    from cocarry import cycle as cycle_module
+    from cocarry.cycle.compiled import tick_functions
 
-    if cycle_module._tick_functions() is None:
+    if tick_functions() is None:
         pytest.skip("needs the fast extra (numba)")
     for seed in (0, 1):
         compiled = _wander(True, seed, mode, monkeypatch)
@@ -584,7 +591,7 @@ def test_the_compiled_tick_gives_the_same_bits_as_the_plain_one(mode, monkeypatc
                 if f.name not in ("route", "projections", "hypotheses"):
                     assert getattr(a, f.name) == getattr(b, f.name), (a.t, f.name)
             assert np.array_equal(a.route.points, b.route.points), a.t
-    events = {e.split(":")[0] for i in plain.infos for e in i.events}
+    events = {e.split(":")[0] for i in plain.infos for e in said(i)}
     assert "collision monitor" in events  # all of it ran
     if mode is Mode.PIA:
         assert "accepted route_not_allowed" in events
@@ -594,10 +601,10 @@ def test_the_compiled_tick_gives_the_same_bits_as_the_plain_one(mode, monkeypatc
 def test_a_goal_and_poses_given_as_ints_give_the_plain_ticks_bits(monkeypatch):
     # the compiled tick calls machine code for the argument types of its warm-up, all
     # floats: ints must arrive as the same floats, and no float may be cut to an int
-    from cocarry import cycle as cycle_module
     from cocarry import jit
+    from cocarry.cycle.compiled import tick_functions
 
-    if cycle_module._tick_functions() is None:
+    if tick_functions() is None:
         pytest.skip("needs the fast extra (numba)")
 
     def run(enabled):
@@ -645,20 +652,38 @@ def test_a_pose_far_outside_the_map_stops_the_robot(robot, human, handle, off):
         assert command.stopping and (command.v, command.omega) == (0.0, 0.0)
 
 
-def test_the_tick_constants_unpack_to_what_was_packed():
-    import numpy as np
+def test_the_tick_constants_are_the_parameters_as_floats_whatever_was_given():
+    # the compiled tick runs machine code for the warm-up's types: a parameter given as an
+    # int must arrive as a float (else numba would compile again mid-run, or cut a float)
+    from cocarry.cycle.compiled import CompiledTick
+    from cocarry.cycle.pia import PIACycle
+    from cocarry.model.explicit import apply_intentions
+    from cocarry.params import ControllerParams, LimitParams, PairGeometry
 
-    from cocarry.cycle import pack, unpack
+    params = CycleParams(
+        geometry=PairGeometry(bar_length_m=1, bar_mass_kg=2),
+        controller=ControllerParams(k_p=-2, k_d=0),
+        limits=LimitParams(v_max_mps=1, accel_max_mps2=1),
+    )
+    cycle = PIACycle(TWO_ROUTES, goal=(6, 3), params=params)
+    tick: CompiledTick = cycle.tick
+    k = tick.constants(apply_intentions((), cycle.goal))
 
-    args = (
-        tuple(float(v) for v in range(7)), (7.5, 8.5), True,
-        (1.0, 2.0, False, 3.0, 4.0, 5.0, 6.0, 7.0), (0.1, 0.2), 2.5, 2,
-        (5.0, 0.5, -0.5, 0.4), 1.5, (6.0, 2.5), (0.25, 0.5, 5.0, 1.0),
-        (1.0, 2.0, 0.05, 0.8, 1.2, True), (-0.2, 0.8, 1.0, 0.8, 1.5), (0.0, -0.1, 0.05),
-        (0.3, 0.6),
-    )  # fmt: skip
-    packed = pack(*args)
-    assert len(packed) == 49 and all(type(v) is float for v in packed)
-    assert unpack(packed) == args
-    back = unpack(np.array(packed))  # the compiled tick's form, read here by numpy
-    assert back == args and type(back[6]) is int
+    def leaves(value):
+        if isinstance(value, tuple):
+            for v in value:
+                yield from leaves(v)
+        else:
+            yield value
+
+    kinds = {type(v) for v in leaves(k)}
+    assert kinds <= {float, bool, int}
+    assert type(k.roles.mode) is int  # the mode's number, the only int
+    assert all(type(v) is float for v in leaves((k.body, k.force.d_max, k.goal_test, k.grid)))
+    assert k.body.bar_length == 1.0 and k.body.bar_mass == 2.0
+    assert k.drive.controller.k_p == -2.0 and type(k.drive.controller.k_d) is float
+    assert k.drive.limits == (-0.5, 1.0, 1.0, 1.0, 1.5)
+    assert k.goal_test.goal == (6.0, 3.0)
+    # frame C's origin side by side: the grasp plus half the bar to the left
+    g = params.geometry
+    assert (k.body.c_x, k.body.c_y) == pytest.approx((g.grasp_x_m, g.grasp_y_m + 0.5))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from cocarry.events import Event, texts
 from cocarry.model.explicit import ActiveIntention
 from cocarry.params import HYPOTHESES
 from cocarry.planning.route import Route
@@ -42,7 +43,7 @@ class CycleInfo:
     roles: Roles
     suggested_roles: Roles
     intentions: tuple[ActiveIntention, ...]
-    events: tuple[str, ...]
+    events: tuple[Event, ...]
     route: Route | None
     replans: int
     route_switches: int
@@ -72,7 +73,7 @@ class CycleInfo:
             c[0], c[1], w[0], w[1], rep[0], rep[1], goal[0], goal[1], env[0], env[1],
             h[0], h[1], self.i_im, self.cos_phi, des[0], des[1], self.w_e,
             roles.human._value_, roles.robot._value_,
-            _kinds(intentions, inferred_only=False), " | ".join(self.events),
+            _kinds(intentions, inferred_only=False), texts(self.events),
             self.replans, self.route_switches, self.button_presses,
             _kinds(intentions, inferred_only=True),
             *(self.belief or _NO_BELIEF),

@@ -26,6 +26,7 @@ import numpy as np
 
 ENABLED = True  # tests turn the compiled paths off to run the plain source
 _exact: list = []  # the stand-in for math inside compiled code, made on first use
+_plain: list = []  # the compiled as_tuple, made on first use
 
 _VELTKAMP = 134217729.0  # 2**27 + 1: splits a double into two 26-bit halves
 _DBL_MIN = 2.2250738585072014e-308
@@ -106,6 +107,41 @@ def hypot(x: float, y: float) -> float:  # pragma: no cover - also compiled
     return after * h if _NEW_HYPOT else h
 
 
+def as_tuple(value):
+    """``value`` itself; in compiled code, a named tuple (nested ones too) as the plain
+    tuple of the same fields, so that it crosses back into Python at a tuple's cost.
+
+    numba returns a named tuple to Python through the class's own constructor, a Python
+    call per named tuple (3 µs for the tick's result against 0.8 µs as a plain tuple,
+    measured); the fields' bits are the same. The caller names the tuple again
+    (``tuple.__new__(cls, values)``, 0.1 µs)."""
+    return value
+
+
+def _as_tuple_intrinsic():
+    """The compiled :func:`as_tuple`: the same value, typed as plain tuples (a named
+    tuple has the plain tuple's layout, so nothing is copied)."""
+    from numba import types
+    from numba.extending import intrinsic
+
+    def plain(t):
+        if isinstance(t, types.BaseTuple):
+            return types.Tuple([plain(x) for x in t.types])
+        return t
+
+    @intrinsic
+    def as_tuple_(typingctx, value):
+        def codegen(context, builder, signature, args):
+            source = context.get_value_type(signature.args[0])
+            target = context.get_value_type(signature.return_type)
+            assert str(source) == str(target), (source, target)
+            return args[0]
+
+        return plain(value)(value), codegen
+
+    return as_tuple_
+
+
 def hypot_matches(twin: Callable[[float, float], float], n: int = 20000) -> bool:
     """True when ``twin`` equals ``math.hypot`` bit for bit on ``n`` varied arguments."""
     rng = np.random.default_rng(20261216)
@@ -152,6 +188,10 @@ def compile_family(
     def twin(plain: Callable) -> Callable:
         if plain not in twins:
             glob = dict(plain.__globals__, math=exact)
+            if glob.get("as_tuple") is as_tuple:
+                if not _plain:
+                    _plain.append(_as_tuple_intrinsic())
+                glob["as_tuple"] = _plain[0]
             for name, callee in _callees(plain, swaps):
                 glob[name] = twin(callee)
             twins[plain] = jit(_rebound(plain, glob, stamps))
@@ -197,6 +237,9 @@ def _kind(value: object) -> object:
     if kind is tuple:
         inner = tuple(_kind(v) for v in value)  # type: ignore[attr-defined]
         return None if None in inner else inner
+    if isinstance(value, tuple) and hasattr(kind, "_fields"):  # a named tuple
+        inner = tuple(_kind(v) for v in value)  # type: ignore[attr-defined]
+        return None if None in inner else (kind, inner)
     if kind is float or kind is bool:
         return kind
     if kind is int:
@@ -230,6 +273,8 @@ def _callees(plain: Callable, swaps: dict[str, Callable]) -> list[tuple[str, Cal
     out = []
     for name in plain.__code__.co_names:
         callee = swaps.get(name, plain.__globals__.get(name))
+        if callee is as_tuple:
+            continue  # an intrinsic in compiled code (see compile_family)
         if callee is not plain and (name in swaps or _ours(callee)):
             out.append((name, callee))
     return out

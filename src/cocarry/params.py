@@ -10,9 +10,47 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
+from typing import NamedTuple
 
 from cocarry.errors import ParameterError
 from cocarry.types import Formation, IntentionKind, Mode
+
+# The groups the compiled tick reads, as named tuples of plain numbers (numba reads a
+# named tuple's fields by name, at a plain tuple's cost; a text would be slow there).
+
+
+class ForceNumbers(NamedTuple):
+    """:class:`ForceParams` as the tick takes them."""
+
+    d_max: float
+    f_rep_max: float
+    by_magnitude: bool  # obstacle_weighting == "magnitude"
+    f_att_max: float
+    d_goal: float
+    w_rep: float
+    w_att: float
+    f_max: float
+
+
+class ControllerNumbers(NamedTuple):
+    """:class:`ControllerParams` as the tick takes them."""
+
+    k_p: float
+    k_d: float
+    derivative_tau: float
+    linear_gain: float
+    angular_gain: float
+    pivot_compensation: bool
+
+
+class LimitNumbers(NamedTuple):
+    """:class:`LimitParams` as the tick takes them."""
+
+    v_min: float
+    v_max: float
+    omega_max: float
+    accel_max: float
+    alpha_max: float
 
 
 def _positive(obj: object, *names: str) -> None:
@@ -75,11 +113,10 @@ class ForceParams:
         return self.f_max_N / self.w_att_norm
 
     @cached_property
-    def as_tuple(self) -> tuple[float, float, bool, float, float, float, float, float]:
-        """``(d_max, f_rep_max, weighting is "magnitude", f_att_max, d_goal, w_rep, w_att,
-        f_max)``, for :func:`cocarry.model.pair.sense` (numbers only: compiled code takes a
-        text argument slowly)."""
-        return (
+    def as_tuple(self) -> ForceNumbers:
+        """The numbers :func:`cocarry.model.pair.sense` takes (a text would be slow in
+        compiled code: the weighting is a bool)."""
+        return ForceNumbers(
             float(self.d_max_m),
             float(self.f_rep_max_N),
             self.obstacle_weighting == "magnitude",
@@ -270,6 +307,18 @@ class ControllerParams:
         _finite(self)
         _positive(self, "linear_gain_mps", "angular_gain_radps", "derivative_tau_s")
 
+    @cached_property
+    def as_tuple(self) -> ControllerNumbers:
+        """The numbers the compiled tick takes."""
+        return ControllerNumbers(
+            float(self.k_p),
+            float(self.k_d),
+            float(self.derivative_tau_s),
+            float(self.linear_gain_mps),
+            float(self.angular_gain_radps),
+            bool(self.pivot_compensation),
+        )
+
 
 @dataclass(frozen=True)
 class LimitParams:
@@ -287,9 +336,9 @@ class LimitParams:
             raise ParameterError("LimitParams.v_min_mps must be finite and <= 0")
 
     @cached_property
-    def as_tuple(self) -> tuple[float, float, float, float, float]:
-        """``(v_min, v_max, omega_max, accel_max, alpha_max)``, for the compiled limits."""
-        return (
+    def as_tuple(self) -> LimitNumbers:
+        """The numbers the compiled limits take."""
+        return LimitNumbers(
             float(self.v_min_mps),
             float(self.v_max_mps),
             float(self.omega_max_radps),

@@ -76,12 +76,12 @@ def test_a_button_press_overrides_a_confident_inference():
 
     for k in range(5):
         tick(k)
-    tracker = cycle._s.tracker
+    tracker = cycle.inference.tracker
     assert isinstance(tracker, BeliefTracker)
     tracker.belief = (0.01, 0.01, 0.97, 0.01)  # sure of a narrow passage
     _, info = tick(5, (False, False, True, False, False))  # but they press route not allowed
-    assert any(e.startswith("accepted route_not_allowed") for e in info.events)
-    assert not any(e.startswith("inferred") for e in info.events)
+    assert any(e.text.startswith("accepted route_not_allowed") for e in info.events)
+    assert not any(e.text.startswith("inferred") for e in info.events)
     assert info.belief == prior(loaded.cycle_params.inference)
     assert [i.inferred for i in info.intentions] == [False]
 

@@ -6,6 +6,7 @@ import math
 import pytest
 
 from cocarry.cycle import at_goal
+from cocarry.cycle.tick import GoalTest
 from cocarry.model.roles import (
     PAIRS,
     RoleState,
@@ -45,8 +46,8 @@ PARAMS = (0.25, 0.5, 5.0, 1.0)  # tolerance, settle radius, settle force, settle
 
 def test_within_the_tolerance_the_goal_is_reached_at_once():
     # 0.2 m from the goal (under 0.25), whatever the force, and the rest is left alone
-    assert at_goal(3.0, (1.2, 0.0), (40.0, 0.0), (1.0, 0.0), PARAMS, math.nan)[0]
-    reached, since = at_goal(3.0, (1.0, 0.2), (40.0, 0.0), (1.0, 0.0), PARAMS, 2.5)
+    assert at_goal(3.0, (1.2, 0.0), (40.0, 0.0), GoalTest((1.0, 0.0), *PARAMS), math.nan)[0]
+    reached, since = at_goal(3.0, (1.0, 0.2), (40.0, 0.0), GoalTest((1.0, 0.0), *PARAMS), 2.5)
     assert reached and since == 2.5
 
 
@@ -54,10 +55,10 @@ def test_resting_short_of_the_goal_counts_after_the_settle_time():
     # 0.4 m short (inside the 0.5 m settle radius), |F_des| = 3 N (under 5 N): resting
     # from t = 2.0, arrived at t = 3.0, one settle time later
     c, f, goal = (0.6, 0.0), (3.0, 0.0), (1.0, 0.0)
-    reached, since = at_goal(2.0, c, f, goal, PARAMS, math.nan)
+    reached, since = at_goal(2.0, c, f, GoalTest(goal, *PARAMS), math.nan)
     assert (reached, since) == (False, 2.0)
-    assert at_goal(2.99, c, f, goal, PARAMS, since) == (False, 2.0)
-    assert at_goal(3.0, c, f, goal, PARAMS, since) == (True, 2.0)
+    assert at_goal(2.99, c, f, GoalTest(goal, *PARAMS), since) == (False, 2.0)
+    assert at_goal(3.0, c, f, GoalTest(goal, *PARAMS), since) == (True, 2.0)
 
 
 @pytest.mark.parametrize(
@@ -65,5 +66,5 @@ def test_resting_short_of_the_goal_counts_after_the_settle_time():
     [((0.4, 0.0), (3.0, 0.0)), ((0.6, 0.0), (4.0, 3.0))],  # 0.6 m away; |F_des| = 5 N
 )
 def test_moving_or_too_far_starts_the_rest_again(c, f):
-    reached, since = at_goal(2.5, c, f, (1.0, 0.0), PARAMS, 2.0)
+    reached, since = at_goal(2.5, c, f, GoalTest((1.0, 0.0), *PARAMS), 2.0)
     assert not reached and math.isnan(since)

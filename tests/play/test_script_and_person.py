@@ -127,7 +127,7 @@ def test_buttons_pass_through_when_enabled_and_are_logged(paper4):
     inputs.buttons[2] = True
     assert person.act(s).buttons == (False, False, True, False, False)
     assert person.act(s).buttons == (False, False, True, False, False)
-    assert person.log == [(s.t, "pressed button 3 (route_not_allowed)")]
+    assert [(t, str(e)) for t, e in person.log] == [(s.t, "pressed button 3 (route_not_allowed)")]
     assert paper4.cycle_params.intention.buttons[2] is IntentionKind.ROUTE_NOT_ALLOWED
 
 
@@ -137,4 +137,4 @@ def test_buttons_do_nothing_where_the_scenario_has_none(paper4):
     person = _person(paper4, inputs, enabled=False)
     inputs.buttons[0] = True
     assert person.act(s).buttons == (False,) * 5
-    assert "buttons are off here" in person.log[0][1]
+    assert "buttons are off here" in person.log[0][1].text

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from cocarry.control.limits import limit_twist, limit_twist_xy
 from cocarry.control.monitor import GridClearance, monitor_scale
 from cocarry.control.pd import PDState, effort_to_twist, effort_twist_xy, pd_step, pd_step_xy
-from cocarry.model.pair import Body
-from cocarry.params import ControllerParams, LimitParams
+from cocarry.model.pair import XY, Body, PairAt, points_at
+from cocarry.params import ControllerNumbers, ControllerParams, LimitNumbers, LimitParams
 
 
 def command_from_force(
@@ -31,38 +33,70 @@ def command_from_force(
     return v, omega, state, ux, uy
 
 
+class Zones(NamedTuple):
+    """The collision monitor's zones (m): held within ``stop``, slowed within ``slow``."""
+
+    stop: float
+    slow: float
+
+
+class DriveRule(NamedTuple):
+    """What :func:`drive` takes that stays: the controller's gains, the limits, the zones."""
+
+    controller: ControllerNumbers
+    limits: LimitNumbers
+    zones: Zones
+
+
+class DriveState(NamedTuple):
+    """What :func:`drive` takes of the last tick: the PD's state ``(e_x, e_y, de_x, de_y,
+    started)``, the last command ``(v, ω)``, and the time since it (s)."""
+
+    pd: tuple[float, float, float, float, bool]
+    previous: XY
+    dt: float
+
+
+class Drive(NamedTuple):
+    """One tick's command and how it came about."""
+
+    v: float
+    omega: float
+    pd: tuple[float, float, float, float]  # the PD's new error and its rate, x and y
+    effort: XY  # the PD's output (N)
+    scale: float  # the collision monitor's factor: 1 when it did nothing
+
+
 def drive(
-    f_des: tuple[float, float],
-    pd: tuple[float, float, float, float, bool],
-    previous: tuple[float, float],
-    dt: float,
+    f_des: XY,
+    state: DriveState,
+    rule: DriveRule,
+    pivot: XY,
     f_max: float,
-    controller: tuple,
-    limits: tuple[float, float, float, float, float],
-    pivot: tuple[float, float],
     obstacles,
     grid: GridClearance,
-    pose: tuple[float, float, float],
-    c: tuple[float, float],
-    human: tuple[float, float],
+    at: PairAt,
     body: Body,
-    zones: tuple[float, float],
-) -> tuple[float, float, float, float, float, float, float, float, float]:
+) -> Drive:
     """:func:`command_from_force` and the collision monitor on plain numbers, as the
-    cycle runs them each tick: ``(v, ω, the PD state's four numbers, u_x, u_y, the
-    monitor's factor)``. ``pd`` is the state as :func:`~cocarry.control.pd.pd_step_xy`
-    takes it, ``previous`` the last command, ``controller`` the controller's
-    ``(k_p, k_d, derivative_tau_s, linear_gain, angular_gain, pivot_compensation)``; the
-    rest is as :func:`~cocarry.control.monitor.monitor_scale` takes it, with the body
-    points of the base at ``pose``, frame C's origin ``c`` and the person at ``human``."""
-    k_p, k_d, tau, linear_gain, angular_gain, compensate = controller
-    ux, uy, ex, ey, dx, dy = pd_step_xy(pd, f_des[0], f_des[1], dt, (k_p, k_d, tau))
-    v, omega = effort_twist_xy(ux, uy, f_max, linear_gain, angular_gain, compensate, pivot[1])
+    cycle runs them each tick. ``pivot`` is the point the controller steers (robot frame),
+    ``f_max`` the person's maximum force; the monitor looks at the body points of the pair
+    ``at`` where it is."""
+    c = rule.controller
+    dt, previous, limits = state.dt, state.previous, rule.limits
+    gains = (c.k_p, c.k_d, c.derivative_tau)
+    ux, uy, ex, ey, dx, dy = pd_step_xy(state.pd, f_des[0], f_des[1], dt, gains)
+    v, omega = effort_twist_xy(
+        ux, uy, f_max, c.linear_gain, c.angular_gain, c.pivot_compensation, pivot[1]
+    )
     v, omega = limit_twist_xy(v, omega, previous[0], previous[1], dt, limits, True)
-    points = [(pose[0], pose[1], body[4]), (c[0], c[1], 0.05), (human[0], human[1], body[5])]
-    scale = monitor_scale(obstacles, grid, pose, (v, omega), points, c, body, zones, limits[3])
+    points = points_at(at, body)
+    pose, cc = at.pose, at.c
+    scale = monitor_scale(
+        obstacles, grid, pose, (v, omega), points, cc, body, rule.zones, limits.accel_max
+    )
     if scale < 1.0:
         v, omega = limit_twist_xy(
             scale * v, scale * omega, previous[0], previous[1], dt, limits, scale > 0.0
         )
-    return v, omega, ex, ey, dx, dy, ux, uy, scale
+    return Drive(v, omega, (ex, ey, dx, dy), (ux, uy), scale)

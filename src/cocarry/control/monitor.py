@@ -11,6 +11,7 @@ allowed. Plain numbers, compiled as they stand with the extra ``fast`` (as
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,13 +20,21 @@ from cocarry.model.pair import Body, body_points
 from cocarry.planning.obstacles import border_vectors
 
 Points = list[tuple[float, float, float]]
-# The clearance grid for the quick check: clearance (m) per cell, x0, y0 and cell size (m).
-GridClearance = tuple[np.ndarray, float, float, float]
+
+
+class GridClearance(NamedTuple):
+    """The clearance grid for the quick check: clearance (m) per cell, the grid's corner
+    and its cell (m)."""
+
+    clearance: np.ndarray
+    x0: float
+    y0: float
+    cell: float
 
 
 def with_bar(points: Points, x: float, y: float, th: float, c: tuple[float, float], body: Body):
     """The body points plus the bar's two ends (the bar is thin: 2 cm)."""
-    gx, gy = rotate_xy(body[2], body[3], th)
+    gx, gy = rotate_xy(body.grasp_x, body.grasp_y, th)
     grasp = (x + gx, y + gy)
     far = (2 * c[0] - grasp[0], 2 * c[1] - grasp[1])
     out = list(points)
@@ -100,5 +109,5 @@ def monitor_scale(
     if later >= near:
         return 1.0
     allowed = math.sqrt(2 * a * max(0.0, near - stop_zone))
-    speed = max(abs(v), abs(omega) * body[6], 1e-9)
+    speed = max(abs(v), abs(omega) * body.bar_length, 1e-9)
     return min(1.0, allowed / speed)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from cocarry.cycle import PIACycle
+from cocarry.events import EventKind, any_of, logged
 from cocarry.experiments.metrics import NUMBERS, episode_metrics
 from cocarry.experiments.trace import Trace
 from cocarry.humans.person import SimulatedPerson, Task
@@ -241,20 +242,21 @@ class Episode:
         else:  # a stand-in for the cycle's record (the live rig's): its own columns
             trace.append(_row(state, info, command, action))
         events = info.events
-        for text in events:
-            result.events.append({"t": state.t, "source": "robot", "text": text})
+        for e in events:
+            result.events.append(logged(state.t, "robot", e))
         log = self.person.log
         if len(log) > self._person_log_seen:  # (mostly nothing new)
-            for t_log, text in log[self._person_log_seen :]:
-                result.events.append({"t": t_log, "source": "person", "text": text})
+            for t_log, e in log[self._person_log_seen :]:
+                result.events.append(logged(t_log, "person", e))
             self._person_log_seen = len(log)
         route = info.route
         if route is not None:
             last, now = self._last_route_id, id(route)
+            replanned = any_of(events, EventKind.REPLANNED)
             if now != last and (
-                last is None or "replanned" in events or "route switched" in events
+                last is None or replanned or any_of(events, EventKind.ROUTE_SWITCHED)
             ):
-                why = "start" if last is None else ("replan" if "replanned" in events else "switch")
+                why = "start" if last is None else ("replan" if replanned else "switch")
                 result.routes.append({"t": state.t, "reason": why, "points": route.points.tolist()})
             self._last_route_id = now
 

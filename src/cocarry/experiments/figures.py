@@ -16,6 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.patches import Polygon as PolygonPatch
 
+from cocarry.events import EventKind, parse_all
 from cocarry.types import Role
 
 if TYPE_CHECKING:
@@ -136,14 +137,13 @@ def trajectory_figure(result: EpisodeResult, loaded: LoadedScenario, path: Path)
                 zorder=5,
             )
         )
-    presses = [
-        (i, row)
-        for i, row in enumerate(result.trace)
-        if row["events"]
-        and any(e.startswith(("accepted", "rejected")) for e in row["events"].split(" | "))
-    ]
-    for _, row in presses:
-        text = next(e for e in row["events"].split(" | ") if e.startswith(("accepted", "rejected")))
+    answers = (EventKind.ACCEPTED, EventKind.REJECTED)
+    presses = []  # the rows where the robot answered a press, and its first answer
+    for row in result.trace:
+        found = [e for e in parse_all(row["events"]) if e.kind in answers]
+        if found:
+            presses.append((row, found[0].text))
+    for row, text in presses:
         ax.plot(row["c_x"], row["c_y"], marker="P", ms=12, color="#ff7f00", mec="black", zorder=7)
         ax.annotate(
             f"{row['t']:.1f} s: {text.split(':')[0]}",

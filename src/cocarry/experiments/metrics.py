@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from cocarry import __version__
+from cocarry.events import EventKind, any_of, parse_all
 from cocarry.types import Role
 
 if TYPE_CHECKING:
@@ -69,7 +70,7 @@ def press_latencies(buttons: Sequence[str], events: Sequence[str], t: np.ndarray
             b == "1" and (i >= len(previous) or previous[i] == "0") for i, b in enumerate(now)
         ):
             pending.append(float(time))
-        if pending and "replanned" in evs.split(" | "):
+        if pending and any_of(parse_all(evs), EventKind.REPLANNED):
             out += [float(time) - p for p in pending]
             pending = []
         previous = now
@@ -116,9 +117,7 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
     switches, dwell = role_segments(human_roles, dt)
     latencies = press_latencies(values["buttons"], values["events"], t)
     sign_seen = [
-        e["t"]
-        for e in result.events
-        if e["source"] == "person" and e["text"].startswith("saw sign")
+        e["t"] for e in result.events if e["source"] == "person" and e["kind"] == EventKind.SAW_SIGN
     ]
     seen = sign_seen[0] if sign_seen else None
     replan_after = (
@@ -128,7 +127,7 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
                 for e in result.events
                 if e["source"] == "robot"
                 and e["t"] >= seen
-                and e["text"] in ("replanned", "route switched")
+                and e["kind"] in (EventKind.REPLANNED, EventKind.ROUTE_SWITCHED)
             ),
             None,
         )
@@ -172,7 +171,7 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "replans": int(last["replans"]),
         "route_switches": int(last["route_switches"]),
         "intentions_accepted": sum(
-            1 for e in result.events if e["source"] == "robot" and e["text"].startswith("accepted")
+            1 for e in result.events if e["source"] == "robot" and e["kind"] == EventKind.ACCEPTED
         ),
         "safety_stops": _stops(values["fault"]),
         "time_stopped_s": sum(dt for fault in values["fault"] if fault),
@@ -181,7 +180,7 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "effort_sign_to_replan_Ns": effort_to_replan,
         "inference": bool(loaded.cycle_params.inference.enabled),
         "intentions_inferred": sum(
-            1 for e in result.events if e["source"] == "robot" and e["text"].startswith("inferred")
+            1 for e in result.events if e["source"] == "robot" and e["kind"] == EventKind.INFERRED
         ),
         "robot_mode": loaded.scenario.robot_mode,
         "buttons_enabled": loaded.scenario.buttons_enabled,

@@ -32,6 +32,7 @@ import numpy as np
 import shapely
 
 from cocarry import jit
+from cocarry.events import Event, EventKind, event
 from cocarry.humans.knowledge import Passage, PersonalPlanner, Sign, can_see, direction_along
 from cocarry.humans.profiles import HumanProfile
 from cocarry.params import PairGeometry, PlannerParams
@@ -155,7 +156,7 @@ class SimulatedPerson:
         self._passage_pressed = False
         self._was_in_line = False
         self._passage_done = False
-        self.log: list[tuple[float, str]] = []
+        self.log: list[tuple[float, Event]] = []
 
     # --- what they know and want --------------------------------------------------------
 
@@ -167,7 +168,7 @@ class SimulatedPerson:
                 self._seen.add(i)
                 self._planner.forbid(sign.forbidden)
                 self._next_plan = -math.inf
-                self.log.append((t, f"saw sign {i + 1}"))
+                self.log.append((t, event(EventKind.SAW_SIGN, i + 1)))
 
     def _plan(self, t: float, c: tuple[float, float]) -> None:
         if t < self._next_plan:
@@ -274,7 +275,7 @@ class SimulatedPerson:
                 self._presses[index] = self._presses.get(index, 0) + 1
                 self._quiet_until = t + 1.5  # give the robot time to act on it
                 self._impatience_s = 0.0
-                self.log.append((t, f"pressed button {index + 1} ({self.task.buttons[index]})"))
+                self.log.append((t, event(EventKind.PRESSED, index + 1, self.task.buttons[index])))
         for index, since in self._holding.items():
             if t - since < _HOLD_BUTTON_S:
                 pressed[index] = True

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from cocarry.errors import InvalidInputError
+from cocarry.events import EventKind, any_of
 from cocarry.files import OutputRefused, claim_file, claim_new_folder, commit, commit_folder
 from cocarry.info import CycleInfo
 from cocarry.io.topics import Topics
@@ -287,8 +288,7 @@ class BagRecorder:
             and id(info.route) != self._route_id
             and (
                 self._route_id is None
-                or "replanned" in info.events
-                or "route switched" in info.events
+                or any_of(info.events, EventKind.REPLANNED, EventKind.ROUTE_SWITCHED)
             )
         ):
             self._write(
@@ -333,7 +333,7 @@ class BagRecorder:
                         "role_robot": info.roles.robot.value,
                         "i_im": info.i_im,
                         "intentions": [i.kind.value for i in info.intentions],
-                        "events": list(info.events),
+                        "events": [e.text for e in info.events],
                         "fault": info.fault,
                     }
                 )

@@ -20,6 +20,7 @@ from typing import Any
 
 from cocarry.cycle import PIACycle
 from cocarry.errors import InvalidInputError
+from cocarry.events import EventKind, any_of, event, logged
 from cocarry.experiments.episode import EpisodeResult
 from cocarry.experiments.metrics import episode_metrics
 from cocarry.io.topics import Topics
@@ -292,15 +293,17 @@ def replay(
         recorded = held["cmd_vel"].at(t)
         result.trace.append(_row(p, command, info, recorded, last_handle, rate_hz, g, loaded))
         last_handle = handle
-        for text in info.events:
-            result.events.append({"t": t, "source": "robot", "text": text})
+        for e in info.events:
+            result.events.append(logged(t, "robot", e))
         if info.route is not None and (
-            not result.routes or "replanned" in info.events or "route switched" in info.events
+            not result.routes or any_of(info.events, EventKind.REPLANNED, EventKind.ROUTE_SWITCHED)
         ):
             result.routes.append({"t": t, "reason": "replay", "points": info.route.points.tolist()})
     if not result.trace:
         raise BagError(f"{path}: no tick could be assembled from the bag")
-    result.events += [{"t": 0.0, "source": "replay", "text": w} for w in bag.warnings]
+    result.events += [
+        logged(0.0, "replay", event(EventKind.REPLAY_WARNING, w)) for w in bag.warnings
+    ]
     last = result.trace[-1]
     result.end_reason = "goal reached" if last["goal_reached"] else "end of bag"
     result.metrics = episode_metrics(result, loaded, 1.0 / rate_hz)

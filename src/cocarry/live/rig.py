@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from cocarry.events import parse
 from cocarry.experiments.episode import Episode, EpisodeResult
 from cocarry.experiments.outputs import write_episode
 from cocarry.files import write_atomic
@@ -39,7 +40,7 @@ class _BridgeRow:
 
     def __init__(self, row: dict[str, Any], events: list[str]) -> None:
         self._row = row
-        self.events = tuple(events)
+        self.events = tuple(parse(text) for text in events)  # the bridge sends their texts
         self.goal_reached = row.get("goal_reached") in (True, "True")
 
     def row(self) -> dict[str, Any]:

@@ -193,7 +193,7 @@ class Ros1Transport:
             "inferred": [i.kind.value for i in info.intentions if i.inferred],
             "fault": info.fault,
             "reason": command.reason,
-            "events": list(info.events),
+            "events": [e.text for e in info.events],
             "v": command.v,
             "omega": command.omega,
         }

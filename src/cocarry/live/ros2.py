@@ -118,7 +118,7 @@ class Ros2Transport:
             self._last_formation = command.formation
 
     def publish_state(self, command: Command, info) -> None:
-        data = {"row": info.row(), "events": list(info.events), "fault": info.fault}
+        data = {"row": info.row(), "events": [e.text for e in info.events], "fault": info.fault}
         self._state.publish(self.msgs["String"](data=json.dumps(data)))
 
     def close(self) -> None:

@@ -221,8 +221,7 @@ class LiveRunner:
     def _brake(self, period: float) -> None:
         from cocarry.control.limits import limit_twist
 
-        s = self.cycle._s
-        v, w = s.v_cmd, s.omega_cmd
+        v, w = self.cycle.last_command
         limits = self.loaded.cycle_params.limits
         for _ in range(int(3.0 / period)):
             if v == 0.0 and w == 0.0:

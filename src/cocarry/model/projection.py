@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator, Sequence
-from typing import overload
+from typing import NamedTuple, overload
 
 from cocarry.control.action import command_from_force
 from cocarry.control.pd import PDState
@@ -23,24 +23,34 @@ from cocarry.types import Projection
 EnvForce = Callable[[float, float, float], tuple[tuple[float, float], tuple[float, float]]]
 
 
-def project(
-    option: str,
-    robot: tuple[float, float, float],
-    twist: tuple[float, float],
-    pd_state: PDState,
-    human_force_map: tuple[float, float],
-    env_force: EnvForce,
-    c_offset: tuple[float, float],
-    weights: tuple[float, float],
-    f_max: float,
-    controller: ControllerParams,
-    limits: LimitParams,
-    horizon_s: float,
-    dt_s: float,
-    pivot: tuple[float, float] = (0.0, 0.0),
-) -> Projection:
-    """Roll one option forward and return the path of frame C (``c_offset`` in the robot
-    frame); ``pivot`` is the controller's steering point."""
+class RolloutStart(NamedTuple):
+    """Where a rollout starts: the robot's pose ``(x, y, θ)`` and twist ``(v, ω)``, the
+    controller's state and the person's force (map frame, held constant)."""
+
+    robot: tuple[float, float, float]
+    twist: tuple[float, float]
+    pd_state: PDState
+    human_force_map: tuple[float, float]
+
+
+class RolloutRule(NamedTuple):
+    """How a rollout goes: frame C's origin and the controller's steering point (robot
+    frame), eq 14's weights, the controller and limits, the horizon and its step (s)."""
+
+    c_offset: tuple[float, float]
+    pivot: tuple[float, float]
+    weights: tuple[float, float]
+    f_max: float
+    controller: ControllerParams
+    limits: LimitParams
+    horizon_s: float
+    dt_s: float
+
+
+def project(option: str, start: RolloutStart, env_force: EnvForce, rule: RolloutRule) -> Projection:
+    """Roll one option forward through ``env_force`` and return the path of frame C."""
+    robot, twist, pd_state, human_force_map = start
+    c_offset, pivot, weights, f_max, controller, limits, horizon_s, dt_s = rule
     x, y, th = robot
     v, omega = twist
     w_e, w_h = weights

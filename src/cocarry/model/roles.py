@@ -20,6 +20,9 @@ mode or an explicit command switch at once, since they are not a noisy reading.
 
 from __future__ import annotations
 
+from enum import IntEnum
+from typing import NamedTuple
+
 from cocarry.params import RoleParams
 from cocarry.types import IntentionKind, Mode, Role, Roles, record
 
@@ -37,7 +40,7 @@ def classify_roles(
     to the goal force (0 when either is zero).
     """
     number, immediate = classify_numbers(
-        MODES.index(mode),
+        ModeId[mode.name].value,
         IntentionKind.TAKE_CONTROL in explicit,
         IntentionKind.NARROW_PASSAGE in explicit,
         force_N,
@@ -47,17 +50,34 @@ def classify_roles(
     return PAIRS[number], immediate
 
 
-# the pairs of roles there are (immutable, so each tick can hand out the same ones), and
-# their numbers in PAIRS, for the code that takes numbers only (the cycle's compiled tick)
-_HUMAN_LEADS = Roles(Role.MASTER, Role.SLAVE)
-_ROBOT_TEACHES = Roles(Role.SLAVE, Role.MASTER)
-_TOGETHER = Roles(Role.COLLABORATIVE, Role.COLLABORATIVE)
-_ROBOT_LEADS = Roles(Role.NEUTRAL, Role.MASTER)
-_OPPOSED = Roles(Role.ADVERSARIAL, Role.MASTER)
-_START = _ROBOT_LEADS
-PAIRS = (_HUMAN_LEADS, _ROBOT_TEACHES, _TOGETHER, _ROBOT_LEADS, _OPPOSED)
-HUMAN_LEADS, ROBOT_TEACHES, TOGETHER, ROBOT_LEADS, OPPOSED = range(5)  # OPPOSED: adversarial
-MODES = (Mode.PIA, Mode.TEACHER, Mode.SLAVE)  # a mode's number is its place here
+class RolePair(IntEnum):
+    """The pairs of roles there are (human's, robot's), by number: the compiled tick
+    takes numbers, and reads them by these names (``RolePair.OPPOSED.value``)."""
+
+    HUMAN_LEADS = 0  # master, slave: "take control", or the robot as slave
+    ROBOT_TEACHES = 1  # slave, master: the robot as teacher
+    TOGETHER = 2  # collaborative, collaborative (situations B and C)
+    ROBOT_LEADS = 3  # neutral, master
+    OPPOSED = 4  # adversarial, master (situation D)
+
+
+class ModeId(IntEnum):
+    """:class:`~cocarry.types.Mode` by number, as the compiled tick takes it."""
+
+    PIA = 0
+    TEACHER = 1
+    SLAVE = 2
+
+
+# the pairs themselves, in RolePair's order (immutable, so each tick can hand out the same)
+PAIRS = (
+    Roles(Role.MASTER, Role.SLAVE),
+    Roles(Role.SLAVE, Role.MASTER),
+    Roles(Role.COLLABORATIVE, Role.COLLABORATIVE),
+    Roles(Role.NEUTRAL, Role.MASTER),
+    Roles(Role.ADVERSARIAL, Role.MASTER),
+)
+_START = PAIRS[RolePair.ROBOT_LEADS]
 
 
 def classify_numbers(
@@ -68,27 +88,29 @@ def classify_numbers(
     cos_phi: float,
     params: tuple[float, float, float],
 ) -> tuple[int, bool]:
-    """:func:`classify_roles` on numbers: the mode's number in :data:`MODES`, whether take
+    """:func:`classify_roles` on numbers: the mode's :class:`ModeId`, whether take
     control and narrow passage are active, ``params`` as ``(weak_force_N,
-    collaborative_cos, adversarial_cos)``; the suggested pair's number in :data:`PAIRS`."""
+    collaborative_cos, adversarial_cos)``; the suggested pair's :class:`RolePair`."""
     weak_force_N, collaborative_cos, adversarial_cos = params
     strong = force_N >= weak_force_N
     opposing = strong and cos_phi <= adversarial_cos
-    if mode == 2:  # slave
-        return HUMAN_LEADS, True
-    if mode == 1:  # teacher
-        return (OPPOSED, False) if opposing else (ROBOT_TEACHES, True)
+    if mode == ModeId.SLAVE:
+        return RolePair.HUMAN_LEADS.value, True
+    if mode == ModeId.TEACHER:
+        if opposing:
+            return RolePair.OPPOSED.value, False
+        return RolePair.ROBOT_TEACHES.value, True
     if take_control:
-        return HUMAN_LEADS, True
+        return RolePair.HUMAN_LEADS.value, True
     if narrow_passage:
-        return TOGETHER, True
+        return RolePair.TOGETHER.value, True
     if not strong:
-        return ROBOT_LEADS, False
+        return RolePair.ROBOT_LEADS.value, False
     if cos_phi >= collaborative_cos:
-        return TOGETHER, False
+        return RolePair.TOGETHER.value, False
     if opposing:
-        return OPPOSED, False
-    return ROBOT_LEADS, False
+        return RolePair.OPPOSED.value, False
+    return RolePair.ROBOT_LEADS.value, False
 
 
 @record
@@ -126,12 +148,19 @@ def update_roles(
     return state
 
 
-RoleNumbers = tuple[int, int, float, int, bool]  # a RoleState with its pairs' numbers
+class RoleNumbers(NamedTuple):
+    """A :class:`RoleState` with its pairs' :class:`RolePair` numbers."""
+
+    current: int
+    candidate: int
+    candidate_since_s: float
+    switches: int
+    from_command: bool
 
 
 def role_numbers(state: RoleState) -> RoleNumbers:
     """``state`` with its pairs' numbers in :data:`PAIRS` (it holds none but those)."""
-    return (
+    return RoleNumbers(
         PAIRS.index(state.current), PAIRS.index(state.candidate), state.candidate_since_s,
         state.switches, state.from_command,
     )  # fmt: skip
@@ -151,11 +180,11 @@ def update_numbers(
     if suggested == current:
         if candidate == suggested and from_command == immediate:
             return state
-        return current, suggested, t, switches, immediate
+        return RoleNumbers(current, suggested, t, switches, immediate)
     if immediate or from_command:
-        return suggested, suggested, t, switches + 1, immediate
+        return RoleNumbers(suggested, suggested, t, switches + 1, immediate)
     if suggested != candidate:
-        return current, suggested, t, switches, False
+        return RoleNumbers(current, suggested, t, switches, False)
     if t - since >= min_dwell_s:
-        return suggested, suggested, t, switches + 1, False
+        return RoleNumbers(suggested, suggested, t, switches + 1, False)
     return state

@@ -82,6 +82,11 @@ class CostField:
             )
         return self._memo["pred"]
 
+    def forget_chains(self) -> None:
+        """Forget the last chain (a route from the goal, say, is not one to build on)."""
+        for key in ("cells", "known", "where", "centres", "steps"):
+            self._memo.pop(key, None)
+
     def _dist_at(self, cell: int) -> float:
         if self.search is not None:
             self.search.towards(cell)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from cocarry.events import Event, EventKind, event
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.sim.world import HumanAction, WorldState, standing_slot
 from cocarry.types import IntentionKind
@@ -55,7 +56,7 @@ class PlayedPerson:
         self.mapping = mapping
         self.walk_speed_mps = walk_speed_mps
         self.walk_accel_mps2 = walk_accel_mps2
-        self.log: list[tuple[float, str]] = []
+        self.log: list[tuple[float, Event]] = []
         self._walk = (0.0, 0.0)
         self._held = [False] * 5
         self.hand: tuple[float, float] | None = None  # where the hand was held, for the view
@@ -67,9 +68,9 @@ class PlayedPerson:
                 kind = self.mapping[i] if i < len(self.mapping) else None
                 name = kind.value if kind is not None else "unassigned"
                 if self.buttons_enabled:
-                    self.log.append((t, f"pressed button {i + 1} ({name})"))
+                    self.log.append((t, event(EventKind.PRESSED, i + 1, name)))
                 else:
-                    self.log.append((t, f"button {i + 1} ({name}): buttons are off here"))
+                    self.log.append((t, event(EventKind.BUTTONS_OFF, i + 1, name)))
         self._held = now
         return tuple(now) if self.buttons_enabled else (False,) * 5
 

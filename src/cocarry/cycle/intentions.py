@@ -1,0 +1,184 @@
+"""The explicit intentions of eq 12: button presses turned into time-limited changes of
+the environment, their validity and their expiry.
+
+A press of "take control" makes the human master for its validity; "narrow passage" puts
+the pair in line with a sub-goal beyond the passage ahead (done once the sub-goal is
+reached); "route not allowed" drops a virtual obstacle on the route ahead, accepted only
+when a way to the goal remains. Rejections say why. The same presses can come from the
+inference of unpressed intentions, marked ``inferred``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from cocarry.cycle.navigator import Navigator
+from cocarry.errors import PlanningError
+from cocarry.events import Event, EventKind, event
+from cocarry.model.explicit import (
+    ActiveIntention,
+    apply_intentions,
+    rising_edges,
+    split_expired,
+)
+from cocarry.params import CycleParams
+from cocarry.planning.route import narrow_stretch
+from cocarry.types import Formation, IntentionKind, Mode, Perception
+
+Candidate = tuple[ActiveIntention | None, tuple[ActiveIntention, ...], str]
+
+
+class ExplicitIntentions:
+    """The active intentions and the handle's buttons."""
+
+    def __init__(self, params: CycleParams, navigator: Navigator) -> None:
+        self.params = params
+        self.navigator = navigator
+        self.reset()
+
+    def reset(self) -> None:
+        """No intention active, no button down, none pressed yet."""
+        self.active: tuple[ActiveIntention, ...] = ()
+        self.buttons: tuple[bool, ...] = ()
+        self.presses = 0
+        self._pressed_at: dict[int, float] = {}
+        # the tuple of intentions watched, its earliest end and its sub-goals
+        self._watch: tuple[object, float, tuple] = (None, math.inf, ())
+
+    def handle(self, p: Perception, cx: float, cy: float, events: list[Event]) -> None:
+        """Expiry, completed passages and presses this tick (``(cx, cy)``: frame C)."""
+        if not (self.active or any(p.buttons)):  # nothing active, nothing pressed
+            self.buttons = tuple(p.buttons)
+            return
+        self._expire(p.t, cx, cy, events)
+        buttons = tuple(p.buttons)
+        if buttons == self.buttons:
+            return  # no button went down
+        ip = self.params.intention
+        for index in rising_edges(self.buttons, buttons):
+            if p.t - self._pressed_at.get(index, -math.inf) < ip.debounce_s:
+                continue  # a contact bouncing, not a new press
+            self._pressed_at[index] = p.t
+            self.presses += 1
+            kind = ip.buttons[index] if index < len(ip.buttons) else None
+            if kind is None:
+                events.append(event(EventKind.BUTTON_UNASSIGNED, index + 1))
+            elif self.params.mode is not Mode.PIA:
+                mode = self.params.mode.value
+                events.append(event(EventKind.BUTTON_IGNORED, index + 1, kind.value, mode))
+            else:
+                self.press(kind, p.t, cx, cy, events)
+        self.buttons = buttons
+
+    def _expire(self, t: float, cx: float, cy: float, events: list[Event]) -> None:
+        watch = self._watch
+        if watch[0] is not self.active:  # the earliest end and the sub-goals, per tuple
+            subgoals = tuple(
+                i.subgoal
+                for i in self.active
+                if i.kind is IntentionKind.NARROW_PASSAGE and i.subgoal
+            )
+            ends = [i.t_end for i in self.active]
+            watch = self._watch = (self.active, min(ends, default=math.inf), subgoals)
+        if t >= watch[1]:  # one has run out
+            kept, expired = split_expired(self.active, t)
+        else:
+            kept, expired = self.active, ()
+        for gone in expired:
+            events.append(event(EventKind.EXPIRED, gone.kind.value))
+        # a narrow passage is done once its sub-goal is reached
+        near = 2 * self.params.planner.goal_tolerance_m
+        done: tuple[ActiveIntention, ...] = ()
+        if watch[2] and any(math.hypot(x - cx, y - cy) < near for x, y in watch[2]):
+            done = tuple(
+                i
+                for i in kept
+                if i.kind is IntentionKind.NARROW_PASSAGE
+                and i.subgoal
+                and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy) < near
+            )
+        if expired or done:  # otherwise the same intentions: keep the tuple
+            events.extend(event(EventKind.COMPLETED, "narrow_passage") for _ in done)
+            self.active = tuple(i for i in kept if i not in done)
+
+    def press(
+        self,
+        kind: IntentionKind,
+        t: float,
+        cx: float,
+        cy: float,
+        events: list[Event],
+        inferred: bool = False,
+        belief: float | None = None,
+    ) -> bool:
+        """Accept (or reject, saying why) an explicit intention; True when accepted.
+
+        ``inferred``: the robot adopts it from the person's force (with that ``belief``),
+        not from a button; the intention is the same, marked ``inferred``, and a rejection
+        is not reported.
+        """
+        candidate, others, text = self.candidate(kind, t, cx, cy)
+        if candidate is not None and kind is IntentionKind.ROUTE_NOT_ALLOWED:
+            env = apply_intentions((*others, candidate), self.navigator.goal)
+            try:  # the pair must still have a way to the goal
+                self.navigator.field_for(env).route_from(cx, cy)
+            except PlanningError as err:
+                candidate, text = None, f"route_not_allowed: {err}"
+        if candidate is None:
+            if not inferred:
+                events.append(event(EventKind.REJECTED, text))
+            return False
+        if inferred:
+            candidate = replace(candidate, inferred=True)
+            if belief is not None:
+                text += f" (belief {belief:.2f})"
+        self.active = (*others, candidate)
+        events.append(event(EventKind.INFERRED if inferred else EventKind.ACCEPTED, text))
+        return True
+
+    def candidate(self, kind: IntentionKind, t: float, cx: float, cy: float) -> Candidate:
+        """The intention a press of ``kind`` would make now, the intentions it would join,
+        and what happened (the acceptance text, or why it cannot be made)."""
+        ip = self.params.intention
+        t_end = t + ip.validity(kind)
+        others = tuple(
+            i for i in self.active if i.kind is not kind or kind is IntentionKind.ROUTE_NOT_ALLOWED
+        )
+        if kind is IntentionKind.TAKE_CONTROL:
+            return ActiveIntention(kind, t, t_end), others, "take_control"
+        if kind is IntentionKind.NARROW_PASSAGE:
+            return self._passage(t, t_end, cx, cy, others)
+        # route not allowed: a virtual obstacle on the current route ahead of the pair
+        route = self.navigator.route
+        if route is None:
+            return None, others, "route_not_allowed: no route yet"
+        s_ahead = route.progress(cx, cy) + ip.virtual_obstacle_ahead_m
+        if s_ahead + ip.virtual_obstacle_radius_m >= route.length_m:
+            return None, others, "route_not_allowed: the goal is closer than the blocked point"
+        vx, vy = route.point_at(s_ahead)
+        candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
+        return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
+
+    def _passage(
+        self, t: float, t_end: float, cx: float, cy: float, others: tuple[ActiveIntention, ...]
+    ) -> Candidate:
+        """Narrow passage: in line, with a sub-goal beyond the passage on the in-line route."""
+        ip, goal = self.params.intention, self.navigator.goal
+        in_line = replace(apply_intentions(others, goal), formation=Formation.IN_LINE, goal=goal)
+        try:
+            route = self.navigator.field_for(in_line).route(cx, cy)
+        except PlanningError as err:
+            return None, others, f"narrow_passage: {err}"
+        stretch = narrow_stretch(
+            route,
+            self.navigator.grid,
+            self.params.geometry.side_by_side_inflation_m,
+            route.progress(cx, cy),
+            ip.passage_search_m,
+        )
+        if stretch is None:
+            return None, others, f"narrow_passage: no passage within {ip.passage_search_m} m ahead"
+        subgoal = route.point_at(stretch[1] + ip.subgoal_beyond_m)
+        candidate = ActiveIntention(IntentionKind.NARROW_PASSAGE, t, t_end, subgoal=subgoal)
+        return candidate, others, f"narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})"

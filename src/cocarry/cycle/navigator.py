@@ -1,0 +1,157 @@
+"""The navigator: the environment the intentions make, its cost field, the route and the
+waypoint in line of sight, replans and route switches.
+
+Eq 12's intentions change the environment (a virtual obstacle, a sub-goal, the in-line
+formation); each new environment is a replan on its own cost field (kept for the next time
+the same environment comes back). Along the field the route is followed from wherever the
+pair is, renewed at the planner's period, and the waypoint is the furthest point of it in
+line of sight (:func:`~cocarry.planning.route.pick_waypoint`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cocarry.events import REPLANNED, ROUTE_SWITCHED, Event
+from cocarry.model.explicit import ActiveIntention, Environment, apply_intentions
+from cocarry.params import CycleParams
+from cocarry.planning import shared
+from cocarry.planning.grid import OccupancyGrid
+from cocarry.planning.route import Route, pick_waypoint
+from cocarry.planning.search import CostField, GridPlanner
+
+_MAX_FIELDS = 16  # the robot's own cost fields kept (one per environment seen)
+_MAX_HYPOTHESIS_FIELDS = 4
+
+
+class Navigator:
+    """Cost fields, the route and its waypoint for one map and task goal."""
+
+    def __init__(self, grid: OccupancyGrid, goal: tuple[float, float], params: CycleParams):
+        self.grid = grid
+        self.goal = goal
+        self.params = params
+        self.planner = GridPlanner(grid, params.planner)
+        self._fields: dict[tuple[object, ...], CostField] = {}
+        self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
+        self._sight: tuple[CostField | None, np.ndarray] = (None, np.zeros(grid.shape, bool))
+        self.field_for(apply_intentions((), goal))  # fails early on a bad goal
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode's route (the fields stay cached)."""
+        self.env: Environment | None = None
+        self.env_from: tuple[ActiveIntention, ...] = ()  # the intentions env was made from
+        self.cost_field: CostField | None = None
+        self.route: Route | None = None
+        self.waypoint: tuple[float, float] = (0.0, 0.0)
+        self.next_update = -math.inf
+        self.replans = 0
+        self.route_switches = 0
+
+    # --- cost fields ----------------------------------------------------------------------
+
+    def field_for(self, env: Environment) -> CostField:
+        """The robot's cost field for ``env`` (its goal, its formation's inflation, its
+        virtual obstacles)."""
+        key = self._key(env)
+        if key not in self._fields:
+            if len(self._fields) > _MAX_FIELDS:
+                self._fields.clear()
+            self._fields[key] = shared.field(self.planner, env.goal, key[1], env.discs)
+        return self._fields[key]
+
+    def hypothesis_field(self, env: Environment) -> CostField:
+        """Cost fields of hypotheses, kept apart so they never push out the robot's own."""
+        key = self._key(env)
+        if key in self._fields:
+            return self._fields[key]
+        cache = self._hypothesis_fields
+        if key not in cache:
+            if len(cache) >= _MAX_HYPOTHESIS_FIELDS:
+                cache.pop(next(iter(cache)))
+            cache[key] = shared.field(self.planner, env.goal, key[1], env.discs)
+        return cache[key]
+
+    def _key(self, env: Environment) -> tuple[object, ...]:
+        return (env.goal, self.params.geometry.inflation_m(env.formation), env.discs)
+
+    def sight_of(self, field_: CostField) -> np.ndarray:
+        """Cells a line of sight may not cross: the field's blocked cells plus a margin."""
+        margin = self.params.planner.sight_margin_m
+        return field_.blocked | (self.grid.clearance_m < field_.inflation_m + margin)
+
+    def sight_mask(self, field_: CostField) -> np.ndarray:
+        """:meth:`sight_of` the robot's own field, kept while the field stays."""
+        if self._sight[0] is not field_:  # the field itself: an id can be reused
+            self._sight = (field_, self.sight_of(field_))
+        return self._sight[1]
+
+    def waypoint_of(
+        self, route: Route, field_: CostField, cx: float, cy: float, sight: np.ndarray
+    ) -> tuple[float, float]:
+        """The waypoint on ``route`` in line of sight of ``(cx, cy)``."""
+        wx, wy, _ = pick_waypoint(
+            route,
+            cx,
+            cy,
+            sight,
+            self.grid,
+            self.params.planner.waypoint_max_ahead_m,
+            goal_blocked=field_.blocked,
+        )
+        return wx, wy
+
+    def warm_up(self) -> None:
+        """Plan from the goal once, so that the route's compiled look-ups are ready; the
+        route from the goal is not one to build on, so its chains are forgotten."""
+        field_ = self.field_for(apply_intentions((), self.goal))
+        gx, gy = float(self.goal[0]), float(self.goal[1])  # of the types the tick has
+        route = field_.route(gx, gy)
+        self.waypoint_of(route, field_, gx, gy, self.sight_mask(field_))
+        route.distance_to(gx, gy)
+        field_.forget_chains()
+
+    # --- the episode ----------------------------------------------------------------------
+
+    def follow(
+        self,
+        intentions: tuple[ActiveIntention, ...],
+        t: float,
+        c: tuple[float, float],
+        events: list[Event],
+    ) -> Environment:
+        """The environment of ``intentions``, replanned if it changed, and the route and
+        waypoint from ``c`` renewed when due (or when anything happened this tick).
+        Raises :class:`~cocarry.errors.PlanningError` when there is no route."""
+        env = self.env
+        if env is None or not (intentions is self.env_from or intentions == self.env_from):
+            env = apply_intentions(intentions, self.goal)
+        if not (self.env is env or self.env == env):
+            self.cost_field = self.field_for(env)
+            if self.env is not None:
+                self.replans += 1
+                events.append(REPLANNED)
+            self.env = env
+            self.next_update = -math.inf
+        self.env_from = intentions
+        if t >= self.next_update or events:
+            self._update_route(t, c[0], c[1], events)
+        return self.env
+
+    def _update_route(self, t: float, cx: float, cy: float, events: list[Event]) -> None:
+        field_ = self.cost_field
+        assert field_ is not None
+        new = field_.route(cx, cy)
+        old = self.route
+        if old is not None and old.goal == new.goal:
+            ahead = self.params.planner.route_switch_m
+            px, py = new.point_at(min(new.length_m, 2 * ahead))
+            if old.distance_to(px, py) > ahead:
+                self.route_switches += 1
+                events.append(ROUTE_SWITCHED)
+        self.route = new
+        self.waypoint = self.waypoint_of(new, field_, cx, cy, self.sight_mask(field_))
+        self.next_update = t + self.params.planner.update_period_s

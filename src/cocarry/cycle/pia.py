@@ -1,0 +1,294 @@
+"""The PIA cycle object: one map and task goal, one tick per control period.
+
+:meth:`PIACycle.step` runs the steps of :mod:`cocarry.cycle` in order and keeps the
+controller's memory (the last command, the PD's state, the roles, the goal test); its
+parts keep theirs: :class:`~cocarry.cycle.intentions.ExplicitIntentions`,
+:class:`~cocarry.cycle.navigator.Navigator`, :class:`~cocarry.cycle.compiled.CompiledTick`,
+:class:`~cocarry.cycle.projections.Projector` and
+:class:`~cocarry.cycle.unpressed.UnpressedIntentions`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from cocarry.control.limits import limit_twist
+from cocarry.control.pd import PDState
+from cocarry.control.watchdog import input_fault
+from cocarry.cycle.build import PairBuild
+from cocarry.cycle.compiled import NOMINAL_DT, CompiledTick
+from cocarry.cycle.intentions import ExplicitIntentions
+from cocarry.cycle.navigator import Navigator
+from cocarry.cycle.projections import Projector
+from cocarry.cycle.tick import TickMemory, TickResult
+from cocarry.cycle.unpressed import UnpressedIntentions
+from cocarry.errors import InvalidInputError, PlanningError
+from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
+from cocarry.info import CycleInfo
+from cocarry.model.explicit import Environment, apply_intentions
+from cocarry.model.pair import PairAt, WristReading
+from cocarry.model.projection import RolloutStart
+from cocarry.model.roles import PAIRS, RoleNumbers, RoleState, role_numbers, role_state
+from cocarry.params import CycleParams
+from cocarry.planning import shared
+from cocarry.planning.grid import OccupancyGrid, rasterise
+from cocarry.planning.obstacles import ObstacleMap
+from cocarry.types import Command, Formation, IntentionKind, Mode, Perception, Projection
+
+_MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
+
+
+@dataclass
+class _Memory:
+    """The controller's memory from tick to tick."""
+
+    t_prev: float | None = None
+    v_cmd: float = 0.0
+    omega_cmd: float = 0.0
+    v_meas: float = 0.0
+    omega_meas: float = 0.0
+    pd: tuple[float, float, float, float, bool] = (0.0, 0.0, 0.0, 0.0, False)  # PDState's
+    roles: RoleState = field(default_factory=RoleState)
+    role_numbers: RoleNumbers = field(default_factory=lambda: role_numbers(RoleState()))  # roles'
+
+    goal_reached: bool = False
+    settled_since: float = math.nan  # since when resting near the goal (NaN: not)
+    fault: str = ""
+    monitor: str = ""
+    next_projection: float = -math.inf
+    projections: Sequence[Projection] = ()
+
+
+class PIACycle:
+    """The robot's decision cycle for one map and one task goal.
+
+    ``obstacles`` is the static map; ``goal`` the task's goal (m, map frame) for the
+    pair's reference point, the bar's midpoint. Raises :class:`GoalBlockedError` when the
+    goal cannot be stood on by the side-by-side pair.
+    """
+
+    def __init__(
+        self,
+        obstacles: ObstacleMap,
+        goal: tuple[float, float],
+        params: CycleParams | None = None,
+        grid: OccupancyGrid | None = None,
+    ) -> None:
+        self.params = p = params or CycleParams()
+        if not all(math.isfinite(v) for v in goal):
+            raise InvalidInputError(f"goal must be finite, got {goal}")
+        reach = p.force.d_max_m + p.geometry.bar_length_m + p.geometry.robot_radius_m + 0.5
+        if obstacles.reach_m < reach:
+            obstacles = shared.obstacles(obstacles.bounds, obstacles.polygons, reach)
+        self.obstacles = obstacles
+        x0, y0, x1, y1 = obstacles.bounds
+        self._near_map = (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+        self.goal = (float(goal[0]), float(goal[1]))
+        self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
+        self.build = PairBuild(p)
+        self.navigator = Navigator(self.grid, self.goal, p)
+        self.intentions = ExplicitIntentions(p, self.navigator)
+        self.projector = Projector(p, obstacles, self.build, self.navigator)
+        self.inference = UnpressedIntentions(
+            p.inference, self.intentions, self.navigator, self.projector
+        )
+        self.tick = CompiledTick(p, obstacles, self.grid, self.goal, self.build)
+        self.reset()
+        self.navigator.warm_up()
+        self.tick.warm_up()
+
+    def reset(self) -> None:
+        """Forget everything about the episode so far (the map and plans stay cached)."""
+        self._s = _Memory()
+        self.navigator.reset()
+        self.intentions.reset()
+        self.inference.reset()
+
+    @property
+    def last_command(self) -> tuple[float, float]:
+        """The last ``(v, ω)`` commanded (m/s, rad/s)."""
+        return self._s.v_cmd, self._s.omega_cmd
+
+    def step(
+        self, perception: Perception, weights: tuple[float, float] | None = None
+    ) -> tuple[Command, CycleInfo]:
+        """Run one tick of the cycle on ``perception``; ``weights`` replaces eq 14's
+        ``(w_E, w_h)`` for this tick (a learning policy's choice; default: the parameters)."""
+        p, s, params, nav = perception, self._s, self.params, self.navigator
+        weights = self._weights(weights)
+        events: list[Event] = []
+        t = p.t
+        if s.t_prev is None:
+            dt = NOMINAL_DT
+        else:
+            dt = min(t - s.t_prev, _MAX_DT) if math.isfinite(t) and t > s.t_prev else 0.0
+        # 1. guards: stale, missing, non-finite or impossible input stops the robot
+        fault = input_fault(p, params.stale_timeout_s) or self._off_map(p)
+        if fault:
+            return self._stop(p, dt, fault, events)
+        # 2. intention: expiry and presses (eq 12), from where frame C is
+        pose = (p.robot.x, p.robot.y, p.robot.theta)
+        c = self._frame_c(p, pose)
+        presses = self.intentions.presses
+        self.intentions.handle(p, c[0], c[1], events)
+        # 3. planning: the environment the intentions make, its route and waypoint
+        try:
+            env = nav.follow(self.intentions.active, t, c, events)
+        except PlanningError as err:
+            return self._stop(p, dt, f"no route: {err}", events)
+        # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
+        at = PairAt(pose, c, (p.human.x, p.human.y))
+        r = self.tick.run(env, t, dt, at, nav.waypoint, self._wrist(p, dt), weights, self._memory())
+        if r.f_h_raw_norm > params.safety_force_N:
+            # power and force limiting (ISO/TS 15066): a pull this hard is no intention
+            limit = f"{params.safety_force_N:.0f} N"
+            return self._stop(
+                p, dt, f"force {r.f_h_raw_norm:.0f} N above the safety limit of {limit}", events
+            )
+        reason = self._remember(r, env, events)
+        if params.inference.enabled and params.mode is Mode.PIA and not s.goal_reached:
+            pressed = presses != self.intentions.presses
+            self.inference.update(t, pose, c, r.f_h, p.robot_twist, env, pressed, events)
+        aw = params.awareness
+        if aw.projections_enabled and t >= s.next_projection:
+            start = RolloutStart(pose, (r.drive.v, r.drive.omega), PDState(*s.pd), r.f_h)
+            weights_now = (r.w_e, r.w_h)
+            s.projections = self.projector.lazily(
+                start, weights_now, self.intentions.active, nav.waypoint, self.goal
+            )
+            s.next_projection = t + aw.projection_period_s
+        s.t_prev = t
+        s.v_cmd, s.omega_cmd = r.drive.v, r.drive.omega
+        s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
+        if s.fault:
+            events.append(RESUMED)
+            s.fault = ""
+        command = Command(
+            r.drive.v, r.drive.omega, env.formation, stopping=s.goal_reached, reason=reason
+        )
+        return command, self._info(t, dt, "", env.formation, c, r, events)
+
+    def _weights(self, weights: tuple[float, float] | None) -> tuple[float, float]:
+        if weights is None:
+            return self.tick.weights
+        if not (len(weights) == 2 and all(math.isfinite(w) and w >= 0.0 for w in weights)):
+            raise InvalidInputError(f"weights must be two finite numbers >= 0, got {weights!r}")
+        return float(weights[0]), float(weights[1])
+
+    def _frame_c(self, p: Perception, pose: tuple[float, float, float]) -> tuple[float, float]:
+        """Frame C's origin: between the gripper and the handle when the handle is seen,
+        else where the formation puts it."""
+        x, y, th = pose
+        if p.handle is not None:  # the gripper (rotate_xy of its offset, written out)
+            ax, ay = self.build.grasp
+            ct, st = math.cos(th), math.sin(th)
+            gx, gy = x + (ct * ax - st * ay), y + (st * ax + ct * ay)
+            return (gx + p.handle[0]) / 2, (gy + p.handle[1]) / 2
+        env = self.navigator.env or apply_intentions(self.intentions.active, self.goal)
+        return self.build.points(x, y, th, env.formation)[0]
+
+    def _wrist(self, p: Perception, dt: float) -> WristReading:
+        """What eqs 8-10 read: the base's twist and its rate, the sensor's yaw and force."""
+        s = self._s
+        twist = (p.robot_twist.v, p.robot_twist.omega)
+        if s.t_prev is not None and dt > 0:
+            accel = ((twist[0] - s.v_meas) / dt, (twist[1] - s.omega_meas) / dt)
+        else:
+            accel = (0.0, 0.0)
+        return WristReading(twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy))
+
+    def _memory(self) -> TickMemory:
+        s = self._s
+        previous = (s.v_cmd, s.omega_cmd)
+        return TickMemory(s.role_numbers, s.settled_since, s.goal_reached, s.pd, previous)
+
+    def _remember(self, r: TickResult, env: Environment, events: list[Event]) -> str:
+        """Keep the tick's roles (Section V), goal test and controller state; the
+        command's reason (the goal, or the collision monitor's doing)."""
+        s = self._s
+        if r.roles != s.role_numbers:
+            s.roles = role_state(r.roles)
+            s.role_numbers = r.roles
+        if not s.goal_reached and IntentionKind.NARROW_PASSAGE not in env.kinds:
+            s.settled_since = r.settled_since
+        if r.arrived:
+            s.goal_reached = True
+            events.append(GOAL_REACHED)
+        if s.goal_reached:
+            return "goal reached"
+        s.pd = (*r.drive.pd, True)
+        reason = ""
+        if r.drive.scale < 1.0:  # the collision monitor slows down, and stops, before contact
+            doing = "stop" if r.drive.scale == 0.0 else "slow"
+            reason = "collision monitor: " + doing
+            if s.monitor != reason:
+                events.append(event(EventKind.MONITOR, doing))
+        s.monitor = reason
+        return reason
+
+    def _off_map(self, p: Perception) -> str:
+        """A position far outside the map is a bad reading, not a place to go."""
+        x0, y0, x1, y1 = self._near_map  # the map's bounds and a metre beyond
+        r, h, handle = p.robot, p.human, p.handle
+        if (
+            x0 <= r.x <= x1
+            and y0 <= r.y <= y1
+            and x0 <= h.x <= x1
+            and y0 <= h.y <= y1
+            and (handle is None or (x0 <= handle[0] <= x1 and y0 <= handle[1] <= y1))
+        ):
+            return ""
+        return "pose is outside the map"
+
+    def _stop(
+        self, p: Perception, dt: float, reason: str, events: list[Event]
+    ) -> tuple[Command, CycleInfo]:
+        """Decelerate to rest as fast as the limits allow, and say why."""
+        s = self._s
+        v, omega = limit_twist(
+            0.0, 0.0, s.v_cmd, s.omega_cmd, dt, self.params.limits, coordinated=False
+        )
+        if math.isfinite(p.t) and (s.t_prev is None or p.t > s.t_prev):
+            s.t_prev = p.t
+        s.v_cmd, s.omega_cmd = v, omega
+        if p.robot_twist.is_finite():
+            s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
+        s.pd = (0.0, 0.0, 0.0, 0.0, False)  # a PDState's at rest
+        env = self.navigator.env
+        formation = env.formation if env else Formation.SIDE_BY_SIDE
+        if s.fault != reason:
+            events.append(event(EventKind.SAFE_STOP, reason))  # once, when a stop begins
+        s.fault = reason
+        info = self._info(p.t, dt, reason, formation, (0.0, 0.0), None, events)
+        return Command(v, omega, formation, stopping=True, reason=reason), info
+
+    def _info(
+        self,
+        t: float,
+        dt: float,
+        fault: str,
+        formation: Formation,
+        c: tuple[float, float],
+        r: TickResult | None,
+        events: list[Event],
+    ) -> CycleInfo:
+        """The tick's :class:`CycleInfo`: the tick's forces ``r`` (None in a safe stop:
+        zero), and what the cycle's parts remember."""
+        s, nav, zero = self._s, self.navigator, (0.0, 0.0)
+        current = s.roles.current
+        if r is None:
+            aw = self.params.awareness
+            forces = (zero, zero, zero, zero, 0.0, 0.0, zero, zero, aw.w_e, aw.w_h, zero, current)
+        else:
+            forces = (
+                r.f_rep, r.f_goal, r.f_env, r.f_h, r.i_im, r.cos_phi, r.f_human, r.f_des,
+                r.w_e, r.w_h, r.drive.effort, PAIRS[r.suggested],
+            )  # fmt: skip
+        return CycleInfo(  # positional, in its fields' order: a keyword costs 30 ns
+            t, dt, self.params.mode, fault, s.goal_reached, formation, c, nav.waypoint,
+            *forces[:11], current, forces[11], self.intentions.active, tuple(events),
+            nav.route, nav.replans, nav.route_switches, self.intentions.presses,
+            s.roles.switches, s.projections, self.inference.belief, self.inference.hypotheses,
+        )  # fmt: skip
