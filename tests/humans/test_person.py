@@ -7,8 +7,20 @@ import numpy as np
 import pytest
 import shapely
 
-from cocarry.humans import person
-from cocarry.humans.person import _nearer_than, _style, hold_and_walk, intent, move
+from cocarry.humans import motion
+from cocarry.humans.motion import (
+    Grip,
+    Judgement,
+    PersonBody,
+    PersonConstants,
+    Stride,
+    Temper,
+    _style,
+    hold_and_walk,
+    intent,
+    move,
+)
+from cocarry.humans.person import _nearer_than
 from cocarry.planning import ObstacleMap, box, rasterise
 from cocarry.sim.world import standing_slot
 
@@ -46,8 +58,13 @@ def test_a_region_nearer_than_a_limit_as_geos_says_with_or_without_its_box():
 def _constants(grid, noise_gain=0.4):
     # tick, noise rate, noise gain, strength, walking speed and acceleration, arm
     # stiffness, the clearance they need, the grid's origin and cell
-    return (0.01, 0.01 / 0.5, noise_gain, 60.0, 1.2, 3.0, 400.0, 0.33, grid.x0, grid.y0,
-            grid.resolution_m)  # fmt: skip
+    return PersonBody(0.01, 0.01 / 0.5, noise_gain, 60.0, 1.2, 3.0, 400.0, 0.33, grid.x0,
+                      grid.y0, grid.resolution_m)  # fmt: skip
+
+
+def _walking(handle, bar_angle, heading, handle_v, body, walk, noise, c=(0.0, 0.0), arm_yaw=0.0):
+    """A tick's grip and stride, as hold_and_walk and move take them."""
+    return Grip(handle, bar_angle, heading, handle_v, body, c, arm_yaw), Stride(noise, walk)
 
 
 def test_hold_and_walk_by_hand_in_the_open():
@@ -55,9 +72,9 @@ def test_hold_and_walk_by_hand_in_the_open():
     k = _constants(grid, noise_gain=0.0)
     # no tremor, a 20 N pull: the hand 5 cm ahead of the bar's end (20 N / 400 N/m)
     handle, body = (4.0, 3.0), (4.1, 3.2)
-    out = hold_and_walk((20.0, 0.0), (0.0, 0.0), (1.0, -1.0), k, handle, 0.0, 0.0,
-                        (0.0, 0.0), body, (0.0, 0.0), grid.clearance_m)  # fmt: skip
-    n0, n1, walk_x, walk_y, hand_x, hand_y = out
+    grip, stride = _walking(handle, 0.0, 0.0, (0.0, 0.0), body, (0.0, 0.0), (0.0, 0.0))
+    out = hold_and_walk((20.0, 0.0), k, grip, stride, (1.0, -1.0), grid.clearance_m)
+    (n0, n1), (walk_x, walk_y), (hand_x, hand_y) = out
     assert (n0, n1) == (0.0, 0.0)
     assert (hand_x, hand_y) == pytest.approx((4.05 - 4.1, 3.0 - 3.2))
     # the slot is 0.1 m past the hand along the bar, 0.15 m back: (3.95, 3.0); they want
@@ -86,20 +103,30 @@ def test_hold_and_walk_compiled_and_plain_near_walls_and_a_block():
     for _ in range(2000):
         v = rng.uniform(-1.0, 1.0, 14).tolist()
         handle = (2.0 + 2.2 * v[0], 1.5 + 1.7 * v[1])  # also past the walls
-        args = ((80 * v[2], 80 * v[3]), (v[4], v[5]), (v[6], v[7]), k, handle, 3 * v[8],
-                3 * v[9], (v[10], v[11]), (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]),
-                (v[12], v[13]), grid.clearance_m)  # fmt: skip
+        body = (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13])
+        grip, stride = _walking(handle, 3 * v[8], 3 * v[9], (v[10], v[11]), body,
+                                (v[12], v[13]), (v[4], v[5]))  # fmt: skip
+        args = ((80 * v[2], 80 * v[3]), k, grip, stride, (v[6], v[7]), grid.clearance_m)
         plain = hold_and_walk(*args)
         assert twin(*args) == plain
-        slot = standing_slot(handle, args[5], args[6])
-        stepped += float(grid.clearance_m[grid.cell_of(*slot)]) < k[7]
+        slot = standing_slot(handle, grip.bar_angle, grip.heading)
+        stepped += float(grid.clearance_m[grid.cell_of(*slot)]) < k.clearance
     assert stepped > 200  # many slots were stepped out of walls and the block
 
 
 _ADVERSARY, _STILL, _LEADS, _VOLUNTEER = (
-    person._ADVERSARY, person._STILL, person._LEADS, person._VOLUNTEER,
+    motion._ADVERSARY, motion._STILL, motion._LEADS, motion._VOLUNTEER,
 )  # fmt: skip
 STRENGTH = (22.0, 8.0, 30.0, 2.0)  # lead (N), push (N), dissent force (N), patience (s)
+
+
+def _temper(style):
+    return Temper(style, *STRENGTH)
+
+
+def _intent(style, plan, pair_dir, agree, taper, moving, impatience, pair_velocity):
+    seen = Judgement(plan, pair_dir, agree, moving, impatience, pair_velocity)
+    return intent(_temper(style), seen, agree, taper)
 
 
 @pytest.mark.parametrize(
@@ -114,7 +141,7 @@ STRENGTH = (22.0, 8.0, 30.0, 2.0)  # lead (N), push (N), dissent force (N), pati
 )
 def test_the_force_they_mean_by_hand(style, agree, moving, want):
     plan, pair_dir = (1.0, 0.0), (0.6, 0.8)
-    got = intent(style, STRENGTH, plan, pair_dir, agree, 0.5, moving, 0.0, (0.3, 0.4))
+    got = _intent(style, plan, pair_dir, agree, 0.5, moving, 0.0, (0.3, 0.4))
     assert got == pytest.approx(want)
 
 
@@ -122,13 +149,12 @@ def test_the_force_they_mean_when_they_disagree_by_hand():
     # they want 0.5 m/s along +x; the pair goes 0.4 m/s along +y: the error (0.5, -0.4)
     # is 0.64 m/s, more than the wanted speed (miss 1); impatient 1 s of 2 (level 0.5):
     # the push 8 N along +x plus (30 - 8) x 0.5 = 11 N along the error
-    fx, fy = intent(_VOLUNTEER, STRENGTH, (1.0, 0.0), (0.0, 1.0), False, 1.0, True, 1.0,
-                    (0.0, 0.4))  # fmt: skip
+    fx, fy = _intent(_VOLUNTEER, (1.0, 0.0), (0.0, 1.0), False, 1.0, True, 1.0, (0.0, 0.4))
     n = math.hypot(0.5, -0.4)
     assert (fx, fy) == pytest.approx((8.0 + 11.0 * 0.5 / n, 11.0 * -0.4 / n))
     # a pair going their way at their pace: no error, only the push
-    assert intent(_VOLUNTEER, STRENGTH, (0.0, 1.0), (0.0, 1.0), False, 1.0, True, 1.0,
-                  (0.0, 0.5)) == pytest.approx((0.0, 8.0))  # fmt: skip
+    assert _intent(_VOLUNTEER, (0.0, 1.0), (0.0, 1.0), False, 1.0, True, 1.0,
+                   (0.0, 0.5)) == pytest.approx((0.0, 8.0))  # fmt: skip
 
 
 def test_the_style_of_each_archetype_and_mode():
@@ -148,25 +174,30 @@ def test_the_tick_compiled_and_plain():
     # and the hand and feet from it, in one call: the compiled twin gives the same bits
     grid, twin = _compiled_by_a_block(move)
     rng = np.random.default_rng(5)
-    k = _constants(grid)
+    body = _constants(grid)
     for i in range(2000):
         v = rng.uniform(-1.0, 1.0, 20).tolist()
         handle = (2.0 + 2.2 * v[0], 1.5 + 1.7 * v[1])
         plan = (math.cos(3 * v[2]), math.sin(3 * v[2])) if i % 5 else (0.0, 0.0)
-        args = (i % 4, STRENGTH, plan, (math.cos(3 * v[3]), math.sin(3 * v[3])), v[4] > 0,
-                v[5] > -0.5, 2.0 + 2.0 * v[6], (0.6 * v[7], 0.6 * v[8]), (2.0, 1.5),
-                (2.0 + v[9], 1.5 + v[10]), 3.2 * v[11], (v[12], v[13]), (v[14], v[15]), k,
-                handle, 3 * v[16], 3 * v[17], (v[18], v[19]),
-                (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]), (v[14], v[15]),
-                grid.clearance_m)  # fmt: skip
+        k = PersonConstants(_temper(i % 4), body, (2.0, 1.5))
+        seen = Judgement(plan, (math.cos(3 * v[3]), math.sin(3 * v[3])), v[4] > 0, v[5] > -0.5,
+                         2.0 + 2.0 * v[6], (0.6 * v[7], 0.6 * v[8]))  # fmt: skip
+        grip, stride = _walking(
+            handle, 3 * v[16], 3 * v[17], (v[18], v[19]),
+            (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]), (v[14], v[15]),
+            (v[12], v[13]), c=(2.0 + v[9], 1.5 + v[10]), arm_yaw=3.2 * v[11],
+        )  # fmt: skip
+        args = (k, seen, grip, stride, (v[14], v[15]), grid.clearance_m)
         assert twin(*args) == move(*args)
     # by hand: in line and near the goal, a volunteer who disagreed pushes gently along
-    args = (_VOLUNTEER, STRENGTH, (1.0, 0.0), (0.0, 1.0), False, True, 1.0, (0.0, 0.4),
-            (2.4, 1.5), (2.0, 1.5), 2.5, (0.0, 0.0), (0.0, 0.0), _constants(grid, 0.0),
-            (1.0, 1.0), 0.0, 0.0, (0.0, 0.0), (1.0, 1.0), (0.0, 0.0), grid.clearance_m)  # fmt: skip
+    k = PersonConstants(_temper(_VOLUNTEER), _constants(grid, 0.0), (2.4, 1.5))
+    seen = Judgement((1.0, 0.0), (0.0, 1.0), False, True, 1.0, (0.0, 0.4))
+    grip, stride = _walking((1.0, 1.0), 0.0, 0.0, (0.0, 0.0), (1.0, 1.0), (0.0, 0.0),
+                            (0.0, 0.0), c=(2.0, 1.5), arm_yaw=2.5)  # fmt: skip
     force = (8.0 * 0.5, 0.0)  # the push, at half: 0.4 m from the goal
-    want = hold_and_walk(force, *args[11:])
-    assert move(*args) == pytest.approx(want)
+    want = hold_and_walk(force, k.body, grip, stride, (0.0, 0.0), grid.clearance_m)
+    got = move(k, seen, grip, stride, (0.0, 0.0), grid.clearance_m)
+    assert sum(got, ()) == pytest.approx(sum(want, ()))  # noise, walk and hand, flat
 
 
 def test_heading_into_a_forbidden_region_as_geos_says_of_a_new_line():

@@ -111,8 +111,8 @@ def test_the_bodies_clearance_from_the_grid_compiled_and_plain():
     rng = np.random.default_rng(2)
     for _ in range(500):
         rx, ry, bx, by, nx, ny, hx, hy = (float(v) for v in rng.uniform(-0.3, 4.3, 8))
-        args = (grid.clearance_m, grid.x0, grid.y0, grid.resolution_m)
-        args += (rx, ry, bx, by, nx, ny, hx, hy, 0.3, 0.25, 0.02)
+        frame = world_module.ClearanceFrame(grid.x0, grid.y0, grid.resolution_m, 0.3, 0.25, 0.02)
+        args = (grid.clearance_m, frame, (rx, ry), (bx, by), (nx, ny), (hx, hy))
         plain = world_module.body_clearance(*args)
         # by hand: each point's cell, clipped to the grid, less its radius
         points = [(rx, ry, 0.3), (bx, by, 0.25)] + [

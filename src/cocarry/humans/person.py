@@ -34,13 +34,14 @@ import shapely
 from cocarry import jit
 from cocarry.events import Event, EventKind, event
 from cocarry.humans.knowledge import Passage, PersonalPlanner, Sign, can_see, direction_along
+from cocarry.humans.motion import Grip, Judgement, Stride, compiled_twins, move, person_constants
 from cocarry.humans.profiles import HumanProfile
 from cocarry.params import PairGeometry, PlannerParams
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.route import Route
 from cocarry.sim.noise import NormalBlocks
-from cocarry.sim.world import HumanAction, WorldState, move_geometries, standing_slot
+from cocarry.sim.world import HumanAction, WorldState, move_geometries
 from cocarry.types import Mode
 
 _PLAN_PERIOD_S = 0.2
@@ -49,8 +50,6 @@ _AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their
 _CONVINCED_S = 1.0  # how long the pair must go their way before they stop insisting
 _LOOK_AHEAD_M = 2.5  # how far ahead they judge where the pair is heading
 _PASSAGE_NOTICE_M = 3.5  # how near a preferred passage must be before they ask for it
-_TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
-_WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
 
 
 @dataclass(frozen=True)
@@ -93,33 +92,17 @@ class SimulatedPerson:
         self._dt = dt
         self._planner = PersonalPlanner(obstacles, planner_params)
         self._grid = grid
-        k = dt / profile.noise_tau_s
-        self._body_constants = tuple(
-            float(v)
-            for v in (
-                dt, k, profile.noise_N * math.sqrt(2 * k), profile.max_force_N,
-                profile.walk_speed_mps, profile.walk_accel_mps2, profile.arm_stiffness_N_per_m,
-                geometry.human_radius_m + 0.08, grid.x0, grid.y0, grid.resolution_m,
-            )
-        )  # fmt: skip
-        self._style = _style(profile, task.mode)
-        self._strength = tuple(
-            float(v)
-            for v in (
-                profile.lead_N, profile.push_N, profile.dissent_fraction * profile.max_force_N,
-                profile.patience_s,
-            )
-        )  # fmt: skip
+        self._constants = person_constants(profile, task.mode, task.goal, geometry, grid, dt)
         self._move = move
-        compiled = _compiled()
+        compiled = compiled_twins()
         if compiled is not None:  # compile (or load) now, for arguments of the tick's types
             z = (0.0, 0.0)
             example = (
-                self._style, self._strength, z, z, True, True, 0.0, z, z, z, 0.0,
-                z, z, self._body_constants, z, 0.0, 0.0, z, z, z, grid.clearance_m,
+                self._constants, Judgement(z, z, True, True, 0.0, z),
+                Grip(z, 0.0, 0.0, z, z, z, 0.0), Stride(z, z), z, grid.clearance_m,
             )  # fmt: skip
-            compiled.move(*example)
-            self._move = jit.fixed(compiled.move, example)
+            compiled.move_as_tuple(*example)
+            self._move = jit.fixed(compiled.move_as_tuple, example)
         self._inflation = (
             geometry.in_line_inflation_m if task.passages else geometry.side_by_side_inflation_m
         )
@@ -354,17 +337,17 @@ class SimulatedPerson:
         buttons = self._buttons(t)
 
         r0, r1 = self._noise_draws.next()
-        n0, n1, walk_x, walk_y, hand_x, hand_y = self._move(
-            self._style, self._strength, plan, pair_dir, agree, moving, self._impatience_s,
-            self._pair_velocity, self.task.goal, c, s.arm_yaw,
-            self._noise, (r0, r1), self._body_constants, s.handle, s.bar_angle, heading,
-            s.handle_velocity, body, self._walk, self._grid.clearance_m,
-        )  # fmt: skip
-        self._noise = (n0, n1)
-        self._walk = (walk_x, walk_y)
+        judgement = Judgement(
+            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity
+        )
+        grip = Grip(s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw)
+        stride = Stride(self._noise, self._walk)
+        self._noise, self._walk, hand = self._move(
+            self._constants, judgement, grip, stride, (r0, r1), self._grid.clearance_m
+        )
         return HumanAction(  # positional, in its fields' order
             self._walk,  # walk_velocity
-            (hand_x, hand_y),  # hand_offset
+            hand,  # hand_offset
             buttons,  # buttons
             s.handle_velocity,  # hand_velocity: the arm moves the hand along with the bar
         )
@@ -393,137 +376,3 @@ def _nearer_than(
         if math.hypot(vx - x, vy - y) < near:
             return True
     return bool(region.distance(shapely.Point(point)) < limit_m)
-
-
-# how a person's force follows from their archetype and the robot's mode (see _style)
-_ADVERSARY, _STILL, _LEADS, _VOLUNTEER = 0, 1, 2, 3
-
-
-def _style(profile: HumanProfile, mode: Mode) -> int:
-    """Which of :func:`intent`'s rules the person follows."""
-    if profile.archetype == "adversary":
-        return _ADVERSARY  # against the pair whenever it moves
-    if mode is Mode.TEACHER or profile.archetype == "follower":
-        return _STILL  # they let the robot lead
-    if mode is Mode.SLAVE or profile.archetype == "leader":
-        return _LEADS  # they lead, steadily
-    return _VOLUNTEER
-
-
-def intent(style, strength, plan, pair_dir, agree, taper, moving, impatience, pair_velocity):
-    """The force (N, map frame) the person means to apply.
-
-    Agreeing, they push gently along their own way ``plan``. Disagreeing, they add a force
-    that steers the pair's velocity ``pair_velocity`` towards the one they want, along
-    ``v_wanted - v_pair`` (so a pair heading the wrong way is first held back), growing
-    with that velocity error and with how long the disagreement has lasted
-    (``impatience``, s) against their patience. A leader (or a person whose robot is the
-    slave) pushes their way with their lead force; a follower (or one whose robot is the
-    teacher) not at all; an adversary against ``pair_dir`` whenever the pair moves.
-    ``strength``: their lead and push forces (N), the dissent force (the fraction of their
-    strength they disagree with, N) and their patience (s); ``taper`` fades the push
-    near the goal. Plain numbers, compiled with the extra ``fast``.
-    """
-    lead, push, dissent, patience = strength
-    if style == _ADVERSARY:
-        if not moving:
-            return 0.0, 0.0
-        return -pair_dir[0] * dissent, -pair_dir[1] * dissent
-    if style == _STILL:
-        return 0.0, 0.0
-    if style == _LEADS:
-        f = lead * taper
-        return plan[0] * f, plan[1] * f
-    if agree:
-        f = push * taper
-        return plan[0] * f, plan[1] * f
-    level = min(1.0, impatience / patience)
-    vx, vy = pair_velocity
-    ex, ey = _WANTED_SPEED * plan[0] - vx, _WANTED_SPEED * plan[1] - vy
-    n = math.hypot(ex, ey)
-    ux, uy = (ex / n, ey / n) if n > 1e-6 else plan
-    miss = min(1.0, n / _WANTED_SPEED)  # 1 when stopped or going the wrong way
-    f = (dissent - push) * level * miss
-    return plan[0] * push + ux * f, plan[1] * push + uy * f
-
-
-def move(
-    style, strength, plan, pair_dir, agree, moving, impatience, pair_velocity, goal, c,
-    arm_yaw, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid,
-):  # fmt: skip
-    """The tick's force (:func:`intent`, fading within 0.8 m of the ``goal`` from the
-    pair's centre ``c``) and then :func:`hold_and_walk`'s hand and feet, in one call.
-    Once the bar turns in line (``arm_yaw`` beyond 1.9 rad) they agree: the robot has
-    taken up their intention, so they walk round behind it and only push gently along.
-    Plain numbers, compiled with the extra ``fast``."""
-    taper = min(1.0, math.hypot(goal[0] - c[0], goal[1] - c[1]) / 0.8)
-    agree = agree or abs(arm_yaw) > 1.9
-    force = intent(style, strength, plan, pair_dir, agree, taper, moving, impatience, pair_velocity)
-    return hold_and_walk(
-        force, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid
-    )
-
-
-def hold_and_walk(force, noise, draws, k, handle, bar_angle, heading, handle_v, body, walk, grid):
-    """The person's hand and feet this tick, from the force they mean (N, map frame).
-
-    The force gets their tremor, an Ornstein-Uhlenbeck process per axis (``noise`` its
-    state, ``draws`` this tick's standard normal samples), and is held within their
-    strength. They walk to keep their place at the bar's end (the standing slot, stepped
-    out of walls and obstacles along the grid's clearance gradient), within their speed
-    and acceleration, and hold the hand where the arm's spring gives the force.
-
-    ``k`` holds the person's constants: tick (s), noise rate ``dt / τ``, noise gain, their
-    strength (N), walking speed (m/s) and acceleration (m/s²), arm stiffness (N/m), the
-    clearance they need (m), and the grid's origin and cell (m). ``body`` and ``walk`` are
-    the body's position and last walking velocity; ``grid`` the clearance (m, per cell).
-    Returns the tremor's new state, the walking velocity and the hand's offset from the
-    body. Plain numbers, compiled with the extra ``fast``.
-    """
-    dt, rate, gain, max_force, walk_speed, walk_accel, arm_k, need, x0, y0, res = k
-    n0, n1 = noise
-    n0, n1 = n0 + (-n0 * rate + gain * draws[0]), n1 + (-n1 * rate + gain * draws[1])
-    fx, fy = force[0] + n0, force[1] + n1
-    norm = math.hypot(fx, fy)
-    if norm > max_force:
-        fx, fy = fx * max_force / norm, fy * max_force / norm
-    # their place at the bar's end, out of walls and obstacles
-    x, y = standing_slot(handle, bar_angle, heading)
-    rows, cols = grid.shape
-    for _ in range(3):
-        col = min(max(math.floor((x - x0) / res), 0), cols - 1)
-        row = min(max(math.floor((y - y0) / res), 0), rows - 1)
-        clearance = float(grid[row, col])
-        if clearance >= need:
-            break
-        gx = float(grid[row, min(col + 1, cols - 1)] - grid[row, max(col - 1, 0)])
-        gy = float(grid[min(row + 1, rows - 1), col] - grid[max(row - 1, 0), col])
-        n = math.hypot(gx, gy)
-        if n == 0.0:
-            break
-        x += gx / n * (need - clearance)
-        y += gy / n * (need - clearance)
-    wx = handle_v[0] + _TRACK_GAIN * (x - body[0])
-    wy = handle_v[1] + _TRACK_GAIN * (y - body[1])
-    wx, wy = _limit(wx, wy, walk_speed)
-    ax, ay = _limit((wx - walk[0]) / dt, (wy - walk[1]) / dt, walk_accel)
-    walk_x, walk_y = walk[0] + ax * dt, walk[1] + ay * dt
-    hand_x, hand_y = handle[0] + fx / arm_k, handle[1] + fy / arm_k
-    return n0, n1, walk_x, walk_y, hand_x - body[0], hand_y - body[1]
-
-
-_twins: list = []
-
-
-def _compiled():
-    """The compiled :func:`move`, or None (no numba, or compiled code off)."""
-    if not jit.ENABLED:
-        return None
-    if not _twins:
-        _twins.append(jit.compile_family([move]))
-    return _twins[0]
-
-
-def _limit(x: float, y: float, limit: float) -> tuple[float, float]:
-    n = math.hypot(x, y)
-    return (x, y) if n <= limit else (x * limit / n, y * limit / n)

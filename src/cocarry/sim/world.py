@@ -19,20 +19,24 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pymunk
 import shapely
 
 from cocarry import jit
+from cocarry.jit import as_tuple
 from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.sim import distance, freeflight
-from cocarry.sim.freeflight import flight
+from cocarry.sim.arm import ArmNumbers, arm_torque, hand_force, wrap, wrist_force
+from cocarry.sim.freeflight import FlightConstants, FlightInputs, FlightState, flight
 from cocarry.sim.params import SimParams
 from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D, record
 
+XY = tuple[float, float]
 _WALL, _ROBOT, _BAR, _HUMAN = 1, 2, 3, 4
 _PAIR_GROUP = 1
 # Free flight only when every body is this far from any wall or obstacle (m) and nothing
@@ -84,10 +88,6 @@ def _triangles(wkb: bytes) -> tuple[tuple[tuple[float, float], ...], ...]:
         tuple(tri.exterior.coords)[:-1]
         for tri in shapely.constrained_delaunay_triangles(poly).geoms
     )
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def standing_slot(hand: tuple[float, float], bar_yaw: float, heading: float) -> tuple[float, float]:
@@ -246,40 +246,15 @@ class World:
         self._bodies[2] = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])
         self._body_coords = np.zeros((4, 2))
         self._edges = distance.map_edges(obstacles)  # the same, for the loops
-        h = params.dt / params.substeps
-        inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
-        self._flight = freeflight.Constants(
-            h=h,
-            substeps=params.substeps,
-            lag=min(1.0, h / params.wheel_lag_s),
-            step_yaw=params.arm_turn_rate_radps * h,
-            grasp_x=g.grasp_x_m,
-            grasp_y=g.grasp_y_m,
-            half=g.bar_length_m / 2,
-            k_grip=params.grip_stiffness_N_per_m,
-            c_grip=2
-            * params.grip_damping_ratio
-            * math.sqrt(params.grip_stiffness_N_per_m * params.bar_mass_kg),
-            k_arm=params.arm_stiffness_Nm_per_rad,
-            c_arm=2
-            * params.arm_damping_ratio
-            * math.sqrt(params.arm_stiffness_Nm_per_rad * inertia_end),
-            m_inv=1.0 / self._bar.mass,
-            i_inv=1.0 / self._bar.moment,
-            reach=arm.reach_m,
-            k_hand=arm.stiffness_N_per_m,
-            c_hand=arm.damping_N_s_per_m,
-            max_force=arm.max_force_N,
-        )
-        self._flight_array = self._flight.array()
+        self._flight = flight_constants(params, g, arm, self._bar.mass, self._bar.moment)
         # the grid's origin and cell, and the radii of robot, person and bar
-        self._clearance_constants = (
-            grid.x0, grid.y0, grid.resolution_m,
-            g.robot_radius_m, g.human_radius_m, params.bar_radius_m,
+        self._clearance_constants = ClearanceFrame(
+            *(float(v) for v in (grid.x0, grid.y0, grid.resolution_m, g.robot_radius_m,
+              g.human_radius_m, params.bar_radius_m))
         )  # fmt: skip
         # free flight's state (freeflight's layout) while pymunk is stale, and its tick:
         # compiled (loaded or compiled now, not in the first free tick) or plain
-        self._free: list[float] | np.ndarray | None = None
+        self._free: FlightState | None = None
         self._pymunk_stale = False
         compiled = _compiled()
         self._free_tick = free_tick if compiled is None else compiled.free_tick
@@ -290,9 +265,10 @@ class World:
             compiled.exact_clearance(*example)
             self._loops = jit.fixed(compiled.exact_clearance, example)
         if compiled is not None and free_flight:  # numba compiles on the first call: now
+            z = (0.0, 0.0)
             example = (
-                np.zeros(19), self._flight_array, (0.0,) * 11, params.substeps, True, False,
-                grid.clearance_m, self._clearance_constants, 0.0,
+                FlightState(*(0.0,) * 19), self._flight, FlightInputs(0.0, 0.0, 0.0, z, z, z, z),
+                params.substeps, True, False, grid.clearance_m, self._clearance_constants, 0.0,
             )  # fmt: skip
             self._free_tick(*example)
             self._free_tick = jit.fixed(compiled.free_tick, example)
@@ -388,13 +364,10 @@ class World:
         return fastest * self.params.dt < _FREE_FLIGHT_TRAVEL_M
 
     def _step_free(self, command: Command, action: HumanAction) -> WorldState:
-        k = self._flight
         tick = self._free_tick
         if not self._pymunk_stale:
-            st = freeflight.read(
-                self._robot, self._bar, self._human, (self._v, self._omega, self._arm_yaw_cmd)
-            )
-            self._free = st if tick is free_tick else np.array(st)
+            drive = (self._v, self._omega, self._arm_yaw_cmd)
+            self._free = freeflight.read(self._robot, self._bar, self._human, drive)
             self._pymunk_stale = True
             # nothing touches in free flight (that is its condition)
             for touching in self._touching.values():
@@ -404,52 +377,42 @@ class World:
         hand_v = action.hand_velocity if action.hand_velocity is not None else walk
         fx, fy = action.force if action.force is not None else (0.0, 0.0)
         st = self._free
-        inputs = (  # numbers: the compiled tick takes them as eleven floats
-            command.v,
-            command.omega,
-            self._bar_yaws[command.formation],
-            st[9] + action.hand_offset[0],  # the hand, from the body at the tick's start
-            st[10] + action.hand_offset[1],
-            hand_v[0],
-            hand_v[1],
-            walk[0],
-            walk[1],
-            fx,
-            fy,
-        )
-        (
-            self._v, self._omega, self._arm_yaw_cmd,
-            gfx, gfy, self._arm_torque, hfx, hfy,
-            rx, ry, th, bx, by, heading, bar_angle,
-            nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, clearance, t,
-        ) = tick(
-            st,
-            self._flight_array,
-            inputs,
-            k.substeps,
-            action.grip,
-            action.force is not None,
-            self.grid.clearance_m,
-            self._clearance_constants,
-            self.t,
+        assert st is not None
+        hand = (st.person_x + action.hand_offset[0], st.person_y + action.hand_offset[1])
+        inputs = FlightInputs(  # the hand, from the body at the tick's start
+            command.v, command.omega, self._bar_yaws[command.formation], hand, hand_v, walk,
+            (fx, fy),
+        )  # fmt: skip
+        state, view = tick(
+            st, self._flight, inputs, self.params.substeps, action.grip,
+            action.force is not None, self.grid.clearance_m, self._clearance_constants, self.t,
+        )  # fmt: skip
+        self._free = st = _new(FlightState, state)  # named again (see cocarry.jit.as_tuple)
+        view = _new(FlightView, view)
+        self._v, self._omega, self._arm_yaw_cmd = st.v, st.omega, st.arm_cmd
+        gfx, gfy, self._arm_torque, hfx, hfy = (
+            st.grip_fx, st.grip_fy, st.arm_torque, st.person_fx, st.person_fy,
         )  # fmt: skip
         self._grip_force, self._human_force = (gfx, gfy), (hfx, hfy)
-        self.t = round_ns(float(t))  # (float: the plain tick adds the array's numbers)
+        self.t = round_ns(view.t)
+        body = (st.person_x, st.person_y)
+        clearance = view.clearance
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
-            clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
+            robot = (st.robot_x, st.robot_y)
+            clearance = self._exact_clearance(robot, body, view.near, view.far)
         self._state = WorldState(  # positional, in its fields' order
             self.t,  # t
-            Pose2D(rx, ry, th),  # robot
+            Pose2D(st.robot_x, st.robot_y, st.robot_angle),  # robot
             Twist2D(self._v, self._omega),  # robot_twist
-            Pose2D(bx, by, heading),  # human
+            Pose2D(body[0], body[1], view.heading),  # human
             (walk[0], walk[1]),  # human_velocity
-            bar_angle,  # bar_angle
-            (nx, ny),  # grasp
-            (hx, hy),  # handle
-            (evx, evy),  # handle_velocity
+            st.bar_angle,  # bar_angle
+            view.near,  # grasp
+            view.far,  # handle
+            view.far_velocity,  # handle_velocity
             self._human_force,  # human_force
-            Wrench2D(wfx, wfy, wtz),  # wrench
-            arm_yaw,  # arm_yaw
+            Wrench2D(*view.wrench),  # wrench
+            view.arm_yaw,  # arm_yaw
             clearance,  # clearance_m
             len(self.contacts),  # contacts
         )
@@ -457,61 +420,46 @@ class World:
 
     def _step_pymunk(self, command: Command, action: HumanAction) -> WorldState:
         k = self._flight  # the constants the free flight uses too
-        h, lag, step_yaw, half = k.h, k.lag, k.step_yaw, k.half
-        k_grip, c_grip, k_arm, c_arm = k.k_grip, k.c_grip, k.k_arm, k.c_arm
+        h, lag, step_yaw, half, arm = k.h, k.lag, k.step_yaw, k.half, k.arm
         self._v_cmd, self._omega_cmd = command.v, command.omega
         target_yaw = self.geometry.bar_yaw(command.formation)
         self._human.velocity = action.walk_velocity
         bx0, by0 = self._human.position
         hand_x, hand_y = bx0 + action.hand_offset[0], by0 + action.hand_offset[1]
         hand_v = action.hand_velocity if action.hand_velocity is not None else action.walk_velocity
-        for _ in range(k.substeps):
+        for _ in range(self.params.substeps):
             self._v += (self._v_cmd - self._v) * lag
             self._omega += (self._omega_cmd - self._omega) * lag
             th = self._robot.angle
             self._robot.velocity = (self._v * math.cos(th), self._v * math.sin(th))
             self._robot.angular_velocity = self._omega
-            self._arm_yaw_cmd += max(
-                -step_yaw, min(step_yaw, _wrap(target_yaw - self._arm_yaw_cmd))
-            )
+            self._arm_yaw_cmd += max(-step_yaw, min(step_yaw, wrap(target_yaw - self._arm_yaw_cmd)))
 
             bar = self._bar
             # the wrist: a stiff spring-damper from the gripper to the bar's near end
             gx, gy = self._grasp_point()
             gv = self._robot.velocity_at_world_point((gx, gy))
-            rx, ry = bar.local_to_world((-half, 0.0))
-            rv = bar.velocity_at_world_point((rx, ry))
-            fgx = k_grip * (gx - rx) + c_grip * (gv[0] - rv[0])
-            fgy = k_grip * (gy - ry) + c_grip * (gv[1] - rv[1])
-            bar.apply_force_at_world_point((fgx, fgy), (rx, ry))
+            near = bar.local_to_world((-half, 0.0))
+            near_v = bar.velocity_at_world_point(near)
+            fgx, fgy = wrist_force(arm, (gx, gy), gv, near, near_v)
+            bar.apply_force_at_world_point((fgx, fgy), near)
             # the arm's impedance about the commanded grasp yaw
-            yaw_rel = _wrap(bar.angle - th)
-            torque = k_arm * _wrap(self._arm_yaw_cmd - yaw_rel) + c_arm * (
-                self._omega - bar.angular_velocity
+            torque = arm_torque(
+                arm, self._arm_yaw_cmd, bar.angle, th, self._omega, bar.angular_velocity
             )
             bar.torque += torque
-            # the person's arm on the far end, saturated at their strength
-            ex, ey = bar.local_to_world((half, 0.0))
-            ev = bar.velocity_at_world_point((ex, ey))
-            bx, by = self._human.position
-            # the hand, within the arm's reach of the body
-            ax, ay = hand_x - bx, hand_y - by
-            reach = math.hypot(ax, ay)
-            if reach > self.arm.reach_m:
-                ax, ay = ax * self.arm.reach_m / reach, ay * self.arm.reach_m / reach
-            k_h, c_h = self.arm.stiffness_N_per_m, self.arm.damping_N_s_per_m
-            fhx = k_h * (bx + ax - ex) + c_h * (hand_v[0] - ev[0])
-            fhy = k_h * (by + ay - ey) + c_h * (hand_v[1] - ev[1])
+            # the person's arm on the far end, from the hand within its reach of the body
+            far = bar.local_to_world((half, 0.0))
+            far_v = bar.velocity_at_world_point(far)
+            body = self._human.position
+            fhx, fhy = hand_force(arm, (hand_x, hand_y), body, far, far_v, hand_v)
             hand_x += hand_v[0] * h
             hand_y += hand_v[1] * h
-            norm = math.hypot(fhx, fhy)
-            if norm > self.arm.max_force_N:
-                fhx, fhy = fhx * self.arm.max_force_N / norm, fhy * self.arm.max_force_N / norm
             if not action.grip:
                 fhx = fhy = 0.0
             elif action.force is not None:
                 fhx, fhy = action.force
-            bar.apply_force_at_world_point((fhx, fhy), (ex, ey))
+            bar.apply_force_at_world_point((fhx, fhy), far)
             self._space.step(h)
             self._grip_force = (fgx, fgy)
             self._arm_torque = torque
@@ -568,11 +516,9 @@ class World:
         fx, fy = -self._grip_force[0], -self._grip_force[1]
         c, s = math.cos(bar_angle), math.sin(bar_angle)
         wrench = Wrench2D(c * fx + s * fy, -s * fx + c * fy, -self._arm_torque)
-        x0, y0, res, robot_r, human_r, bar_r = self._clearance_constants
         clearance = self._body_clearance(
-            self.grid.clearance_m, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy,
-            robot_r, human_r, bar_r,
-        )  # fmt: skip
+            self.grid.clearance_m, self._clearance_constants, (rx, ry), (bx, by), (nx, ny), (hx, hy)
+        )
         if clearance < 0.15:  # the grid is good to a cell; measure exactly when it matters
             clearance = self._exact_clearance((rx, ry), (bx, by), (nx, ny), (hx, hy))
         return WorldState(
@@ -587,29 +533,80 @@ class World:
             handle_velocity=(ev[0], ev[1]),
             human_force=self._human_force,
             wrench=wrench,
-            arm_yaw=_wrap(bar_angle - th),
+            arm_yaw=wrap(bar_angle - th),
             clearance_m=clearance,
             contacts=len(self.contacts),
         )
 
 
-def body_clearance(clearance, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy, robot_r, human_r, bar_r):
-    """The grid's clearance (m) of the robot at ``(rx, ry)``, the person at ``(bx, by)``
-    and five points along the bar from its near end ``(nx, ny)`` to its far end ``(hx,
-    hy)``, less each one's radius: the smallest. A point's cell is clipped to the grid, as
-    :meth:`OccupancyGrid.cell_of` does. Plain numbers, compiled with the extra ``fast``."""
+def flight_constants(
+    params: SimParams, g: PairGeometry, arm: ArmParams, bar_mass: float, bar_moment: float
+) -> FlightConstants:
+    """The free flight's constants (and the pymunk step's spring-dampers'), as floats;
+    ``bar_mass`` and ``bar_moment`` are pymunk's."""
+    h = params.dt / params.substeps
+    inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
+    k_grip, k_arm = params.grip_stiffness_N_per_m, params.arm_stiffness_Nm_per_rad
+    numbers = ArmNumbers(
+        k_grip=float(k_grip),
+        c_grip=float(2 * params.grip_damping_ratio * math.sqrt(k_grip * params.bar_mass_kg)),
+        k_arm=float(k_arm),
+        c_arm=float(2 * params.arm_damping_ratio * math.sqrt(k_arm * inertia_end)),
+        reach=float(arm.reach_m),
+        k_hand=float(arm.stiffness_N_per_m),
+        c_hand=float(arm.damping_N_s_per_m),
+        max_force=float(arm.max_force_N),
+    )
+    return FlightConstants(
+        *(float(v) for v in (h, min(1.0, h / params.wheel_lag_s), params.arm_turn_rate_radps * h,
+          g.grasp_x_m, g.grasp_y_m, g.bar_length_m / 2, 1.0 / bar_mass, 1.0 / bar_moment)),
+        numbers,
+    )  # fmt: skip
+
+
+class ClearanceFrame(NamedTuple):
+    """The clearance grid's corner and cell, and the bodies' radii (m)."""
+
+    x0: float
+    y0: float
+    cell: float
+    robot_radius: float
+    human_radius: float
+    bar_radius: float
+
+
+class FlightView(NamedTuple):
+    """What the world's state takes of a free tick beyond free flight's own state."""
+
+    heading: float  # the person's (rad)
+    near: XY  # the bar's near end, in the gripper
+    far: XY  # its far end, in the person's hand
+    far_velocity: XY
+    wrench: tuple[float, float, float]  # on the robot, sensor frame (fx, fy, τ)
+    arm_yaw: float  # the bar's yaw to the base (rad)
+    clearance: float  # the grid's, of robot, person and bar (m)
+    t: float  # the clock, moved on by each substep
+
+
+def body_clearance(clearance, frame: ClearanceFrame, robot: XY, person: XY, near: XY, far: XY):
+    """The grid's clearance (m) of the robot, the person and five points along the bar
+    from its ``near`` end to its ``far`` end, less each one's radius: the smallest. A
+    point's cell is clipped to the grid, as :meth:`OccupancyGrid.cell_of` does. Plain
+    numbers, compiled with the extra ``fast``."""
+    x0, y0, res = frame.x0, frame.y0, frame.cell
     rows, cols = clearance.shape
     best = math.inf
     for k in range(7):
         if k == 0:
-            x, y, r = rx, ry, robot_r
+            x, y, r = robot[0], robot[1], frame.robot_radius
         elif k == 1:
-            x, y, r = bx, by, human_r
+            x, y, r = person[0], person[1], frame.human_radius
         elif k == 2:
-            x, y, r = nx, ny, bar_r
+            x, y, r = near[0], near[1], frame.bar_radius
         else:
             f = (k - 2) / 4
-            x, y, r = nx + f * (hx - nx), ny + f * (hy - ny), bar_r
+            x, y = near[0] + f * (far[0] - near[0]), near[1] + f * (far[1] - near[1])
+            r = frame.bar_radius
         col = min(max(math.floor((x - x0) / res), 0), cols - 1)
         row = min(max(math.floor((y - y0) / res), 0), rows - 1)
         d = float(clearance[row, col]) - r
@@ -618,48 +615,46 @@ def body_clearance(clearance, x0, y0, res, rx, ry, bx, by, nx, ny, hx, hy, robot
     return best
 
 
-def free_tick(st, kc, u, n, grip, has_force, clearance, cc, t):
-    """``n`` substeps of free flight on ``st`` in place (:func:`~cocarry.sim.freeflight.flight`,
-    its layouts), then the world's state from it, and the clock ``t`` moved on by each
-    substep in turn.
-
-    Returns the world's ``(v, ω, arm yaw command)``, what the last substep applied (grip
-    force x, y, arm torque, person's force x, y), and the state: robot x, y, θ; person x,
-    y, heading; bar angle; its near end x, y and far end x, y; the far end's velocity x,
-    y; the wrench on the robot in the sensor frame (fx, fy, τ); the arm's yaw; the grid's
-    clearance (:func:`body_clearance`, ``cc`` its constants). The arithmetic of
-    :meth:`World._make_state`, in its order, on free flight's bodies. Plain numbers,
-    compiled with the extra ``fast``.
+def free_tick(
+    st: FlightState,
+    k: FlightConstants,
+    u: FlightInputs,
+    n: int,
+    grip: bool,
+    has_force: bool,
+    clearance,
+    frame: ClearanceFrame,
+    t: float,
+):
+    """``n`` substeps of free flight from ``st`` (:func:`~cocarry.sim.freeflight.flight`),
+    then what the world's state takes of it (:class:`FlightView`), with the clock ``t``
+    moved on by each substep in turn: the arithmetic of :meth:`World._make_state`, in its
+    order, on free flight's bodies. Returns ``(state, view)`` as plain tuples (see
+    :func:`cocarry.jit.as_tuple`). Plain numbers, compiled with the extra ``fast``.
     """
-    flight(st, kc, u, n, grip, has_force)
-    half = kc[5]
-    rx, ry, th, px, py, bar_angle, pvx, pvy, pw = (
-        st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7], st[8],
-    )  # fmt: skip
-    bx, by = st[9], st[10]
+    st = flight(st, k, u, n, grip, has_force)
+    half = k.half
+    th, px, py, bar_angle = st.robot_angle, st.bar_x, st.bar_y, st.bar_angle
+    pvx, pvy, pw = st.bar_vx, st.bar_vy, st.bar_omega
     c, s = math.cos(bar_angle), math.sin(bar_angle)
     hx, hy = c * half + -s * 0.0 + px, s * half + c * 0.0 + py
     nx, ny = c * -half + -s * 0.0 + px, s * -half + c * 0.0 + py
     evx, evy = pvx + -(hy - py) * pw, pvy + (hx - px) * pw
-    wx, wy = u[7], u[8]  # the person walks at their walking velocity
+    wx, wy = u.walk  # the person walks at their walking velocity
     heading = math.atan2(wy, wx) if math.hypot(wx, wy) > 0.05 else th
     # the bar pushes the robot with minus the force the wrist applies to it
-    fx, fy = -st[14], -st[15]
-    wfx, wfy, wtz = c * fx + s * fy, -s * fx + c * fy, -st[16]
+    fx, fy = -st.grip_fx, -st.grip_fy
+    wrench = (c * fx + s * fy, -s * fx + c * fy, -st.arm_torque)
     arm_yaw = (bar_angle - th + math.pi) % (2 * math.pi) - math.pi
-    near = body_clearance(
-        clearance, cc[0], cc[1], cc[2], rx, ry, bx, by, nx, ny, hx, hy, cc[3], cc[4], cc[5]
-    )
-    h = kc[0]
+    robot, person = (st.robot_x, st.robot_y), (st.person_x, st.person_y)
+    near = body_clearance(clearance, frame, robot, person, (nx, ny), (hx, hy))
     for _ in range(n):
-        t += h
-    return (
-        st[11], st[12], st[13], st[14], st[15], st[16], st[17], st[18],
-        rx, ry, th, bx, by, heading, bar_angle,
-        nx, ny, hx, hy, evx, evy, wfx, wfy, wtz, arm_yaw, near, t,
-    )  # fmt: skip
+        t += k.h
+    view = FlightView(heading, (nx, ny), (hx, hy), (evx, evy), wrench, arm_yaw, near, t)
+    return as_tuple((st, view))
 
 
+_new = tuple.__new__
 _twins: list = []
 
 
