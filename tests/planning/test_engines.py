@@ -110,14 +110,11 @@ def test_the_kernels_as_plain_python_match_the_explicit_graph(rows, cols, seed):
     lazy = kernels.LazySearch(blocked, cost, lengths, source)
     search = getattr(kernels.search_towards, "py_func", kernels.search_towards)
     preds_ = getattr(kernels.grid_predecessors, "py_func", kernels.grid_predecessors)
-    lazy.size = search(
-        lazy.blocked, lazy.cost, lazy.lengths, rows, cols, kernels._DR, kernels._DC,
-        lazy.dist, lazy.pos, lazy.keys, lazy.nodes, lazy.size, -1, lazy.h_scale,
-    )  # fmt: skip
+    lazy.size = search(lazy.graph, lazy.dist, lazy.heap, lazy.size, -1, lazy.h_scale)
     expected, expected_pred = _scipy_field(blocked, cost, source)
     assert lazy.size == 0
     assert np.array_equal(lazy.dist, expected)
-    pred = preds_(lazy.blocked, cost, lengths, rows, cols, lazy.dist, kernels._DR, kernels._DC)
+    pred = preds_(lazy.graph, lazy.dist)
     assert np.array_equal(pred, expected_pred)
     # the chain of next cells from any reachable cell ends at the source, downhill
     for start in np.flatnonzero(np.isfinite(lazy.dist))[:10]:

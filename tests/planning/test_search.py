@@ -130,7 +130,7 @@ def test_routes_reuse_the_last_chain_and_stay_the_same():
         if not reused.reachable(x, y):
             continue
         fresh = planner.plan((6.5, 3.0), 0.5)  # a new field: no memory of earlier routes
-        fresh._memo.clear()
+        fresh.memo.forget_chain()
         assert np.array_equal(reused.route_from(x, y), fresh.route_from(x, y))
 
 
@@ -154,7 +154,7 @@ def test_route_reuses_the_last_chain_and_equals_a_fresh_route(engine):
         fresh = Route.from_points(field.route_from(x, y))
         assert np.array_equal(route.points, fresh.points)
         assert np.array_equal(route.s, fresh.s)
-        reused += "cells" in field._memo and len(route.points) > 10
+        reused += field.memo.cells is not None and len(route.points) > 10
         # walk 8 cm along it, sometimes a push of up to 30 cm to the side
         x, y = route.point_at(0.08)
         if k % 9 == 4:

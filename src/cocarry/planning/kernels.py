@@ -41,6 +41,7 @@ lets a 4000 × 4000 grid plan in well under a gigabyte.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -66,13 +67,43 @@ _NO_CENTRES = np.zeros((0, 2))
 _NO_STEPS = np.zeros(0)
 
 
+class SearchGraph(NamedTuple):
+    """The grid as the search sees it: blocked cells and cell costs (flat, row by row),
+    the lengths of the eight steps (m), the grid's shape, and the steps' row and column
+    offsets (:data:`STEPS`)."""
+
+    blocked: np.ndarray
+    cost: np.ndarray
+    lengths: np.ndarray
+    rows: int
+    cols: int
+    dr: np.ndarray
+    dc: np.ndarray
+
+
+class Heap(NamedTuple):
+    """The search's open cells: each entry's key and cell, and each cell's entry (-1: none)."""
+
+    keys: np.ndarray
+    nodes: np.ndarray
+    pos: np.ndarray
+
+
+class CellFrame(NamedTuple):
+    """The grid's lower-left corner and cell (m), for cell centres."""
+
+    x0: float
+    y0: float
+    cell: float
+
+
 @njit(cache=True, error_model="numpy")
-def grid_predecessors(blocked, cost, lengths, rows, cols, dist, dr, dc):  # pragma: no cover
+def grid_predecessors(g, dist):  # pragma: no cover
     """Each cell's next cell towards the source by the rule of the module doc."""
-    n = rows * cols
+    n = g.rows * g.cols
     pred = np.empty(n, dtype=np.int32)
     for v in range(n):
-        pred[v] = next_cell_of(v, blocked, cost, lengths, rows, cols, dist, dr, dc)
+        pred[v] = next_cell_of(v, g, dist)
     return pred
 
 
@@ -111,9 +142,7 @@ def _sift_down(keys, nodes, pos, size, i, key, node):  # pragma: no cover
 
 
 @njit(cache=True, error_model="numpy")
-def search_towards(
-    blocked, cost, lengths, rows, cols, dr, dc, dist, pos, keys, nodes, size, target, h_scale
-):  # pragma: no cover
+def search_towards(g, dist, heap, size, target, h_scale):  # pragma: no cover
     """Resume the search from the goal until ``target``'s route is exact; the new heap size.
 
     Label-correcting, best first with ``dist + h`` towards ``target`` (``h`` a lower bound:
@@ -122,9 +151,13 @@ def search_towards(
     distance is final has relaxed its neighbours or is queued; the search stops once the
     smallest key exceeds the target's distance. Then every cell on an optimal route from
     the target, and every neighbour the next-cell rule weighs there, holds the distance a
-    full Dijkstra gives it (proof in the module doc). The heap (``keys``,
-    ``nodes``, ``pos`` = index or -1) and ``dist`` carry over from query to query.
+    full Dijkstra gives it (proof in the module doc). The heap (of ``size`` entries) and
+    ``dist`` carry over from query to query; ``g`` is the :class:`SearchGraph`.
     """
+    blocked, cost, lengths, rows, cols, dr, dc = (
+        g.blocked, g.cost, g.lengths, g.rows, g.cols, g.dr, g.dc,
+    )  # fmt: skip
+    keys, nodes, pos = heap.keys, heap.nodes, heap.pos
     tr = target // cols
     tc = target - tr * cols
     hs = lengths[1] * h_scale
@@ -185,8 +218,11 @@ def search_towards(
 
 
 @njit(cache=True, error_model="numpy")
-def next_cell_of(v, blocked, cost, lengths, rows, cols, dist, dr, dc):  # pragma: no cover
+def next_cell_of(v, g, dist):  # pragma: no cover
     """The next cell from ``v`` towards the goal by the rule of the module doc."""
+    blocked, cost, lengths, rows, cols, dr, dc = (
+        g.blocked, g.cost, g.lengths, g.rows, g.cols, g.dr, g.dc,
+    )  # fmt: skip
     dv = dist[v]
     if dv == math.inf or dv == 0.0:
         return NO_PRED
@@ -214,14 +250,14 @@ def next_cell_of(v, blocked, cost, lengths, rows, cols, dist, dr, dc):  # pragma
 
 
 @njit(cache=True, error_model="numpy")
-def walk_chain(  # pragma: no cover
-    start, known, known_at, blocked, cost, lengths, rows, cols, dist, dr, dc, x0, y0, res
-):
+def walk_chain(start, known, known_at, g, dist, frame):  # pragma: no cover
     """The walk of ``CostField._chain`` in one call: the cells from ``start`` along the
     next cells (:func:`next_cell_of`) up to the source or the first cell in ``known``
     (sorted), the ``known_at`` entry of that cell (-1 if none), the cells' centres (as
-    ``OccupancyGrid.centres``) and the lengths of the steps between them and on to the
-    cell joined (as ``np.hypot`` of the differences)."""
+    ``OccupancyGrid.centres``, on the grid's ``frame``) and the lengths of the steps
+    between them and on to the cell joined (as ``np.hypot`` of the differences)."""
+    rows, cols = g.rows, g.cols
+    x0, y0, res = frame.x0, frame.y0, frame.cell
     out = np.empty(64, dtype=np.int64)
     m = 0
     node = start
@@ -237,7 +273,7 @@ def walk_chain(  # pragma: no cover
             out = grown
         out[m] = node
         m += 1
-        node = next_cell_of(node, blocked, cost, lengths, rows, cols, dist, dr, dc)
+        node = next_cell_of(node, g, dist)
         if node == NO_PRED:
             break
     ends = m + 1 if joined >= 0 else m  # the centres the steps run between
@@ -254,22 +290,20 @@ def walk_chain(  # pragma: no cover
 
 
 @njit(cache=True, error_model="numpy")
-def route_along(  # pragma: no cover
-    start, x, y, gx, gy, known, known_at, last_centres, last_steps,
-    blocked, cost, lengths, rows, cols, dist, dr, dc, x0, y0, res,
-):  # fmt: skip
+def route_along(start, at, goal, last, g, dist, frame):  # pragma: no cover
     """:func:`walk_chain` and the route it makes, in one call: the walk's four results,
     then the route's points (k, 2), their arc lengths and the points' two columns.
 
-    The points are the chain's centres (the walk's, then the last chain's from the cell
-    joined, whose centres and step lengths are ``last_centres`` and ``last_steps``), the
-    first replaced by ``(x, y)`` and the last by the goal (added after a one-cell chain).
-    The arc lengths are ``Route.from_points``'s: the centres' step lengths inside,
+    The points are the chain's centres (the walk's, then those of ``last``, the
+    :class:`~cocarry.planning.search.LastChain`, from the cell joined), the first
+    replaced by ``at`` and the last by the ``goal`` (added after a one-cell chain). The
+    arc lengths are ``Route.from_points``'s: the centres' step lengths inside,
     ``np.hypot`` of the differences at the two ends, summed in order as ``np.cumsum``.
     """
-    cells, joined, head, head_steps = walk_chain(
-        start, known, known_at, blocked, cost, lengths, rows, cols, dist, dr, dc, x0, y0, res
-    )
+    x, y = at
+    gx, gy = goal
+    last_centres, last_steps = last.centres, last.steps
+    cells, joined, head, head_steps = walk_chain(start, last.known, last.known_at, g, dist, frame)
     m = cells.size
     tail = last_centres.shape[0] - joined if joined >= 0 else 0
     n = max(m + tail, 2)
@@ -308,6 +342,9 @@ class LazySearch:
         self.blocked = np.ascontiguousarray(blocked.ravel())
         self.cost = np.ascontiguousarray(cost, dtype=np.float64)
         self.lengths = np.ascontiguousarray(lengths, dtype=np.float64)
+        self.graph = SearchGraph(
+            self.blocked, self.cost, self.lengths, self.rows, self.cols, _DR, _DC
+        )
         if not (lengths[1] == lengths[3] == lengths[4] == lengths[6]):  # pragma: no cover
             raise ValueError("straight steps must share one length")
         free = ~self.blocked
@@ -322,6 +359,7 @@ class LazySearch:
         self.nodes[0] = source
         self.pos[source] = 0
         self.size = 1
+        self.heap = Heap(self.keys, self.nodes, self.pos)
         self.exact: set[int] = {source}  # targets whose routes are known exact
 
     def towards(self, target: int) -> None:
@@ -329,20 +367,7 @@ class LazySearch:
         if target in self.exact or self.size == 0:
             return
         self.size = search_towards(
-            self.blocked,
-            self.cost,
-            self.lengths,
-            self.rows,
-            self.cols,
-            _DR,
-            _DC,
-            self.dist,
-            self.pos,
-            self.keys,
-            self.nodes,
-            self.size,
-            target,
-            self.h_scale,
+            self.graph, self.dist, self.heap, self.size, target, self.h_scale
         )
         self.exact.add(target)
 
@@ -354,26 +379,17 @@ class LazySearch:
 
     def walk(self, start: int, known: np.ndarray, known_at: np.ndarray, grid) -> tuple:
         """:func:`walk_chain` from ``start`` over this search's distances, on ``grid``."""
+        frame = CellFrame(grid.x0, grid.y0, grid.resolution_m)
         cells, joined, centres, steps = walk_chain(
-            start, known, known_at, self.blocked, self.cost, self.lengths, self.rows,
-            self.cols, self.dist, _DR, _DC, grid.x0, grid.y0, grid.resolution_m,
-        )  # fmt: skip
+            start, known, known_at, self.graph, self.dist, frame
+        )
         return cells, int(joined), centres, steps
 
-    def route(self, start: int, x: float, y: float, goal: tuple[float, float], memo, grid):
-        """:func:`route_along` from ``start`` on ``grid``, joining the chain in ``memo`` (a
-        field's: ``known``, ``known_at``, ``centres`` and ``steps``)."""
-        known, known_at = memo.get("known", (_NONE, _NONE))
-        return route_along(
-            start, x, y, goal[0], goal[1], known, known_at,
-            memo.get("centres", _NO_CENTRES), memo.get("steps", _NO_STEPS),
-            self.blocked, self.cost, self.lengths, self.rows, self.cols, self.dist, _DR, _DC,
-            grid.x0, grid.y0, grid.resolution_m,
-        )  # fmt: skip
+    def route(self, start: int, x: float, y: float, goal: tuple[float, float], last, grid):
+        """:func:`route_along` from ``start`` on ``grid``, joining ``last``, the field's
+        :class:`~cocarry.planning.search.LastChain`."""
+        frame = CellFrame(grid.x0, grid.y0, grid.resolution_m)
+        return route_along(start, (x, y), goal, last, self.graph, self.dist, frame)
 
     def next_of(self, v: int) -> int:
-        return int(
-            next_cell_of(
-                v, self.blocked, self.cost, self.lengths, self.rows, self.cols, self.dist, _DR, _DC
-            )
-        )
+        return int(next_cell_of(v, self.graph, self.dist))

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +37,38 @@ Disc = tuple[float, float, float]  # x, y, radius (m)
 _STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 _NO_PRED = -9999
 _NONE = np.zeros(0, dtype=np.int64)  # no chain known yet
+
+
+class LastChain(NamedTuple):
+    """The chain a field followed last, as the compiled route takes it: its cells sorted
+    with each one's place in the chain, and the chain's centres and step lengths."""
+
+    known: NDArray[np.int64]
+    known_at: NDArray[np.int64]
+    centres: NDArray[np.float64]
+    steps: NDArray[np.float64]
+
+
+NO_CHAIN = LastChain(_NONE, _NONE, np.zeros((0, 2)), np.zeros(0))
+
+
+@dataclass
+class ChainMemo:
+    """What a cost field keeps of the routes asked of it: the last chain of cells it
+    followed to the goal (their centres and step lengths), so that the next route from a
+    cell on it costs only its new cells, and every cell's next cell once asked for."""
+
+    cells: NDArray[np.int64] | None = None
+    centres: NDArray[np.float64] | None = None
+    steps: NDArray[np.float64] | None = None
+    known: LastChain = NO_CHAIN  # compiled: the chain sorted, with each cell's place
+    where: dict[int, int] = field(default_factory=dict)  # plain: each cell's place
+    pred: NDArray[np.int32] | None = None
+
+    def forget_chain(self) -> None:
+        self.cells = self.centres = self.steps = None
+        self.known = NO_CHAIN
+        self.where = {}
 
 
 @dataclass(frozen=True)
@@ -57,7 +89,7 @@ class CostField:
     pred: NDArray[np.int32] | None = None  # every cell's next cell, when computed
     search: LazySearch | None = field(default=None, compare=False, repr=False)
 
-    _memo: dict = field(default_factory=dict, compare=False, repr=False)
+    memo: ChainMemo = field(default_factory=ChainMemo, compare=False, repr=False)
 
     @property
     def cost_to_go(self) -> NDArray[np.float64]:
@@ -71,21 +103,19 @@ class CostField:
         """Every cell's next cell towards the goal (``-9999`` at the goal, unreachable)."""
         if self.pred is not None:
             return self.pred
-        if "pred" not in self._memo:
-            from cocarry.planning.kernels import _DC, _DR, grid_predecessors
+        memo = self.memo
+        if memo.pred is None:
+            from cocarry.planning.kernels import grid_predecessors
 
             lazy = self.search
             assert lazy is not None
             lazy.finish()
-            self._memo["pred"] = grid_predecessors(
-                lazy.blocked, lazy.cost, lazy.lengths, lazy.rows, lazy.cols, self.dist, _DR, _DC
-            )
-        return self._memo["pred"]
+            memo.pred = grid_predecessors(lazy.graph, self.dist)
+        return memo.pred
 
     def forget_chains(self) -> None:
         """Forget the last chain (a route from the goal, say, is not one to build on)."""
-        for key in ("cells", "known", "where", "centres", "steps"):
-            self._memo.pop(key, None)
+        self.memo.forget_chain()
 
     def _dist_at(self, cell: int) -> float:
         if self.search is not None:
@@ -103,13 +133,15 @@ class CostField:
         are the last chain's: the route from a pair moving along its route costs only the
         few new cells (each value computed as it would be afresh, element by element).
         """
-        memo = self._memo
-        last: NDArray[np.int64] | None = memo.get("cells")
+        memo = self.memo
+        last = memo.cells
         if self.search is not None:  # compiled: the walk, centres and steps in one call
-            known, known_at = memo.get("known", (_NONE, _NONE))
-            new, joined, head, head_steps = self.search.walk(start, known, known_at, self.grid)
+            known = memo.known
+            new, joined, head, head_steps = self.search.walk(
+                start, known.known, known.known_at, self.grid
+            )
         else:
-            where: dict[int, int] = memo.get("where", {})
+            where = memo.where
             cells = []
             node = start
             joined = -1
@@ -124,12 +156,13 @@ class CostField:
             new = np.asarray(cells, dtype=np.int64)
             head = self.grid.centres(new)
             if joined >= 0 and new.size:
-                head_steps = _step_lengths(np.concatenate([head, memo["centres"][joined:][:1]]))
+                assert memo.centres is not None
+                head_steps = _step_lengths(np.concatenate([head, memo.centres[joined:][:1]]))
             else:
                 head_steps = _step_lengths(head)
         if joined >= 0 and not new.size:  # the start is on the last chain: a view of it
-            assert last is not None
-            return last[joined:], memo["centres"][joined:], memo["steps"][joined:]
+            assert last is not None and memo.centres is not None and memo.steps is not None
+            return last[joined:], memo.centres[joined:], memo.steps[joined:]
         return self._remember(new, joined, head, head_steps)
 
     def _remember(
@@ -142,24 +175,24 @@ class CostField:
         """The chain of a walk (its new cells, centres and step lengths, joining the last
         chain at ``joined``, or not when -1), kept as the last chain when it has a new
         stretch (more than 8 new cells) or is the first."""
-        memo = self._memo
-        last = memo.get("cells")
+        memo = self.memo
+        last = memo.cells
         if joined >= 0:
-            assert last is not None
+            assert last is not None and memo.centres is not None and memo.steps is not None
             chain = np.concatenate([new, last[joined:]])
-            centres = np.concatenate([head, memo["centres"][joined:]])
-            steps = np.concatenate([head_steps, memo["steps"][joined:]])
+            centres = np.concatenate([head, memo.centres[joined:]])
+            steps = np.concatenate([head_steps, memo.steps[joined:]])
         else:
             chain, centres, steps = new, head, head_steps
         if new.size > 8 or last is None:  # a new stretch: remember this chain instead
-            memo["cells"] = chain
+            memo.cells = chain
             if self.search is not None:  # sorted, with each cell's place in the chain
                 order = np.argsort(chain, kind="stable")
-                memo["known"] = (chain[order], order)
+                memo.known = LastChain(chain[order], order, centres, steps)
             else:
-                memo["where"] = {int(c): i for i, c in enumerate(chain)}
-            memo["centres"] = centres
-            memo["steps"] = steps
+                memo.where = {int(c): i for i, c in enumerate(chain)}
+            memo.centres = centres
+            memo.steps = steps
         return chain, centres, steps
 
     def reachable(self, x: float, y: float) -> bool:
@@ -200,9 +233,9 @@ class CostField:
         start = self._start_cell(x, y, search_radius_m)
         if self.search is not None:  # compiled: the walk and the route in one call
             new, joined, head, head_steps, points, s, xs, ys = self.search.route(
-                start, x, y, self.goal, self._memo, self.grid
+                start, x, y, self.goal, self.memo.known, self.grid
             )
-            if new.size > 8 or "cells" not in self._memo:
+            if new.size > 8 or self.memo.cells is None:
                 self._remember(new, int(joined), head, head_steps)
             return Route.of_columns(points, s, xs, ys)
         points, centre_steps = self._route_points(start, x, y)
