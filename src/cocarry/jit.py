@@ -118,6 +118,44 @@ def as_tuple(value):
     return value
 
 
+def one_row(value: tuple) -> np.ndarray:
+    """A named tuple of numbers (nested ones, and plain tuples of floats, too) as a
+    one-row structured array with the same field names, for compiled code: ``row[0]``
+    reads as the named tuple does (``row[0].force.d_max``), to the same bits.
+
+    A large block of constants crosses into compiled code four times cheaper so: numba
+    takes an array apart as one pointer, a named tuple field by field (0.18 against
+    0.75 µs for the tick's 49 numbers, measured)."""
+    row = np.zeros(1, dtype=_dtype_of(value))
+    row[0] = _plain_values(value)
+    return row
+
+
+def _dtype_of(value: object) -> np.dtype | tuple:
+    if isinstance(value, tuple) and hasattr(type(value), "_fields"):
+        return np.dtype(
+            [(name, _dtype_of(v)) for name, v in zip(value._fields, value, strict=True)],
+            align=True,
+        )
+    if isinstance(value, tuple):  # a plain tuple of floats: a nested array
+        if not all(type(v) is float for v in value):
+            raise TypeError(f"a plain tuple in a one-row record must hold floats: {value!r}")
+        return ("f8", (len(value),))
+    if type(value) is bool:
+        return np.dtype("?")
+    if type(value) is int:
+        return np.dtype("i8")
+    if type(value) is float:
+        return np.dtype("f8")
+    raise TypeError(f"cannot put {type(value).__name__} in a one-row record")
+
+
+def _plain_values(value: object) -> object:
+    if isinstance(value, tuple) and hasattr(type(value), "_fields"):
+        return tuple(_plain_values(v) for v in value)
+    return value
+
+
 def _as_tuple_intrinsic():
     """The compiled :func:`as_tuple`: the same value, typed as plain tuples (a named
     tuple has the plain tuple's layout, so nothing is copied)."""
@@ -247,7 +285,7 @@ def _kind(value: object) -> object:
     if kind is np.ndarray:
         a: np.ndarray = value  # type: ignore[assignment]
         f = a.flags
-        return a.dtype.str, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned
+        return a.dtype, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned
     return None
 
 

@@ -13,7 +13,8 @@ pygame = pytest.importorskip("pygame")
 
 from cocarry.humans import get_profile  # noqa: E402
 from cocarry.play import parse_script  # noqa: E402
-from cocarry.play.app import COLOURS, run_play  # noqa: E402
+from cocarry.play.app import run_play  # noqa: E402
+from cocarry.play.view import COLOURS  # noqa: E402
 from cocarry.scenarios import load_scenario  # noqa: E402
 
 PRESS = "events:\n  - {t: 2.0, key: '3'}\n"

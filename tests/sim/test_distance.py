@@ -12,7 +12,7 @@ from cocarry import jit
 from cocarry.params import PairGeometry
 from cocarry.planning import ObstacleMap, rasterise
 from cocarry.sim import ArmParams, SimParams, World
-from cocarry.sim.distance import edge_edge, edges, exact_clearance, inside, point_edge
+from cocarry.sim.distance import Radii, edge_edge, edges, exact_clearance, inside, point_edge
 from cocarry.types import Formation, Pose2D
 
 RADII = (0.3, 0.25, 0.02)
@@ -106,8 +106,8 @@ def test_the_loops_give_geos_distances_bit_for_bit(with_obstacles):
     checked = ambiguous = 0
     for robot, person, near, far in _poses(rng, 30000, union if union is not None else walls):
         want = _geos(walls, union, robot, person, near, far)
-        args = (rows, *robot, *person, *near, *far, *RADII)
-        args = tuple(float(a) if not isinstance(a, np.ndarray) else a for a in args)
+        xy = [tuple(float(v) for v in p) for p in (robot, person, near, far)]
+        args = (rows, *xy, Radii(*(float(r) for r in RADII)))
         got = exact_clearance(*args)
         if math.isnan(got):  # a rounding error from an obstacle's edge: GEOS decides
             assert with_obstacles and _at_an_edge(union, robot, person, near, far)

@@ -8,8 +8,7 @@ import pytest
 from cocarry import jit
 from cocarry.params import PairGeometry
 from cocarry.planning import ObstacleMap, box, rasterise
-from cocarry.sim import ArmParams, HumanAction, SimParams, World
-from cocarry.sim import world as world_module
+from cocarry.sim import ArmParams, HumanAction, SimParams, World, freeflight
 from cocarry.types import Command, Formation, Pose2D
 
 GEOMETRY = PairGeometry()
@@ -72,7 +71,7 @@ def drive_both(fast, reference, rng, ticks, v_mean=0.3, omega_sd=0.3, formations
 def kernel(request, monkeypatch):
     """Free flight compiled (when numba is installed) and as its plain source."""
     if request.param == "compiled":
-        if world_module._compiled() is None:
+        if freeflight.compiled_twins() is None:
             pytest.skip("needs the fast extra (numba)")
     else:
         monkeypatch.setattr(jit, "ENABLED", False)

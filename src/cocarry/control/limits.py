@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from cocarry.params import LimitParams
+from cocarry.params import LimitNumbers, LimitParams
 
 
 def _clamp(value: float, low: float, high: float) -> float:
@@ -41,12 +41,13 @@ def limit_twist_xy(
     v_prev: float,
     omega_prev: float,
     dt: float,
-    limits: tuple[float, float, float, float, float],
+    limits: LimitNumbers,
     coordinated: bool,
 ) -> tuple[float, float]:
-    """:func:`limit_twist` on plain numbers: ``limits`` is :attr:`LimitParams.as_tuple`,
-    ``(v_min, v_max, omega_max, accel_max, alpha_max)``."""
-    v_min, v_max, omega_max, accel_max, alpha_max = limits
+    """:func:`limit_twist` on plain numbers: ``limits`` is :attr:`LimitParams.as_tuple`
+    (or the same fields of a one-row record, in compiled code)."""
+    v_min, v_max, omega_max = limits.v_min, limits.v_max, limits.omega_max
+    accel_max, alpha_max = limits.accel_max, limits.alpha_max
     if not (math.isfinite(v_target) and math.isfinite(omega_target)):
         v_target = omega_target = 0.0
     dt = max(dt, 0.0)

@@ -81,13 +81,14 @@ def monitor_scale(
     points: Points,
     c: tuple[float, float],
     body: Body,
-    zones: tuple[float, float],
+    zones,
     accel_max: float,
 ) -> float:
     """The factor (0 to 1) for the command ``twist = (v, ω)`` at ``pose``: 1 when nothing
     needs doing. ``points`` and ``c`` are the pair's body points and frame C's origin
-    now, ``zones`` ``(stop_zone_m, slow_zone_m)``, ``accel_max`` the braking limit."""
-    stop_zone, slow_zone = zones
+    now, ``zones`` the :class:`~cocarry.control.action.Zones`, ``accel_max`` the braking
+    limit."""
+    stop_zone, slow_zone = zones.stop, zones.slow
     if slow_zone <= 0.0:
         return 1.0
     x, y, th = pose

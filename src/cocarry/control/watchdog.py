@@ -55,3 +55,19 @@ def _why(perception: Perception, timeout_s: float) -> str:
     if stamp is not None and not (math.isfinite(stamp) and abs(t - stamp) <= timeout_s):
         return "pose is stale"
     return ""
+
+
+def off_map(perception: Perception, near: tuple[float, float, float, float]) -> str:
+    """``"pose is outside the map"`` when the robot, the person or the handle is beyond
+    ``near`` (the map's bounds and a margin): a bad reading, not a place to go."""
+    x0, y0, x1, y1 = near
+    r, h, handle = perception.robot, perception.human, perception.handle
+    if (
+        x0 <= r.x <= x1
+        and y0 <= r.y <= y1
+        and x0 <= h.x <= x1
+        and y0 <= h.y <= y1
+        and (handle is None or (x0 <= handle[0] <= x1 and y0 <= handle[1] <= y1))
+    ):
+        return ""
+    return "pose is outside the map"

@@ -29,17 +29,17 @@ from cocarry.cycle.tick import (
     TickResult,
     decide,
     decide_as_tuple,
-    named_result,
 )
 from cocarry.model.explicit import Environment, apply_intentions
 from cocarry.model.pair import PairAt, Steering, WristReading
-from cocarry.model.roles import ModeId, RoleState, role_numbers
+from cocarry.model.roles import ModeId, RolePair, RoleState, role_numbers
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap, border_vectors_packed
 from cocarry.types import IntentionKind, Mode
 
 NOMINAL_DT = 0.01  # s: the first tick's period, and the warm-up's
+_new = tuple.__new__  # a named tuple without its Python-level __new__ (per tick: cheaper)
 _compiled: list = []  # the tick's compiled twins, made on first use (see cocarry.jit)
 
 
@@ -93,6 +93,12 @@ class CompiledTick:
         self._twin: tuple[object, object] | None = None  # (compiled functions or None, obstacles)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._env: tuple[object, ...] = (None,)  # see inputs_for
+        self.explicit = Explicit(False, False)  # of the environment last run in
+        zero = (0.0, 0.0)
+        self.at_rest = TickResult(  # a safe stop's: no forces, the parameters' weights
+            zero, zero, zero, 0.0, zero, 0.0, RolePair.ROBOT_LEADS.value, role_numbers(RoleState()),
+            0.0, aw.w_e, aw.w_h, zero, zero, False, math.nan, 0.0, 0.0, (0.0,) * 4, zero, 1.0,
+        )  # fmt: skip
 
     def constants(self, env: Environment) -> TickConstants:
         """What :func:`decide` takes that stays while ``env`` does."""
@@ -115,8 +121,8 @@ class CompiledTick:
 
     def inputs_for(self, env: Environment) -> tuple[object, ...]:
         """``(env, compiled or None, obstacles, discs, constants, explicit)`` for ``env``:
-        the compiled twin takes the map's packed tables and the discs as an array. Kept
-        while the environment stays."""
+        the compiled twin takes the map's packed tables, the discs as an array and the
+        constants as a one-row record. Kept while the environment stays."""
         if self._env[0] is env:
             return self._env
         compiled, obstacles = self._functions()
@@ -129,7 +135,10 @@ class CompiledTick:
         explicit = Explicit(
             IntentionKind.TAKE_CONTROL in kinds, IntentionKind.NARROW_PASSAGE in kinds
         )
-        self._env = (env, compiled, obstacles, discs, self.constants(env), explicit)
+        k = self.constants(env)  # compiled: as a one-row record (cheaper to cross)
+        constants = k if compiled is None else jit.one_row(k)
+        self._env = (env, compiled, obstacles, discs, constants, explicit)
+        self.explicit = explicit
         return self._env
 
     def run(
@@ -144,12 +153,18 @@ class CompiledTick:
         memory: TickMemory,
     ) -> TickResult:
         """One tick in ``env`` (the rest as :class:`~cocarry.cycle.tick.TickInputs` has it)."""
-        _, compiled, obstacles, discs, k, explicit = self.inputs_for(env)
-        now = TickInputs(t, dt, at, waypoint, wrist, explicit, weights)
+        cached = self._env
+        if cached[0] is not env:
+            cached = self.inputs_for(env)
+        _, compiled, obstacles, discs, k, explicit = cached
+        now = _new(TickInputs, (t, dt, at, waypoint, wrist, explicit, weights))
         clearance = self.grid.clearance_m
         if compiled is None:
             return decide(k, obstacles, clearance, discs, now, memory)
-        return named_result(compiled.decide_as_tuple(k, obstacles, clearance, discs, now, memory))
+        # named again as named_result does, written out: this runs every tick
+        return _new(
+            TickResult, compiled.decide_as_tuple(k, obstacles, clearance, discs, now, memory)
+        )
 
     def warm_up(self) -> None:
         """Run the compiled tick once, on the goal, so that numba compiles it (or loads it

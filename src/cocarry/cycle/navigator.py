@@ -112,7 +112,7 @@ class Navigator:
         route = field_.route(gx, gy)
         self.waypoint_of(route, field_, gx, gy, self.sight_mask(field_))
         route.distance_to(gx, gy)
-        field_.forget_chains()
+        field_.memo.forget_chain()
 
     # --- the episode ----------------------------------------------------------------------
 

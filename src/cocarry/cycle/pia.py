@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 from cocarry.control.limits import limit_twist
 from cocarry.control.pd import PDState
-from cocarry.control.watchdog import input_fault
+from cocarry.control.watchdog import input_fault, off_map
 from cocarry.cycle.build import PairBuild
 from cocarry.cycle.compiled import NOMINAL_DT, CompiledTick
 from cocarry.cycle.intentions import ExplicitIntentions
@@ -27,7 +27,7 @@ from cocarry.cycle.unpressed import UnpressedIntentions
 from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
 from cocarry.info import CycleInfo
-from cocarry.model.explicit import Environment, apply_intentions
+from cocarry.model.explicit import apply_intentions
 from cocarry.model.pair import PairAt, WristReading
 from cocarry.model.projection import RolloutStart
 from cocarry.model.roles import PAIRS, RoleNumbers, RoleState, role_numbers, role_state
@@ -35,7 +35,7 @@ from cocarry.params import CycleParams
 from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
-from cocarry.types import Command, Formation, IntentionKind, Mode, Perception, Projection
+from cocarry.types import Command, Formation, Mode, Perception, Projection
 
 _MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
 
@@ -59,6 +59,60 @@ class _Memory:
     monitor: str = ""
     next_projection: float = -math.inf
     projections: Sequence[Projection] = ()
+
+    def for_tick(self) -> TickMemory:
+        """What the tick takes of this memory."""
+        previous = (self.v_cmd, self.omega_cmd)
+        return _new(
+            TickMemory,
+            (self.role_numbers, self.settled_since, self.goal_reached, self.pd, previous),
+        )
+
+    def keep(self, r: TickResult, narrow: bool, events: list[Event]) -> str:
+        """Keep the tick's roles (Section V), goal test (unless in a ``narrow`` passage)
+        and controller state; the command's reason (the goal, or the collision monitor's
+        doing)."""
+        if r.roles != self.role_numbers:
+            self.roles = role_state(r.roles)
+            self.role_numbers = _new(RoleNumbers, r.roles)  # named (compiled: a tuple)
+        if not self.goal_reached and not narrow:
+            self.settled_since = r.settled_since
+        if r.arrived:
+            self.goal_reached = True
+            events.append(GOAL_REACHED)
+        if self.goal_reached:
+            return "goal reached"
+        self.pd = (*r.pd, True)
+        reason = ""
+        scale = r.monitor_scale
+        if scale < 1.0:  # the collision monitor slows down, and stops, before contact
+            doing = "stop" if scale == 0.0 else "slow"
+            reason = "collision monitor: " + doing
+            if self.monitor != reason:
+                events.append(event(EventKind.MONITOR, doing))
+        self.monitor = reason
+        return reason
+
+    def wrist(self, p: Perception, dt: float) -> WristReading:
+        """What eqs 8-10 read: the base's twist and its rate, the sensor's yaw and force."""
+        twist = (p.robot_twist.v, p.robot_twist.omega)
+        if self.t_prev is not None and dt > 0:
+            accel = ((twist[0] - self.v_meas) / dt, (twist[1] - self.omega_meas) / dt)
+        else:
+            accel = (0.0, 0.0)
+        return _new(WristReading, (twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy)))
+
+
+# tuple.__new__ makes a named tuple without its Python-level __new__: a third of the cost,
+# for the few the cycle makes every tick
+_new = tuple.__new__
+
+
+def checked_weights(weights) -> tuple[float, float]:
+    """Eq 14's ``(w_E, w_h)`` for a tick, as given: two finite numbers >= 0."""
+    if not (len(weights) == 2 and all(math.isfinite(w) and w >= 0.0 for w in weights)):
+        raise InvalidInputError(f"weights must be two finite numbers >= 0, got {weights!r}")
+    return float(weights[0]), float(weights[1])
 
 
 class PIACycle:
@@ -84,7 +138,7 @@ class PIACycle:
             obstacles = shared.obstacles(obstacles.bounds, obstacles.polygons, reach)
         self.obstacles = obstacles
         x0, y0, x1, y1 = obstacles.bounds
-        self._near_map = (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+        self.near_map = (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)  # a reading beyond: bad
         self.goal = (float(goal[0]), float(goal[1]))
         self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
         self.build = PairBuild(p)
@@ -117,7 +171,7 @@ class PIACycle:
         """Run one tick of the cycle on ``perception``; ``weights`` replaces eq 14's
         ``(w_E, w_h)`` for this tick (a learning policy's choice; default: the parameters)."""
         p, s, params, nav = perception, self._s, self.params, self.navigator
-        weights = self._weights(weights)
+        weights = self.tick.weights if weights is None else checked_weights(weights)
         events: list[Event] = []
         t = p.t
         if s.t_prev is None:
@@ -125,7 +179,7 @@ class PIACycle:
         else:
             dt = min(t - s.t_prev, _MAX_DT) if math.isfinite(t) and t > s.t_prev else 0.0
         # 1. guards: stale, missing, non-finite or impossible input stops the robot
-        fault = input_fault(p, params.stale_timeout_s) or self._off_map(p)
+        fault = input_fault(p, params.stale_timeout_s) or off_map(p, self.near_map)
         if fault:
             return self._stop(p, dt, fault, events)
         # 2. intention: expiry and presses (eq 12), from where frame C is
@@ -139,43 +193,34 @@ class PIACycle:
         except PlanningError as err:
             return self._stop(p, dt, f"no route: {err}", events)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
-        at = PairAt(pose, c, (p.human.x, p.human.y))
-        r = self.tick.run(env, t, dt, at, nav.waypoint, self._wrist(p, dt), weights, self._memory())
+        at = _new(PairAt, (pose, c, (p.human.x, p.human.y)))
+        r = self.tick.run(env, t, dt, at, nav.waypoint, s.wrist(p, dt), weights, s.for_tick())
         if r.f_h_raw_norm > params.safety_force_N:
             # power and force limiting (ISO/TS 15066): a pull this hard is no intention
             limit = f"{params.safety_force_N:.0f} N"
             return self._stop(
                 p, dt, f"force {r.f_h_raw_norm:.0f} N above the safety limit of {limit}", events
             )
-        reason = self._remember(r, env, events)
+        reason = s.keep(r, self.tick.explicit.narrow_passage, events)
         if params.inference.enabled and params.mode is Mode.PIA and not s.goal_reached:
             pressed = presses != self.intentions.presses
             self.inference.update(t, pose, c, r.f_h, p.robot_twist, env, pressed, events)
         aw = params.awareness
         if aw.projections_enabled and t >= s.next_projection:
-            start = RolloutStart(pose, (r.drive.v, r.drive.omega), PDState(*s.pd), r.f_h)
+            start = RolloutStart(pose, (r.v, r.omega), PDState(*s.pd), r.f_h)
             weights_now = (r.w_e, r.w_h)
             s.projections = self.projector.lazily(
                 start, weights_now, self.intentions.active, nav.waypoint, self.goal
             )
             s.next_projection = t + aw.projection_period_s
         s.t_prev = t
-        s.v_cmd, s.omega_cmd = r.drive.v, r.drive.omega
+        s.v_cmd, s.omega_cmd = r.v, r.omega
         s.v_meas, s.omega_meas = p.robot_twist.v, p.robot_twist.omega
         if s.fault:
             events.append(RESUMED)
             s.fault = ""
-        command = Command(
-            r.drive.v, r.drive.omega, env.formation, stopping=s.goal_reached, reason=reason
-        )
+        command = Command(r.v, r.omega, env.formation, s.goal_reached, reason)
         return command, self._info(t, dt, "", env.formation, c, r, events)
-
-    def _weights(self, weights: tuple[float, float] | None) -> tuple[float, float]:
-        if weights is None:
-            return self.tick.weights
-        if not (len(weights) == 2 and all(math.isfinite(w) and w >= 0.0 for w in weights)):
-            raise InvalidInputError(f"weights must be two finite numbers >= 0, got {weights!r}")
-        return float(weights[0]), float(weights[1])
 
     def _frame_c(self, p: Perception, pose: tuple[float, float, float]) -> tuple[float, float]:
         """Frame C's origin: between the gripper and the handle when the handle is seen,
@@ -188,59 +233,6 @@ class PIACycle:
             return (gx + p.handle[0]) / 2, (gy + p.handle[1]) / 2
         env = self.navigator.env or apply_intentions(self.intentions.active, self.goal)
         return self.build.points(x, y, th, env.formation)[0]
-
-    def _wrist(self, p: Perception, dt: float) -> WristReading:
-        """What eqs 8-10 read: the base's twist and its rate, the sensor's yaw and force."""
-        s = self._s
-        twist = (p.robot_twist.v, p.robot_twist.omega)
-        if s.t_prev is not None and dt > 0:
-            accel = ((twist[0] - s.v_meas) / dt, (twist[1] - s.omega_meas) / dt)
-        else:
-            accel = (0.0, 0.0)
-        return WristReading(twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy))
-
-    def _memory(self) -> TickMemory:
-        s = self._s
-        previous = (s.v_cmd, s.omega_cmd)
-        return TickMemory(s.role_numbers, s.settled_since, s.goal_reached, s.pd, previous)
-
-    def _remember(self, r: TickResult, env: Environment, events: list[Event]) -> str:
-        """Keep the tick's roles (Section V), goal test and controller state; the
-        command's reason (the goal, or the collision monitor's doing)."""
-        s = self._s
-        if r.roles != s.role_numbers:
-            s.roles = role_state(r.roles)
-            s.role_numbers = r.roles
-        if not s.goal_reached and IntentionKind.NARROW_PASSAGE not in env.kinds:
-            s.settled_since = r.settled_since
-        if r.arrived:
-            s.goal_reached = True
-            events.append(GOAL_REACHED)
-        if s.goal_reached:
-            return "goal reached"
-        s.pd = (*r.drive.pd, True)
-        reason = ""
-        if r.drive.scale < 1.0:  # the collision monitor slows down, and stops, before contact
-            doing = "stop" if r.drive.scale == 0.0 else "slow"
-            reason = "collision monitor: " + doing
-            if s.monitor != reason:
-                events.append(event(EventKind.MONITOR, doing))
-        s.monitor = reason
-        return reason
-
-    def _off_map(self, p: Perception) -> str:
-        """A position far outside the map is a bad reading, not a place to go."""
-        x0, y0, x1, y1 = self._near_map  # the map's bounds and a metre beyond
-        r, h, handle = p.robot, p.human, p.handle
-        if (
-            x0 <= r.x <= x1
-            and y0 <= r.y <= y1
-            and x0 <= h.x <= x1
-            and y0 <= h.y <= y1
-            and (handle is None or (x0 <= handle[0] <= x1 and y0 <= handle[1] <= y1))
-        ):
-            return ""
-        return "pose is outside the map"
 
     def _stop(
         self, p: Perception, dt: float, reason: str, events: list[Event]
@@ -275,20 +267,17 @@ class PIACycle:
         events: list[Event],
     ) -> CycleInfo:
         """The tick's :class:`CycleInfo`: the tick's forces ``r`` (None in a safe stop:
-        zero), and what the cycle's parts remember."""
-        s, nav, zero = self._s, self.navigator, (0.0, 0.0)
+        :attr:`CompiledTick.at_rest`'s zeros), and what the cycle's parts remember."""
+        s, nav, mine = self._s, self.navigator, self.intentions
         current = s.roles.current
-        if r is None:
-            aw = self.params.awareness
-            forces = (zero, zero, zero, zero, 0.0, 0.0, zero, zero, aw.w_e, aw.w_h, zero, current)
+        if r is None:  # a safe stop: no forces this tick
+            r, suggested = self.tick.at_rest, current
         else:
-            forces = (
-                r.f_rep, r.f_goal, r.f_env, r.f_h, r.i_im, r.cos_phi, r.f_human, r.f_des,
-                r.w_e, r.w_h, r.drive.effort, PAIRS[r.suggested],
-            )  # fmt: skip
+            suggested = PAIRS[r.suggested]
         return CycleInfo(  # positional, in its fields' order: a keyword costs 30 ns
             t, dt, self.params.mode, fault, s.goal_reached, formation, c, nav.waypoint,
-            *forces[:11], current, forces[11], self.intentions.active, tuple(events),
-            nav.route, nav.replans, nav.route_switches, self.intentions.presses,
-            s.roles.switches, s.projections, self.inference.belief, self.inference.hypotheses,
+            r.f_rep, r.f_goal, r.f_env, r.f_h, r.i_im, r.cos_phi, r.f_human, r.f_des, r.w_e,
+            r.w_h, r.effort, current, suggested, mine.active, tuple(events), nav.route,
+            nav.replans, nav.route_switches, mine.presses, s.roles.switches, s.projections,
+            self.inference.belief, self.inference.hypotheses,
         )  # fmt: skip

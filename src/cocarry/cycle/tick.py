@@ -98,7 +98,9 @@ class TickMemory(NamedTuple):
 
 class TickResult(NamedTuple):
     """What one tick computed: forces in frame C (N), the roles, eq 14's terms, the
-    goal test and the command. Flat, with vectors as pairs: it crosses into Python."""
+    goal test and the command (the :class:`~cocarry.control.action.Drive`'s fields).
+    Flat, with vectors as pairs: it crosses into Python, where a nested named tuple would
+    have to be named again."""
 
     f_rep: XY
     f_goal: XY
@@ -107,7 +109,7 @@ class TickResult(NamedTuple):
     f_h: XY
     cos_phi: float
     suggested: int  # the RolePair this tick alone suggests
-    roles: RoleNumbers  # after the dwell rule
+    roles: RoleNumbers  # after the dwell rule (from compiled code: a tuple of its layout)
     i_im: float
     w_e: float
     w_h: float
@@ -115,7 +117,11 @@ class TickResult(NamedTuple):
     f_human: XY  # F_H, eq 13
     arrived: bool
     settled_since: float
-    drive: Drive
+    v: float  # the command (m/s, rad/s)
+    omega: float
+    pd: tuple[float, float, float, float]  # the PD's new error and its rate, x and y
+    effort: XY  # the PD's output (N)
+    monitor_scale: float  # the collision monitor's factor: 1 when it did nothing
 
 
 def decide(
@@ -173,29 +179,22 @@ def decide(
     return TickResult(
         sensed.f_rep, sensed.f_goal, sensed.f_env, sensed.f_h_raw_norm, sensed.f_h,
         sensed.cos_phi, suggested, roles, i_im, w_e, w_h, f_des, f_human, arrived,
-        settled_since, command,
+        settled_since, command.v, command.omega, command.pd, command.effort, command.scale,
     )  # fmt: skip
 
 
-def decide_as_tuple(
-    k: TickConstants, obstacles, clearance, discs, now: TickInputs, memory: TickMemory
-):
-    """:func:`decide`, its result as a plain tuple of the same layout (compiled, the
-    crossing into Python is four times cheaper so; :func:`named_result` names it again)."""
-    return as_tuple(decide(k, obstacles, clearance, discs, now, memory))
-
-
-_new = tuple.__new__
-_ROLES, _DRIVE = TickResult._fields.index("roles"), TickResult._fields.index("drive")
+def decide_as_tuple(constants, obstacles, clearance, discs, now: TickInputs, memory: TickMemory):
+    """:func:`decide` as compiled code takes it and gives it back: the constants as a
+    one-row record (:func:`cocarry.jit.one_row`, read as the named tuple), the result as
+    a plain tuple of the same layout (:func:`named_result` names it again). Both cross
+    between Python and compiled code several times cheaper so (``docs/architecture.md``)."""
+    return as_tuple(decide(constants[0], obstacles, clearance, discs, now, memory))
 
 
 def named_result(values: tuple) -> TickResult:
-    """:func:`decide_as_tuple`'s plain tuple as the :class:`TickResult` it was (its two
-    named parts named again too)."""
-    values = list(values)
-    values[_ROLES] = _new(RoleNumbers, values[_ROLES])
-    values[_DRIVE] = _new(Drive, values[_DRIVE])
-    return _new(TickResult, values)
+    """:func:`decide_as_tuple`'s plain tuple as the :class:`TickResult` it was (its
+    ``roles`` stay a plain tuple of :class:`RoleNumbers`' layout)."""
+    return tuple.__new__(TickResult, values)
 
 
 def at_goal(t: float, c: XY, f_des: XY, test: GoalTest, settled_since: float) -> tuple[bool, float]:

@@ -252,9 +252,11 @@ class Episode:
         route = info.route
         if route is not None:
             last, now = self._last_route_id, id(route)
-            replanned = any_of(events, EventKind.REPLANNED)
+            replanned = bool(events) and any_of(events, EventKind.REPLANNED)
             if now != last and (
-                last is None or replanned or any_of(events, EventKind.ROUTE_SWITCHED)
+                last is None
+                or replanned
+                or (bool(events) and any_of(events, EventKind.ROUTE_SWITCHED))
             ):
                 why = "start" if last is None else ("replan" if replanned else "switch")
                 result.routes.append({"t": state.t, "reason": why, "points": route.points.tolist()})

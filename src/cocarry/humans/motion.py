@@ -17,7 +17,7 @@ from cocarry.humans.profiles import HumanProfile
 from cocarry.jit import as_tuple
 from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
-from cocarry.sim.world import standing_slot
+from cocarry.sim.state import standing_slot
 from cocarry.types import Mode
 
 _TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
@@ -193,10 +193,11 @@ def move(
     return hold_and_walk(force, k.body, grip, stride, draws, grid)
 
 
-def move_as_tuple(k: PersonConstants, seen: Judgement, grip: Grip, stride: Stride, draws, grid):
-    """:func:`move`, its result as a plain tuple (the cheap crossing into Python, see
-    :func:`cocarry.jit.as_tuple`)."""
-    return as_tuple(move(k, seen, grip, stride, draws, grid))
+def move_as_tuple(constants, seen: Judgement, grip: Grip, stride: Stride, draws, grid):
+    """:func:`move` as compiled code takes it and gives it back: the constants as a
+    one-row record (:func:`cocarry.jit.one_row`), the result as a plain tuple
+    (:func:`cocarry.jit.as_tuple`); both cross cheaper so."""
+    return as_tuple(move(constants[0], seen, grip, stride, draws, grid))
 
 
 def hold_and_walk(

@@ -44,6 +44,7 @@ from cocarry.sim.noise import NormalBlocks
 from cocarry.sim.world import HumanAction, WorldState, move_geometries
 from cocarry.types import Mode
 
+_new = tuple.__new__
 _PLAN_PERIOD_S = 0.2
 _HOLD_BUTTON_S = 0.15
 _AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their way
@@ -96,6 +97,7 @@ class SimulatedPerson:
         self._move = move
         compiled = compiled_twins()
         if compiled is not None:  # compile (or load) now, for arguments of the tick's types
+            self._constants = jit.one_row(self._constants)  # as compiled code takes them
             z = (0.0, 0.0)
             example = (
                 self._constants, Judgement(z, z, True, True, 0.0, z),
@@ -337,11 +339,11 @@ class SimulatedPerson:
         buttons = self._buttons(t)
 
         r0, r1 = self._noise_draws.next()
-        judgement = Judgement(
-            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity
-        )
-        grip = Grip(s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw)
-        stride = Stride(self._noise, self._walk)
+        # tuple.__new__: the named tuples without their Python-level __new__ (per tick)
+        seen = (plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity)
+        judgement = _new(Judgement, seen)
+        grip = _new(Grip, (s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw))
+        stride = _new(Stride, (self._noise, self._walk))
         self._noise, self._walk, hand = self._move(
             self._constants, judgement, grip, stride, (r0, r1), self._grid.clearance_m
         )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -150,13 +151,14 @@ def pick_waypoint(
     """
     loops = _loops()
     if loops is not None:
-        shape = (grid.x0, grid.y0, grid.resolution_m)
         has_goal = goal_blocked is not None
-        return loops.waypoint_along(
-            route.s, route.xs, route.ys, float(x), float(y), blocked, grid.occupied,
-            goal_blocked if has_goal else blocked, has_goal, shape, float(max_ahead_m),
-            float(step_m),
+        sight = SightMasks(
+            blocked, grid.occupied, goal_blocked if has_goal else blocked, has_goal,
+            (grid.x0, grid.y0, grid.resolution_m),
         )  # fmt: skip
+        columns = RouteColumns(route.s, route.xs, route.ys)
+        at, ahead = (float(x), float(y)), (float(max_ahead_m), float(step_m))
+        return loops.waypoint_along(columns, at, sight, ahead)
     s0 = route.progress(x, y)
     end = min(route.length_m, s0 + max_ahead_m)
     if goal_blocked is not None and end >= route.length_m:
@@ -318,21 +320,44 @@ def point_along(s, xs, ys, at):  # pragma: no cover - compiled
     return interp_at(at, s, xs), interp_at(at, s, ys)
 
 
+class RouteColumns(NamedTuple):
+    """A route as the compiled look-ups take it: arc lengths and the points' columns."""
+
+    s: NDArray[np.float64]
+    xs: NDArray[np.float64]
+    ys: NDArray[np.float64]
+
+
+class SightMasks(NamedTuple):
+    """What a line of sight may not cross: the route's blocked cells, the occupied ones,
+    those for the goal (read only when ``has_goal``), and the grid's corner and cell."""
+
+    blocked: NDArray[np.bool_]
+    occupied: NDArray[np.bool_]
+    goal_blocked: NDArray[np.bool_]
+    has_goal: bool
+    shape: tuple[float, float, float]
+
+
 def waypoint_along(
-    s, xs, ys, x, y, blocked, occupied, goal_blocked, has_goal, shape, max_ahead, step
+    route: RouteColumns, at: tuple[float, float], sight: SightMasks, ahead: tuple[float, float]
 ):  # pragma: no cover - compiled
-    """:func:`pick_waypoint` on the route's arc lengths and columns; ``goal_blocked`` is
-    read only when ``has_goal``. The candidates are ``np.arange(end, s0, -step)``'s:
-    ``ceil((s0 - end) / -step)`` of them, the first two ``end`` and ``end - step``, the
-    rest ``end + i·delta`` with ``delta`` the difference of the first two, as numpy fills
-    them."""
+    """:func:`pick_waypoint` on the route's columns from ``at``, looking ``ahead`` (the
+    most, and the step between candidates, m). The candidates are
+    ``np.arange(end, s0, -step)``'s: ``ceil((s0 - end) / -step)`` of them, the first two
+    ``end`` and ``end - step``, the rest ``end + i·delta`` with ``delta`` the difference of
+    the first two, as numpy fills them."""
+    s, xs, ys = route.s, route.xs, route.ys
+    x, y = at
+    max_ahead, step = ahead
+    blocked, occupied, shape = sight.blocked, sight.occupied, sight.shape
     n = len(s)
     length = s[n - 1]
     s0 = s[nearest_index(xs, ys, x, y)]
     end = min(length, s0 + max_ahead)
-    if has_goal and end >= length:
+    if sight.has_goal and end >= length:
         gx, gy = xs[n - 1], ys[n - 1]
-        if sight_along(goal_blocked, occupied, shape, x, y, gx, gy):
+        if sight_along(sight.goal_blocked, occupied, shape, x, y, gx, gy):
             return gx, gy, length
     span = (s0 - end) / -step
     count = max(math.ceil(span), 0) if span != 0.0 or s0 == end else 1

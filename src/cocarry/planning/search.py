@@ -66,6 +66,7 @@ class ChainMemo:
     pred: NDArray[np.int32] | None = None
 
     def forget_chain(self) -> None:
+        """Forget the last chain (a route from the goal is not one to build on)."""
         self.cells = self.centres = self.steps = None
         self.known = NO_CHAIN
         self.where = {}
@@ -112,10 +113,6 @@ class CostField:
             lazy.finish()
             memo.pred = grid_predecessors(lazy.graph, self.dist)
         return memo.pred
-
-    def forget_chains(self) -> None:
-        """Forget the last chain (a route from the goal, say, is not one to build on)."""
-        self.memo.forget_chain()
 
     def _dist_at(self, cell: int) -> float:
         if self.search is not None:

@@ -8,9 +8,20 @@ and the compiled free flight apply the same forces to the last bit. Map frame, S
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 XY = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """A person's arm: stiffness (N/m), damping (N·s/m), and the force it can give (N)."""
+
+    stiffness_N_per_m: float = 400.0
+    damping_N_s_per_m: float = 40.0
+    max_force_N: float = 60.0
+    reach_m: float = 0.8
 
 
 class ArmNumbers(NamedTuple):

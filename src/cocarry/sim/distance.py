@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -112,11 +113,23 @@ def inside(rows, px, py):
     return odd
 
 
-def exact_clearance(rows, rx, ry, bx, by, nx, ny, hx, hy, robot_r, human_r, bar_r):
-    """Smallest distance (m) from the robot at ``(rx, ry)``, the person at ``(bx, by)``
-    and the bar from ``(nx, ny)`` to ``(hx, hy)`` to any wall or obstacle (``rows``, from
-    :func:`edges`), less each one's radius; NaN where a body is within
-    :data:`AMBIGUOUS_M` of an obstacle's edge."""
+class Radii(NamedTuple):
+    """The bodies' radii (m)."""
+
+    robot: float
+    human: float
+    bar: float
+
+
+def exact_clearance(rows, robot_at, person_at, near, far, radii: Radii):
+    """Smallest distance (m) from the robot, the person and the bar from ``near`` to
+    ``far`` (points, map frame) to any wall or obstacle (``rows``, from :func:`edges`),
+    less each one's radius; NaN where a body is within :data:`AMBIGUOUS_M` of an
+    obstacle's edge."""
+    rx, ry = robot_at
+    bx, by = person_at
+    nx, ny = near
+    hx, hy = far
     walls = int(rows[0, 0])
     robot = person = bar = math.inf
     for k in range(1, rows.shape[0]):
@@ -139,4 +152,4 @@ def exact_clearance(rows, rx, ry, bx, by, nx, ny, hx, hy, robot_r, human_r, bar_
         robot, person, bar = (
             min(robot, wall_robot), min(person, wall_person), min(bar, wall_bar)
         )  # fmt: skip
-    return min(robot - robot_r, person - human_r, bar - bar_r)
+    return min(robot - radii.robot, person - radii.human, bar - radii.bar)

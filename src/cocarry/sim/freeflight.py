@@ -13,7 +13,7 @@ costs the most of: same inputs, same bits (tested against pymunk in
 pymunk before anything can touch (:meth:`cocarry.sim.world.World.step`).
 
 With the extra ``fast`` the same source runs compiled by numba, together with the
-world's state it leaves (:func:`cocarry.sim.world.free_tick`), through
+world's state it leaves (:func:`free_tick`), through
 :func:`cocarry.jit.compile_family`: IEEE arithmetic, ``%`` with Python's sign rule, the C
 library's ``cos``/``sin``/``atan2`` (which CPython's ``math`` calls too) and CPython's own
 ``hypot``, so the same bits either way.
@@ -30,7 +30,12 @@ from typing import NamedTuple
 
 import pymunk
 
-from cocarry.sim.arm import ArmNumbers, arm_torque, hand_force, wrist_force
+from cocarry import jit
+from cocarry.jit import as_tuple
+from cocarry.params import PairGeometry
+from cocarry.sim import distance
+from cocarry.sim.arm import ArmNumbers, ArmParams, arm_torque, hand_force, wrist_force
+from cocarry.sim.params import SimParams
 
 XY = tuple[float, float]
 
@@ -176,3 +181,148 @@ def flight(
         rx, ry, ra, px, py, pa, pvx, pvy, pw, bx, by, v, omega, arm_cmd,
         fgx, fgy, torque, fhx, fhy,
     )  # fmt: skip
+
+
+def flight_constants(
+    params: SimParams, g: PairGeometry, arm: ArmParams, bar_mass: float, bar_moment: float
+) -> FlightConstants:
+    """The free flight's constants (and the pymunk step's spring-dampers'), as floats;
+    ``bar_mass`` and ``bar_moment`` are pymunk's."""
+    h = params.dt / params.substeps
+    inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
+    k_grip, k_arm = params.grip_stiffness_N_per_m, params.arm_stiffness_Nm_per_rad
+    numbers = ArmNumbers(
+        k_grip=float(k_grip),
+        c_grip=float(2 * params.grip_damping_ratio * math.sqrt(k_grip * params.bar_mass_kg)),
+        k_arm=float(k_arm),
+        c_arm=float(2 * params.arm_damping_ratio * math.sqrt(k_arm * inertia_end)),
+        reach=float(arm.reach_m),
+        k_hand=float(arm.stiffness_N_per_m),
+        c_hand=float(arm.damping_N_s_per_m),
+        max_force=float(arm.max_force_N),
+    )
+    return FlightConstants(
+        *(float(v) for v in (h, min(1.0, h / params.wheel_lag_s), params.arm_turn_rate_radps * h,
+          g.grasp_x_m, g.grasp_y_m, g.bar_length_m / 2, 1.0 / bar_mass, 1.0 / bar_moment)),
+        numbers,
+    )  # fmt: skip
+
+
+class ClearanceFrame(NamedTuple):
+    """The clearance grid's corner and cell, and the bodies' radii (m)."""
+
+    x0: float
+    y0: float
+    cell: float
+    robot_radius: float
+    human_radius: float
+    bar_radius: float
+
+
+class FlightView(NamedTuple):
+    """What the world's state takes of a free tick beyond free flight's own state."""
+
+    heading: float  # the person's (rad)
+    near: XY  # the bar's near end, in the gripper
+    far: XY  # its far end, in the person's hand
+    far_velocity: XY
+    wrench: tuple[float, float, float]  # on the robot, sensor frame (fx, fy, τ)
+    arm_yaw: float  # the bar's yaw to the base (rad)
+    clearance: float  # the grid's, of robot, person and bar (m)
+    t: float  # the clock, moved on by each substep
+
+
+def body_clearance(clearance, frame: ClearanceFrame, robot: XY, person: XY, near: XY, far: XY):
+    """The grid's clearance (m) of the robot, the person and five points along the bar
+    from its ``near`` end to its ``far`` end, less each one's radius: the smallest. A
+    point's cell is clipped to the grid, as :meth:`OccupancyGrid.cell_of` does. Plain
+    numbers, compiled with the extra ``fast``."""
+    x0, y0, res = frame.x0, frame.y0, frame.cell
+    rows, cols = clearance.shape
+    best = math.inf
+    for k in range(7):
+        if k == 0:
+            x, y, r = robot[0], robot[1], frame.robot_radius
+        elif k == 1:
+            x, y, r = person[0], person[1], frame.human_radius
+        elif k == 2:
+            x, y, r = near[0], near[1], frame.bar_radius
+        else:
+            f = (k - 2) / 4
+            x, y = near[0] + f * (far[0] - near[0]), near[1] + f * (far[1] - near[1])
+            r = frame.bar_radius
+        col = min(max(math.floor((x - x0) / res), 0), cols - 1)
+        row = min(max(math.floor((y - y0) / res), 0), rows - 1)
+        d = float(clearance[row, col]) - r
+        if d < best:
+            best = d
+    return best
+
+
+def free_tick(
+    st: FlightState,
+    k: FlightConstants,
+    u: FlightInputs,
+    n: int,
+    grip: bool,
+    has_force: bool,
+    clearance,
+    frame: ClearanceFrame,
+    t: float,
+):
+    """``n`` substeps of free flight from ``st`` (:func:`~cocarry.sim.freeflight.flight`),
+    then what the world's state takes of it (:class:`FlightView`), with the clock ``t``
+    moved on by each substep in turn: the arithmetic of :meth:`World._make_state`, in its
+    order, on free flight's bodies. Returns ``(state, view)`` as plain tuples (see
+    :func:`cocarry.jit.as_tuple`). Plain numbers, compiled with the extra ``fast``.
+    """
+    st = flight(st, k, u, n, grip, has_force)
+    half = k.half
+    th, px, py, bar_angle = st.robot_angle, st.bar_x, st.bar_y, st.bar_angle
+    pvx, pvy, pw = st.bar_vx, st.bar_vy, st.bar_omega
+    c, s = math.cos(bar_angle), math.sin(bar_angle)
+    hx, hy = c * half + -s * 0.0 + px, s * half + c * 0.0 + py
+    nx, ny = c * -half + -s * 0.0 + px, s * -half + c * 0.0 + py
+    evx, evy = pvx + -(hy - py) * pw, pvy + (hx - px) * pw
+    wx, wy = u.walk  # the person walks at their walking velocity
+    heading = math.atan2(wy, wx) if math.hypot(wx, wy) > 0.05 else th
+    # the bar pushes the robot with minus the force the wrist applies to it
+    fx, fy = -st.grip_fx, -st.grip_fy
+    wrench = (c * fx + s * fy, -s * fx + c * fy, -st.arm_torque)
+    arm_yaw = (bar_angle - th + math.pi) % (2 * math.pi) - math.pi
+    robot, person = (st.robot_x, st.robot_y), (st.person_x, st.person_y)
+    near = body_clearance(clearance, frame, robot, person, (nx, ny), (hx, hy))
+    for _ in range(n):
+        t += k.h
+    view = FlightView(heading, (nx, ny), (hx, hy), (evx, evy), wrench, arm_yaw, near, t)
+    return as_tuple((st, view))
+
+
+def free_tick_row(
+    st: FlightState,
+    constants,
+    u: FlightInputs,
+    n: int,
+    grip: bool,
+    has_force: bool,
+    clearance,
+    frame: ClearanceFrame,
+    t: float,
+):
+    """:func:`free_tick` with its constants as a one-row record
+    (:func:`cocarry.jit.one_row`), as compiled code takes them (cheaper to cross)."""
+    return free_tick(st, constants[0], u, n, grip, has_force, clearance, frame, t)
+
+
+_twins: list = []
+
+
+def compiled_twins():
+    """The compiled :func:`free_tick`, :func:`body_clearance` and
+    :func:`~cocarry.sim.distance.exact_clearance`, or None (no numba, or compiled code
+    off)."""
+    if not jit.ENABLED:
+        return None
+    if not _twins:
+        _twins.append(jit.compile_family([free_tick_row, body_clearance, distance.exact_clearance]))
+    return _twins[0]

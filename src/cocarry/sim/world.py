@@ -19,22 +19,42 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 import pymunk
 import shapely
 
 from cocarry import jit
-from cocarry.jit import as_tuple
 from cocarry.params import PairGeometry
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.sim import distance, freeflight
-from cocarry.sim.arm import ArmNumbers, arm_torque, hand_force, wrap, wrist_force
-from cocarry.sim.freeflight import FlightConstants, FlightInputs, FlightState, flight
+from cocarry.sim.arm import ArmParams, arm_torque, hand_force, wrap, wrist_force
+from cocarry.sim.freeflight import (
+    ClearanceFrame,
+    FlightInputs,
+    FlightState,
+    FlightView,
+    body_clearance,
+    compiled_twins,
+    flight_constants,
+    free_tick,
+)
 from cocarry.sim.params import SimParams
-from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D, record
+from cocarry.sim.state import (
+    Contact,
+    HumanAction,
+    WorldState,
+    move_geometries,
+    round_ns,
+    standing_slot,
+)
+from cocarry.types import Command, Formation, Pose2D, Twist2D, Wrench2D
+
+__all__ = [  # what the world takes and gives, from cocarry.sim.state
+    "ArmParams", "Contact", "HumanAction", "World", "WorldState", "move_geometries",
+    "round_ns", "standing_slot",
+]  # fmt: skip
 
 XY = tuple[float, float]
 _WALL, _ROBOT, _BAR, _HUMAN = 1, 2, 3, 4
@@ -50,35 +70,6 @@ _FREE_FLIGHT_MARGIN_M = 0.05
 _FREE_FLIGHT_TRAVEL_M = 0.03
 
 
-def move_geometries(geometries: np.ndarray, coords: np.ndarray) -> np.ndarray:
-    """``shapely.set_coordinates(geometries, coords)`` for an object array of geometries
-    and a C-contiguous float64 array of all their coordinates, in place: shapely's own
-    function, less the checks and copies of its Python wrapper (a few microseconds a
-    call), where its C function is there to call."""
-    if _SET_COORDINATES is None:  # pragma: no cover - a shapely without the C function
-        return shapely.set_coordinates(geometries, coords)
-    _SET_COORDINATES(geometries, coords)
-    return geometries
-
-
-_SET_COORDINATES = getattr(getattr(shapely, "lib", None), "set_coordinates", None)
-
-
-def round_ns(t: float) -> float:
-    """``round(t, 9)``, quicker: the nearest integer ``n`` to ``t·10⁹`` and then ``n / 10⁹``,
-    which is the double nearest to ``n`` nanoseconds (one correctly rounded division of
-    exact numbers), as ``round`` gives it. That ``n`` is ``round``'s own unless ``t·10⁹``
-    lies near a half (then ``round`` itself decides, as it does for huge or non-finite
-    times). Python's ``round`` with digits goes through decimal digits: a microsecond a
-    tick."""
-    y = t * 1e9
-    if abs(y) < 4e15:  # within 2**52: n and n / 10**9 are exact and correctly rounded
-        n = round(y)
-        if abs(y - n) < 0.25:  # far from a half: the product's rounding cannot matter
-            return n / 1e9 if n else 0.0 * t  # (a zero keeps t's sign, as round's does)
-    return round(t, 9)
-
-
 @functools.lru_cache(maxsize=256)
 def _triangles(wkb: bytes) -> tuple[tuple[tuple[float, float], ...], ...]:
     """The corners of a polygon's constrained Delaunay triangles (the polygon as WKB): the
@@ -88,72 +79,6 @@ def _triangles(wkb: bytes) -> tuple[tuple[tuple[float, float], ...], ...]:
         tuple(tri.exterior.coords)[:-1]
         for tri in shapely.constrained_delaunay_triangles(poly).geoms
     )
-
-
-def standing_slot(hand: tuple[float, float], bar_yaw: float, heading: float) -> tuple[float, float]:
-    """Where a person holding the bar's end at ``hand`` stands: 0.1 m past it, 0.15 m back."""
-    return (
-        hand[0] + 0.1 * math.cos(bar_yaw) - 0.15 * math.cos(heading),
-        hand[1] + 0.1 * math.sin(bar_yaw) - 0.15 * math.sin(heading),
-    )
-
-
-@dataclass(frozen=True)
-class ArmParams:
-    """A person's arm: stiffness (N/m), damping (N·s/m), and the force it can give (N)."""
-
-    stiffness_N_per_m: float = 400.0
-    damping_N_s_per_m: float = 40.0
-    max_force_N: float = 60.0
-    reach_m: float = 0.8
-
-
-@record
-class HumanAction:
-    """What the person does this tick: walk, hold their hand, press buttons.
-
-    ``walk_velocity`` is the body's velocity (m/s, map frame); ``hand_offset`` is where
-    they hold their hand relative to their body at the start of the tick (m, map frame),
-    and ``hand_velocity`` how it moves during the tick. The arm, a spring-damper, pulls the
-    bar's end towards the hand; the hand stays within the arm's reach of the body.
-    """
-
-    walk_velocity: tuple[float, float] = (0.0, 0.0)
-    hand_offset: tuple[float, float] = (0.0, 0.0)
-    buttons: tuple[bool, ...] = (False,) * 5
-    hand_velocity: tuple[float, float] | None = None  # None: the hand moves with the body
-    grip: bool = True  # False: the person has let go of the bar
-    force: tuple[float, float] | None = None  # a force applied as is (a fault), not by the arm
-
-
-@record
-class Contact:
-    """A contact that began: when, which body (``bar``, ``robot``, ``human``), where."""
-
-    t: float
-    body: str
-    x: float
-    y: float
-
-
-@record
-class WorldState:
-    """The true state of the world after a tick (map frame, SI)."""
-
-    t: float
-    robot: Pose2D
-    robot_twist: Twist2D
-    human: Pose2D
-    human_velocity: tuple[float, float]
-    bar_angle: float
-    grasp: tuple[float, float]  # the bar's near end, in the gripper
-    handle: tuple[float, float]  # the bar's far end, in the person's hand
-    handle_velocity: tuple[float, float]
-    human_force: tuple[float, float]  # the person's arm force on the bar
-    wrench: Wrench2D  # true force the bar exerts on the robot, sensor frame
-    arm_yaw: float  # bar yaw relative to the robot heading (the arm's joint reading)
-    clearance_m: float  # smallest clearance of robot, bar and person this tick
-    contacts: int
 
 
 @dataclass
@@ -240,7 +165,7 @@ class World:
         self._touching = {name: _Touching() for name in ("robot", "human", "bar")}
         space.on_collision(_BAR, _WALL, begin=self._bar_begin, separate=self._bar_separate)
         self._radii = np.array([g.robot_radius_m, g.human_radius_m, params.bar_radius_m])
-        self._radii_tuple = tuple(self._radii.tolist())
+        self._radii_tuple = distance.Radii(*self._radii.tolist())
         self._bodies = np.empty(3, dtype=object)  # robot, person and bar, for GEOS
         self._bodies[:2] = shapely.points([(0.0, 0.0), (0.0, 0.0)])
         self._bodies[2] = shapely.linestrings([(0.0, 0.0), (1.0, 0.0)])
@@ -256,22 +181,26 @@ class World:
         # compiled (loaded or compiled now, not in the first free tick) or plain
         self._free: FlightState | None = None
         self._pymunk_stale = False
-        compiled = _compiled()
-        self._free_tick = free_tick if compiled is None else compiled.free_tick
+        compiled = compiled_twins()
+        self._free_tick = free_tick if compiled is None else compiled.free_tick_row
+        # the constants as the tick takes them: compiled, a one-row record (cheaper to cross)
+        self._flight_arg = self._flight if compiled is None else jit.one_row(self._flight)
         self._body_clearance = body_clearance if compiled is None else compiled.body_clearance
         self._loops = None  # the exact clearance's compiled loops (plain ones are slow)
         if compiled is not None:
-            example = (self._edges, *(0.0,) * 8, *self._radii.tolist())
+            z = (0.0, 0.0)
+            example = (self._edges, z, z, z, z, self._radii_tuple)
             compiled.exact_clearance(*example)
             self._loops = jit.fixed(compiled.exact_clearance, example)
         if compiled is not None and free_flight:  # numba compiles on the first call: now
             z = (0.0, 0.0)
+            inputs = FlightInputs(0.0, 0.0, 0.0, z, z, z, z)
             example = (
-                FlightState(*(0.0,) * 19), self._flight, FlightInputs(0.0, 0.0, 0.0, z, z, z, z),
-                params.substeps, True, False, grid.clearance_m, self._clearance_constants, 0.0,
+                FlightState(*(0.0,) * 19), self._flight_arg, inputs, params.substeps, True,
+                False, grid.clearance_m, self._clearance_constants, 0.0,
             )  # fmt: skip
             self._free_tick(*example)
-            self._free_tick = jit.fixed(compiled.free_tick, example)
+            self._free_tick = jit.fixed(compiled.free_tick_row, example)
         self._state = self._make_state()
         self._bar_yaws = {f: float(geometry.bar_yaw(f)) for f in Formation}
 
@@ -379,12 +308,11 @@ class World:
         st = self._free
         assert st is not None
         hand = (st.person_x + action.hand_offset[0], st.person_y + action.hand_offset[1])
-        inputs = FlightInputs(  # the hand, from the body at the tick's start
-            command.v, command.omega, self._bar_yaws[command.formation], hand, hand_v, walk,
-            (fx, fy),
-        )  # fmt: skip
+        yaw = self._bar_yaws[command.formation]
+        # (tuple.__new__: the named tuple without its Python-level __new__, per tick)
+        inputs = _new(FlightInputs, (command.v, command.omega, yaw, hand, hand_v, walk, (fx, fy)))
         state, view = tick(
-            st, self._flight, inputs, self.params.substeps, action.grip,
+            st, self._flight_arg, inputs, self.params.substeps, action.grip,
             action.force is not None, self.grid.clearance_m, self._clearance_constants, self.t,
         )  # fmt: skip
         self._free = st = _new(FlightState, state)  # named again (see cocarry.jit.as_tuple)
@@ -485,8 +413,7 @@ class World:
         GEOS's (``shapely.distance``), or the same doubles from compiled loops over the
         edges (:mod:`cocarry.sim.distance`) where they are sure to match."""
         if self._loops is not None:
-            r = self._radii_tuple
-            d = self._loops(self._edges, *robot, *human, *near, *far, r[0], r[1], r[2])
+            d = self._loops(self._edges, robot, human, near, far, self._radii_tuple)
             if d == d:  # else NaN: a body at an obstacle's edge, where GEOS decides
                 return d
         # the bodies' geometries are the world's own, moved to this tick's coordinates
@@ -539,131 +466,4 @@ class World:
         )
 
 
-def flight_constants(
-    params: SimParams, g: PairGeometry, arm: ArmParams, bar_mass: float, bar_moment: float
-) -> FlightConstants:
-    """The free flight's constants (and the pymunk step's spring-dampers'), as floats;
-    ``bar_mass`` and ``bar_moment`` are pymunk's."""
-    h = params.dt / params.substeps
-    inertia_end = params.bar_mass_kg * g.bar_length_m**2 / 3  # about the gripper
-    k_grip, k_arm = params.grip_stiffness_N_per_m, params.arm_stiffness_Nm_per_rad
-    numbers = ArmNumbers(
-        k_grip=float(k_grip),
-        c_grip=float(2 * params.grip_damping_ratio * math.sqrt(k_grip * params.bar_mass_kg)),
-        k_arm=float(k_arm),
-        c_arm=float(2 * params.arm_damping_ratio * math.sqrt(k_arm * inertia_end)),
-        reach=float(arm.reach_m),
-        k_hand=float(arm.stiffness_N_per_m),
-        c_hand=float(arm.damping_N_s_per_m),
-        max_force=float(arm.max_force_N),
-    )
-    return FlightConstants(
-        *(float(v) for v in (h, min(1.0, h / params.wheel_lag_s), params.arm_turn_rate_radps * h,
-          g.grasp_x_m, g.grasp_y_m, g.bar_length_m / 2, 1.0 / bar_mass, 1.0 / bar_moment)),
-        numbers,
-    )  # fmt: skip
-
-
-class ClearanceFrame(NamedTuple):
-    """The clearance grid's corner and cell, and the bodies' radii (m)."""
-
-    x0: float
-    y0: float
-    cell: float
-    robot_radius: float
-    human_radius: float
-    bar_radius: float
-
-
-class FlightView(NamedTuple):
-    """What the world's state takes of a free tick beyond free flight's own state."""
-
-    heading: float  # the person's (rad)
-    near: XY  # the bar's near end, in the gripper
-    far: XY  # its far end, in the person's hand
-    far_velocity: XY
-    wrench: tuple[float, float, float]  # on the robot, sensor frame (fx, fy, τ)
-    arm_yaw: float  # the bar's yaw to the base (rad)
-    clearance: float  # the grid's, of robot, person and bar (m)
-    t: float  # the clock, moved on by each substep
-
-
-def body_clearance(clearance, frame: ClearanceFrame, robot: XY, person: XY, near: XY, far: XY):
-    """The grid's clearance (m) of the robot, the person and five points along the bar
-    from its ``near`` end to its ``far`` end, less each one's radius: the smallest. A
-    point's cell is clipped to the grid, as :meth:`OccupancyGrid.cell_of` does. Plain
-    numbers, compiled with the extra ``fast``."""
-    x0, y0, res = frame.x0, frame.y0, frame.cell
-    rows, cols = clearance.shape
-    best = math.inf
-    for k in range(7):
-        if k == 0:
-            x, y, r = robot[0], robot[1], frame.robot_radius
-        elif k == 1:
-            x, y, r = person[0], person[1], frame.human_radius
-        elif k == 2:
-            x, y, r = near[0], near[1], frame.bar_radius
-        else:
-            f = (k - 2) / 4
-            x, y = near[0] + f * (far[0] - near[0]), near[1] + f * (far[1] - near[1])
-            r = frame.bar_radius
-        col = min(max(math.floor((x - x0) / res), 0), cols - 1)
-        row = min(max(math.floor((y - y0) / res), 0), rows - 1)
-        d = float(clearance[row, col]) - r
-        if d < best:
-            best = d
-    return best
-
-
-def free_tick(
-    st: FlightState,
-    k: FlightConstants,
-    u: FlightInputs,
-    n: int,
-    grip: bool,
-    has_force: bool,
-    clearance,
-    frame: ClearanceFrame,
-    t: float,
-):
-    """``n`` substeps of free flight from ``st`` (:func:`~cocarry.sim.freeflight.flight`),
-    then what the world's state takes of it (:class:`FlightView`), with the clock ``t``
-    moved on by each substep in turn: the arithmetic of :meth:`World._make_state`, in its
-    order, on free flight's bodies. Returns ``(state, view)`` as plain tuples (see
-    :func:`cocarry.jit.as_tuple`). Plain numbers, compiled with the extra ``fast``.
-    """
-    st = flight(st, k, u, n, grip, has_force)
-    half = k.half
-    th, px, py, bar_angle = st.robot_angle, st.bar_x, st.bar_y, st.bar_angle
-    pvx, pvy, pw = st.bar_vx, st.bar_vy, st.bar_omega
-    c, s = math.cos(bar_angle), math.sin(bar_angle)
-    hx, hy = c * half + -s * 0.0 + px, s * half + c * 0.0 + py
-    nx, ny = c * -half + -s * 0.0 + px, s * -half + c * 0.0 + py
-    evx, evy = pvx + -(hy - py) * pw, pvy + (hx - px) * pw
-    wx, wy = u.walk  # the person walks at their walking velocity
-    heading = math.atan2(wy, wx) if math.hypot(wx, wy) > 0.05 else th
-    # the bar pushes the robot with minus the force the wrist applies to it
-    fx, fy = -st.grip_fx, -st.grip_fy
-    wrench = (c * fx + s * fy, -s * fx + c * fy, -st.arm_torque)
-    arm_yaw = (bar_angle - th + math.pi) % (2 * math.pi) - math.pi
-    robot, person = (st.robot_x, st.robot_y), (st.person_x, st.person_y)
-    near = body_clearance(clearance, frame, robot, person, (nx, ny), (hx, hy))
-    for _ in range(n):
-        t += k.h
-    view = FlightView(heading, (nx, ny), (hx, hy), (evx, evy), wrench, arm_yaw, near, t)
-    return as_tuple((st, view))
-
-
 _new = tuple.__new__
-_twins: list = []
-
-
-def _compiled():
-    """The compiled :func:`free_tick`, :func:`body_clearance` and
-    :func:`~cocarry.sim.distance.exact_clearance`, or None (no numba, or compiled code
-    off)."""
-    if not jit.ENABLED:
-        return None
-    if not _twins:
-        _twins.append(jit.compile_family([free_tick, body_clearance, distance.exact_clearance]))
-    return _twins[0]

@@ -1,0 +1,62 @@
+"""The command line: thin verbs over the library (``cocarry --help``).
+
+Exit codes: 0 on success, 2 on bad input with a one-line message naming the file and the
+field, 1 on an internal error.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from cocarry import __version__
+from cocarry.errors import CocarryError
+
+app = typer.Typer(
+    name="cocarry",
+    help="Human-robot collaborative transport with the Perception-Intention-Action cycle.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cocarry {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Human-robot collaborative transport with the Perception-Intention-Action cycle."""
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt  # SIGTERM ends a run like Ctrl-C: finished results stay
+
+
+def main() -> None:
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        app()
+    except CocarryError as err:  # bad input that slipped past a verb's own handling
+        typer.echo(f"cocarry: {err}", err=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        typer.echo("cocarry: interrupted", err=True)
+        sys.exit(130)
+    except Exception as err:
+        typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
+        sys.exit(1)
+
+
+# the verbs, each module registering its own on ``app``
+from cocarry.cli import episodes, batch, live  # noqa: E402, F401, I001 (the verbs in --help order)

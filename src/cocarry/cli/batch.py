@@ -1,0 +1,212 @@
+"""The verbs of many episodes: run, sweep, export, bench."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from cocarry.cli import app
+from cocarry.cli.common import claim_outputs, fail, progress_bar
+from cocarry.errors import CocarryError
+
+
+@app.command()
+def run(
+    out: Path = typer.Option(Path("cocarry-results"), "--out", help="Output folder."),
+    seeds: int = typer.Option(3, "--seeds", help="Seeds per experiment and volunteer."),
+    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    dask: str = typer.Option(
+        None,
+        "--dask",
+        metavar="ADDRESS",
+        help="Run on an existing Dask scheduler (tcp://host:port).",
+    ),
+    resume: bool = typer.Option(False, "--resume", help="Skip episodes already finished in --out."),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="DIR",
+        help="Also write one ROS 2 bag (MCAP) per episode into DIR.",
+    ),
+    infer: bool = typer.Option(
+        False,
+        "--infer",
+        help="Also run every experiment with inference of unpressed intentions, and held-out "
+        "maps, and report both.",
+    ),
+) -> None:
+    """Run the paper's experiments (paper1 … paper5 × volunteer1..3 × seeds) and write
+    summary.json, metrics.csv, the figures and report.md / report.html."""
+    import os
+
+    from cocarry.experiments.protocol import run_protocol
+
+    jobs = jobs or os.cpu_count() or 1
+    with progress_bar() as bar:
+        task = bar.add_task("cocarry run", total=None, last="")
+
+        def progress(done: int, total: int, episode: dict | None) -> None:
+            last = (
+                ""
+                if episode is None
+                else (
+                    f"{episode['scenario']} · {episode['human']} · seed {episode['seed']}: "
+                    f"{'ok' if episode['success'] else 'no success'}"
+                )
+            )
+            bar.update(task, completed=done, total=total, last=last)
+
+        try:
+            summary = run_protocol(
+                out,
+                seeds=seeds,
+                jobs=jobs,
+                dask=dask,
+                resume=resume,
+                progress=progress,
+                record=record,
+                infer=infer,
+            )
+        except KeyboardInterrupt:
+            bar.stop()
+            typer.echo(
+                f"cocarry: interrupted; every finished episode is kept in {out}; "
+                "run again with --resume to finish the rest",
+                err=True,
+            )
+            raise typer.Exit(130) from None
+        except CocarryError as err:
+            bar.stop()
+            fail(str(err), 2)
+    episodes = summary["episodes"]
+    ok = sum(e["success"] for e in episodes)
+    typer.echo(f"{ok}/{len(episodes)} episodes succeeded → {out}/report.html")
+    for check in summary["paper_checks"]:
+        typer.echo(
+            f"  [{'agrees' if check['holds'] else 'does not agree'}] {check['claim']}: "
+            f"{check['measured']}"
+        )
+
+
+@app.command()
+def sweep(
+    scenario: str = typer.Argument(..., help="A built-in id or a scenario YAML file."),
+    set_: list[str] = typer.Option(
+        ...,
+        "--set",
+        metavar="PATH=V1,V2,...",
+        help="Parameter values to sweep, e.g. awareness.w_h=0.5,1,2.",
+    ),
+    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
+    seeds: int = typer.Option(1, "--seeds", help="Seeds per combination."),
+    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    out: Path = typer.Option(Path("cocarry-sweep"), "--out", help="Output folder."),
+) -> None:
+    """Run SCENARIO over a grid of parameter values; write sweep.csv, sweep.json, sweep.png."""
+    import os
+
+    from cocarry.experiments.sweep import parse_set, run_sweep
+    from cocarry.humans.profiles import get_profile
+
+    try:
+        sets = [parse_set(text) for text in set_]
+        get_profile(human)
+        with progress_bar() as bar:
+            task = bar.add_task(f"sweep {scenario}", total=None, last="")
+            rows = run_sweep(
+                scenario,
+                sets,
+                out,
+                human=human,
+                seeds=seeds,
+                jobs=jobs or os.cpu_count() or 1,
+                progress=lambda d, t, e: bar.update(task, completed=d, total=t),
+            )
+    except CocarryError as err:
+        fail(str(err), 2)
+    typer.echo(f"{len(rows)} runs → {out}/sweep.csv, {out}/sweep.png")
+
+
+@app.command()
+def export(
+    runs: Path = typer.Argument(
+        ..., help="A folder of episodes (from simulate, run, play, replay)."
+    ),
+    fmt: str = typer.Option("parquet", "--format", help="parquet, csv or npz."),
+    out: Path = typer.Option(None, "--out", help="Output file [default: RUNS/dataset.FORMAT]."),
+    horizon: float = typer.Option(
+        1.0, "--horizon", help="Seconds ahead for the force-prediction target columns."
+    ),
+) -> None:
+    """Turn episodes into one tidy table, one row per tick (columns: cocarry.io.export)."""
+    from cocarry.io.export import export_runs
+
+    try:
+        path, episodes, rows = export_runs(
+            runs, fmt, out, horizon, warn=lambda text: typer.echo(f"warning: {text}", err=True)
+        )
+    except CocarryError as err:
+        fail(str(err), 2)
+    except OSError as err:
+        fail(f"cannot write the export: {err}", 2)
+    typer.echo(f"{episodes} episodes, {rows} rows → {path} (columns: {path}.columns.json)")
+
+
+@app.command()
+def bench(
+    as_json: bool = typer.Option(
+        False, "--json", help="Print one JSON object (keys: cocarry.bench)."
+    ),
+    full: bool = typer.Option(False, "--full", help="Add the 4000×4000 plan and the default run."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Also measure the scaling series and draw them to this PNG."
+    ),
+) -> None:
+    """Measure the cycle, the planner and the simulator on this machine."""
+    import json as json_
+
+    from cocarry.bench import plot_scaling, run_bench
+
+    claim_outputs(files=(plot,))
+    result = run_bench(
+        full=full,
+        progress=None if as_json else (lambda s: typer.echo(f"… {s}", err=True)),
+        scaling=plot is not None,
+    )
+    if plot is not None:
+        plot_scaling(result, plot)
+    if as_json:
+        typer.echo(json_.dumps(result, indent=2))
+        return
+    typer.echo(f"import cocarry: {result['import_s']:.2f} s")
+    for c in result["cycle"]:
+        typer.echo(
+            f"cycle, {c['obstacles']:4d} obstacles: median {c['median_us']:6.1f} µs, "
+            f"p99 {c['p99_us']:6.1f} µs in the quietest block "
+            f"(all: {c['all_median_us']:.1f}, {c['all_p99_us']:.0f} µs)"
+        )
+    for p in result["planner"]:
+        typer.echo(
+            f"planner {p['grid']:>9}: set-up {p['setup_s']:6.2f} s, query {p['query_ms']:8.1f} ms, "
+            f"every cell {p['field_ms']:8.1f} ms, memory {p['growth_mib']:6.0f} MiB "
+            f"(process peak {p['peak_mib']:.0f}), {p['engine']}"
+        )
+    for m in result["simulation"]:
+        tick = m["tick_us"]
+        typer.echo(
+            f"simulation {m['scenario']}: {m['realtime_factor']:5.1f}× real time "
+            f"({m['simulated_s']:.1f} s in {m['wall_s']:.2f} s); a tick: person "
+            f"{tick['person_and_sensor']:.0f} µs, cycle {tick['cycle']:.0f} µs, "
+            f"record and world {tick['record_and_world']:.0f} µs; of three runs, the "
+            f"fastest (all: {', '.join(f'{r:.0f}×' for r in m['all_realtime_factors'])})"
+        )
+    if "run_s" in result:
+        typer.echo(f"default cocarry run: {result['run_s']:.1f} s")
+    typer.echo("budgets:")
+    for key, b in result["budgets"].items():
+        mark = {True: "met", False: "NOT met", None: "not measured (--full)"}[b["met"]]
+        value = "—" if b["value"] is None else f"{b['value']:.3g}"
+        typer.echo(f"  {key:32s} {value:>8} (limit {b['limit']:g}): {mark}")
+    if plot is not None:
+        typer.echo(f"scaling figure: {plot}")

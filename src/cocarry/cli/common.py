@@ -1,0 +1,87 @@
+"""What the verbs share: the one-line failure, the output checks, the recorders, the
+progress bar."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from pathlib import Path
+
+import typer
+
+from cocarry.errors import CocarryError
+from cocarry.files import claim_file, claim_folder, claim_new_folder, staged
+
+
+def fail(message: str, code: int) -> None:
+    """Print ``cocarry: message`` on stderr and exit with ``code``."""
+    typer.echo(f"cocarry: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def claim_outputs(
+    episode: Path | None = None,
+    record: Path | None = None,
+    files: tuple[Path | None, ...] = (),
+) -> None:
+    """Refuse (exit 2) before any work an output that would replace what cocarry did not
+    write: an episode folder's files, a bag, single files."""
+    from cocarry.experiments.outputs import EPISODE_FILES
+
+    try:
+        if episode is not None:
+            claim_folder(episode, EPISODE_FILES)
+        if record is not None:
+            claim_file(record) if record.suffix == ".mcap" else claim_new_folder(record)
+        for path in files:
+            if path is not None:
+                claim_file(path)
+    except CocarryError as err:
+        fail(str(err), 2)
+
+
+@contextlib.contextmanager
+def recorders(record: Path | None, foxglove: Path | None, live: bool, host: str, port: int):
+    """What listens to an episode: a bag, a Foxglove MCAP, a live Foxglove server."""
+    with contextlib.ExitStack() as stack:
+        parts = []
+        if record is not None:
+            from cocarry.io.record import BagRecorder
+
+            parts.append(stack.enter_context(BagRecorder(record)))
+        if foxglove is not None or live:
+            from cocarry.io.foxglove_scene import FoxgloveScene, _foxglove
+
+            fg, _, _ = _foxglove()
+            context = fg.Context()
+            if foxglove is not None:
+                tmp = stack.enter_context(staged(foxglove, suffix=".mcap"))
+                writer = fg.open_mcap(str(tmp), allow_overwrite=True, context=context)
+                stack.callback(writer.close)
+            if live:
+                try:
+                    server = fg.start_server(host=host, port=port, context=context)
+                except Exception as err:
+                    raise CocarryError(f"cannot serve on {host}:{port}: {err}") from None
+                stack.callback(server.stop)
+                typer.echo(f"live: ws://{host}:{server.port} (open it in Foxglove)", err=True)
+            parts.append(FoxgloveScene(context, realtime=live))
+        if not parts:
+            yield None
+        else:
+            from cocarry.io.foxglove_scene import Recorders
+
+            yield Recorders(*parts)
+
+
+def progress_bar():
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        disable=not sys.stderr.isatty(),
+    )

@@ -1,0 +1,253 @@
+"""The verbs of one episode: scenarios, simulate, play, replay."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from cocarry.cli import app
+from cocarry.cli.common import claim_outputs, fail, recorders
+from cocarry.errors import CocarryError
+
+
+@app.command()
+def scenarios(
+    show: str = typer.Option(
+        None, "--show", metavar="ID", help="Print one built-in scenario as YAML."
+    ),
+) -> None:
+    """List the built-in scenarios, one line each, or print one as scenario YAML."""
+    from cocarry.scenarios.loader import BUILTIN, builtin_text, load_scenario
+
+    if show is not None:
+        if show not in BUILTIN:
+            fail(f"unknown scenario {show!r}; built-in: {', '.join(BUILTIN)}", 2)
+        typer.echo(builtin_text(show), nl=False)
+        return
+    for name in BUILTIN:
+        s = load_scenario(name).scenario
+        summary = s.description.split(":")[0].strip()
+        buttons = "buttons on " if s.buttons_enabled else "buttons off"
+        typer.echo(f"{name:8s} {s.robot_mode:8s} {buttons}  {summary}")
+
+
+@app.command()
+def simulate(
+    scenario: str = typer.Argument(
+        ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
+    ),
+    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
+    seed: int = typer.Option(
+        0, "--seed", help="Random seed: the same seed gives the same episode."
+    ),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-results/SCENARIO-HUMAN-sSEED]."
+    ),
+    gif: bool = typer.Option(False, "--gif", help="Also write an animation with the force arrows."),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="PATH",
+        help="Also write a ROS 2 bag (PATH.mcap: one MCAP file; else a bag folder).",
+    ),
+    foxglove: Path = typer.Option(
+        None,
+        "--foxglove",
+        metavar="PATH.mcap",
+        help="Also write a Foxglove scene (MCAP) of the episode.",
+    ),
+    live: bool = typer.Option(
+        False, "--live", help="Serve the episode live to Foxglove, in real time."
+    ),
+    host: str = typer.Option("127.0.0.1", "--host", help="Address the live server binds to."),
+    port: int = typer.Option(8765, "--port", help="Port of the live server."),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
+) -> None:
+    """Run one episode and write episode.json, trace.csv and trajectory.png."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.humans.profiles import get_profile
+    from cocarry.scenarios.loader import load_scenario
+
+    try:
+        loaded = load_scenario(scenario)
+        profile = get_profile(human)
+    except CocarryError as err:
+        fail(str(err), 2)
+    if infer:
+        from cocarry.scenarios.loader import with_inference
+
+        loaded = with_inference(loaded)
+    name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
+    out = out or Path("cocarry-results") / f"{name}-{human}-s{seed}"
+    claim_outputs(out, record, (foxglove,))
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} s simulated"),
+        TimeElapsedColumn(),
+        transient=True,
+        disable=not sys.stderr.isatty(),
+    ) as bar:
+        task = bar.add_task(f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s)
+
+        def go(recorder=None):
+            return run_episode(
+                loaded,
+                profile,
+                seed,
+                recorder=recorder,
+                progress=lambda t, total: bar.update(task, completed=t),
+            )
+
+        try:
+            with recorders(record, foxglove, live, host, port) as recorder:
+                result = go(recorder)
+        except CocarryError as err:
+            fail(str(err), 2)
+    try:
+        write_episode(result, loaded, out, gif=gif)
+    except OSError as err:
+        fail(f"{out}: cannot write results: {err.strerror}", 2)
+    m = result.metrics
+    typer.echo(
+        f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
+        f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+        f"peak force {m['peak_human_force_N']:.0f} N, human "
+        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+        + f" → {out}"
+    )
+
+
+@app.command()
+def play(
+    scenario: str = typer.Argument(
+        ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
+    ),
+    arm: str = typer.Option(
+        "volunteer1", "--arm", help="Whose arm and walk (a built-in person) the player gets."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Random seed of the sensor noise and faults."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-results/SCENARIO-player-sSEED]."
+    ),
+    script: Path = typer.Option(
+        None, "--script", help="Play a timed list of input events (YAML) instead of live input."
+    ),
+    screenshot: Path = typer.Option(None, "--screenshot", help="Save the final frame (PNG)."),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="PATH",
+        help="Also write a ROS 2 bag (PATH.mcap: one MCAP file; else a bag folder).",
+    ),
+    size: str = typer.Option("1280x800", "--size", help="Window size WIDTHxHEIGHT (pixels)."),
+    realtime: bool = typer.Option(
+        None, "--realtime/--fast", help="Pace to the wall clock [default: live yes, script no]."
+    ),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
+) -> None:
+    """Be the person at the bar's end: mouse pulls, keys walk and press the buttons."""
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.humans.profiles import get_profile
+    from cocarry.play.script import load_script
+    from cocarry.scenarios.loader import load_scenario
+
+    try:
+        from cocarry.play.app import _pygame, run_play
+
+        _pygame()
+        loaded = load_scenario(scenario)
+        if infer:
+            from cocarry.scenarios.loader import with_inference
+
+            loaded = with_inference(loaded)
+        profile = get_profile(arm)
+        events = load_script(script) if script is not None else None
+        w, _, h = size.lower().partition("x")
+        if not (w.isdigit() and h.isdigit() and 320 <= int(w) <= 10000 and 240 <= int(h) <= 10000):
+            raise CocarryError(f"--size must be WIDTHxHEIGHT from 320x240, got {size!r}")
+    except CocarryError as err:
+        fail(str(err), 2)
+    name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
+    out = out or Path("cocarry-results") / f"{name}-player-s{seed}"
+    elements = None if screenshot is None else screenshot.with_suffix(".elements.json")
+    claim_outputs(out, record, (screenshot, elements))
+    try:
+        with recorders(record, None, False, "127.0.0.1", 0) as recorder:
+            outcome = run_play(
+                loaded,
+                profile,
+                seed,
+                script=events,
+                screenshot=screenshot,
+                size=(int(w), int(h)),
+                realtime=realtime,
+                recorder=recorder,
+            )
+    except CocarryError as err:
+        fail(str(err), 2)
+    try:
+        write_episode(outcome.result, loaded, out)
+    except OSError as err:
+        fail(f"{out}: cannot write results: {err.strerror}", 2)
+    m = outcome.result.metrics
+    typer.echo(
+        f"{name} · player: {'success' if m['success'] else 'no success'} "
+        f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+        f"peak force {m['peak_human_force_N']:.0f} N, human "
+        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+        + f" → {out}"
+    )
+
+
+@app.command()
+def replay(
+    bag: Path = typer.Argument(..., help="A ROS 2 bag: a *.mcap file or a bag folder."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-results/replay-NAME]."
+    ),
+    topics: Path = typer.Option(
+        None, "--topics", metavar="FILE", help="YAML mapping of cocarry's topic names to the bag's."
+    ),
+    scenario: str = typer.Option(
+        None, "--scenario", help="The map, goal and parameters, for a bag that does not carry them."
+    ),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
+) -> None:
+    """Feed a bag through the PIA cycle offline; write episode.json, trace.csv (with the
+    commands the cycle would have sent beside the recorded ones) and trajectory.png."""
+    from cocarry.experiments.outputs import write_episode
+    from cocarry.io.replay import replay as run_replay
+    from cocarry.io.topics import Topics, load_topics
+
+    out = out or Path("cocarry-results") / f"replay-{bag.stem}"
+    claim_outputs(out)
+    try:
+        names = load_topics(topics) if topics is not None else Topics()
+        result, loaded = run_replay(bag, names, scenario, infer=infer)
+    except CocarryError as err:
+        fail(str(err), 2)
+    try:
+        write_episode(result, loaded, out)
+    except OSError as err:
+        fail(f"{out}: cannot write results: {err.strerror}", 2)
+    for warning in result.metrics.get("replay_warnings", []):
+        typer.echo(f"warning: {warning}", err=True)
+    m = result.metrics
+    typer.echo(
+        f"{bag}: {len(result.trace)} ticks replayed ({m['end_reason']}), "
+        f"{m['safety_stops']} safety stops, human "
+        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+        + f" → {out}"
+    )

@@ -1,0 +1,98 @@
+"""The verbs of the live bridge: live, live-rig."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from cocarry.cli import app
+from cocarry.cli.common import claim_outputs, fail
+from cocarry.errors import CocarryError
+
+
+@app.command()
+def live(
+    config: Path = typer.Option(
+        ..., "--config", help="The bridge's YAML (topics, scenario, rate)."
+    ),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Publish nothing on cmd_vel."),
+    duration: float = typer.Option(None, "--duration", help="Stop after this many seconds."),
+    out: Path = typer.Option(
+        None, "--out", help="Write live.json (loop statistics) and live_trace.csv here."
+    ),
+    infer: bool = typer.Option(False, "--infer", help="Infer unpressed intentions."),
+) -> None:
+    """Run the PIA cycle as a ROS 1 node at a fixed rate (Ctrl-C stops it, braking)."""
+    from cocarry.live.runner import LiveRunner
+    from cocarry.live.session import live_session
+
+    if out is not None:
+        claim_outputs(files=(out / "live_trace.csv", out / "live.json"))
+    try:
+        session = live_session(config, infer=infer)
+    except CocarryError as err:
+        fail(str(err), 2)
+    runner = LiveRunner(
+        session.loaded,
+        session.transport,
+        rate_hz=session.config.rate_hz,
+        dry_run=dry_run,
+        on_tick=session.record,
+    )
+    typer.echo(
+        f"live: {session.loaded.scenario.name} at {session.config.rate_hz:g} Hz"
+        + (" (dry run: nothing on cmd_vel)" if dry_run else ""),
+        err=True,
+    )
+    try:
+        stats = runner.run(duration)
+    except KeyboardInterrupt:
+        runner.stop()
+        stats = runner.stats
+    summary = stats.summary()
+    if out is not None:
+        session.write(out, summary, runner.buffer.counts)
+    typer.echo(
+        f"live: {summary['ticks']} ticks, jitter median {summary['jitter_median_ms']:.2f} ms, "
+        f"p99 {summary['jitter_p99_ms']:.2f} ms, {summary['overruns']} overruns, "
+        f"{summary['safe_stop_ticks']} ticks in a safe stop"
+    )
+
+
+@app.command("live-rig")
+def live_rig(
+    config: Path = typer.Option(..., "--config", help="The same YAML as the bridge's."),
+    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
+    seed: int = typer.Option(0, "--seed", help="Random seed."),
+    out: Path = typer.Option(Path("cocarry-results/live-rig"), "--out", help="Output folder."),
+    kill_wrench_at: float = typer.Option(
+        None, "--kill-wrench-at", help="Stop publishing the wrench at this simulated time (s)."
+    ),
+) -> None:
+    """Play the simulator's world over the bridge's topics, in real time (a loop-back test)."""
+    from cocarry.humans.profiles import get_profile
+    from cocarry.live.config import load_live_config, scenario_source
+    from cocarry.live.rig import Rig
+    from cocarry.scenarios.loader import load_scenario
+
+    claim_outputs(out, files=(out / "cmd_vel.csv",))
+    try:
+        cfg = load_live_config(config)
+        loaded = load_scenario(scenario_source(cfg, config))
+        rig = Rig(loaded, get_profile(human), seed, cfg, kill_wrench_at=kill_wrench_at)
+    except CocarryError as err:
+        fail(str(err), 2)
+    try:
+        result = rig.run()
+        rig.write(result, out)
+    except TimeoutError as err:
+        fail(str(err), 2)
+    finally:
+        rig.close()
+    m = result.metrics
+    typer.echo(
+        f"live-rig {loaded.scenario.name} · {human} · seed {seed}: "
+        f"{'success' if m['success'] else 'no success'} ({m['end_reason']}) in "
+        f"{m['time_s']:.1f} s → {out}"
+    )
