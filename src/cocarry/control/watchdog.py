@@ -7,11 +7,17 @@ import math
 from cocarry.types import Perception
 
 
-def input_fault(perception: Perception, timeout_s: float) -> str:
+def input_fault(
+    perception: Perception,
+    timeout_s: float,
+    near: tuple[float, float, float, float] = (-math.inf, -math.inf, math.inf, math.inf),
+) -> str:
     """Why this perception cannot be trusted, or ``""`` when it can.
 
     Non-finite values count as missing. A stamp older than ``timeout_s`` (or from the
-    future by more than that) is stale; a missing stamp means "measured now".
+    future by more than that) is stale; a missing stamp means "measured now". A robot,
+    person or handle beyond ``near`` (the map's bounds and a margin) is
+    :func:`off_map`.
     """
     p = perception
     t, w, r, h, twist, handle = p.t, p.wrench, p.robot, p.human, p.robot_twist, p.handle
@@ -25,9 +31,13 @@ def input_fault(perception: Perception, timeout_s: float) -> str:
         + twist.v * 0.0 + twist.omega * 0.0 + hx * 0.0 + hy * 0.0
     ) == 0.0 and (wrench_at is None or abs(t - wrench_at) <= timeout_s) and (
         pose_at is None or abs(t - pose_at) <= timeout_s
+    ) and (
+        near[0] <= r.x <= near[2] and near[1] <= r.y <= near[3] and near[0] <= h.x <= near[2]
+        and near[1] <= h.y <= near[3]
+        and (handle is None or (near[0] <= hx <= near[2] and near[1] <= hy <= near[3]))
     ):  # fmt: skip
         return ""
-    return _why(perception, timeout_s)
+    return _why(perception, timeout_s) or off_map(perception, near)
 
 
 def _why(perception: Perception, timeout_s: float) -> str:

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 from cocarry.control.limits import limit_twist
 from cocarry.control.pd import PDState
-from cocarry.control.watchdog import input_fault, off_map
+from cocarry.control.watchdog import input_fault
 from cocarry.cycle.build import PairBuild
 from cocarry.cycle.compiled import NOMINAL_DT, CompiledTick
 from cocarry.cycle.intentions import ExplicitIntentions
@@ -60,13 +60,18 @@ class _Memory:
     next_projection: float = -math.inf
     projections: Sequence[Projection] = ()
 
-    def for_tick(self) -> TickMemory:
-        """What the tick takes of this memory."""
+    def for_tick(self, p: Perception, dt: float) -> tuple[WristReading, TickMemory]:
+        """What the tick takes of this memory and ``p``: what eqs 8-10 read (the base's
+        twist and its rate, the sensor's yaw and force), and the last tick's state."""
+        twist = (p.robot_twist.v, p.robot_twist.omega)
+        if self.t_prev is not None and dt > 0:
+            accel = ((twist[0] - self.v_meas) / dt, (twist[1] - self.omega_meas) / dt)
+        else:
+            accel = (0.0, 0.0)
+        wrist = _new(WristReading, (twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy)))
         previous = (self.v_cmd, self.omega_cmd)
-        return _new(
-            TickMemory,
-            (self.role_numbers, self.settled_since, self.goal_reached, self.pd, previous),
-        )
+        memory = (self.role_numbers, self.settled_since, self.goal_reached, self.pd, previous)
+        return wrist, _new(TickMemory, memory)
 
     def keep(self, r: TickResult, narrow: bool, events: list[Event]) -> str:
         """Keep the tick's roles (Section V), goal test (unless in a ``narrow`` passage)
@@ -92,15 +97,6 @@ class _Memory:
                 events.append(event(EventKind.MONITOR, doing))
         self.monitor = reason
         return reason
-
-    def wrist(self, p: Perception, dt: float) -> WristReading:
-        """What eqs 8-10 read: the base's twist and its rate, the sensor's yaw and force."""
-        twist = (p.robot_twist.v, p.robot_twist.omega)
-        if self.t_prev is not None and dt > 0:
-            accel = ((twist[0] - self.v_meas) / dt, (twist[1] - self.omega_meas) / dt)
-        else:
-            accel = (0.0, 0.0)
-        return _new(WristReading, (twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy)))
 
 
 # tuple.__new__ makes a named tuple without its Python-level __new__: a third of the cost,
@@ -179,7 +175,7 @@ class PIACycle:
         else:
             dt = min(t - s.t_prev, _MAX_DT) if math.isfinite(t) and t > s.t_prev else 0.0
         # 1. guards: stale, missing, non-finite or impossible input stops the robot
-        fault = input_fault(p, params.stale_timeout_s) or off_map(p, self.near_map)
+        fault = input_fault(p, params.stale_timeout_s, self.near_map)
         if fault:
             return self._stop(p, dt, fault, events)
         # 2. intention: expiry and presses (eq 12), from where frame C is
@@ -194,7 +190,8 @@ class PIACycle:
             return self._stop(p, dt, f"no route: {err}", events)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
         at = _new(PairAt, (pose, c, (p.human.x, p.human.y)))
-        r = self.tick.run(env, t, dt, at, nav.waypoint, s.wrist(p, dt), weights, s.for_tick())
+        wrist, memory = s.for_tick(p, dt)
+        r = self.tick.run(env, t, dt, at, nav.waypoint, wrist, weights, memory)
         if r.f_h_raw_norm > params.safety_force_N:
             # power and force limiting (ISO/TS 15066): a pull this hard is no intention
             limit = f"{params.safety_force_N:.0f} N"

@@ -272,9 +272,12 @@ class World:
         """
         if self.free_flight and self._far_from_everything(action):
             return self._step_free(command, action)
-        if self._pymunk_stale:
-            assert self._free is not None
-            freeflight.write(self._free, self._robot, self._bar, self._human)
+        if self._pymunk_stale:  # back from free flight: its bodies, drive and forces
+            st = self._free
+            assert st is not None
+            freeflight.write(st, self._robot, self._bar, self._human)
+            self._v, self._omega, self._arm_yaw_cmd = st.v, st.omega, st.arm_cmd
+            self._grip_force, self._arm_torque = (st.grip_fx, st.grip_fy), st.arm_torque
             self._pymunk_stale = False
         return self._step_pymunk(command, action)
 
@@ -317,11 +320,9 @@ class World:
         )  # fmt: skip
         self._free = st = _new(FlightState, state)  # named again (see cocarry.jit.as_tuple)
         view = _new(FlightView, view)
-        self._v, self._omega, self._arm_yaw_cmd = st.v, st.omega, st.arm_cmd
-        gfx, gfy, self._arm_torque, hfx, hfy = (
-            st.grip_fx, st.grip_fy, st.arm_torque, st.person_fx, st.person_fy,
-        )  # fmt: skip
-        self._grip_force, self._human_force = (gfx, gfy), (hfx, hfy)
+        wrench = view.wrench
+        # (the drive and the wrist's force stay in st until pymunk takes over again)
+        self._human_force = (st.person_fx, st.person_fy)
         self.t = round_ns(view.t)
         body = (st.person_x, st.person_y)
         clearance = view.clearance
@@ -331,7 +332,7 @@ class World:
         self._state = WorldState(  # positional, in its fields' order
             self.t,  # t
             Pose2D(st.robot_x, st.robot_y, st.robot_angle),  # robot
-            Twist2D(self._v, self._omega),  # robot_twist
+            Twist2D(st.v, st.omega),  # robot_twist
             Pose2D(body[0], body[1], view.heading),  # human
             (walk[0], walk[1]),  # human_velocity
             st.bar_angle,  # bar_angle
@@ -339,7 +340,7 @@ class World:
             view.far,  # handle
             view.far_velocity,  # handle_velocity
             self._human_force,  # human_force
-            Wrench2D(*view.wrench),  # wrench
+            Wrench2D(wrench[0], wrench[1], wrench[2]),  # wrench
             view.arm_yaw,  # arm_yaw
             clearance,  # clearance_m
             len(self.contacts),  # contacts
