@@ -31,7 +31,7 @@ from cocarry.cycle.tick import (
     decide_as_tuple,
 )
 from cocarry.model.explicit import Environment, apply_intentions
-from cocarry.model.pair import PairAt, Steering, WristReading
+from cocarry.model.pair import Steering
 from cocarry.model.roles import ModeId, RolePair, RoleState, role_numbers
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
@@ -141,30 +141,17 @@ class CompiledTick:
         self.explicit = explicit
         return self._env
 
-    def run(
-        self,
-        env: Environment,
-        t: float,
-        dt: float,
-        at: PairAt,
-        waypoint: tuple[float, float],
-        wrist: WristReading,
-        weights: tuple[float, float],
-        memory: TickMemory,
-    ) -> TickResult:
-        """One tick in ``env`` (the rest as :class:`~cocarry.cycle.tick.TickInputs` has it)."""
+    def run(self, env: Environment, now: TickInputs, memory: TickMemory) -> TickResult:
+        """One tick in ``env``."""
         cached = self._env
         if cached[0] is not env:
             cached = self.inputs_for(env)
         _, compiled, obstacles, discs, k, explicit = cached
-        now = _new(TickInputs, (t, dt, at, waypoint, wrist, explicit, weights))
         clearance = self.grid.clearance_m
         if compiled is None:
-            return decide(k, obstacles, clearance, discs, now, memory)
-        # named again as named_result does, written out: this runs every tick
-        return _new(
-            TickResult, compiled.decide_as_tuple(k, obstacles, clearance, discs, now, memory)
-        )
+            return decide(k, explicit, obstacles, clearance, discs, now, memory)
+        values = compiled.decide_as_tuple(k, explicit, obstacles, clearance, discs, now, memory)
+        return _new(TickResult, values)  # named_result, written out: this runs every tick
 
     def warm_up(self) -> None:
         """Run the compiled tick once, on the goal, so that numba compiles it (or loads it
@@ -177,13 +164,13 @@ class CompiledTick:
         gx, gy = self._goal_test.goal
         zero = (0.0, 0.0)
         now = TickInputs(
-            0.0, NOMINAL_DT, PairAt((gx, gy, 0.0), (gx, gy), (gx, gy)), (gx, gy),
-            WristReading(zero, zero, 0.0, zero), explicit, self.weights,
+            0.0, NOMINAL_DT, (gx, gy, 0.0), (gx, gy), (gx, gy), (gx, gy), zero, zero, 0.0, zero,
+            self.weights,
         )  # fmt: skip
         memory = TickMemory(
             role_numbers(RoleState()), math.nan, False, (0.0, 0.0, 0.0, 0.0, False), zero
         )
-        args = (k, obstacles, self.grid.clearance_m, discs, now, memory)
+        args = (k, explicit, obstacles, self.grid.clearance_m, discs, now, memory)
         compiled.decide_as_tuple(*args)
         # from here on the tick calls the machine code for these types directly
         fast = types.SimpleNamespace(decide_as_tuple=jit.fixed(compiled.decide_as_tuple, args))

@@ -22,13 +22,12 @@ from cocarry.cycle.compiled import NOMINAL_DT, CompiledTick
 from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
 from cocarry.cycle.projections import Projector
-from cocarry.cycle.tick import TickMemory, TickResult
+from cocarry.cycle.tick import TickInputs, TickMemory, TickResult
 from cocarry.cycle.unpressed import UnpressedIntentions
 from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
 from cocarry.info import CycleInfo
 from cocarry.model.explicit import apply_intentions
-from cocarry.model.pair import PairAt, WristReading
 from cocarry.model.projection import RolloutStart
 from cocarry.model.roles import PAIRS, RoleNumbers, RoleState, role_numbers, role_state
 from cocarry.params import CycleParams
@@ -38,6 +37,7 @@ from cocarry.planning.obstacles import ObstacleMap
 from cocarry.types import Command, Formation, Mode, Perception, Projection
 
 _MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
+XY = tuple[float, float]
 
 
 @dataclass
@@ -60,18 +60,24 @@ class _Memory:
     next_projection: float = -math.inf
     projections: Sequence[Projection] = ()
 
-    def for_tick(self, p: Perception, dt: float) -> tuple[WristReading, TickMemory]:
-        """What the tick takes of this memory and ``p``: what eqs 8-10 read (the base's
-        twist and its rate, the sensor's yaw and force), and the last tick's state."""
+    def for_tick(
+        self, p: Perception, dt: float, pose: tuple[float, float, float], c: XY, waypoint: XY,
+        weights: XY,
+    ) -> tuple[TickInputs, TickMemory]:  # fmt: skip
+        """The tick's inputs (the base's acceleration from the twist measured last), and
+        what it takes of this memory."""
         twist = (p.robot_twist.v, p.robot_twist.omega)
         if self.t_prev is not None and dt > 0:
             accel = ((twist[0] - self.v_meas) / dt, (twist[1] - self.omega_meas) / dt)
         else:
             accel = (0.0, 0.0)
-        wrist = _new(WristReading, (twist, accel, p.sensor_yaw, (p.wrench.fx, p.wrench.fy)))
+        now = (
+            p.t, dt, pose, c, (p.human.x, p.human.y), waypoint, twist, accel, p.sensor_yaw,
+            (p.wrench.fx, p.wrench.fy), weights,
+        )  # fmt: skip
         previous = (self.v_cmd, self.omega_cmd)
         memory = (self.role_numbers, self.settled_since, self.goal_reached, self.pd, previous)
-        return wrist, _new(TickMemory, memory)
+        return _new(TickInputs, now), _new(TickMemory, memory)
 
     def keep(self, r: TickResult, narrow: bool, events: list[Event]) -> str:
         """Keep the tick's roles (Section V), goal test (unless in a ``narrow`` passage)
@@ -189,9 +195,8 @@ class PIACycle:
         except PlanningError as err:
             return self._stop(p, dt, f"no route: {err}", events)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
-        at = _new(PairAt, (pose, c, (p.human.x, p.human.y)))
-        wrist, memory = s.for_tick(p, dt)
-        r = self.tick.run(env, t, dt, at, nav.waypoint, wrist, weights, memory)
+        now, memory = s.for_tick(p, dt, pose, c, nav.waypoint, weights)
+        r = self.tick.run(env, now, memory)
         if r.f_h_raw_norm > params.safety_force_N:
             # power and force limiting (ISO/TS 15066): a pull this hard is no intention
             limit = f"{params.safety_force_N:.0f} N"

@@ -75,15 +75,21 @@ class Explicit(NamedTuple):
 
 
 class TickInputs(NamedTuple):
-    """This tick: the time, where the pair is, the waypoint, the wrist, eq 12's state."""
+    """This tick: the time, where the pair is (map frame), the waypoint, what the wrist
+    reads (eqs 8-10: the base's twist and its rate, the sensor frame's yaw to the base,
+    the force in the sensor frame) and eq 14's weights. One level: made every tick."""
 
     t: float
     dt: float
-    at: PairAt
+    pose: tuple[float, float, float]  # the base (x, y, θ)
+    c: XY  # frame C's origin
+    human: XY
     waypoint: XY
-    wrist: WristReading
-    explicit: Explicit
-    weights: XY  # (w_E, w_h) of eq 14
+    twist: XY  # (v, ω)
+    accel: XY
+    sensor_yaw: float
+    wrench: XY
+    weights: XY  # (w_E, w_h)
 
 
 class TickMemory(NamedTuple):
@@ -125,22 +131,31 @@ class TickResult(NamedTuple):
 
 
 def decide(
-    k: TickConstants, obstacles, clearance, discs, now: TickInputs, memory: TickMemory
+    k: TickConstants,
+    explicit: Explicit,
+    obstacles,
+    clearance,
+    discs,
+    now: TickInputs,
+    memory: TickMemory,
 ) -> TickResult:
     """One tick of perception, awareness and action, in the cycle's order.
 
-    :func:`~cocarry.model.pair.sense` (eqs 2-10) among ``obstacles`` and the virtual
-    obstacles ``discs``; the roles (:func:`~cocarry.model.roles.classify_numbers`, then the
-    dwell rule of :func:`~cocarry.model.roles.update_numbers`); the implicit intention and
-    the desired force (eqs 11, 13-15: ``w_E`` times the adversarial gain and no
-    potentiation against an adversarial human, no human term for the teacher); the goal
-    test (:func:`at_goal`, unless reached or a narrow passage is on); then, unless at the
-    goal, :func:`~cocarry.control.action.drive` on the desired force (with ``clearance``,
-    the grid the collision monitor reads first), and at the goal the quickest coordinated
-    stop.
+    ``k``, ``explicit`` (the intentions that change the roles), ``obstacles``, the grid's
+    ``clearance`` and the virtual obstacles ``discs`` stay while the environment does.
+    In order: :func:`~cocarry.model.pair.sense` (eqs 2-10); the roles
+    (:func:`~cocarry.model.roles.classify_numbers`, then the dwell rule of
+    :func:`~cocarry.model.roles.update_numbers`); the implicit intention and the desired
+    force (eqs 11, 13-15: ``w_E`` times the adversarial gain and no potentiation against
+    an adversarial human, no human term for the teacher); the goal test (:func:`at_goal`,
+    unless reached or a narrow passage is on); then, unless at the goal,
+    :func:`~cocarry.control.action.drive` on the desired force (the collision monitor
+    reads ``clearance`` first), and at the goal the quickest coordinated stop.
     """
-    at, explicit, rule = now.at, now.explicit, k.roles
-    sensed = sense(obstacles, discs, at, now.waypoint, now.wrist, k.body, k.steering, k.force)
+    rule = k.roles
+    at = PairAt(now.pose, now.c, now.human)
+    wrist = WristReading(now.twist, now.accel, now.sensor_yaw, now.wrench)
+    sensed = sense(obstacles, discs, at, now.waypoint, wrist, k.body, k.steering, k.force)
     thresholds = (rule.weak_force, rule.collaborative_cos, rule.adversarial_cos)
     suggested, immediate = classify_numbers(
         rule.mode,
@@ -183,12 +198,14 @@ def decide(
     )  # fmt: skip
 
 
-def decide_as_tuple(constants, obstacles, clearance, discs, now: TickInputs, memory: TickMemory):
+def decide_as_tuple(
+    constants, explicit: Explicit, obstacles, clearance, discs, now: TickInputs, memory: TickMemory
+):
     """:func:`decide` as compiled code takes it and gives it back: the constants as a
     one-row record (:func:`cocarry.jit.one_row`, read as the named tuple), the result as
     a plain tuple of the same layout (:func:`named_result` names it again). Both cross
     between Python and compiled code several times cheaper so (``docs/architecture.md``)."""
-    return as_tuple(decide(constants[0], obstacles, clearance, discs, now, memory))
+    return as_tuple(decide(constants[0], explicit, obstacles, clearance, discs, now, memory))
 
 
 def named_result(values: tuple) -> TickResult:
