@@ -76,6 +76,7 @@ def _remember(path: Path) -> None:
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as f:
                 f.write(data)
+            os.chmod(tmp, _umask_mode())
             os.replace(tmp, folder / LEDGER)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

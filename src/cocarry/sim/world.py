@@ -203,6 +203,8 @@ class World:
             self._free_tick = jit.fixed(compiled.free_tick_row, example)
         self._state = self._make_state()
         self._bar_yaws = {f: float(geometry.bar_yaw(f)) for f in Formation}
+        fast = _FREE_FLIGHT_TRAVEL_M / params.dt  # m/s: the fastest a body may move in free flight
+        self._free_speed = (fast, fast * fast)
 
     # --- construction ---------------------------------------------------------------------
 
@@ -285,15 +287,19 @@ class World:
         state = self._state
         if state.clearance_m <= _FREE_FLIGHT_MARGIN_M:
             return False
-        handle, twist = state.handle_velocity, state.robot_twist
-        walk, hand = action.walk_velocity, action.hand_velocity or (0.0, 0.0)
-        fastest = max(
-            math.hypot(handle[0], handle[1]),
-            abs(twist.v) + abs(twist.omega) * self.geometry.bar_length_m,
-            math.hypot(walk[0], walk[1]),
-            math.hypot(hand[0], hand[1]),
+        # nothing may move further than _FREE_FLIGHT_TRAVEL_M within the tick: each speed
+        # against that limit, squared where it is a vector's (no square root: the test
+        # only chooses between two steppings that give the same bits where both may run)
+        fast, fast2 = self._free_speed
+        (hx, hy), twist = state.handle_velocity, state.robot_twist
+        wx, wy = action.walk_velocity
+        ax, ay = action.hand_velocity or (0.0, 0.0)
+        return (
+            abs(twist.v) + abs(twist.omega) * self.geometry.bar_length_m < fast
+            and hx * hx + hy * hy < fast2
+            and wx * wx + wy * wy < fast2
+            and ax * ax + ay * ay < fast2
         )
-        return fastest * self.params.dt < _FREE_FLIGHT_TRAVEL_M
 
     def _step_free(self, command: Command, action: HumanAction) -> WorldState:
         tick = self._free_tick
