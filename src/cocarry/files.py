@@ -182,15 +182,9 @@ def claim_folder(path: Path, names: Iterable[str] = ()) -> Path:
 
 
 def claim_new_folder(path: Path) -> Path:
-    """Check that the folder ``path`` (replaced as a whole) is new or cocarry's own."""
-    path = Path(path)
-    _check_parent(path)
-    if (path.is_symlink() or path.exists()) and not is_own(path):
-        raise OutputRefused(
-            f"{path}: {_describe(path)} already there that cocarry did not write; "
-            "refusing to replace it (move it away or choose another path)"
-        )
-    return path
+    """Check that the folder ``path`` (replaced as a whole) is new or cocarry's own: as
+    :func:`claim_file` checks a file (:func:`is_own` knows a folder cocarry wrote)."""
+    return claim_file(path)
 
 
 def commit(tmp: Path, path: Path) -> None:
