@@ -7,12 +7,9 @@ it drew where (``elements``, for tests and screenshots); it never changes the ga
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from cocarry.scenarios.loader import LoadedScenario
-
-if TYPE_CHECKING:
-    from cocarry.play.app import Game
 
 COLOURS = {
     "background": (250, 250, 247),
@@ -111,7 +108,7 @@ class View:
         mid = ((a[0] + b[0]) // 2, (a[1] + b[1]) // 2)
         self._log(name, mid, colour, length_m=round(length, 3))
 
-    def draw(self, screen, game: Game) -> None:
+    def draw(self, screen, game: Any) -> None:
         if screen.get_size() != self.size:
             self.resize(screen.get_size())
         self.elements = []
@@ -223,7 +220,7 @@ class View:
                 )
                 self._log("subgoal", p, COLOURS["subgoal"], remaining_s=left)
 
-    def _draw_pair(self, screen, s, game: Game) -> None:
+    def _draw_pair(self, screen, s, game: Any) -> None:
         pg = self.pg
         g = self.loaded.cycle_params.geometry
         a, b = self.to_screen(*s.grasp), self.to_screen(*s.handle)
@@ -265,7 +262,7 @@ class View:
         self._text(screen, "1 m", (left[0] + length + 6, y - 7), font=self.small)
         self._log("scale_bar", (left[0] + length // 2, y), COLOURS["text"], px_per_m=self.scale)
 
-    def _panel(self, screen, game: Game) -> None:
+    def _panel(self, screen, game: Any) -> None:
         pg = self.pg
         w, h = self.size
         x = w - self.panel_w
