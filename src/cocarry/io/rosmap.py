@@ -14,18 +14,20 @@ turned image too.
 from __future__ import annotations
 
 import math
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import shapely
-import yaml
 from numpy.typing import NDArray
 from shapely.geometry import Polygon
 
+from cocarry import yamlfiles
 from cocarry.errors import InvalidInputError
 
 _MODES = ("trinary", "scale", "raw")
+MAX_IMAGE_BYTES = 200_000_000  # a 14 000 × 14 000 grey image: far beyond any building
 
 
 class MapError(InvalidInputError):
@@ -97,12 +99,7 @@ def load_ros_map(path: Path) -> RosMap:
     from PIL import Image, UnidentifiedImageError
 
     path = Path(path)
-    try:
-        meta = yaml.safe_load(path.read_text("utf-8"))
-    except OSError as err:
-        raise MapError(f"{path}: cannot read the map: {err.strerror}") from None
-    except yaml.YAMLError as err:
-        raise MapError(f"{path}: not valid YAML: {err}") from None
+    meta = yamlfiles.load(path, "map_server map YAML", MapError)
     if not isinstance(meta, dict):
         raise MapError(f"{path}: a map_server map YAML must be a mapping")
     for key in ("image", "resolution", "origin"):
@@ -144,13 +141,22 @@ def load_ros_map(path: Path) -> RosMap:
         raise MapError(f"{path}: mode: must be one of {', '.join(_MODES)}, got {mode!r}")
     image_path = (path.parent / str(meta["image"])).resolve()
     try:
+        if not stat.S_ISREG(image_path.stat().st_mode):  # a FIFO or a device would hang
+            raise MapError(f"{path}: image: {image_path} is not a regular file")
+        if image_path.stat().st_size > MAX_IMAGE_BYTES:
+            raise MapError(f"{path}: image: {image_path} is larger than {MAX_IMAGE_BYTES:,} bytes")
         with Image.open(image_path) as im:
+            wide = im.mode in ("I;16", "I;16B", "I;16L", "I")  # 16-bit grey: 0..65535
             pixels = np.asarray(
                 im.convert("RGBA") if im.mode in ("P", "RGBA", "LA") else im, dtype=float
             )
+            if wide:
+                pixels = pixels / 257.0  # as map_server reads 16 bits: onto 0..255
     except FileNotFoundError:
         raise MapError(f"{path}: image: no such file {image_path}") from None
-    except (UnidentifiedImageError, OSError) as err:
+    except Image.DecompressionBombError as err:
+        raise MapError(f"{path}: image: {image_path} is too large: {err}") from None
+    except (UnidentifiedImageError, OSError, ValueError) as err:
         raise MapError(f"{path}: image: cannot read {image_path}: {err}") from None
     alpha = pixels[..., 3] if pixels.ndim == 3 and pixels.shape[2] == 4 else None
     if pixels.ndim == 3:

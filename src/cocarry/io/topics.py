@@ -35,8 +35,7 @@ import difflib
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
+from cocarry import yamlfiles
 from cocarry.errors import InvalidInputError
 
 
@@ -64,12 +63,7 @@ class Topics:
 
 def load_topics(path: Path) -> Topics:
     """A :class:`Topics` from a YAML mapping file; unknown keys are errors with a suggestion."""
-    try:
-        data = yaml.safe_load(Path(path).read_text("utf-8"))
-    except OSError as err:
-        raise InvalidInputError(f"{path}: cannot read the topic mapping: {err.strerror}") from None
-    except yaml.YAMLError as err:
-        raise InvalidInputError(f"{path}: the topic mapping is not valid YAML: {err}") from None
+    data = yamlfiles.load(Path(path), "topic mapping")
     if data is None:
         return Topics()
     if not isinstance(data, dict):

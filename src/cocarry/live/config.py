@@ -27,9 +27,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from cocarry import yamlfiles
 from cocarry.errors import CocarryError
 
 
@@ -73,14 +73,7 @@ class LiveConfig(_Strict):
 
 def load_live_config(path: Path) -> LiveConfig:
     """Read and check a live configuration file; errors name the file and the key."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise LiveConfigError(f"{path}: cannot read: {err}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise LiveConfigError(f"{path}: not valid YAML: {err}") from None
+    data = yamlfiles.load(Path(path), "live configuration", LiveConfigError)
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -19,6 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import shapely
 import yaml
 from pydantic import ValidationError
 
@@ -39,6 +40,7 @@ from cocarry.scenarios.strict import (
 )
 from cocarry.sim.params import SensorParams, SimParams
 from cocarry.types import Formation, Mode, Pose2D
+from cocarry.yamlfiles import StrictLoader
 
 BUILTIN = ("paper1", "paper2", "paper3", "paper4", "paper5")
 
@@ -232,11 +234,17 @@ def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenar
         ros_map = load_ros_map(base_dir / scenario.map)
     except MapError as err:
         raise loc.error(("map",), str(err)) from None
+    polygons = ros_map.polygons()
     if scenario.arena is None:
         x0, y0, x1, y1 = ros_map.bounds()
         arena = {"width": x1 - x0, "height": y1 - y0, "origin": (x0, y0)}
         scenario = scenario.model_copy(update={"arena": Arena(**arena)})
-    return scenario, ros_map.polygons()
+    else:  # what of a larger arena the map does not show is unknown: blocked, as a planner must
+        a = scenario.arena
+        box = shapely.box(a.origin[0], a.origin[1], a.origin[0] + a.width, a.origin[1] + a.height)
+        outside = box.difference(ros_map.footprint())
+        polygons += [g for g in getattr(outside, "geoms", [outside]) if g.area > 1e-9]
+    return scenario, polygons
 
 
 MAX_BYTES = 2_000_000  # a scenario is a page of YAML; this is generous
@@ -281,8 +289,8 @@ def parse_scenario(
     recording carries) may not name files to read: its ``map`` is refused."""
     _check_yaml_shape(text, origin)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        raw = yaml.safe_load(text)
+        node = yaml.compose(text, Loader=StrictLoader)
+        raw = yaml.load(text, Loader=StrictLoader)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""

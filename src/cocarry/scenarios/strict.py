@@ -74,6 +74,13 @@ def _models_in(annotation: Any) -> list[type[BaseModel]]:
     return []
 
 
+def _allows_bool(annotation: Any) -> bool:
+    """Whether a field of ``annotation`` may hold a bool."""
+    if annotation is bool or annotation is Any:
+        return True
+    return any(_allows_bool(a) for a in typing.get_args(annotation))
+
+
 def _check_keys(model: type[BaseModel], data: Any, path: tuple[Any, ...], loc: _Locator) -> None:
     if not isinstance(data, dict):
         return
@@ -88,6 +95,9 @@ def _check_keys(model: type[BaseModel], data: Any, path: tuple[Any, ...], loc: _
             )
             raise loc.error((*path, key), f"unknown key {key!r}{hint}")
         annotation = fields[key].annotation
+        if isinstance(value, bool) and not _allows_bool(annotation):
+            # YAML reads yes/no/on/off as booleans, and pydantic would take one as 1 or 0
+            raise loc.error((*path, key), f"must not be a yes/no value, got {value!r}")
         if typing.get_origin(annotation) is list:
             (item,) = typing.get_args(annotation)
             if isinstance(value, list):
