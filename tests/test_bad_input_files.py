@@ -213,3 +213,43 @@ def test_a_map_error_names_the_image_too_large_for_the_image_library(tmp_path, m
     monkeypatch.setattr(PILImage, "MAX_IMAGE_PIXELS", 100)  # a bomb, as Pillow sees one
     with pytest.raises(MapError, match="too large"):
         load_ros_map(tmp_path / "map.yaml")
+
+
+# --- every size and time bounded before the work starts -----------------------------------
+
+BOUNDED = "name: n\narena: {width: 6, height: 5}\nstart: {robot: [1, 1.5, 0]}\ngoal: [4, 1.5]\n"
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        ("time_limit_s: 1.0e9\n", "beyond the limit of 3600 s"),
+        ("time_limit_s: 1.0e307\n", "beyond the limit of 3600 s"),
+        ("sim: {control_hz: 1.0e6}\n", "beyond the limit of 1000 Hz"),
+        ("time_limit_s: 3000\nsim: {control_hz: 1000}\n", "beyond the limit of 1,000,000"),
+        ("params: {planner: {resolution_m: 0.001}}\n", "planner cells"),
+    ],
+)
+def test_time_rate_and_cells_are_bounded_at_load(tmp_path, extra, needle):
+    (tmp_path / "s.yaml").write_text(BOUNDED + extra)
+    start = time.monotonic()
+    with pytest.raises(ScenarioError, match=needle):
+        load_scenario(tmp_path / "s.yaml")
+    assert time.monotonic() - start < 10
+
+
+def test_too_many_obstacles_and_a_huge_map_resolution_are_refused(tmp_path):
+    rows = "".join(
+        f"  - {{type: circle, center: [{1 + (i % 90) * 2}, {1 + (i // 90) * 2}], radius: 0.1}}\n"
+        for i in range(5001)
+    )
+    (tmp_path / "many.yaml").write_text(
+        "name: many\narena: {width: 200, height: 200}\nstart: {robot: [0.5, 197, 0]}\n"
+        "goal: [190, 197]\nparams: {planner: {resolution_m: 0.1}}\nobstacles:\n" + rows
+    )
+    with pytest.raises(ScenarioError, match="too many"):
+        load_scenario(tmp_path / "many.yaml")
+    write_map(tmp_path, resolution=1e9)
+    (tmp_path / "s.yaml").write_text(SCENARIO)
+    with pytest.raises(ScenarioError, match="too large"):
+        load_scenario(tmp_path / "s.yaml")

@@ -247,6 +247,63 @@ def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenar
     return scenario, polygons
 
 
+# What one episode may ask for, so that nothing grows without bound before it starts
+# (docs/safety.md gives the reasons): simulated time, the control rate, the ticks they make,
+# the arena's side, the planner's cells and the obstacles.
+MAX_TIME_S = 3600.0
+MAX_CONTROL_HZ = 1000.0
+MAX_TICKS = 1_000_000
+MAX_ARENA_M = 1000.0
+MAX_CELLS = 16_000_000  # 4000 × 4000: planned in under a second, in under 1 GiB
+MAX_OBSTACLES = 5000
+MAX_MAP_POLYGONS = 200_000
+
+
+def _check_limits(
+    s: Scenario, params: CycleParams, sim: SimParams, loc: _Locator, map_polygons: int
+) -> None:
+    """Refuse, naming the limit, what would grow without bound (see the limits above)."""
+    if s.time_limit_s > MAX_TIME_S:
+        raise loc.error(
+            ("time_limit_s",), f"{s.time_limit_s:g} s is beyond the limit of {MAX_TIME_S:g} s"
+        )
+    if sim.control_hz > MAX_CONTROL_HZ:
+        raise loc.error(
+            ("sim", "control_hz"),
+            f"{sim.control_hz:g} Hz is beyond the limit of {MAX_CONTROL_HZ:g} Hz",
+        )
+    ticks = s.time_limit_s * sim.control_hz
+    if ticks > MAX_TICKS:
+        raise loc.error(
+            ("time_limit_s",),
+            f"{s.time_limit_s:g} s at {sim.control_hz:g} Hz is {ticks:,.0f} ticks, beyond the "
+            f"limit of {MAX_TICKS:,}",
+        )
+    x0, y0, x1, y1 = s.bounds()
+    if max(x1 - x0, y1 - y0) > MAX_ARENA_M:
+        raise loc.error(
+            ("arena",),
+            f"a side of {max(x1 - x0, y1 - y0):g} m is too large (at most {MAX_ARENA_M:g} m)",
+        )
+    res = params.planner.resolution_m
+    cells = ((x1 - x0) / res) * ((y1 - y0) / res)
+    if cells > MAX_CELLS:
+        raise loc.error(
+            ("arena",),
+            f"{cells:,.0f} planner cells of {res:g} m is too large (at most {MAX_CELLS:,}); "
+            "use a coarser planner.resolution_m or a smaller arena",
+        )
+    if len(s.obstacles) > MAX_OBSTACLES:
+        raise loc.error(
+            ("obstacles",), f"{len(s.obstacles)} obstacles is too many (at most {MAX_OBSTACLES})"
+        )
+    if map_polygons > MAX_MAP_POLYGONS:
+        raise loc.error(
+            ("map",),
+            f"the map makes {map_polygons:,} obstacle rectangles (at most {MAX_MAP_POLYGONS:,})",
+        )
+
+
 MAX_BYTES = 2_000_000  # a scenario is a page of YAML; this is generous
 MAX_DEPTH = 20
 
@@ -324,6 +381,7 @@ def parse_scenario(
     scenario, map_polygons = _with_map(scenario, base_dir or Path.cwd(), loc)
     params = _cycle_params(scenario, loc)
     sim = _sim_params(scenario, loc)
+    _check_limits(scenario, params, sim, loc, len(map_polygons))
     obstacles, grid = _check_geometry(scenario, params, loc, map_polygons)
     signs = tuple(
         Sign(tuple(s.position), s.sight_range, s.forbidden.polygon()) for s in scenario.signs
