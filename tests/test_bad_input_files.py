@@ -253,3 +253,18 @@ def test_too_many_obstacles_and_a_huge_map_resolution_are_refused(tmp_path):
     (tmp_path / "s.yaml").write_text(SCENARIO)
     with pytest.raises(ScenarioError, match="too large"):
         load_scenario(tmp_path / "s.yaml")
+
+
+def test_the_cycles_own_numbers_can_be_set_in_params_and_bad_passages_are_refused(tmp_path):
+    (tmp_path / "p.yaml").write_text(
+        BOUNDED + "params: {stale_timeout_s: 0.2, safety_force_N: 150}\n"
+    )
+    params = load_scenario(tmp_path / "p.yaml").cycle_params
+    assert (params.stale_timeout_s, params.safety_force_N) == (0.2, 150.0)
+    (tmp_path / "typo.yaml").write_text(BOUNDED + "params: {stale_timeout: 0.2}\n")
+    with pytest.raises(ScenarioError, match="did you mean 'stale_timeout_s'"):
+        load_scenario(tmp_path / "typo.yaml")
+    bow_tie = "passages:\n  - region: {type: polygon, points: [[1, 1], [2, 2], [2, 1], [1, 2]]}\n"
+    (tmp_path / "bow.yaml").write_text(BOUNDED + bow_tie)
+    with pytest.raises(ScenarioError, match=r"passages\[0\]\.region.*not a valid polygon"):
+        load_scenario(tmp_path / "bow.yaml")

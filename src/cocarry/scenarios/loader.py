@@ -92,18 +92,24 @@ def _jsonable(value: Any) -> Any:
 
 def _cycle_params(s: Scenario, loc: _Locator) -> CycleParams:
     base = CycleParams(mode=Mode(s.robot_mode))
-    groups = [
-        f.name for f in dataclasses.fields(base) if dataclasses.is_dataclass(getattr(base, f.name))
-    ]
-    for group in s.params:
-        if group not in groups:
-            close = difflib.get_close_matches(group, groups, n=1, cutoff=0.6)
+    fields = dataclasses.fields(base)
+    groups = [f.name for f in fields if dataclasses.is_dataclass(getattr(base, f.name))]
+    # the cycle's own numbers (stale_timeout_s, safety_force_N, ...); the mode is robot_mode
+    numbers = [f.name for f in fields if f.name not in groups and f.name != "mode"]
+    for key, value in s.params.items():
+        if key in groups:
+            if not isinstance(value, dict):
+                raise loc.error(("params", key), f"a parameter group: a mapping, got {value!r}")
+        elif key not in numbers:
+            known = groups + numbers
+            close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
             hint = (
                 f"; did you mean {close[0]!r}?"
                 if close
-                else f"; expected one of: {', '.join(groups)}"
+                else f"; expected one of: {', '.join(known)}"
             )
-            raise loc.error(("params", group), f"unknown parameter group {group!r}{hint}")
+            what = "parameter group" if isinstance(value, dict) else "parameter"
+            raise loc.error(("params", key), f"unknown {what} {key!r}{hint}")
     return _override(base, dict(s.params), ("params",), loc)
 
 
@@ -130,6 +136,12 @@ def _check_geometry(
         if not polygon_is_valid(poly):
             raise loc.error(
                 ("obstacles", i), "the polygon is not valid (self-intersecting or no area)"
+            )
+    for i, passage in enumerate(s.passages):
+        if not polygon_is_valid(passage.region.polygon()):
+            raise loc.error(
+                ("passages", i, "region"),
+                "the region is not a valid polygon (self-intersecting or no area)",
             )
     for i, sign in enumerate(s.signs):
         if not polygon_is_valid(sign.forbidden.polygon()):

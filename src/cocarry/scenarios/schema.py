@@ -145,7 +145,7 @@ class Scenario(_Strict):
     collision_policy: Literal["count", "end"] = "count"
     sensor: SensorSpec = SensorSpec()
     faults: list[FaultSpec] = []
-    params: dict[str, dict[str, Any]] = {}
+    params: dict[str, Any] = {}  # parameter groups, and the cycle's own few numbers
     sim: dict[str, Any] = {}
 
     def obstacle_polygons(self) -> list[Polygon]:
