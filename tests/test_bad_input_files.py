@@ -268,3 +268,47 @@ def test_the_cycles_own_numbers_can_be_set_in_params_and_bad_passages_are_refuse
     (tmp_path / "bow.yaml").write_text(BOUNDED + bow_tie)
     with pytest.raises(ScenarioError, match=r"passages\[0\]\.region.*not a valid polygon"):
         load_scenario(tmp_path / "bow.yaml")
+
+
+# --- export: a bad episode is skipped with a word, a cut trace exported without its stub ---
+
+
+@pytest.fixture(scope="module")
+def two_episodes(tmp_path_factory):
+    from typer.testing import CliRunner
+
+    from cocarry.cli import app
+
+    root = tmp_path_factory.mktemp("runs")
+    for name in ("a", "b"):
+        result = CliRunner().invoke(app, ["simulate", "paper1", "--out", str(root / name)])
+        assert result.exit_code == 0, result.output
+    return root
+
+
+@pytest.mark.parametrize("bad", ["[1, 2]", '{"seed": "x"}', "{not json"])
+def test_one_bad_episode_json_is_skipped_with_a_warning(two_episodes, tmp_path, bad):
+    import shutil
+
+    root = tmp_path / "runs"
+    shutil.copytree(two_episodes, root)
+    (root / "b" / "episode.json").write_text(bad)
+    code, lines, _ = cocarry("export", "runs", "--format", "csv", "--out", "t.csv", cwd=tmp_path)
+    assert code == 0, lines
+    skipped = [line for line in lines if "skipped" in line and "episode.json" in line]
+    # a readable episode whose seed is no number is exported (seed -1); the others skipped
+    assert len(skipped) == (0 if bad == '{"seed": "x"}' else 1), lines
+    assert (tmp_path / "t.csv").exists()
+
+
+def test_a_truncated_trace_is_exported_without_its_cut_row_and_says_so(two_episodes, tmp_path):
+    import shutil
+
+    root = tmp_path / "runs"
+    shutil.copytree(two_episodes, root)
+    trace = root / "a" / "trace.csv"
+    data = trace.read_bytes()
+    trace.write_bytes(data[: len(data) - 200])  # cut inside the last row
+    code, lines, _ = cocarry("export", "runs", "--format", "csv", "--out", "t.csv", cwd=tmp_path)
+    assert code == 0
+    assert any("cut short" in line for line in lines), lines

@@ -106,17 +106,32 @@ def find_episodes(root: Path) -> list[Path]:
     )
 
 
-def read_episode(folder: Path, root: Path, horizon_s: float) -> dict[str, list]:
-    """One episode's rows as columns; raises :class:`ExportError` naming what is wrong."""
+def read_episode(
+    folder: Path, root: Path, horizon_s: float, warn: Callable[[str], None] | None = None
+) -> dict[str, list]:
+    """One episode's rows as columns; raises :class:`ExportError` naming what is wrong.
+    A last row cut short (a run stopped mid-write) is left out, and ``warn`` told."""
     try:
-        metrics = json.loads((folder / "episode.json").read_text())
+        metrics = json.loads((folder / "episode.json").read_text(encoding="utf-8"))
     except (OSError, ValueError) as err:
         raise ExportError(f"{folder / 'episode.json'}: unreadable: {err}") from None
+    if not isinstance(metrics, dict):
+        raise ExportError(f"{folder / 'episode.json'}: not an episode (a JSON object)")
     try:
-        with (folder / "trace.csv").open(newline="") as f:
-            rows = list(csv.DictReader(f))
+        with (folder / "trace.csv").open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            names_read = reader.fieldnames or []
     except (OSError, csv.Error, UnicodeDecodeError) as err:
         raise ExportError(f"{folder / 'trace.csv'}: unreadable: {err}") from None
+    if rows and (None in rows[-1] or any(v is None for v in rows[-1].values())):
+        rows.pop()  # the last row cut short: the rest are whole
+        if warn is not None:
+            warn(f"{folder / 'trace.csv'}: the last row is cut short (truncated file); left out")
+    if any(None in r or any(v is None for v in r.values()) for r in rows):
+        raise ExportError(
+            f"{folder / 'trace.csv'}: rows of the wrong length ({len(names_read)} columns)"
+        )
     if not rows:
         raise ExportError(f"{folder / 'trace.csv'}: no ticks")
     names = [c[0] for c in COLUMNS]
@@ -139,7 +154,8 @@ def read_episode(folder: Path, root: Path, horizon_s: float) -> dict[str, list]:
             elif name in ("scenario", "human"):
                 value = str(metrics.get(name, ""))
             elif name == "seed":
-                value = int(metrics.get("seed", -1))
+                seed = metrics.get("seed", -1)
+                value = seed if isinstance(seed, int) and not isinstance(seed, bool) else -1
             elif name == "tick":
                 value = k
             elif name == "human_fx_ahead":
@@ -188,7 +204,7 @@ def export_runs(
     done = 0
     for folder in folders:
         try:
-            part = read_episode(folder, root, horizon_s)
+            part = read_episode(folder, root, horizon_s, warn)
         except ExportError as err:
             if warn is not None:
                 warn(f"skipped: {err}")
