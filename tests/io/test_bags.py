@@ -234,3 +234,22 @@ def test_a_bags_embedded_scenario_is_untrusted_input(tmp_path, payload, needle, 
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "hostile.mcap" in lines[0], result.stderr
     assert not (tmp_path / "r").exists()
+
+
+class _StampsBackwards(BagRecorder):
+    """Writes the wrench with header stamps a second in the past between 3.0 and 3.2 s."""
+
+    def _write(self, name, t, msg):
+        if name == "wrench" and 3.0 <= t < 3.2:
+            msg.header.stamp.sec, msg.header.stamp.nanosec = int(t - 1.0), 0
+        super()._write(name, t, msg)
+
+
+def test_header_stamps_running_backwards_are_reported(tmp_path):
+    path = tmp_path / "back.mcap"
+    record(path, recorder=_StampsBackwards)
+    again, _ = replay(path)
+    warnings = again.metrics["replay_warnings"]
+    said = [w for w in warnings if "/wrist_ft: header stamps run backwards" in w]
+    assert said and "first at t = 3.0" in said[0], warnings
+    assert any(r["fault"] == "wrench is stale" for r in again.trace)  # what they caused

@@ -230,14 +230,26 @@ def replay(
     n = math.floor((t_end - t0) * rate_hz + 1e-6) + 1
     last_handle = None
     sensor_yaw = g.bar_yaw(loaded.formation)
+    # header stamps that run backwards make the cycle see stale input and stop: say so
+    newest: dict[str, float] = {}
+    backwards: dict[str, tuple[int, float]] = {}  # topic -> (how often, first bag time)
+
+    def stamped(topic: str, stamp: float) -> float:
+        if stamp < newest.get(topic, -math.inf) - 1e-9:
+            count, first = backwards.get(topic, (0, t))
+            backwards[topic] = (count + 1, first)
+        else:
+            newest[topic] = stamp
+        return stamp
+
     for k in range(n):
         t = round(t0 + k / rate_hz, 9)
         pose_msg = held["robot_pose"].at(t)
         odom = held["odom"].at(t)
         if pose_msg is not None:
-            pose_stamp, pose = _stamp(pose_msg.header), pose_msg.pose
+            pose_stamp, pose = stamped(topics.robot_pose, _stamp(pose_msg.header)), pose_msg.pose
         elif odom is not None:
-            pose_stamp, pose = _stamp(odom.header), odom.pose.pose
+            pose_stamp, pose = stamped(topics.odom, _stamp(odom.header)), odom.pose.pose
         else:
             continue
         robot = Pose2D(pose.position.x, pose.position.y, _yaw(pose.orientation))
@@ -271,7 +283,7 @@ def replay(
             f = wrench_msg.wrench
             wrench, wrench_stamp = (
                 Wrench2D(f.force.x, f.force.y, f.torque.z),
-                _stamp(wrench_msg.header),
+                stamped(topics.wrench, _stamp(wrench_msg.header)),
             )
         else:
             wrench, wrench_stamp = Wrench2D(), -math.inf
@@ -301,6 +313,11 @@ def replay(
             result.routes.append({"t": t, "reason": "replay", "points": info.route.points.tolist()})
     if not result.trace:
         raise BagError(f"{path}: no tick could be assembled from the bag")
+    for topic, (count, first) in backwards.items():
+        bag.warnings.append(
+            f"{topic}: header stamps run backwards {count} times (first at t = {first:.2f} s); "
+            "the cycle read those ticks as stale input and stopped"
+        )
     result.events += [
         logged(0.0, "replay", event(EventKind.REPLAY_WARNING, w)) for w in bag.warnings
     ]
