@@ -253,3 +253,25 @@ def test_header_stamps_running_backwards_are_reported(tmp_path):
     said = [w for w in warnings if "/wrist_ft: header stamps run backwards" in w]
     assert said and "first at t = 3.0" in said[0], warnings
     assert any(r["fault"] == "wrench is stale" for r in again.trace)  # what they caused
+
+
+class _NaNPose(BagRecorder):
+    """Writes the robot's pose as NaN between 1.0 and 1.2 s (a tracker losing the robot)."""
+
+    def _write(self, name, t, msg):
+        if name == "robot_pose" and 1.0 <= t < 1.2:
+            msg.pose.position.x = float("nan")
+        super()._write(name, t, msg)
+
+
+def test_a_nan_pose_in_a_bag_stops_the_cycle_and_is_reported_not_an_internal_error(tmp_path):
+    path = tmp_path / "nan.mcap"
+    record(path, recorder=_NaNPose)
+    result = CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+    assert result.exit_code == 0, result.output
+    assert "the robot's pose is not finite on 20 ticks (first at t = 1.00 s)" in result.stderr
+    import json
+    import math
+
+    episode = json.loads((tmp_path / "r" / "episode.json").read_text())
+    assert episode["safety_stops"] >= 1 and math.isfinite(episode["path_length_m"])

@@ -105,7 +105,13 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
     t = col("t")
     force = col("human_force_N")
     x, y = col("robot_x"), col("robot_y")
-    path = float(np.sum(np.hypot(np.diff(x), np.diff(y)))) if len(x) > 1 else 0.0
+    steps = np.hypot(np.diff(x), np.diff(y))
+    # over the finite poses only: a recording can hold a NaN pose (the cycle stops on it)
+    path = (
+        float(np.sum(steps) if np.isfinite(steps).all() else np.nansum(steps))
+        if len(x) > 1
+        else 0.0
+    )
     last = trace[-1]
     collisions = len(result.contacts)
     reached = result.end_reason == "goal reached"

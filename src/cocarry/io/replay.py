@@ -230,6 +230,7 @@ def replay(
     n = math.floor((t_end - t0) * rate_hz + 1e-6) + 1
     last_handle = None
     sensor_yaw = g.bar_yaw(loaded.formation)
+    not_finite = [0, 0.0]  # ticks whose recorded pose is not finite, and the first one's time
     # header stamps that run backwards make the cycle see stale input and stop: say so
     newest: dict[str, float] = {}
     backwards: dict[str, tuple[int, float]] = {}  # topic -> (how often, first bag time)
@@ -253,6 +254,8 @@ def replay(
         else:
             continue
         robot = Pose2D(pose.position.x, pose.position.y, _yaw(pose.orientation))
+        if not robot.is_finite():
+            not_finite[:] = [not_finite[0] + 1, not_finite[1] if not_finite[0] else t]
         twist = (
             Twist2D(odom.twist.twist.linear.x, odom.twist.twist.angular.z) if odom else Twist2D()
         )
@@ -313,6 +316,11 @@ def replay(
             result.routes.append({"t": t, "reason": "replay", "points": info.route.points.tolist()})
     if not result.trace:
         raise BagError(f"{path}: no tick could be assembled from the bag")
+    if not_finite[0]:
+        bag.warnings.append(
+            f"the robot's pose is not finite on {not_finite[0]} ticks (first at t = "
+            f"{not_finite[1]:.2f} s); the cycle stopped on them"
+        )
     for topic, (count, first) in backwards.items():
         bag.warnings.append(
             f"{topic}: header stamps run backwards {count} times (first at t = {first:.2f} s); "
@@ -339,7 +347,11 @@ def _row(p: Perception, command, info, recorded, last_handle, rate_hz: float, g,
         else (0.0, 0.0)
     )
     fx, fy = rotate_xy(info.f_h[0], info.f_h[1], th)  # the cycle's estimate, in the map frame
-    row, col = loaded.grid.cell_of(p.robot.x, p.robot.y)
+    if math.isfinite(p.robot.x) and math.isfinite(p.robot.y):
+        row, col = loaded.grid.cell_of(p.robot.x, p.robot.y)
+        clearance = float(loaded.grid.clearance_m[row, col])
+    else:  # a pose the bag has as NaN: the cycle stopped on it; no clearance to read
+        clearance = math.nan
     row_ = {
         "t": p.t,
         "robot_x": p.robot.x,
@@ -370,7 +382,7 @@ def _row(p: Perception, command, info, recorded, last_handle, rate_hz: float, g,
         "wrench_tz": p.wrench.tz,
         "buttons": "".join("1" if b else "0" for b in p.buttons),
         "contacts": 0,
-        "clearance_m": float(loaded.grid.clearance_m[row, col]) - g.robot_radius_m,
+        "clearance_m": clearance - g.robot_radius_m,
     }
     row_.update(info.row())
     return row_
