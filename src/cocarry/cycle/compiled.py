@@ -151,7 +151,7 @@ class CompiledTick:
         if compiled is None:
             return decide(k, explicit, obstacles, clearance, discs, now, memory)
         values = compiled.decide_as_tuple(k, explicit, obstacles, clearance, discs, now, memory)
-        return _new(TickResult, values)  # named_result, written out: this runs every tick
+        return _new(TickResult, values)  # named again (see decide_as_tuple)
 
     def warm_up(self) -> None:
         """Run the compiled tick once, on the goal, so that numba compiles it (or loads it

@@ -202,16 +202,11 @@ def decide_as_tuple(
     constants, explicit: Explicit, obstacles, clearance, discs, now: TickInputs, memory: TickMemory
 ):
     """:func:`decide` as compiled code takes it and gives it back: the constants as a
-    one-row record (:func:`cocarry.jit.one_row`, read as the named tuple), the result as
-    a plain tuple of the same layout (:func:`named_result` names it again). Both cross
-    between Python and compiled code several times cheaper so (``docs/architecture.md``)."""
+    one-row record (:func:`cocarry.jit.one_row`, read as the named tuple), the result as a
+    plain tuple of the same layout (the caller names it again with ``tuple.__new__``). Both
+    cross between Python and compiled code several times cheaper so
+    (``docs/architecture.md``)."""
     return as_tuple(decide(constants[0], explicit, obstacles, clearance, discs, now, memory))
-
-
-def named_result(values: tuple) -> TickResult:
-    """:func:`decide_as_tuple`'s plain tuple as the :class:`TickResult` it was (its
-    ``roles`` stay a plain tuple of :class:`RoleNumbers`' layout)."""
-    return tuple.__new__(TickResult, values)
 
 
 def at_goal(t: float, c: XY, f_des: XY, test: GoalTest, settled_since: float) -> tuple[bool, float]:
