@@ -687,3 +687,14 @@ def test_the_tick_constants_are_the_parameters_as_floats_whatever_was_given():
     # frame C's origin side by side: the grasp plus half the bar to the left
     g = params.geometry
     assert (k.body.c_x, k.body.c_y) == pytest.approx((g.grasp_x_m, g.grasp_y_m + 0.5))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-50, 50), st.floats(-50, 50), st.floats(-10, 10), st.sampled_from(list(Formation))
+)
+def test_frame_c_alone_is_the_first_body_point_to_the_bit(x, y, th, formation):
+    from cocarry.cycle.build import PairBuild
+
+    build = PairBuild(CycleParams())
+    assert build.c_origin(x, y, th, formation) == build.points(x, y, th, formation)[0]

@@ -53,6 +53,13 @@ class PairBuild:
             return g.grasp_x_m, g.grasp_y_m
         return self._c_offsets[formation]
 
+    def c_origin(self, x: float, y: float, th: float, formation: Formation) -> tuple[float, float]:
+        """Frame C's origin (map frame) for a robot pose: :meth:`points`' first, computed
+        alone (rotate_xy of the offset, written out: the same bits)."""
+        ox, oy = self._c_offsets[formation]
+        ct, st = math.cos(th), math.sin(th)
+        return x + (ct * ox - st * oy), y + (st * ox + ct * oy)
+
     def points(
         self, x: float, y: float, th: float, formation: Formation
     ) -> tuple[tuple[float, float], list[tuple[float, float, float]]]:

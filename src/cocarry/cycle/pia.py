@@ -234,7 +234,7 @@ class PIACycle:
             gx, gy = x + (ct * ax - st * ay), y + (st * ax + ct * ay)
             return (gx + p.handle[0]) / 2, (gy + p.handle[1]) / 2
         env = self.navigator.env or apply_intentions(self.intentions.active, self.goal)
-        return self.build.points(x, y, th, env.formation)[0]
+        return self.build.c_origin(x, y, th, env.formation)
 
     def _stop(
         self, p: Perception, dt: float, reason: str, events: list[Event]

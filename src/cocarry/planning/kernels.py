@@ -45,6 +45,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cocarry import jit
+
 try:  # the extra ``fast``
     from numba import njit
 
@@ -361,14 +363,15 @@ class LazySearch:
         self.size = 1
         self.heap = Heap(self.keys, self.nodes, self.pos)
         self.exact: set[int] = {source}  # targets whose routes are known exact
+        self._entries: dict[object, object] = {}  # see _run
+        self._frame: tuple[object, CellFrame | None] = (None, None)  # see frame_of
 
     def towards(self, target: int) -> None:
         """Search until the route from ``target`` is exact (all of it if unreachable)."""
         if target in self.exact or self.size == 0:
             return
-        self.size = search_towards(
-            self.graph, self.dist, self.heap, self.size, target, self.h_scale
-        )
+        args = (self.graph, self.dist, self.heap, self.size, int(target), self.h_scale)
+        self.size = self._run(search_towards, args)
         self.exact.add(target)
 
     def finish(self) -> None:
@@ -379,17 +382,33 @@ class LazySearch:
 
     def walk(self, start: int, known: np.ndarray, known_at: np.ndarray, grid) -> tuple:
         """:func:`walk_chain` from ``start`` over this search's distances, on ``grid``."""
-        frame = CellFrame(grid.x0, grid.y0, grid.resolution_m)
-        cells, joined, centres, steps = walk_chain(
-            start, known, known_at, self.graph, self.dist, frame
-        )
+        args = (int(start), known, known_at, self.graph, self.dist, self.frame_of(grid))
+        cells, joined, centres, steps = self._run(walk_chain, args)
         return cells, int(joined), centres, steps
 
     def route(self, start: int, x: float, y: float, goal: tuple[float, float], last, grid):
         """:func:`route_along` from ``start`` on ``grid``, joining ``last``, the field's
         :class:`~cocarry.planning.search.LastChain`."""
-        frame = CellFrame(grid.x0, grid.y0, grid.resolution_m)
-        return route_along(start, (x, y), goal, last, self.graph, self.dist, frame)
+        at, to = (float(x), float(y)), (float(goal[0]), float(goal[1]))
+        args = (int(start), at, to, last, self.graph, self.dist, self.frame_of(grid))
+        return self._run(route_along, args)
 
     def next_of(self, v: int) -> int:
-        return int(next_cell_of(v, self.graph, self.dist))
+        return int(self._run(next_cell_of, (int(v), self.graph, self.dist)))
+
+    def frame_of(self, grid) -> CellFrame:
+        """``grid``'s corner and cell, kept while the grid stays."""
+        if self._frame[0] is not grid:
+            self._frame = (grid, CellFrame(float(grid.x0), float(grid.y0), float(grid.resolution_m)))
+        return self._frame[1]  # type: ignore[return-value]
+
+    def _run(self, kernel, args: tuple):
+        """``kernel(*args)`` through the machine code for this search's argument types
+        (:func:`cocarry.jit.fixed`): numba types a named tuple in Python on every call,
+        about 1.5 µs for each of the graph, the queue, the chain and the frame. The types
+        stay those of the first call: the arrays are this search's and its chains' own
+        (C-ordered, made here and in ``search``), and the numbers are cast above."""
+        entry = self._entries.get(kernel)
+        if entry is None:
+            entry = self._entries[kernel] = jit.fixed(kernel, args)
+        return entry(*args)

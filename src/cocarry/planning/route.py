@@ -152,11 +152,11 @@ def pick_waypoint(
     loops = _loops()
     if loops is not None:
         has_goal = goal_blocked is not None
-        sight = SightMasks(
+        sight = (  # SightMasks' fields, and RouteColumns' (see waypoint_along)
             blocked, grid.occupied, goal_blocked if has_goal else blocked, has_goal,
-            (grid.x0, grid.y0, grid.resolution_m),
+            (float(grid.x0), float(grid.y0), float(grid.resolution_m)),
         )  # fmt: skip
-        columns = RouteColumns(route.s, route.xs, route.ys)
+        columns = (route.s, route.xs, route.ys)
         at, ahead = (float(x), float(y)), (float(max_ahead_m), float(step_m))
         return loops.waypoint_along(columns, at, sight, ahead)
     s0 = route.progress(x, y)
@@ -340,13 +340,18 @@ class SightMasks(NamedTuple):
 
 
 def waypoint_along(
-    route: RouteColumns, at: tuple[float, float], sight: SightMasks, ahead: tuple[float, float]
+    columns: tuple, at: tuple[float, float], masks: tuple, ahead: tuple[float, float]
 ):  # pragma: no cover - compiled
     """:func:`pick_waypoint` on the route's columns from ``at``, looking ``ahead`` (the
     most, and the step between candidates, m). The candidates are
     ``np.arange(end, s0, -step)``'s: ``ceil((s0 - end) / -step)`` of them, the first two
     ``end`` and ``end - step``, the rest ``end + i·delta`` with ``delta`` the difference of
-    the first two, as numpy fills them."""
+    the first two, as numpy fills them.
+
+    ``columns`` and ``masks`` come as plain tuples of the fields of :class:`RouteColumns`
+    and :class:`SightMasks`, named here: numba types a plain tuple in C at each call, a
+    named one in Python (1.4 µs more a call, measured)."""
+    route, sight = RouteColumns(*columns), SightMasks(*masks)
     s, xs, ys = route.s, route.xs, route.ys
     x, y = at
     max_ahead, step = ahead
