@@ -690,9 +690,7 @@ def test_the_tick_constants_are_the_parameters_as_floats_whatever_was_given():
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    st.floats(-50, 50), st.floats(-50, 50), st.floats(-10, 10), st.sampled_from(list(Formation))
-)
+@given(st.floats(-50, 50), st.floats(-50, 50), st.floats(-10, 10), st.sampled_from(list(Formation)))
 def test_frame_c_alone_is_the_first_body_point_to_the_bit(x, y, th, formation):
     from cocarry.cycle.build import PairBuild
 

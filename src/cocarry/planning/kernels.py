@@ -399,7 +399,10 @@ class LazySearch:
     def frame_of(self, grid) -> CellFrame:
         """``grid``'s corner and cell, kept while the grid stays."""
         if self._frame[0] is not grid:
-            self._frame = (grid, CellFrame(float(grid.x0), float(grid.y0), float(grid.resolution_m)))
+            self._frame = (
+                grid,
+                CellFrame(float(grid.x0), float(grid.y0), float(grid.resolution_m)),
+            )
         return self._frame[1]  # type: ignore[return-value]
 
     def _run(self, kernel, args: tuple):
