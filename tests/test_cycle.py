@@ -682,7 +682,7 @@ def test_the_tick_constants_are_the_parameters_as_floats_whatever_was_given():
     assert all(type(v) is float for v in leaves((k.body, k.force.d_max, k.goal_test, k.grid)))
     assert k.body.bar_length == 1.0 and k.body.bar_mass == 2.0
     assert k.drive.controller.k_p == -2.0 and type(k.drive.controller.k_d) is float
-    assert k.drive.limits == (-0.5, 1.0, 1.0, 1.0, 1.5)
+    assert k.drive.limits == (-0.5, 1.0, 1.0, 1.0, 1.5, math.inf)
     assert k.goal_test.goal == (6.0, 3.0)
     # frame C's origin side by side: the grasp plus half the bar to the left
     g = params.geometry

@@ -8,7 +8,7 @@ TIAGo++-like base carrying a ~1.2 m bar with a person.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from typing import NamedTuple
 
@@ -51,6 +51,7 @@ class LimitNumbers(NamedTuple):
     omega_max: float
     accel_max: float
     alpha_max: float
+    period: float  # the base's own control period (s); inf: the cycle's measured one
 
 
 def _positive(obj: object, *names: str) -> None:
@@ -322,18 +323,35 @@ class ControllerParams:
 
 @dataclass(frozen=True)
 class LimitParams:
-    """Velocity and acceleration limits of a TIAGo++-like base; no command exceeds them."""
+    """Velocity and acceleration limits of a TIAGo++-like base; no command exceeds them.
+
+    The base applies each command for its own control period, ``base_period_s``: a
+    command differs from the last by at most the acceleration limit times that period,
+    however late the cycle's tick runs (a tick whose measured period exceeds the base's
+    is limited as one of the base's). ``None``: the cycle's measured period; the
+    simulation then uses its own base's period (``1 / control_hz``) and the live runner
+    its tick's.
+    """
 
     v_max_mps: float = 1.0
     v_min_mps: float = -0.5
     omega_max_radps: float = 1.0
     accel_max_mps2: float = 0.8
     alpha_max_radps2: float = 1.5
+    base_period_s: float | None = None
 
     def __post_init__(self) -> None:
         _positive(self, "v_max_mps", "omega_max_radps", "accel_max_mps2", "alpha_max_radps2")
         if not (math.isfinite(self.v_min_mps) and self.v_min_mps <= 0):
             raise ParameterError("LimitParams.v_min_mps must be finite and <= 0")
+        if self.base_period_s is not None:
+            _positive(self, "base_period_s")
+
+    def on_base_clock(self, period_s: float) -> LimitParams:
+        """These limits on a base whose control period is ``period_s``, unless one is set."""
+        if self.base_period_s is not None:
+            return self
+        return replace(self, base_period_s=float(period_s))
 
     @cached_property
     def as_tuple(self) -> LimitNumbers:
@@ -344,6 +362,7 @@ class LimitParams:
             float(self.omega_max_radps),
             float(self.accel_max_mps2),
             float(self.alpha_max_radps2),
+            math.inf if self.base_period_s is None else float(self.base_period_s),
         )
 
 
@@ -476,3 +495,9 @@ class CycleParams:
         _positive(self, "stale_timeout_s", "safety_force_N")
         if not isinstance(self.mode, Mode):
             raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")
+
+    def on_base_clock(self, period_s: float) -> CycleParams:
+        """These parameters for a base whose control period is ``period_s`` (see
+        :class:`LimitParams`), unless the limits name one."""
+        limits = self.limits.on_base_clock(period_s)
+        return self if limits is self.limits else replace(self, limits=limits)

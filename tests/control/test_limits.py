@@ -111,3 +111,21 @@ def test_an_uncoordinated_stop_brakes_each_axis_at_its_limit():
     # from (0.5 m/s, 0.8 rad/s), 0.01 s: -0.008 m/s and -0.015 rad/s, independently
     v, w = limit_twist(0.0, 0.0, 0.5, 0.8, 0.01, L, coordinated=False)
     assert (v, w) == pytest.approx((0.492, 0.785))
+
+
+def test_a_late_tick_changes_the_command_no_more_than_one_base_period_allows():
+    limits = LimitParams(accel_max_mps2=0.8, alpha_max_radps2=1.5, base_period_s=0.01)
+    # 50 ms since the last tick, but the base applies each command for 10 ms:
+    # 0.8 m/s² × 0.01 s = 0.008 m/s and 1.5 rad/s² × 0.01 s = 0.015 rad/s at most
+    v, w = limit_twist(1.0, 1.0, 0.0, 0.0, 0.05, limits, coordinated=False)
+    assert v == pytest.approx(0.008) and w == pytest.approx(0.015)
+    # a tick on time (or early) is limited by its own period
+    v, _ = limit_twist(1.0, 0.0, 0.0, 0.0, 0.005, limits)
+    assert v == pytest.approx(0.004)
+    # within rounding of the base's period: taken as measured, to the bit
+    dt = 0.01 * (1 + 1e-12)
+    assert limit_twist(1.0, 0.0, 0.0, 0.0, dt, limits)[0] == 0.8 * dt
+    # without a base period, the measured one (as before)
+    assert limit_twist(1.0, 0.0, 0.0, 0.0, 0.05, LimitParams())[0] == pytest.approx(0.04)
+    assert not within_limits(0.04, 0.0, 0.0, 0.0, 0.05, limits)
+    assert within_limits(0.008, 0.0, 0.0, 0.0, 0.05, limits)

@@ -10,6 +10,7 @@ from cocarry.humans import get_profile
 from cocarry.params import LimitParams
 from cocarry.scenarios import BUILTIN, parse_scenario
 from cocarry.scenarios.loader import builtin_text
+from cocarry.sim.faults import KINDS
 
 LIMITS = LimitParams()
 
@@ -23,14 +24,29 @@ def column(result, name):
     return np.array([row[name] for row in result.trace])
 
 
+BASE_PERIOD_S = 0.01  # the simulated base's own clock: one command per 100 Hz tick
+
+
+def limit_violations(result) -> int:
+    """Ticks whose command breaks a limit on the base's own clock: each command is applied
+    for one tick of the simulation, whatever the cycle's (jittered) clock measured."""
+    return commands_off_limits(column(result, "v_cmd"), column(result, "omega_cmd"))
+
+
+def commands_off_limits(v: np.ndarray, w: np.ndarray) -> int:
+    bad = ~(np.isfinite(v) & np.isfinite(w))
+    bad |= (v < LIMITS.v_min_mps - 1e-9) | (v > LIMITS.v_max_mps + 1e-9)
+    bad |= np.abs(w) > LIMITS.omega_max_radps + 1e-9
+    # from rest before the first tick
+    dv, dw = np.abs(np.diff(v, prepend=0.0)), np.abs(np.diff(w, prepend=0.0))
+    bad |= dv > LIMITS.accel_max_mps2 * BASE_PERIOD_S + 1e-9
+    bad |= dw > LIMITS.alpha_max_radps2 * BASE_PERIOD_S + 1e-9
+    return int(np.count_nonzero(bad))
+
+
 def assert_within_limits(result) -> int:
-    v, w, dt = column(result, "v_cmd"), column(result, "omega_cmd"), column(result, "dt")
-    assert np.all(np.isfinite(v)) and np.all(np.isfinite(w))
-    assert np.all((v >= LIMITS.v_min_mps - 1e-9) & (v <= LIMITS.v_max_mps + 1e-9))
-    assert np.all(np.abs(w) <= LIMITS.omega_max_radps + 1e-9)
-    assert np.all(np.abs(np.diff(v)) <= LIMITS.accel_max_mps2 * dt[1:] + 1e-9)
-    assert np.all(np.abs(np.diff(w)) <= LIMITS.alpha_max_radps2 * dt[1:] + 1e-9)
-    return len(v)
+    assert limit_violations(result) == 0
+    return len(result.trace)
 
 
 def assert_stops_and_resumes(result, reason: str, begins: float, ends: float) -> None:
@@ -118,20 +134,51 @@ def test_drift_jitter_and_latency_keep_the_robot_safe(fault):
     assert_within_limits(r)
 
 
-def test_soak_every_scenario_with_random_faults():
-    faults = (
-        "  - {kind: wrench_dropout, rate_per_s: 0.3, duration_s: 0.25}\n"
-        "  - {kind: jitter, std_s: 0.003}\n"
-        "  - {kind: bias_drift, rate_N_per_s: [0.5, 0.3]}\n"
-        "  - {kind: latency, delay_s: 0.02}\n"
-        "  - {kind: spike, start_s: 4.0, duration_s: 0.05, force_N: 400}\n"
-    )
-    ticks = crashes = 0
-    for scenario in BUILTIN:
-        for seed in (0, 1):
-            r = run_with(faults, scenario, seed, human=("volunteer1", "volunteer3")[seed])
-            ticks += assert_within_limits(r)
-            crashes += 0 if r.trace else 1
-            assert math.isfinite(r.metrics["min_clearance_m"])
-    print(f"\nsoak: {ticks} ticks checked over {len(BUILTIN) * 2} episodes, 0 limit violations")
-    assert ticks > 10_000 and crashes == 0
+ALONE = {  # every fault kind, as the soak runs it alone
+    "wrench_dropout": "{kind: wrench_dropout, rate_per_s: 0.3, duration_s: 0.25}",
+    "wrench_nan": "{kind: wrench_nan, start_s: 3.0, duration_s: 0.4}",
+    "bias_drift": "{kind: bias_drift, rate_N_per_s: [0.5, 0.3]}",
+    "spike": "{kind: spike, start_s: 4.0, duration_s: 0.05, force_N: 400}",
+    "jitter": "{kind: jitter, std_s: 0.003}",
+    "latency": "{kind: latency, delay_s: 0.02}",
+    "pose_dropout": "{kind: pose_dropout, start_s: 3.0, duration_s: 0.5}",
+    "button_stuck": "{kind: button_stuck, button: 4, start_s: 2.0, duration_s: 3.0}",
+    "button_bounce": "{kind: button_bounce, button: 4, start_s: 1, duration_s: 2, period_s: 0.05}",
+    "let_go": "{kind: let_go, start_s: 2.0, duration_s: 1.0}",
+    "over_force": "{kind: over_force, start_s: 3.0, duration_s: 0.3, force_N: 300}",
+}
+COMBINED = {  # several at once, the jittered clock in each
+    "sensor": ("jitter", "wrench_dropout", "bias_drift", "latency", "spike"),
+    "person": ("jitter", "let_go", "over_force", "button_bounce"),
+    "inputs": ("jitter", "wrench_nan", "pose_dropout", "button_stuck", "latency"),
+}
+
+
+def test_soak_holds_the_limits_on_the_base_clock_under_every_fault_alone_and_combined():
+    assert set(ALONE) == set(KINDS)
+    runs = [(name, (name,)) for name in ALONE] + list(COMBINED.items())
+    ticks = 0
+    violations: dict[str, int] = {}
+    for name, kinds in runs:
+        faults = "".join(f"  - {ALONE[kind]}\n" for kind in kinds)
+        seeds = (0, 1) if len(kinds) > 1 else (0,)
+        for i, scenario in enumerate(BUILTIN):
+            for seed in seeds:
+                human = ("volunteer1", "volunteer3")[(i + seed) % 2]
+                r = run_with(faults, scenario, seed, human=human)
+                assert r.trace, (name, scenario, seed)
+                assert math.isfinite(r.metrics["min_clearance_m"])
+                ticks += len(r.trace)
+                violations[name] = violations.get(name, 0) + limit_violations(r)
+    print(f"\nsoak: {ticks} ticks: {violations}")
+    assert ticks >= 100_000
+    assert sum(violations.values()) == 0, violations
+
+
+def test_the_soak_check_catches_a_command_that_jumps_on_the_base_clock():
+    r = run_with("  - {kind: jitter, std_s: 0.003}\n")
+    v, w = column(r, "v_cmd"), column(r, "omega_cmd")
+    assert commands_off_limits(v, w) == 0
+    k = len(v) // 2
+    v[k] += LIMITS.accel_max_mps2 * BASE_PERIOD_S * 1.5  # one tick's jump, half over
+    assert commands_off_limits(v, w) >= 1

@@ -50,7 +50,7 @@ def limit_twist_xy(
     accel_max, alpha_max = limits.accel_max, limits.alpha_max
     if not (math.isfinite(v_target) and math.isfinite(omega_target)):
         v_target = omega_target = 0.0
-    dt = max(dt, 0.0)
+    dt = on_base_clock(dt, limits.period)
     v_prev = _clamp(v_prev, v_min, v_max)
     omega_prev = _clamp(omega_prev, -omega_max, omega_max)
     dv = _clamp(v_target, v_min, v_max) - v_prev
@@ -66,6 +66,14 @@ def limit_twist_xy(
     return v_prev + fraction * dv, omega_prev + fraction * dw
 
 
+def on_base_clock(dt: float, period: float) -> float:
+    """The time over which a command may change: the tick's measured ``dt`` (at least
+    0), but no more than the base's own control ``period`` (a measured period within
+    rounding of it, 1e-9 of it, is taken as measured)."""
+    dt = max(dt, 0.0)
+    return period if dt > period * (1.0 + 1e-9) else dt
+
+
 def within_limits(
     v: float,
     omega: float,
@@ -75,7 +83,9 @@ def within_limits(
     limits: LimitParams,
     tol: float = 1e-9,
 ) -> bool:
-    """True when ``(v, omega)`` respects every limit relative to the previous command."""
+    """True when ``(v, omega)`` respects every limit relative to the previous command,
+    ``dt`` before (on the base's clock, as :func:`limit_twist` limits it)."""
+    dt = on_base_clock(dt, limits.as_tuple.period)
     return (
         limits.v_min_mps - tol <= v <= limits.v_max_mps + tol
         and abs(omega) <= limits.omega_max_radps + tol

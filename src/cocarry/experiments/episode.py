@@ -157,7 +157,10 @@ class Episode:
                 sim.dt,
             )
         self.person = person
-        self.cycle = PIACycle(loaded.obstacles, tuple(s.goal), params, grid=loaded.grid)
+        # the simulated base applies each command for one tick of the simulation
+        self.cycle = PIACycle(
+            loaded.obstacles, tuple(s.goal), params.on_base_clock(sim.dt), grid=loaded.grid
+        )
         self.result = EpisodeResult(
             scenario=loaded.origin, human=human_name or profile.name, seed=seed
         )

@@ -224,6 +224,7 @@ def replay(
             "cmd_vel",
         )
     }
+    params = params.on_base_clock(1.0 / rate_hz)
     cycle = PIACycle(loaded.obstacles, tuple(loaded.scenario.goal), params, grid=loaded.grid)
     result = EpisodeResult(scenario=str(path), human="replay", seed=0)
     t0, t_end = poses[0][0], poses[-1][0]

@@ -165,8 +165,9 @@ class LiveRunner:
         self.dry_run = dry_run
         self.sleep = sleep
         self.on_tick = on_tick
+        params = loaded.cycle_params.on_base_clock(1.0 / rate_hz)  # unless the limits say
         self.cycle = PIACycle(
-            loaded.obstacles, tuple(loaded.scenario.goal), loaded.cycle_params, grid=loaded.grid
+            loaded.obstacles, tuple(loaded.scenario.goal), params, grid=loaded.grid
         )
         self.buffer = InputBuffer()
         self.stats = LoopStats(rate_hz)
