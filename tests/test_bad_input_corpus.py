@@ -8,32 +8,96 @@ from typer.testing import CliRunner
 
 from cocarry.cli import app
 
-CORPUS = Path(__file__).parent / "corpus" / "scenarios"
-SCENARIOS = sorted(p for p in CORPUS.glob("*.yaml") if p.read_text().startswith("# expect: "))
+ROOT = Path(__file__).parent / "corpus"
+CORPUS = ROOT / "scenarios"
+
+
+def cases(folder: str) -> list[Path]:
+    """The corpus files of ``folder`` (each opens with ``# expect: NEEDLE``)."""
+    return sorted(
+        p for p in (ROOT / folder).glob("*.yaml") if p.read_bytes().startswith(b"# expect: ")
+    )
+
+
+SCENARIOS = cases("scenarios")
+TOPICS = cases("topics")
+LIVE = cases("live")
+HANG_S = 60  # a refusal takes well under a second: a case running this long hangs
 
 
 def expectation(path: Path) -> str:
-    return path.read_text().splitlines()[0].removeprefix("# expect: ")
+    first = path.read_bytes().splitlines()[0].decode()
+    return first.removeprefix("# expect: ")
 
 
-def assert_clean_refusal(result, *needles: str) -> None:
+@pytest.fixture
+def no_hang():
+    """Fail a case that runs for a minute (a hang: a FIFO read, an expanding alias)
+    instead of letting it stall the suite."""
+    import signal
+
+    def hung(signum, frame):
+        raise AssertionError(f"still running after {HANG_S} s: a hang, not a refusal")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(HANG_S)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def assert_clean_refusal(result, *needles: str, path: Path | None = None) -> None:
+    """Exit 2 and one line holding every needle; with ``path``, the line names it and the
+    needles are looked for in the rest (a case's file name does not count)."""
     assert result.exit_code == 2, result.output
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
+    line = lines[0]
+    if path is not None:
+        assert str(path) in line, (str(path), line)
+        line = line.replace(str(path), "")
     for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
+        assert needle in line, (needle, lines[0])
     assert "Traceback" not in result.output + result.stderr
 
 
 def test_the_corpus_is_large_enough():
-    assert len(SCENARIOS) >= 40
+    # 43 scenario cases from the first hardening round; the second added the rest
+    assert len(SCENARIOS) >= 40 + 60
+    assert len(TOPICS) >= 8 and len(LIVE) >= 8
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
-def test_a_bad_scenario_file_is_refused_by_name(path, tmp_path):
+def test_a_bad_scenario_file_is_refused_by_name(path, tmp_path, no_hang):
+    before = snapshot(ROOT)
     result = CliRunner().invoke(app, ["simulate", str(path), "--out", str(tmp_path / "out")])
-    assert_clean_refusal(result, str(path), expectation(path))
+    assert_clean_refusal(result, expectation(path), path=path)
     assert not (tmp_path / "out").exists()
+    assert snapshot(ROOT) == before  # nothing written beside the input, nothing changed
+
+
+@pytest.mark.parametrize("path", TOPICS, ids=[p.stem for p in TOPICS])
+def test_a_bad_topic_mapping_is_refused_by_name(path, tmp_path, no_hang):
+    bag = tmp_path / "any.mcap"  # the mapping is read before the bag
+    bag.write_bytes(b"not a bag at all" * 64)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["replay", str(bag), "--topics", str(path), "--out", str(out)])
+    assert_clean_refusal(result, expectation(path), path=path)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("path", LIVE, ids=[p.stem for p in LIVE])
+def test_a_bad_live_configuration_is_refused_by_name(path, tmp_path, no_hang):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        app, ["live", "--config", str(path), "--dry-run", "--out", str(out)]
+    )
+    assert_clean_refusal(result, expectation(path), path=path)
+    assert not out.exists()
 
 
 def test_a_huge_file_is_refused_before_it_is_read(tmp_path):

@@ -225,7 +225,7 @@ BOUNDED = "name: n\narena: {width: 6, height: 5}\nstart: {robot: [1, 1.5, 0]}\ng
     [
         ("time_limit_s: 1.0e9\n", "beyond the limit of 3600 s"),
         ("time_limit_s: 1.0e307\n", "beyond the limit of 3600 s"),
-        ("sim: {control_hz: 1.0e6}\n", "beyond the limit of 1000 Hz"),
+        ("sim: {control_hz: 1.0e6}\n", "outside the limits of 1 to 1000 Hz"),
         ("time_limit_s: 3000\nsim: {control_hz: 1000}\n", "beyond the limit of 1,000,000"),
         ("params: {planner: {resolution_m: 0.001}}\n", "planner cells"),
     ],
@@ -251,7 +251,7 @@ def test_too_many_obstacles_and_a_huge_map_resolution_are_refused(tmp_path):
         load_scenario(tmp_path / "many.yaml")
     write_map(tmp_path, resolution=1e9)
     (tmp_path / "s.yaml").write_text(SCENARIO)
-    with pytest.raises(ScenarioError, match="too large"):
+    with pytest.raises(ScenarioError, match="beyond the limit of 10 m"):
         load_scenario(tmp_path / "s.yaml")
 
 

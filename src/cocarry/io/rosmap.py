@@ -28,6 +28,8 @@ from cocarry.errors import InvalidInputError
 
 _MODES = ("trinary", "scale", "raw")
 MAX_IMAGE_BYTES = 200_000_000  # a 14 000 × 14 000 grey image: far beyond any building
+MAX_RESOLUTION_M = 10.0  # m per cell
+MAX_SIDE_M = 1000.0  # a side of the map (the scenarios' limit on an arena's side)
 
 
 class MapError(InvalidInputError):
@@ -119,6 +121,11 @@ def load_ros_map(path: Path) -> RosMap:
     resolution = meta["resolution"]
     if not (isinstance(resolution, int | float) and math.isfinite(resolution) and resolution > 0):
         raise MapError(f"{path}: resolution: must be a number > 0, got {resolution!r}")
+    if resolution > MAX_RESOLUTION_M:
+        raise MapError(
+            f"{path}: resolution: {resolution:g} m per cell is beyond the limit of "
+            f"{MAX_RESOLUTION_M:g} m (a map of rooms has cells of centimetres)"
+        )
     origin = meta["origin"]
     if not (
         isinstance(origin, list)
@@ -158,6 +165,12 @@ def load_ros_map(path: Path) -> RosMap:
         raise MapError(f"{path}: image: {image_path} is too large: {err}") from None
     except (UnidentifiedImageError, OSError, ValueError) as err:
         raise MapError(f"{path}: image: cannot read {image_path}: {err}") from None
+    side = max(pixels.shape[:2]) * float(resolution)
+    if side > MAX_SIDE_M:
+        raise MapError(
+            f"{path}: resolution: {pixels.shape[1]} × {pixels.shape[0]} cells of {resolution:g} m "
+            f"make a side of {side:g} m, beyond the limit of {MAX_SIDE_M:g} m"
+        )
     alpha = pixels[..., 3] if pixels.ndim == 3 and pixels.shape[2] == 4 else None
     if pixels.ndim == 3:
         pixels = pixels[..., :3].mean(axis=2)

@@ -25,6 +25,7 @@ use_map_topic: false          # true: obstacles from the first /map message
 
 from __future__ import annotations
 
+import difflib
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -83,7 +84,16 @@ def load_live_config(path: Path) -> LiveConfig:
     except ValidationError as err:
         first = err.errors()[0]
         where = ".".join(str(p) for p in first["loc"])
-        raise LiveConfigError(f"{path}: {where}: {first['msg']}") from None
+        message = first["msg"]
+        if first["type"] == "extra_forbidden":
+            message = "unknown key"
+            if len(first["loc"]) == 1:  # a top-level key: name the closest
+                known = list(LiveConfig.model_fields)
+                close = difflib.get_close_matches(str(first["loc"][0]), known, n=1)
+                message += (
+                    f"; did you mean {close[0]!r}?" if close else f"; one of: {', '.join(known)}"
+                )
+        raise LiveConfigError(f"{path}: {where}: {message}") from None
 
 
 def scenario_source(config: LiveConfig, config_path: Path) -> str:

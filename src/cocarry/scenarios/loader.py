@@ -264,11 +264,43 @@ def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenar
 # the arena's side, the planner's cells and the obstacles.
 MAX_TIME_S = 3600.0
 MAX_CONTROL_HZ = 1000.0
+MIN_CONTROL_HZ = 1.0
+MAX_BAR_MASS_KG = 1000.0
+MAX_STEP_STIFFNESS = 0.5  # ω·h (with the damping's share) a physics step integrates stably
 MAX_TICKS = 1_000_000
 MAX_ARENA_M = 1000.0
 MAX_CELLS = 16_000_000  # 4000 × 4000: planned in under a second, in under 1 GiB
 MAX_OBSTACLES = 5000
 MAX_MAP_POLYGONS = 200_000
+
+
+def _check_stiffness(params: CycleParams, sim: SimParams, loc: _Locator) -> None:
+    """Refuse springs the physics step cannot integrate: the wrist's on the bar's mass and
+    the arm's on its inertia about the gripper must have ``ω·h·max(1, 2ζ)`` at most
+    :data:`MAX_STEP_STIFFNESS` (``ω = √(k/m)``, ``h`` the physics step, ``ζ`` the damping
+    ratio); beyond, the bar's motion grows without bound within a few steps."""
+    if sim.bar_mass_kg > MAX_BAR_MASS_KG:
+        raise loc.error(
+            ("sim", "bar_mass_kg"),
+            f"{sim.bar_mass_kg:g} kg is beyond the limit of {MAX_BAR_MASS_KG:g} kg",
+        )
+    h = sim.dt / sim.substeps
+    inertia = sim.bar_mass_kg * params.geometry.bar_length_m**2 / 3
+    springs = (
+        ("grip_stiffness_N_per_m", sim.grip_stiffness_N_per_m, sim.bar_mass_kg,
+         sim.grip_damping_ratio),
+        ("arm_stiffness_Nm_per_rad", sim.arm_stiffness_Nm_per_rad, inertia,
+         sim.arm_damping_ratio),
+    )  # fmt: skip
+    for name, k, m, zeta in springs:
+        step = math.sqrt(k / m) * h * max(1.0, 2.0 * zeta) if m > 0 else math.inf
+        if not step <= MAX_STEP_STIFFNESS:
+            raise loc.error(
+                ("sim", name),
+                f"{k:g} with a bar of {sim.bar_mass_kg:g} kg is too stiff to simulate in "
+                f"steps of {h * 1e3:g} ms (ω·h = {step:.3g}, at most {MAX_STEP_STIFFNESS}); "
+                "lower it, or raise sim.substeps or the bar's mass",
+            )
 
 
 def _check_limits(
@@ -279,11 +311,13 @@ def _check_limits(
         raise loc.error(
             ("time_limit_s",), f"{s.time_limit_s:g} s is beyond the limit of {MAX_TIME_S:g} s"
         )
-    if sim.control_hz > MAX_CONTROL_HZ:
+    if not MIN_CONTROL_HZ <= sim.control_hz <= MAX_CONTROL_HZ:
         raise loc.error(
             ("sim", "control_hz"),
-            f"{sim.control_hz:g} Hz is beyond the limit of {MAX_CONTROL_HZ:g} Hz",
+            f"{sim.control_hz:g} Hz is outside the limits of {MIN_CONTROL_HZ:g} to "
+            f"{MAX_CONTROL_HZ:g} Hz",
         )
+    _check_stiffness(params, sim, loc)
     ticks = s.time_limit_s * sim.control_hz
     if ticks > MAX_TICKS:
         raise loc.error(

@@ -17,6 +17,7 @@ from shapely.geometry import Polygon
 from cocarry.planning.obstacles import box, disc
 
 Point = tuple[float, float]
+MAX_FORCE_N = 5000.0  # far beyond any person and any wrist sensor (docs/safety.md)
 
 
 class _Strict(BaseModel):
@@ -93,10 +94,10 @@ class PassageSpec(_Strict):
 class SensorSpec(_Strict):
     """Wrist sensor settings: noise (N), bias [x, y] (N), saturation (N), rate (Hz)."""
 
-    noise_N: Annotated[float, Field(ge=0)] = 0.3
+    noise_N: Annotated[float, Field(ge=0, le=MAX_FORCE_N)] = 0.3
     bias_N: Point = (0.0, 0.0)
-    saturation_N: PositiveFloat = 200.0
-    rate_hz: PositiveFloat = 100.0
+    saturation_N: Annotated[float, Field(gt=0, le=MAX_FORCE_N)] = 200.0
+    rate_hz: Annotated[float, Field(ge=1, le=10_000)] = 100.0  # a period of 0.1 ms to 1 s
 
 
 class FaultSpec(_Strict):
@@ -117,14 +118,14 @@ class FaultSpec(_Strict):
     ]
     start_s: Annotated[float, Field(ge=0)] = 0.0
     duration_s: PositiveFloat | None = None
-    rate_per_s: Annotated[float, Field(ge=0)] | None = None
+    rate_per_s: Annotated[float, Field(ge=0, le=100)] | None = None
     value: Literal["nan", "inf"] | None = None
     rate_N_per_s: Point | None = None
-    force_N: PositiveFloat | None = None
+    force_N: Annotated[float, Field(gt=0, le=MAX_FORCE_N)] | None = None
     std_s: Annotated[float, Field(ge=0, le=1)] | None = None
     delay_s: Annotated[float, Field(ge=0, le=5)] | None = None
     button: Annotated[int, Field(ge=1, le=5)] | None = None
-    period_s: PositiveFloat | None = None
+    period_s: Annotated[float, Field(ge=0.001, le=3600)] | None = None  # 1 ms at the least
 
 
 class Scenario(_Strict):

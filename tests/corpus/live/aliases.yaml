@@ -1,0 +1,3 @@
+# expect: alias
+scenario: &s paper4
+other: *s

@@ -1,0 +1,3 @@
+# expect: host
+scenario: paper4
+host: 'my host; rm -rf /'

@@ -1,0 +1,2 @@
+# expect: mapping
+- scenario: paper4

@@ -1,0 +1,2 @@
+# expect: UTF-8
+scenario: café

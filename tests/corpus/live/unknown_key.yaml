@@ -1,0 +1,3 @@
+# expect: unknown
+scenario: paper4
+rate: 100

@@ -1,0 +1,6 @@
+# expect: obstacles
+name: corpus
+arena: {width: 5.0, height: 4.0}
+obstacles: {a: 1}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]

@@ -1,0 +1,9 @@
+# expect: passages
+name: corpus
+arena: {width: 5.0, height: 4.0}
+obstacles:
+  - {type: rectangle, center: [2.5, 2.0], size: [0.4, 0.4]}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]
+passages:
+  - region: {type: polygon, points: [[1, 1], [2, 2], [3, 3]]}

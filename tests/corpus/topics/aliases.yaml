@@ -1,0 +1,3 @@
+# expect: alias
+wrench: &w /ft
+odom: *w

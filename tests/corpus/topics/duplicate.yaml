@@ -1,0 +1,3 @@
+# expect: 'wrench' is given twice
+wrench: /a
+wrench: /b

@@ -1,0 +1,2 @@
+# expect: odom
+odom: {topic: /odom}

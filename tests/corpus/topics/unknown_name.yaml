@@ -1,0 +1,3 @@
+# expect: unknown topic name
+wrench: /ft
+odometry: /odom
