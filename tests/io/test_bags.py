@@ -10,9 +10,9 @@ from typer.testing import CliRunner
 from cocarry.cli import app
 from cocarry.experiments.episode import run_episode
 from cocarry.humans import get_profile
-from cocarry.io.record import BagRecorder
+from cocarry.io.record import BagRecorder, stamp_ns
 from cocarry.io.replay import BagError, replay
-from cocarry.io.topics import Topics, load_topics
+from cocarry.io.topics import MESSAGE_TYPES, Topics, load_topics
 from cocarry.scenarios import load_scenario
 
 pytest.importorskip("rosbags")
@@ -275,3 +275,65 @@ def test_a_nan_pose_in_a_bag_stops_the_cycle_and_is_reported_not_an_internal_err
 
     episode = json.loads((tmp_path / "r" / "episode.json").read_text())
     assert episode["safety_stops"] >= 1 and math.isfinite(episode["path_length_m"])
+
+
+class _WrongTypeOnTheWrench(BagRecorder):
+    """Records the real wrench under another name and text (std_msgs/String) on /wrist_ft."""
+
+    def __init__(self, path, topics=None):
+        super().__init__(path, Topics(wrench="/wrist_raw"))
+
+    def __enter__(self):
+        super().__enter__()
+        self._text = self._writer.add_connection(
+            "/wrist_ft", "std_msgs/msg/String", typestore=self._store
+        )
+        return self
+
+    def _write(self, name, t, msg):
+        super()._write(name, t, msg)
+        if name == "wrench":
+            data = self._store.serialize_cdr(self.msg.string("12 N"), "std_msgs/msg/String")
+            self._writer.write(self._text, stamp_ns(t), data)
+
+
+def test_a_topic_with_messages_of_another_type_is_refused_by_name(tmp_path):
+    path = tmp_path / "wrong.mcap"
+    record(path, recorder=_WrongTypeOnTheWrench)
+    result = CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.output, result.stderr
+    assert "wrong.mcap: /wrist_ft: messages of type std_msgs/msg/String" in lines[0]
+    assert "geometry_msgs/msg/WrenchStamped" in lines[0]
+    assert not (tmp_path / "r").exists()
+    # mapped to the topic that holds the wrench, the same bag replays
+    mapping = tmp_path / "topics.yaml"
+    mapping.write_text("wrench: /wrist_raw\n")
+    again = CliRunner().invoke(
+        app, ["replay", str(path), "--topics", str(mapping), "--out", str(tmp_path / "r")]
+    )
+    assert again.exit_code == 0, again.output
+
+
+class _PoseFromTheFarFuture(BagRecorder):
+    """Logs one robot pose at 10^18 ns (31 years), as a broken clock would."""
+
+    def _write(self, name, t, msg):
+        if name == "robot_pose" and 2.0 <= t < 2.01:
+            data = self._store.serialize_cdr(msg, MESSAGE_TYPES[name])
+            self._writer.write(self._conns[name], 10**18, data)
+            return
+        super()._write(name, t, msg)
+
+
+def test_a_pose_stamped_far_away_is_refused_before_the_replay_starts(tmp_path):
+    path = tmp_path / "future.mcap"
+    record(path, recorder=_PoseFromTheFarFuture)
+    result = CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "future.mcap: /robot_pose: the poses span" in lines[0]
+    assert "beyond the limit of 3600 s" in lines[0]
+    assert not (tmp_path / "r").exists()

@@ -22,7 +22,7 @@ from cocarry.errors import InvalidInputError
 from cocarry.events import EventKind, any_of
 from cocarry.files import OutputRefused, claim_file, claim_new_folder, commit, commit_folder
 from cocarry.info import CycleInfo
-from cocarry.io.topics import Topics
+from cocarry.io.topics import MESSAGE_TYPES, Topics
 from cocarry.types import Command, Perception
 
 
@@ -132,22 +132,6 @@ class Messages:
         )
 
 
-_TYPES = {
-    "wrench": "geometry_msgs/msg/WrenchStamped",
-    "odom": "nav_msgs/msg/Odometry",
-    "robot_pose": "geometry_msgs/msg/PoseStamped",
-    "human_pose": "geometry_msgs/msg/PoseStamped",
-    "handle_pose": "geometry_msgs/msg/PoseStamped",
-    "tf": "tf2_msgs/msg/TFMessage",
-    "cmd_vel": "geometry_msgs/msg/Twist",
-    "buttons": "sensor_msgs/msg/Joy",
-    "plan": "nav_msgs/msg/Path",
-    "map": "nav_msgs/msg/OccupancyGrid",
-    "goal": "geometry_msgs/msg/PoseStamped",
-    "forces": "visualization_msgs/msg/MarkerArray",
-    "state": "std_msgs/msg/String",
-    "scenario": "std_msgs/msg/String",
-}
 
 
 class BagRecorder:
@@ -174,14 +158,14 @@ class BagRecorder:
 
     def __enter__(self) -> BagRecorder:
         self._writer.open()
-        for name, msgtype in _TYPES.items():
+        for name, msgtype in MESSAGE_TYPES.items():
             self._conns[name] = self._writer.add_connection(
                 getattr(self.topics, name), msgtype, typestore=self._store
             )
         return self
 
     def _write(self, name: str, t: float, msg: Any) -> None:
-        data = self._store.serialize_cdr(msg, _TYPES[name])
+        data = self._store.serialize_cdr(msg, MESSAGE_TYPES[name])
         self._writer.write(self._conns[name], stamp_ns(t), data)
 
     def start(self, loaded: Any) -> None:

@@ -23,9 +23,12 @@ from cocarry.errors import InvalidInputError
 from cocarry.events import EventKind, any_of, event, logged
 from cocarry.experiments.episode import EpisodeResult
 from cocarry.experiments.metrics import episode_metrics
-from cocarry.io.topics import Topics
+from cocarry.io.topics import MESSAGE_TYPES, Topics, same_type
 from cocarry.model.intention import rotate_xy
 from cocarry.types import Perception, Pose2D, Twist2D, Wrench2D
+
+
+MAX_TIME_S = 3600.0  # a replay's length: a scenario's time limit (docs/safety.md)
 
 
 class BagError(InvalidInputError):
@@ -51,7 +54,7 @@ class BagData:
         return self.messages.get(name, [])
 
 
-def _iter_mcap(path: Path) -> Iterator[tuple[str, int, Any]]:
+def _iter_mcap(path: Path) -> Iterator[tuple[str, int, Any, str]]:
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
     from mcap_ros2.decoder import DecoderFactory
@@ -73,17 +76,20 @@ def _iter_mcap(path: Path) -> Iterator[tuple[str, int, Any]]:
                     decoders[record.channel_id] = factory.decoder_for(
                         channel.message_encoding, schemas[channel.schema_id]
                     )
-                yield channel.topic, record.log_time, decoders[record.channel_id](record.data)
+                schema = schemas[channel.schema_id]
+                message = decoders[record.channel_id](record.data)
+                yield channel.topic, record.log_time, message, schema.name
 
 
-def _iter_rosbag2(path: Path) -> Iterator[tuple[str, int, Any]]:
+def _iter_rosbag2(path: Path) -> Iterator[tuple[str, int, Any, str]]:
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
     with Reader(path) as reader:
         for connection, timestamp, raw in reader.messages():
-            yield connection.topic, timestamp, store.deserialize_cdr(raw, connection.msgtype)
+            message = store.deserialize_cdr(raw, connection.msgtype)
+            yield connection.topic, timestamp, message, connection.msgtype
 
 
 def read_bag(path: Path, topics: Topics) -> BagData:
@@ -91,32 +97,31 @@ def read_bag(path: Path, topics: Topics) -> BagData:
     path = Path(path)
     if not path.exists():
         raise BagError(f"{path}: no such bag")
-    wanted = {
-        getattr(topics, name)
-        for name in (
-            "wrench",
-            "odom",
-            "robot_pose",
-            "human_pose",
-            "handle_pose",
-            "tf",
-            "cmd_vel",
-            "buttons",
-            "plan",
-            "map",
-            "goal",
-            "state",
-            "scenario",
-        )
-    }
+    names = (
+        "wrench", "odom", "robot_pose", "human_pose", "handle_pose", "tf", "cmd_vel", "buttons",
+        "plan", "map", "goal", "state", "scenario",
+    )  # fmt: skip
+    wanted = {getattr(topics, name): name for name in names}
     data = BagData()
     source = _iter_mcap(path) if path.is_file() else _iter_rosbag2(path)
     count = 0
+    checked: set[str] = set()
     try:
-        for topic, time_ns, msg in source:
+        for topic, time_ns, msg, msgtype in source:
             count += 1
-            if topic in wanted:
-                data.messages.setdefault(topic, []).append((time_ns * 1e-9, msg))
+            if topic not in wanted:
+                continue
+            if topic not in checked:  # a message of another type would break the replay
+                expected = MESSAGE_TYPES[wanted[topic]]
+                if not same_type(msgtype, expected):
+                    raise BagError(
+                        f"{path}: {topic}: messages of type {msgtype}, but cocarry reads "
+                        f"{wanted[topic]} as {expected}; map the right topic with --topics"
+                    )
+                checked.add(topic)
+            data.messages.setdefault(topic, []).append((time_ns * 1e-9, msg))
+    except BagError:
+        raise
     except Exception as err:
         if count == 0:
             raise BagError(
@@ -228,6 +233,12 @@ def replay(
     cycle = PIACycle(loaded.obstacles, tuple(loaded.scenario.goal), params, grid=loaded.grid)
     result = EpisodeResult(scenario=str(path), human="replay", seed=0)
     t0, t_end = poses[0][0], poses[-1][0]
+    if not t_end - t0 <= MAX_TIME_S:  # a stamp far from the rest would replay for years
+        pose_topic = topics.robot_pose if bag.topic(topics.robot_pose) else topics.odom
+        raise BagError(
+            f"{path}: {pose_topic}: the poses span {t_end - t0:.6g} s (bag times {t0:.6g} to "
+            f"{t_end:.6g} s), beyond the limit of {MAX_TIME_S:g} s of a replay"
+        )
     n = math.floor((t_end - t0) * rate_hz + 1e-6) + 1
     last_handle = None
     sensor_yaw = g.bar_yaw(loaded.formation)

@@ -39,6 +39,24 @@ from cocarry import yamlfiles
 from cocarry.errors import InvalidInputError
 
 
+MESSAGE_TYPES = {  # each topic's message type, by its name in Topics
+    "wrench": "geometry_msgs/msg/WrenchStamped",
+    "odom": "nav_msgs/msg/Odometry",
+    "robot_pose": "geometry_msgs/msg/PoseStamped",
+    "human_pose": "geometry_msgs/msg/PoseStamped",
+    "handle_pose": "geometry_msgs/msg/PoseStamped",
+    "tf": "tf2_msgs/msg/TFMessage",
+    "cmd_vel": "geometry_msgs/msg/Twist",
+    "buttons": "sensor_msgs/msg/Joy",
+    "plan": "nav_msgs/msg/Path",
+    "map": "nav_msgs/msg/OccupancyGrid",
+    "goal": "geometry_msgs/msg/PoseStamped",
+    "forces": "visualization_msgs/msg/MarkerArray",
+    "state": "std_msgs/msg/String",
+    "scenario": "std_msgs/msg/String",
+}
+
+
 @dataclass(frozen=True)
 class Topics:
     wrench: str = "/wrist_ft"
@@ -81,3 +99,8 @@ def load_topics(path: Path) -> Topics:
         if not isinstance(value, str) or not value:
             raise InvalidInputError(f"{path}: {key}: must be a topic or frame name, got {value!r}")
     return Topics(**data)
+
+
+def same_type(a: str, b: str) -> bool:
+    """Whether two ROS message type names name one type (``pkg/msg/Name`` or ``pkg/Name``)."""
+    return a.replace("/msg/", "/") == b.replace("/msg/", "/")
