@@ -132,8 +132,6 @@ class Messages:
         )
 
 
-
-
 class BagRecorder:
     """Writes one episode's bag; use as a context manager around the episode."""
 

@@ -27,7 +27,6 @@ from cocarry.io.topics import MESSAGE_TYPES, Topics, same_type
 from cocarry.model.intention import rotate_xy
 from cocarry.types import Perception, Pose2D, Twist2D, Wrench2D
 
-
 MAX_TIME_S = 3600.0  # a replay's length: a scenario's time limit (docs/safety.md)
 
 

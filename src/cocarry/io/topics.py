@@ -38,7 +38,6 @@ from pathlib import Path
 from cocarry import yamlfiles
 from cocarry.errors import InvalidInputError
 
-
 MESSAGE_TYPES = {  # each topic's message type, by its name in Topics
     "wrench": "geometry_msgs/msg/WrenchStamped",
     "odom": "nav_msgs/msg/Odometry",
