@@ -24,6 +24,7 @@ class EventKind(StrEnum):
     REJECTED = "rejected"
     EXPIRED = "expired"
     COMPLETED = "completed"
+    FORMATION_SWITCH = "formation_switch"
     BUTTON_UNASSIGNED = "button_unassigned"
     BUTTON_IGNORED = "button_ignored"
     GOAL_REACHED = "goal_reached"
@@ -51,6 +52,7 @@ _TEMPLATES = {
     EventKind.REJECTED: "rejected {}",
     EventKind.EXPIRED: "expired {}",
     EventKind.COMPLETED: "completed {}",
+    EventKind.FORMATION_SWITCH: "formation switch: {}",
     EventKind.BUTTON_UNASSIGNED: "button {} is unassigned: ignored",
     EventKind.BUTTON_IGNORED: "button {} ({}) ignored in mode {}",
     EventKind.GOAL_REACHED: "goal reached",

@@ -394,8 +394,16 @@ class PlannerParams:
     settle_force_N: float = 5.0
     settle_s: float = 1.0
     route_switch_m: float = 0.75
+    # when the robot itself puts the pair in line: "when_needed" where no side-by-side
+    # route exists, "never" only on the person's narrow-passage request
+    formation_policy: str = "when_needed"
 
     def __post_init__(self) -> None:
+        if self.formation_policy not in FORMATION_POLICIES:
+            raise ParameterError(
+                f"PlannerParams.formation_policy must be one of {', '.join(FORMATION_POLICIES)}, "
+                f"got {self.formation_policy!r}"
+            )
         _positive(
             self,
             "resolution_m",
@@ -411,6 +419,7 @@ class PlannerParams:
             raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
 
 
+FORMATION_POLICIES = ("when_needed", "never")
 HYPOTHESES = ("none", "route_not_allowed", "narrow_passage", "take_control")
 
 

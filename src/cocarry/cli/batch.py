@@ -90,6 +90,51 @@ def run(
 
 
 @app.command()
+def stress(
+    out: Path = typer.Option(Path("cocarry-results/stress"), "--out", help="Output folder."),
+    layouts: int = typer.Option(200, "--layouts", help="Generated layouts (× 3 volunteers)."),
+    seed: int = typer.Option(0, "--seed", help="The generator's seed."),
+    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+) -> None:
+    """Run the pair beyond the paper's rooms: seeded generated layouts (boxes, corridors,
+    doors, L-turns, dead ends, clutter) and building-like maps, with every volunteer;
+    write stress.json, metrics.csv, causes.csv and failures.html."""
+    import os
+
+    from cocarry.experiments.stress import run_stress
+
+    if layouts < 1:
+        fail(f"--layouts must be at least 1, got {layouts}", 2)
+    jobs = jobs or os.cpu_count() or 1
+    with progress_bar() as bar:
+        task = bar.add_task("cocarry stress", total=None, last="")
+
+        def progress(done: int, total: int, episode: dict | None) -> None:
+            last = "" if episode is None else (
+                f"{episode['scenario'].rsplit('/', 1)[-1]} · {episode['human']}: "
+                f"{'ok' if episode['success'] else episode.get('failure', 'no success')}"
+            )  # fmt: skip
+            bar.update(task, completed=done, total=total, last=last)
+
+        try:
+            summary = run_stress(out, layouts=layouts, seed=seed, jobs=jobs, progress=progress)
+        except KeyboardInterrupt:
+            bar.stop()
+            typer.echo(f"cocarry: interrupted; finished episodes are kept in {out}", err=True)
+            raise typer.Exit(130) from None
+        except CocarryError as err:
+            bar.stop()
+            fail(str(err), 2)
+    typer.echo(
+        f"{summary['succeeded']}/{summary['episodes']} episodes succeeded "
+        f"({summary['success_rate']:.1%}; without collision {summary['collision_free_rate']:.1%}) "
+        f"on {summary['layouts']} layouts → {out}/failures.html"
+    )
+    for why, count in summary["causes"].items():
+        typer.echo(f"  {count:4d}  {why}")
+
+
+@app.command()
 def sweep(
     scenario: str = typer.Argument(..., help="A built-in id or a scenario YAML file."),
     set_: list[str] = typer.Option(

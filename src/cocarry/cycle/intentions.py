@@ -160,25 +160,55 @@ class ExplicitIntentions:
         candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
         return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
 
+    def go_in_line(self, t: float, cx: float, cy: float, events: list[Event]) -> bool:
+        """The robot's own intention to carry in line where the side-by-side pair has no
+        route (``PlannerParams.formation_policy``): the narrow-passage intention, with its
+        sub-goal beyond the whole narrow stretch ahead (the goal when it is all narrow),
+        announced as a formation switch. False when the policy forbids it, the pair is in
+        line already, or no in-line route exists either."""
+        if self.params.planner.formation_policy == "never" or any(
+            i.kind is IntentionKind.NARROW_PASSAGE for i in self.active
+        ):
+            return False
+        t_end = t + self.params.intention.validity(IntentionKind.NARROW_PASSAGE)
+        others = tuple(i for i in self.active if i.kind is not IntentionKind.NARROW_PASSAGE)
+        candidate, _, text = self._passage(t, t_end, cx, cy, others, math.inf)
+        if candidate is None:
+            return False
+        self.active = (*others, candidate)
+        events.append(event(EventKind.FORMATION_SWITCH, "in line, " + text))
+        return True
+
     def _passage(
-        self, t: float, t_end: float, cx: float, cy: float, others: tuple[ActiveIntention, ...]
+        self,
+        t: float,
+        t_end: float,
+        cx: float,
+        cy: float,
+        others: tuple[ActiveIntention, ...],
+        within_m: float | None = None,
     ) -> Candidate:
-        """Narrow passage: in line, with a sub-goal beyond the passage on the in-line route."""
+        """Narrow passage: in line, with a sub-goal beyond the passage on the in-line route
+        (found within ``within_m`` ahead, the parameters' search distance by default)."""
         ip, goal = self.params.intention, self.navigator.goal
         in_line = replace(apply_intentions(others, goal), formation=Formation.IN_LINE, goal=goal)
         try:
             route = self.navigator.field_for(in_line).route(cx, cy)
         except PlanningError as err:
             return None, others, f"narrow_passage: {err}"
+        within = ip.passage_search_m if within_m is None else within_m
         stretch = narrow_stretch(
             route,
             self.navigator.grid,
             self.params.geometry.side_by_side_inflation_m,
             route.progress(cx, cy),
-            ip.passage_search_m,
+            within,
         )
-        if stretch is None:
+        if stretch is None and within_m is None:
             return None, others, f"narrow_passage: no passage within {ip.passage_search_m} m ahead"
-        subgoal = route.point_at(stretch[1] + ip.subgoal_beyond_m)
+        # beyond the stretch (with no stretch found on a route the side-by-side pair cannot
+        # take, the whole way: the goal)
+        end = route.length_m if stretch is None else stretch[1] + ip.subgoal_beyond_m
+        subgoal = route.point_at(min(end, route.length_m))
         candidate = ActiveIntention(IntentionKind.NARROW_PASSAGE, t, t_end, subgoal=subgoal)
         return candidate, others, f"narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})"

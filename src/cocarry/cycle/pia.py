@@ -27,7 +27,7 @@ from cocarry.cycle.unpressed import UnpressedIntentions
 from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
 from cocarry.info import CycleInfo
-from cocarry.model.explicit import apply_intentions
+from cocarry.model.explicit import Environment, apply_intentions
 from cocarry.model.projection import RolloutStart
 from cocarry.model.roles import PAIRS, RoleNumbers, RoleState, role_numbers, role_state
 from cocarry.params import CycleParams
@@ -190,10 +190,9 @@ class PIACycle:
         presses = self.intentions.presses
         self.intentions.handle(p, c[0], c[1], events)
         # 3. planning: the environment the intentions make, its route and waypoint
-        try:
-            env = nav.follow(self.intentions.active, t, c, events)
-        except PlanningError as err:
-            return self._stop(p, dt, f"no route: {err}", events)
+        env = self._environment(t, c, events)
+        if isinstance(env, str):  # no route: why
+            return self._stop(p, dt, env, events)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
         now, memory = s.for_tick(p, dt, pose, c, nav.waypoint, weights)
         r = self.tick.run(env, now, memory)
@@ -223,6 +222,18 @@ class PIACycle:
             s.fault = ""
         command = Command(r.v, r.omega, env.formation, s.goal_reached, reason)
         return command, self._info(t, dt, "", env.formation, c, r, events)
+
+    def _environment(self, t: float, c: XY, events: list[Event]) -> Environment | str:
+        """The environment the intentions make, with its route and waypoint renewed; where
+        the side-by-side pair has no route, the robot's own switch to in line first
+        (``PlannerParams.formation_policy``); or why there is no route."""
+        for attempt in range(2):
+            try:
+                return self.navigator.follow(self.intentions.active, t, c, events)
+            except PlanningError as err:
+                if attempt or not self.intentions.go_in_line(t, c[0], c[1], events):
+                    return f"no route: {err}"
+        raise AssertionError("unreachable")  # pragma: no cover
 
     def _frame_c(self, p: Perception, pose: tuple[float, float, float]) -> tuple[float, float]:
         """Frame C's origin: between the gripper and the handle when the handle is seen,

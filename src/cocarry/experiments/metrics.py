@@ -152,6 +152,7 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "seed": result.seed,
         "success": bool(reached and collisions == 0 and time_s <= loaded.scenario.time_limit_s),
         "end_reason": result.end_reason,
+        "failure": failure(result, reached, collisions, last),
         "time_s": round(time_s, 6),
         "path_length_m": path,
         "collisions": collisions,
@@ -192,3 +193,14 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "buttons_enabled": loaded.scenario.buttons_enabled,
         "cocarry_version": __version__,
     }
+
+
+def failure(result, reached: bool, collisions: int, last: dict[str, Any]) -> str:
+    """Why an episode did not succeed, in one line (``""`` when it did): how it ended, and
+    what held the robot at the end (its safe stop's reason)."""
+    if reached and collisions == 0:
+        return ""
+    if reached:
+        return f"{collisions} collision{'s' if collisions != 1 else ''}"
+    why = str(last.get("fault", "") or "")
+    return f"{result.end_reason}: {why}" if why else result.end_reason

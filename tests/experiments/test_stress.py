@@ -1,0 +1,82 @@
+"""The stress suite: seeded layouts beyond the paper's rooms, and what it writes."""
+
+import json
+
+import numpy as np
+
+from cocarry.experiments.episode import run_episode
+from cocarry.experiments.stress import KINDS, cause, draw_buildings, generate, run_stress
+from cocarry.humans import get_profile
+from cocarry.scenarios import load_scenario, parse_scenario
+
+NARROW_ROOM = """name: narrow-room
+arena: {width: 12.0, height: 6.0}
+obstacles:
+  - {type: rectangle, center: [6.0, 1.2], size: [4.0, 2.4]}
+  - {type: rectangle, center: [6.0, 4.75], size: [4.0, 2.5]}
+start: {robot: [1.5, 2.5, 0.0]}
+goal: [10.5, 3.0]
+time_limit_s: 120
+"""
+
+
+def test_the_generator_is_seeded_and_every_layout_loads(tmp_path):
+    first = generate(12, 5, tmp_path / "a")
+    again = generate(12, 5, tmp_path / "b")
+    other = generate(12, 6, tmp_path / "c")
+    assert [p.read_text() for p in first] == [p.read_text() for p in again]
+    assert [p.read_text() for p in first] != [p.read_text() for p in other]
+    assert {p.stem.split("-")[1] for p in first} == set(KINDS)  # every kind, in turn
+    for p in first:
+        load_scenario(p)  # valid by construction: the loader accepted each
+
+
+def test_the_building_maps_are_map_server_maps_the_loader_accepts(tmp_path):
+    paths = draw_buildings(tmp_path)
+    assert len(paths) == 3
+    for p in paths:
+        loaded = load_scenario(p)
+        assert loaded.grid.occupied.any() and not loaded.grid.occupied.all()
+    signed = load_scenario(tmp_path / "building-signed.yaml")
+    assert len(signed.signs) == 1
+
+
+def test_a_failure_cause_drops_what_differs_between_episodes():
+    assert cause({"success": True}) == ""
+    assert (
+        cause({"success": False, "failure": "time limit: force 283 N above the safety limit"})
+        == "time limit: force # N above the safety limit"
+    )
+    assert cause({"success": False, "failure": "time limit: no route: from (1.00, 2.00) to"}) == (
+        "time limit: no route: from to"
+    )
+
+
+def test_a_room_where_only_the_in_line_pair_fits_is_crossed_in_line():
+    loaded = parse_scenario(NARROW_ROOM, "narrow-room")
+    r = run_episode(loaded, get_profile("volunteer1"), 0)
+    assert r.metrics["success"], r.metrics["failure"]
+    switches = [e for e in r.events if e["source"] == "robot" and e["kind"] == "formation_switch"]
+    assert switches and switches[0]["t"] == 0.0  # no side-by-side route from the start
+    formation = np.array([row["formation"] for row in r.trace])
+    x = np.array([row["robot_x"] for row in r.trace])
+    assert set(formation[(x > 4.5) & (x < 7.5)]) == {"in_line"}  # across the corridor
+
+
+def test_the_never_policy_keeps_the_pair_side_by_side_and_says_why(tmp_path):
+    text = NARROW_ROOM + "params: {planner: {formation_policy: never}}\n"
+    r = run_episode(parse_scenario(text, "narrow-never"), get_profile("volunteer1"), 0)
+    assert not r.metrics["success"]
+    assert "no route" in r.metrics["failure"]
+
+
+def test_stress_writes_the_summary_the_causes_and_the_gallery(tmp_path):
+    summary = run_stress(tmp_path, layouts=2, seed=0, buildings=False)
+    assert summary["episodes"] == 6 and summary["layouts"] == 2
+    on_disk = json.loads((tmp_path / "stress.json").read_text())
+    assert on_disk["succeeded"] == summary["succeeded"]
+    causes = (tmp_path / "causes.csv").read_text().splitlines()
+    assert causes[0] == "cause,episodes" and len(causes) == 1 + len(summary["causes"])
+    gallery = (tmp_path / "failures.html").read_text()
+    assert gallery.count("<figure>") == summary["episodes"] - summary["succeeded"]
+    assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 6
