@@ -10,48 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
-from typing import NamedTuple
 
 from cocarry.errors import ParameterError
+from cocarry.numbers import ControllerNumbers, ForceNumbers, LimitNumbers
 from cocarry.types import Formation, IntentionKind, Mode
 
 # The groups the compiled tick reads, as named tuples of plain numbers (numba reads a
 # named tuple's fields by name, at a plain tuple's cost; a text would be slow there).
-
-
-class ForceNumbers(NamedTuple):
-    """:class:`ForceParams` as the tick takes them."""
-
-    d_max: float
-    f_rep_max: float
-    by_magnitude: bool  # obstacle_weighting == "magnitude"
-    f_att_max: float
-    d_goal: float
-    w_rep: float
-    w_att: float
-    f_max: float
-
-
-class ControllerNumbers(NamedTuple):
-    """:class:`ControllerParams` as the tick takes them."""
-
-    k_p: float
-    k_d: float
-    derivative_tau: float
-    linear_gain: float
-    angular_gain: float
-    pivot_compensation: bool
-
-
-class LimitNumbers(NamedTuple):
-    """:class:`LimitParams` as the tick takes them."""
-
-    v_min: float
-    v_max: float
-    omega_max: float
-    accel_max: float
-    alpha_max: float
-    period: float  # the base's own control period (s); inf: the cycle's measured one
 
 
 def _positive(obj: object, *names: str) -> None:
