@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from cocarry.experiments.episode import run_episode
 from cocarry.experiments.stress import KINDS, cause, draw_buildings, generate, run_stress
@@ -63,11 +64,41 @@ def test_a_room_where_only_the_in_line_pair_fits_is_crossed_in_line():
     assert set(formation[(x > 4.5) & (x < 7.5)]) == {"in_line"}  # across the corridor
 
 
-def test_the_never_policy_keeps_the_pair_side_by_side_and_says_why(tmp_path):
+def test_the_never_policy_keeps_the_pair_side_by_side_and_gives_up_without_a_route(tmp_path):
     text = NARROW_ROOM + "params: {planner: {formation_policy: never}}\n"
     r = run_episode(parse_scenario(text, "narrow-never"), get_profile("volunteer1"), 0)
-    assert not r.metrics["success"]
-    assert "no route" in r.metrics["failure"]
+    assert not r.metrics["success"] and r.metrics["end_reason"] == "no route"
+    assert r.metrics["failure"].startswith("no route for 10 s: no collision-free route")
+    assert r.metrics["time_s"] == pytest.approx(10.0, abs=0.05)  # not the 120 s time limit
+    assert r.metrics["formation_switches"] == 0
+
+
+def test_a_pair_that_stands_still_away_from_the_goal_is_given_up_as_stuck():
+    from cocarry.scenarios.loader import builtin_text
+
+    # robot as slave, and the person never pulls: nothing moves
+    text = builtin_text("paper2") + "faults:\n  - {kind: let_go, start_s: 0.0}\n"
+    r = run_episode(parse_scenario(text, "paper2-let-go"), get_profile("volunteer1"), 0)
+    assert r.metrics["end_reason"] == "stuck", r.metrics["failure"]
+    assert r.metrics["failure"].startswith("stuck at (")
+    assert 20.0 <= r.metrics["time_s"] < 60.0  # 20 s after it last moved: not the time limit
+    assert r.metrics["time_stuck_s"] == pytest.approx(17.0, abs=0.05)  # counted from 3 s on
+
+
+def test_the_progress_watch_moves_its_circle_with_the_pair():
+    from cocarry.experiments.progress import ProgressWatch
+    from cocarry.params import CycleParams
+
+    watch = ProgressWatch(CycleParams(stuck_give_up_s=2.0, stuck_radius_m=0.3), (10.0, 0.0))
+    dt = 0.5
+    # creeping 0.1 m every half second: leaves each 0.3 m circle within 2 s, never stuck
+    assert not any(watch.check(k * dt, dt, (0.1 * k, 0.0), "") for k in range(40))
+    # then standing: stuck 2 s after the last move out of the circle
+    ends = [watch.check(20.0 + k * dt, dt, (5.0, 0.0), "") for k in range(6)]
+    assert ends[:4] == ["", "", "", ""] and ends[4].startswith("stuck at (5.00, 0.00) for 2 s")
+    # standing at the goal is arriving, not being stuck
+    near = ProgressWatch(CycleParams(stuck_give_up_s=2.0), (0.0, 0.0))
+    assert not any(near.check(k * dt, dt, (0.2, 0.0), "") for k in range(20))
 
 
 def test_stress_writes_the_summary_the_causes_and_the_gallery(tmp_path):

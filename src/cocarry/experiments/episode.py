@@ -19,6 +19,7 @@ import numpy as np
 from cocarry.cycle import PIACycle
 from cocarry.events import EventKind, any_of, logged
 from cocarry.experiments.metrics import NUMBERS, episode_metrics
+from cocarry.experiments.progress import ProgressWatch
 from cocarry.experiments.trace import Trace
 from cocarry.humans.person import SimulatedPerson, Task
 from cocarry.humans.profiles import HumanProfile
@@ -46,6 +47,8 @@ class EpisodeResult:
     events: list[dict[str, Any]] = field(default_factory=list)  # {t, source, text}
     contacts: list[dict[str, Any]] = field(default_factory=list)
     end_reason: str = ""
+    end_detail: str = ""  # where and why, for an episode given up ("stuck", "no route")
+    time_stuck_s: float = 0.0  # standing still away from the goal (see experiments.progress)
     metrics: dict[str, Any] = field(default_factory=dict)
 
     def column(self, name: str) -> np.ndarray:
@@ -173,6 +176,8 @@ class Episode:
         self.tick = 0
         self.done = False
         self.reason = "time limit"
+        self.watch = ProgressWatch(params, (float(s.goal[0]), float(s.goal[1])))
+        self._dt = sim.dt
         self._last_route_id: int | None = None
         self._person_log_seen = 0
         if recorder is not None:
@@ -265,10 +270,10 @@ class Episode:
                 result.routes.append({"t": state.t, "reason": why, "points": route.points.tolist()})
             self._last_route_id = now
 
+        (ax, ay), (bx, by) = state.grasp, state.handle
+        cx, cy = (ax + bx) / 2, (ay + by) / 2
         at_goal = info.goal_reached
         if not at_goal:
-            (ax, ay), (bx, by) = state.grasp, state.handle
-            cx, cy = (ax + bx) / 2, (ay + by) / 2
             at_goal = math.hypot(s.goal[0] - cx, s.goal[1] - cy) < params.planner.goal_tolerance_m
         if (
             at_goal
@@ -278,6 +283,10 @@ class Episode:
             return self._end("goal reached")
         if s.collision_policy == "end" and self.world.contacts:
             return self._end("collision")
+        give_up = self.watch.check(state.t, self._dt, (cx, cy), getattr(info, "fault", ""))
+        if give_up:  # bounded: no route, or stuck, for too long
+            result.end_detail = give_up
+            return self._end("no route" if give_up.startswith("no route") else "stuck")
         if self.tick == self.n_ticks:
             return self._end("time limit")
         self.state = self.world.step(command, action)
@@ -295,6 +304,7 @@ class Episode:
             self._end(reason)
         result = self.result
         result.end_reason = self.reason
+        result.time_stuck_s = self.watch.time_stuck_s
         result.contacts = [
             {"t": c.t, "body": c.body, "x": c.x, "y": c.y} for c in self.world.contacts
         ]

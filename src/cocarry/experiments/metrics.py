@@ -153,6 +153,10 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "success": bool(reached and collisions == 0 and time_s <= loaded.scenario.time_limit_s),
         "end_reason": result.end_reason,
         "failure": failure(result, reached, collisions, last),
+        "time_stuck_s": round(float(getattr(result, "time_stuck_s", 0.0)), 6),
+        "formation_switches": sum(
+            1 for e in result.events if e["source"] == "robot" and e["kind"] == "formation_switch"
+        ),
         "time_s": round(time_s, 6),
         "path_length_m": path,
         "collisions": collisions,
@@ -202,5 +206,7 @@ def failure(result, reached: bool, collisions: int, last: dict[str, Any]) -> str
         return ""
     if reached:
         return f"{collisions} collision{'s' if collisions != 1 else ''}"
-    why = str(last.get("fault", "") or "")
+    why = getattr(result, "end_detail", "") or str(last.get("fault", "") or "")
+    if why.startswith(result.end_reason):
+        return why
     return f"{result.end_reason}: {why}" if why else result.end_reason

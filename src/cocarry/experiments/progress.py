@@ -1,0 +1,57 @@
+"""Whether an episode still gets anywhere: the bounded give-up of a pair that has no
+route, or whose bar has stopped moving away from the goal.
+
+A pair is stuck while its bar's midpoint stays within ``stuck_radius_m`` of where it
+was (the circle moves on each time the midpoint leaves it) away from the goal (beyond
+the planner's settle radius); after ``stuck_give_up_s`` so, the episode ends with
+``end_reason: "stuck"``, where and what the robot was doing. After
+``no_route_give_up_s`` of safe stops for want of a route it ends with ``"no route"``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cocarry.params import CycleParams
+
+_COUNTS_AFTER_S = 3.0  # time_stuck_s counts standing still from this long on
+
+
+class ProgressWatch:
+    """One episode's watch: fed each tick, it says when to give up and why."""
+
+    def __init__(self, params: CycleParams, goal: tuple[float, float]) -> None:
+        self.params = params
+        self.goal = goal
+        self.anchor: tuple[float, float] | None = None
+        self.since = 0.0
+        self.no_route_since: float | None = None
+        self.time_stuck_s = 0.0
+
+    def check(self, t: float, dt: float, c: tuple[float, float], fault: str) -> str:
+        """``""`` while the episode gets somewhere; else why it ends (``"stuck: …"`` or
+        ``"no route: …"``), for the bar's midpoint ``c`` and the cycle's ``fault``."""
+        p = self.params
+        if fault.startswith("no route"):
+            if self.no_route_since is None:
+                self.no_route_since = t
+            elif t - self.no_route_since >= p.no_route_give_up_s:
+                return (
+                    f"no route for {p.no_route_give_up_s:g} s: {fault.removeprefix('no route: ')}"
+                )
+        else:
+            self.no_route_since = None
+        near_goal = math.dist(c, self.goal) <= p.planner.settle_radius_m
+        if self.anchor is None or near_goal or math.dist(c, self.anchor) > p.stuck_radius_m:
+            self.anchor, self.since = c, t
+            return ""
+        still = t - self.since
+        if still >= _COUNTS_AFTER_S:
+            self.time_stuck_s += dt
+        if still >= p.stuck_give_up_s:
+            doing = fault or "driving"
+            return (
+                f"stuck at ({self.anchor[0]:.2f}, {self.anchor[1]:.2f}) for "
+                f"{p.stuck_give_up_s:g} s ({doing})"
+            )
+        return ""
