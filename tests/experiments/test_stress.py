@@ -48,8 +48,11 @@ def test_a_failure_cause_drops_what_differs_between_episodes():
         cause({"success": False, "failure": "time limit: force 283 N above the safety limit"})
         == "time limit: force # N above the safety limit"
     )
-    assert cause({"success": False, "failure": "time limit: no route: from (1.00, 2.00) to"}) == (
-        "time limit: no route: from to"
+    assert cause(
+        {"success": False, "failure": "no route for 10 s: from (1.00, 2.00) to (3, 4)"}
+    ) == ("no route for # s:")
+    assert cause({"success": False, "failure": "stuck for 20 s (driving) at (4.46, 2.69)"}) == (
+        "stuck for # s (driving)"
     )
 
 
@@ -80,7 +83,7 @@ def test_a_pair_that_stands_still_away_from_the_goal_is_given_up_as_stuck():
     text = builtin_text("paper2") + "faults:\n  - {kind: let_go, start_s: 0.0}\n"
     r = run_episode(parse_scenario(text, "paper2-let-go"), get_profile("volunteer1"), 0)
     assert r.metrics["end_reason"] == "stuck", r.metrics["failure"]
-    assert r.metrics["failure"].startswith("stuck at (")
+    assert r.metrics["failure"].startswith("stuck for 20 s (driving) at (")
     assert 20.0 <= r.metrics["time_s"] < 60.0  # 20 s after it last moved: not the time limit
     assert r.metrics["time_stuck_s"] == pytest.approx(17.0, abs=0.05)  # counted from 3 s on
 
@@ -95,7 +98,7 @@ def test_the_progress_watch_moves_its_circle_with_the_pair():
     assert not any(watch.check(k * dt, dt, (0.1 * k, 0.0), "") for k in range(40))
     # then standing: stuck 2 s after the last move out of the circle
     ends = [watch.check(20.0 + k * dt, dt, (5.0, 0.0), "") for k in range(6)]
-    assert ends[:4] == ["", "", "", ""] and ends[4].startswith("stuck at (5.00, 0.00) for 2 s")
+    assert ends[:4] == ["", "", "", ""] and ends[4] == "stuck for 2 s (driving) at (5.00, 0.00)"
     # standing at the goal is arriving, not being stuck
     near = ProgressWatch(CycleParams(stuck_give_up_s=2.0), (0.0, 0.0))
     assert not any(near.check(k * dt, dt, (0.2, 0.0), "") for k in range(20))

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import numpy as np
+
 from cocarry.cycle.navigator import Navigator
 from cocarry.errors import PlanningError
 from cocarry.events import Event, EventKind, event
@@ -43,6 +45,7 @@ class ExplicitIntentions:
         self.buttons: tuple[bool, ...] = ()
         self.presses = 0
         self._pressed_at: dict[int, float] = {}
+        self.switch_at: tuple[float, float] | None = None  # a formation switch on its way
         # the tuple of intentions watched, its earliest end and its sub-goals
         self._watch: tuple[object, float, tuple] = (None, math.inf, ())
 
@@ -164,12 +167,25 @@ class ExplicitIntentions:
         """The robot's own intention to carry in line where the side-by-side pair has no
         route (``PlannerParams.formation_policy``): the narrow-passage intention, with its
         sub-goal beyond the whole narrow stretch ahead (the goal when it is all narrow),
-        announced as a formation switch. False when the policy forbids it, the pair is in
-        line already, or no in-line route exists either."""
+        announced as a formation switch.
+
+        The bar turns where it can: while the place where the bar's far end and the
+        person can swing round (:meth:`_turning_place`) lies ahead on the in-line route,
+        the pair first goes there side by side (:attr:`switch_at`, announced as the
+        switch ahead), and switches on arriving. False when the policy forbids it, the
+        pair is in line already, or no in-line route exists either."""
         if self.params.planner.formation_policy == "never" or any(
             i.kind is IntentionKind.NARROW_PASSAGE for i in self.active
         ):
             return False
+        if self.switch_at is None:  # not on the way to a turning place yet: find one
+            place = self._turning_place(cx, cy)
+            if place is not None:
+                self.switch_at = place
+                where = f"({place[0]:.2f}, {place[1]:.2f})"
+                events.append(event(EventKind.FORMATION_SWITCH, f"in line ahead, at {where}"))
+                return True
+        self.switch_at = None  # here: there, or no side-by-side way there either
         t_end = t + self.params.intention.validity(IntentionKind.NARROW_PASSAGE)
         others = tuple(i for i in self.active if i.kind is not IntentionKind.NARROW_PASSAGE)
         candidate, _, text = self._passage(t, t_end, cx, cy, others, math.inf)
@@ -178,6 +194,41 @@ class ExplicitIntentions:
         self.active = (*others, candidate)
         events.append(event(EventKind.FORMATION_SWITCH, "in line, " + text))
         return True
+
+    def reached_switch(self, cx: float, cy: float) -> bool:
+        """Whether the pair has come to the place it switches at (then it switches)."""
+        place = self.switch_at
+        near = 2 * self.params.planner.goal_tolerance_m
+        return place is not None and math.hypot(place[0] - cx, place[1] - cy) < near
+
+    def _turning_place(self, cx: float, cy: float) -> tuple[float, float] | None:
+        """The last point before the narrow stretch on the in-line route where the bar can
+        turn: the grid's clearance there is at least the bar's length and the person's
+        radius (the far end and the person swing about frame C within that), and the
+        side-by-side pair fits. None when it is here already (within 1 m) or there is
+        none."""
+        g, nav = self.params.geometry, self.navigator
+        in_line = replace(
+            apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE, goal=nav.goal
+        )
+        try:
+            route = nav.field_for(in_line).route(cx, cy)
+        except PlanningError:
+            return None
+        here = route.progress(cx, cy)
+        stretch = narrow_stretch(route, nav.grid, g.side_by_side_inflation_m, here, math.inf)
+        if stretch is None:
+            return None
+        rows, cols = nav.grid.shape
+        res, x0, y0 = nav.grid.resolution_m, nav.grid.x0, nav.grid.y0
+        need = max(g.bar_length_m + g.human_radius_m, g.side_by_side_inflation_m)
+        for s in np.arange(stretch[0], here, -res):  # from the stretch back towards here
+            x, y = route.point_at(float(s))
+            r = min(max(int((y - y0) / res), 0), rows - 1)
+            c = min(max(int((x - x0) / res), 0), cols - 1)
+            if nav.grid.clearance_m[r, c] >= need:
+                return None if s - here < 1.0 else (x, y)
+        return None
 
     def _passage(
         self,

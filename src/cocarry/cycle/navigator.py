@@ -44,6 +44,7 @@ class Navigator:
         """Forget the episode's route (the fields stay cached)."""
         self.env: Environment | None = None
         self.env_from: tuple[ActiveIntention, ...] = ()  # the intentions env was made from
+        self.env_goal: tuple[float, float] | None = None  # and the goal, if not the task's
         self.cost_field: CostField | None = None
         self.route: Route | None = None
         self.waypoint: tuple[float, float] = (0.0, 0.0)
@@ -122,13 +123,20 @@ class Navigator:
         t: float,
         c: tuple[float, float],
         events: list[Event],
+        goal: tuple[float, float] | None = None,
     ) -> Environment:
         """The environment of ``intentions``, replanned if it changed, and the route and
-        waypoint from ``c`` renewed when due (or when anything happened this tick).
-        Raises :class:`~cocarry.errors.PlanningError` when there is no route."""
+        waypoint from ``c`` renewed when due (or when anything happened this tick);
+        ``goal``: another goal than the task's for now (where the pair will change its
+        formation). Raises :class:`~cocarry.errors.PlanningError` when there is no route."""
         env = self.env
-        if env is None or not (intentions is self.env_from or intentions == self.env_from):
-            env = apply_intentions(intentions, self.goal)
+        if (
+            env is None
+            or goal != self.env_goal
+            or not (intentions is self.env_from or intentions == self.env_from)
+        ):
+            env = apply_intentions(intentions, self.goal if goal is None else goal)
+        self.env_goal = goal
         if not (self.env is env or self.env == env):
             self.cost_field = self.field_for(env)
             if self.env is not None:

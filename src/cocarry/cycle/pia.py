@@ -227,11 +227,14 @@ class PIACycle:
         """The environment the intentions make, with its route and waypoint renewed; where
         the side-by-side pair has no route, the robot's own switch to in line first
         (``PlannerParams.formation_policy``); or why there is no route."""
-        for attempt in range(2):
+        mine = self.intentions
+        if mine.reached_switch(c[0], c[1]):  # where the pair turns into line: now
+            mine.go_in_line(t, c[0], c[1], events)
+        for attempt in range(3):
             try:
-                return self.navigator.follow(self.intentions.active, t, c, events)
+                return self.navigator.follow(mine.active, t, c, events, mine.switch_at)
             except PlanningError as err:
-                if attempt or not self.intentions.go_in_line(t, c[0], c[1], events):
+                if attempt == 2 or not mine.go_in_line(t, c[0], c[1], events):
                     return f"no route: {err}"
         raise AssertionError("unreachable")  # pragma: no cover
 

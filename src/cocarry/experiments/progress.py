@@ -50,8 +50,6 @@ class ProgressWatch:
             self.time_stuck_s += dt
         if still >= p.stuck_give_up_s:
             doing = fault or "driving"
-            return (
-                f"stuck at ({self.anchor[0]:.2f}, {self.anchor[1]:.2f}) for "
-                f"{p.stuck_give_up_s:g} s ({doing})"
-            )
+            where = f"({self.anchor[0]:.2f}, {self.anchor[1]:.2f})"
+            return f"stuck for {p.stuck_give_up_s:g} s ({doing}) at {where}"
         return ""

@@ -233,7 +233,7 @@ def cause(metrics: dict[str, Any]) -> str:
     if metrics.get("success"):
         return ""
     text = str(metrics.get("failure") or metrics.get("end_reason") or "unknown")
-    text = re.sub(r"\([^)]*\)", "", text)  # places: (x, y)
+    text = re.sub(r"\s*(at |from |to )?\(-?[\d.]+, -?[\d.]+\)", "", text)  # places: at (x, y)
     text = re.sub(r"-?\d+(\.\d+)?(e[-+]?\d+)?", "#", text)
     return re.sub(r"\s+", " ", text).strip()
 
