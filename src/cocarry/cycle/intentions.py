@@ -205,8 +205,8 @@ class ExplicitIntentions:
         """The last point before the narrow stretch on the in-line route where the bar can
         turn: the grid's clearance there is at least the bar's length and the person's
         radius (the far end and the person swing about frame C within that), and the
-        side-by-side pair fits. None when it is here already (within 1 m) or there is
-        none."""
+        side-by-side pair fits. None when it is here already (as :meth:`reached_switch`
+        has it) or there is none."""
         g, nav = self.params.geometry, self.navigator
         in_line = replace(
             apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE, goal=nav.goal
@@ -227,7 +227,8 @@ class ExplicitIntentions:
             r = min(max(int((y - y0) / res), 0), rows - 1)
             c = min(max(int((x - x0) / res), 0), cols - 1)
             if nav.grid.clearance_m[r, c] >= need:
-                return None if s - here < 1.0 else (x, y)
+                near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
+                return None if s - here < near else (x, y)
         return None
 
     def _passage(
