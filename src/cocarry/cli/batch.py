@@ -52,7 +52,7 @@ def run(
                 if episode is None
                 else (
                     f"{episode['scenario']} · {episode['human']} · seed {episode['seed']}: "
-                    f"{'ok' if episode['success'] else 'no success'}"
+                    f"{'ok' if episode['success'] else episode.get('failure') or 'no success'}"
                 )
             )
             bar.update(task, completed=done, total=total, last=last)

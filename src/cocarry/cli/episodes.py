@@ -118,7 +118,8 @@ def simulate(
     m = result.metrics
     typer.echo(
         f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
-        f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+        f"({m['failure'] or m['end_reason']}) in {m['time_s']:.1f} s, "
+        f"{m['collisions']} collisions, "
         f"peak force {m['peak_human_force_N']:.0f} N, human "
         + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
         + f" → {out}"
