@@ -696,3 +696,46 @@ def test_frame_c_alone_is_the_first_body_point_to_the_bit(x, y, th, formation):
 
     build = PairBuild(CycleParams())
     assert build.c_origin(x, y, th, formation) == build.points(x, y, th, formation)[0]
+
+
+def test_one_body_leaving_an_obstacle_does_not_let_another_close_in():
+    """The person at a wall and moving away from it, the robot 5 cm from a box ahead:
+    the monitor judges each body, so the robot's approach is slowed (before, the closest
+    body, the person, leaving its wall let everything through)."""
+    from cocarry.control.action import Zones
+    from cocarry.control.monitor import GridClearance, monitor_scale
+    from cocarry.cycle.build import PairBuild
+
+    ahead = box(5.33 + 0.5, 5.0, 1.0, 0.8)  # its face at x = 5.33, for y in 4.6 .. 5.4
+    behind = box(4.98 - 0.5, 6.4, 1.0, 0.8)  # the person's left: its face at x = 4.98
+    obstacles = ObstacleMap((0, 0, 10, 10), [ahead, behind])
+    build = PairBuild(CycleParams())
+    body = build.body(Formation.SIDE_BY_SIDE)
+    c, points = build.points(5.0, 5.0, 0.0, Formation.SIDE_BY_SIDE)
+    person = points[2]
+    assert person[0] - person[2] - 4.98 == pytest.approx(0.02)  # 2 cm from its wall
+    grid = GridClearance(np.zeros((100, 100)), 0.0, 0.0, 0.1)  # no shortcut: look exactly
+    v = 0.3
+    scale = monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (v, 0.0), points, c, body,
+                          Zones(0.02, 0.08), 0.8)  # fmt: skip
+    # the robot: 0.05 m from the box, 0.02 m of stop zone: v ≤ √(2 · 0.8 · 0.03) = 0.219
+    assert scale == pytest.approx(math.sqrt(2 * 0.8 * 0.03) / v, rel=1e-9)
+    # backing away from the box takes the person into its wall, 2 cm off: within the
+    # stop zone, so that is held too
+    assert monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (-v, 0.0), points, c, body,
+                         Zones(0.02, 0.08), 0.8) == 0.0  # fmt: skip
+
+
+def test_a_slave_robot_at_a_corner_slides_round_it_instead_of_waiting():
+    """paper2 · volunteer3 · seeds 4 and 7 stopped at a box's corner for good: the
+    monitor stopped the command, and the force kept pointing into the corner. The robot
+    now turns alone where turning is clear, and goes on."""
+    from cocarry.experiments.episode import run_episode
+    from cocarry.humans import get_profile
+    from cocarry.scenarios import load_scenario
+
+    for seed in (4, 7):
+        r = run_episode(load_scenario("paper2"), get_profile("volunteer3"), seed)
+        assert r.metrics["success"], (seed, r.metrics["failure"])
+        slides = [e for e in r.events if e["source"] == "robot" and "slide" in e["text"]]
+        assert slides, seed

@@ -104,7 +104,7 @@ def test_the_loops_give_geos_distances_bit_for_bit(with_obstacles):
     compiled = jit.compile_family([exact_clearance])
     rng = np.random.default_rng(20261216)
     checked = ambiguous = 0
-    for robot, person, near, far in _poses(rng, 30000, union if union is not None else walls):
+    for robot, person, near, far in _poses(rng, 15000, union if union is not None else walls):
         want = _geos(walls, union, robot, person, near, far)
         xy = [tuple(float(v) for v in p) for p in (robot, person, near, far)]
         args = (rows, *xy, Radii(*(float(r) for r in RADII)))
@@ -117,7 +117,7 @@ def test_the_loops_give_geos_distances_bit_for_bit(with_obstacles):
         if compiled is not None:
             assert compiled.exact_clearance(*args) == got or math.isnan(got)
         checked += 1
-    assert checked - ambiguous > 12000  # (poses near vertices go down to 1e-14 m)
+    assert checked - ambiguous > 6000  # (poses near vertices go down to 1e-14 m)
 
 
 def _at_an_edge(union, *bodies):

@@ -65,6 +65,7 @@ class Drive(NamedTuple):
     pd: tuple[float, float, float, float]  # the PD's new error and its rate, x and y
     effort: XY  # the PD's output (N)
     scale: float  # the collision monitor's factor: 1 when it did nothing
+    slid: bool  # it stopped the command, and only its turn (or its drive) was kept
 
 
 def drive(
@@ -95,8 +96,23 @@ def drive(
     scale = monitor_scale(
         obstacles, grid, pose, (v, omega), points, cc, body, rule.zones, limits.accel_max
     )
-    if scale < 1.0:
+    slid = False
+    if scale == 0.0:  # slide along: the turn alone, or the drive alone, where that is clear
+        z, a = rule.zones, limits.accel_max
+        for part in ((0.0, omega), (v, 0.0)):
+            if part[0] == 0.0 and part[1] == 0.0:
+                continue
+            # as the limits let it come from the last command: what the base would do; a
+            # turn alone once the base has stopped (braking, it would still close in)
+            kept = limit_twist_xy(part[0], part[1], previous[0], previous[1], dt, limits, True)
+            if part[0] == 0.0 and kept[0] != 0.0:
+                continue
+            if monitor_scale(obstacles, grid, pose, kept, points, cc, body, z, a) == 1.0:
+                v, omega = kept
+                slid = True
+                break
+    if scale < 1.0 and not slid:
         v, omega = limit_twist_xy(
             scale * v, scale * omega, previous[0], previous[1], dt, limits, scale > 0.0
         )
-    return Drive(v, omega, (ex, ey, dx, dy), (ux, uy), scale)
+    return Drive(v, omega, (ex, ey, dx, dy), (ux, uy), scale, slid)

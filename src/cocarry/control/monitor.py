@@ -98,17 +98,24 @@ def monitor_scale(
     here = with_bar(points, x, y, th, c, body)
     if clear_on_grid(here, reach, grid):
         return 1.0
-    near = clearance(obstacles, here, c, reach)
-    if near >= reach:
+    if clearance(obstacles, here, c, reach) >= reach:
         return 1.0
     tau = 0.1  # how far ahead the command is judged (s), to tell approaching from leaving
     heading = th + omega * tau / 2
     x1, y1 = x + v * tau * math.cos(heading), y + v * tau * math.sin(heading)
     th1 = th + omega * tau
     c1, moved = body_points(x1, y1, th1, body)
-    later = clearance(obstacles, with_bar(moved, x1, y1, th1, c1, body), c1, reach)
-    if later >= near:
-        return 1.0
-    allowed = math.sqrt(2 * a * max(0.0, near - stop_zone))
+    later = with_bar(moved, x1, y1, th1, c1, body)
     speed = max(abs(v), abs(omega) * body.bar_length, 1e-9)
-    return min(1.0, allowed / speed)
+    scale = 1.0
+    # body by body: one moving away (the person leaving a wall) does not let another
+    # (the robot) close in
+    for i in range(len(here)):
+        near = clearance(obstacles, [here[i]], c, reach)
+        if near >= reach:
+            continue
+        if clearance(obstacles, [later[i]], c1, reach) >= near:
+            continue  # this body keeps its distance or leaves
+        allowed = math.sqrt(2 * a * max(0.0, near - stop_zone))
+        scale = min(scale, allowed / speed)
+    return scale

@@ -98,6 +98,7 @@ class CompiledTick:
         self.at_rest = TickResult(  # a safe stop's: no forces, the parameters' weights
             zero, zero, zero, 0.0, zero, 0.0, RolePair.ROBOT_LEADS.value, role_numbers(RoleState()),
             0.0, aw.w_e, aw.w_h, zero, zero, False, math.nan, 0.0, 0.0, (0.0,) * 4, zero, 1.0,
+            False,
         )  # fmt: skip
 
     def constants(self, env: Environment) -> TickConstants:

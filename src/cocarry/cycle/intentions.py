@@ -29,6 +29,7 @@ from cocarry.planning.route import narrow_stretch
 from cocarry.types import Formation, IntentionKind, Mode, Perception
 
 Candidate = tuple[ActiveIntention | None, tuple[ActiveIntention, ...], str]
+_HERE = (math.nan, math.nan)  # _turning_place: the bar turns where the pair is
 
 
 class ExplicitIntentions:
@@ -180,7 +181,7 @@ class ExplicitIntentions:
             return False
         if self.switch_at is None:  # not on the way to a turning place yet: find one
             place = self._turning_place(cx, cy)
-            if place is not None:
+            if place is not None and place is not _HERE:
                 self.switch_at = place
                 where = f"({place[0]:.2f}, {place[1]:.2f})"
                 events.append(event(EventKind.FORMATION_SWITCH, f"in line ahead, at {where}"))
@@ -205,8 +206,9 @@ class ExplicitIntentions:
         """The last point before the narrow stretch on the in-line route where the bar can
         turn: the grid's clearance there is at least the bar's length and the person's
         radius (the far end and the person swing about frame C within that), and the
-        side-by-side pair fits. None when it is here already (as :meth:`reached_switch`
-        has it) or there is none."""
+        side-by-side pair fits; short of such a place, the roomiest one before the
+        stretch. :data:`_HERE` when that is here (as :meth:`reached_switch` has it), or
+        when the way is narrow from here on (the pair is in a narrow place already)."""
         g, nav = self.params.geometry, self.navigator
         in_line = replace(
             apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE, goal=nav.goal
@@ -217,19 +219,24 @@ class ExplicitIntentions:
             return None
         here = route.progress(cx, cy)
         stretch = narrow_stretch(route, nav.grid, g.side_by_side_inflation_m, here, math.inf)
-        if stretch is None:
-            return None
+        if stretch is None or stretch[0] <= here:  # narrow from here on: turn where it is
+            return _HERE
         rows, cols = nav.grid.shape
         res, x0, y0 = nav.grid.resolution_m, nav.grid.x0, nav.grid.y0
         need = max(g.bar_length_m + g.human_radius_m, g.side_by_side_inflation_m)
+        near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
+        best, room = (here, cx, cy), -math.inf
         for s in np.arange(stretch[0], here, -res):  # from the stretch back towards here
             x, y = route.point_at(float(s))
             r = min(max(int((y - y0) / res), 0), rows - 1)
             c = min(max(int((x - x0) / res), 0), cols - 1)
-            if nav.grid.clearance_m[r, c] >= need:
-                near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
-                return None if s - here < near else (x, y)
-        return None
+            clearance = float(nav.grid.clearance_m[r, c])
+            if clearance >= need:
+                best = (float(s), x, y)
+                break
+            if clearance > room:
+                best, room = (float(s), x, y), clearance
+        return _HERE if best[0] - here < near else (best[1], best[2])
 
     def _passage(
         self,

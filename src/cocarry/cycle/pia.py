@@ -97,7 +97,7 @@ class _Memory:
         reason = ""
         scale = r.monitor_scale
         if scale < 1.0:  # the collision monitor slows down, and stops, before contact
-            doing = "stop" if scale == 0.0 else "slow"
+            doing = "slow" if scale > 0.0 else ("slide" if r.monitor_slid else "stop")
             reason = "collision monitor: " + doing
             if self.monitor != reason:
                 events.append(event(EventKind.MONITOR, doing))

@@ -128,6 +128,7 @@ class TickResult(NamedTuple):
     pd: tuple[float, float, float, float]  # the PD's new error and its rate, x and y
     effort: XY  # the PD's output (N)
     monitor_scale: float  # the collision monitor's factor: 1 when it did nothing
+    monitor_slid: bool  # it stopped the command but kept its turn or its drive alone
 
 
 def decide(
@@ -185,7 +186,7 @@ def decide(
     previous, limits = memory.previous, k.drive.limits
     if memory.goal_reached or arrived:
         v, omega = limit_twist_xy(0.0, 0.0, previous[0], previous[1], now.dt, limits, True)
-        command = Drive(v, omega, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0), 1.0)
+        command = Drive(v, omega, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0), 1.0, False)
     else:
         grid = GridClearance(clearance, k.grid.x0, k.grid.y0, k.grid.cell)
         state = DriveState(memory.pd, previous, now.dt)
@@ -195,6 +196,7 @@ def decide(
         sensed.f_rep, sensed.f_goal, sensed.f_env, sensed.f_h_raw_norm, sensed.f_h,
         sensed.cos_phi, suggested, roles, i_im, w_e, w_h, f_des, f_human, arrived,
         settled_since, command.v, command.omega, command.pd, command.effort, command.scale,
+        command.slid,
     )  # fmt: skip
 
 
