@@ -98,7 +98,8 @@ def monitor_scale(
     here = with_bar(points, x, y, th, c, body)
     if clear_on_grid(here, reach, grid):
         return 1.0
-    if clearance(obstacles, here, c, reach) >= reach:
+    near = clearance(obstacles, here, c, reach)
+    if near >= reach:
         return 1.0
     tau = 0.1  # how far ahead the command is judged (s), to tell approaching from leaving
     heading = th + omega * tau / 2
@@ -107,15 +108,16 @@ def monitor_scale(
     c1, moved = body_points(x1, y1, th1, body)
     later = with_bar(moved, x1, y1, th1, c1, body)
     speed = max(abs(v), abs(omega) * body.bar_length, 1e-9)
+    if clearance(obstacles, later, c1, reach) < near:  # closer than the closest is now
+        return min(1.0, math.sqrt(2 * a * max(0.0, near - stop_zone)) / speed)
+    # the closest keeps its distance: body by body, as one leaving its obstacle (the person
+    # stepping from a wall) must not let another (the robot) close in
     scale = 1.0
-    # body by body: one moving away (the person leaving a wall) does not let another
-    # (the robot) close in
     for i in range(len(here)):
-        near = clearance(obstacles, [here[i]], c, reach)
-        if near >= reach:
+        if clear_on_grid([here[i]], reach, grid):
             continue
-        if clearance(obstacles, [later[i]], c1, reach) >= near:
-            continue  # this body keeps its distance or leaves
-        allowed = math.sqrt(2 * a * max(0.0, near - stop_zone))
-        scale = min(scale, allowed / speed)
+        near = clearance(obstacles, [here[i]], c, reach)
+        if near >= reach or clearance(obstacles, [later[i]], c1, reach) >= near:
+            continue  # far enough, or keeping its distance, or leaving
+        scale = min(scale, math.sqrt(2 * a * max(0.0, near - stop_zone)) / speed)
     return scale

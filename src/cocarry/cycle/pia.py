@@ -228,8 +228,8 @@ class PIACycle:
         the side-by-side pair has no route, the robot's own switch to in line first
         (``PlannerParams.formation_policy``); or why there is no route."""
         mine = self.intentions
-        if mine.reached_switch(c[0], c[1]):  # where the pair turns into line: now
-            mine.go_in_line(t, c[0], c[1], events)
+        if mine.switch_at is not None and mine.reached_switch(c[0], c[1]):
+            mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now
         for attempt in range(3):
             try:
                 return self.navigator.follow(mine.active, t, c, events, mine.switch_at)

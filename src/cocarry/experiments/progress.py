@@ -23,29 +23,37 @@ class ProgressWatch:
     def __init__(self, params: CycleParams, goal: tuple[float, float]) -> None:
         self.params = params
         self.goal = goal
-        self.anchor: tuple[float, float] | None = None
+        self.anchor = (math.inf, math.inf)  # where the circle is (first tick: it moves)
         self.since = 0.0
         self.no_route_since: float | None = None
         self.time_stuck_s = 0.0
+        self._radius2 = params.stuck_radius_m**2
 
     def check(self, t: float, dt: float, c: tuple[float, float], fault: str) -> str:
-        """``""`` while the episode gets somewhere; else why it ends (``"stuck: …"`` or
-        ``"no route: …"``), for the bar's midpoint ``c`` and the cycle's ``fault``."""
+        """``""`` while the episode gets somewhere; else why it ends (``"stuck …"`` or
+        ``"no route …"``), for the bar's midpoint ``c`` and the cycle's ``fault``. (Every
+        tick: the usual one costs a subtraction or two.)"""
         p = self.params
-        if fault.startswith("no route"):
-            if self.no_route_since is None:
+        if fault:
+            if not fault.startswith("no route"):
+                self.no_route_since = None
+            elif self.no_route_since is None:
                 self.no_route_since = t
             elif t - self.no_route_since >= p.no_route_give_up_s:
-                return (
-                    f"no route for {p.no_route_give_up_s:g} s: {fault.removeprefix('no route: ')}"
-                )
+                why = fault.removeprefix("no route: ")
+                return f"no route for {p.no_route_give_up_s:g} s: {why}"
         else:
             self.no_route_since = None
-        near_goal = math.dist(c, self.goal) <= p.planner.settle_radius_m
-        if self.anchor is None or near_goal or math.dist(c, self.anchor) > p.stuck_radius_m:
+        dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
+        if dx * dx + dy * dy > self._radius2:  # out of the circle: it moves with the pair
             self.anchor, self.since = c, t
             return ""
         still = t - self.since
+        if still < _COUNTS_AFTER_S and still < p.stuck_give_up_s:
+            return ""
+        if math.dist(c, self.goal) <= p.planner.settle_radius_m:  # resting at the goal
+            self.anchor, self.since = c, t
+            return ""
         if still >= _COUNTS_AFTER_S:
             self.time_stuck_s += dt
         if still >= p.stuck_give_up_s:
