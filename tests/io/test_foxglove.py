@@ -47,6 +47,31 @@ def test_the_scene_mcap_holds_the_scene_and_plot_channels(tmp_path):
     assert counts["/scene"] == counts["/pia/plot"] == ticks
 
 
+def test_a_formation_switch_is_announced_in_the_foxglove_log(tmp_path):
+    from mcap.reader import make_reader
+
+    room = tmp_path / "narrow.yaml"
+    room.write_text(
+        "name: narrow\narena: {width: 12.0, height: 6.0}\nobstacles:\n"
+        "  - {type: rectangle, center: [6.0, 1.2], size: [4.0, 2.4]}\n"
+        "  - {type: rectangle, center: [6.0, 4.75], size: [4.0, 2.5]}\n"
+        "start: {robot: [1.5, 2.5, 0.0]}\ngoal: [10.5, 3.0]\ntime_limit_s: 3\n"
+    )
+    out = tmp_path / "scene.mcap"
+    result = CliRunner().invoke(
+        app, ["simulate", str(room), "--foxglove", str(out), "--out", str(tmp_path / "run")]
+    )
+    assert result.exit_code == 0, result.output
+    with out.open("rb") as f:
+        logged = [
+            (schema.name, message.data)
+            for schema, channel, message in make_reader(f).iter_messages()
+            if channel.topic == "/pia/events"
+        ]
+    assert logged and {name for name, _ in logged} == {"foxglove.Log"}  # the Log panel's
+    assert any(b"formation switch: in line ahead" in data for _, data in logged)
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

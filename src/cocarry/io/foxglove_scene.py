@@ -39,6 +39,9 @@ class FoxgloveScene:
         self.context = context
         self.scene = channels.SceneUpdateChannel("/scene", context=context)
         self.plot = _fg.Channel("/pia/plot", message_encoding="json", context=context)
+        # the robot's events (its announcements: formation switches, replans, safe stops)
+        # for Foxglove's Log panel
+        self.events = channels.LogChannel("/pia/events", context=context)
         self.realtime = realtime
         self._wall_clock: float | None = None
         self._static: list[Any] = []
@@ -189,6 +192,12 @@ class FoxgloveScene:
         )
         ns = round(t * 1e9)
         self.scene.log(m.SceneUpdate(entities=entities), log_time=ns)
+        for e in info.events:
+            level = m.LogLevel.Warning if e.kind == "safe_stop" else m.LogLevel.Info
+            self.events.log(
+                m.Log(timestamp=ts, level=level, message=e.text, name=str(e.kind)),
+                log_time=ns,
+            )
         self.plot.log(
             json.dumps(
                 {
