@@ -42,6 +42,13 @@ def record(path: Path, scenario="paper4", topics=None, recorder=BagRecorder):
     return result
 
 
+def replayed_from(tmp_path: Path, name: str, recorder):
+    """A bag of ``recorder``'s making, and ``cocarry replay`` of it into ``tmp_path / r``."""
+    path = tmp_path / name
+    record(path, recorder=recorder)
+    return path, CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+
+
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     path = tmp_path_factory.mktemp("bags") / "paper4.mcap"
@@ -265,9 +272,7 @@ class _NaNPose(BagRecorder):
 
 
 def test_a_nan_pose_in_a_bag_stops_the_cycle_and_is_reported_not_an_internal_error(tmp_path):
-    path = tmp_path / "nan.mcap"
-    record(path, recorder=_NaNPose)
-    result = CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+    _, result = replayed_from(tmp_path, "nan.mcap", _NaNPose)
     assert result.exit_code == 0, result.output
     assert "the robot's pose is not finite on 20 ticks (first at t = 1.00 s)" in result.stderr
     import json
@@ -298,9 +303,7 @@ class _WrongTypeOnTheWrench(BagRecorder):
 
 
 def test_a_topic_with_messages_of_another_type_is_refused_by_name(tmp_path):
-    path = tmp_path / "wrong.mcap"
-    record(path, recorder=_WrongTypeOnTheWrench)
-    result = CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+    path, result = replayed_from(tmp_path, "wrong.mcap", _WrongTypeOnTheWrench)
     assert result.exit_code == 2, result.output
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in result.output, result.stderr
@@ -328,9 +331,7 @@ class _PoseFromTheFarFuture(BagRecorder):
 
 
 def test_a_pose_stamped_far_away_is_refused_before_the_replay_starts(tmp_path):
-    path = tmp_path / "future.mcap"
-    record(path, recorder=_PoseFromTheFarFuture)
-    result = CliRunner().invoke(app, ["replay", str(path), "--out", str(tmp_path / "r")])
+    _, result = replayed_from(tmp_path, "future.mcap", _PoseFromTheFarFuture)
     assert result.exit_code == 2, result.output
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
