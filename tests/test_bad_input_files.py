@@ -59,6 +59,20 @@ def simulate(tmp_path, scenario_text=SCENARIO):
     return ["simulate", "s.yaml", "--out", "out"]
 
 
+def given_as(tmp_path, where: str, data: bytes) -> tuple[list[str], str]:
+    """``data`` as the map YAML (of a scenario using it), the ``--topics`` file of a replay
+    or a live configuration; the command that reads it, and the file's name."""
+    if where == "map":
+        write_map(tmp_path)
+        (tmp_path / "map.yaml").write_bytes(data)
+        return simulate(tmp_path), "map.yaml"
+    name = f"{where}.yaml"
+    (tmp_path / name).write_bytes(data)
+    if where == "topics":
+        return ["replay", "x.mcap", "--topics", name, "--out", "out"], name
+    return ["live", "--config", name, "--dry-run"], name
+
+
 # --- hangs: what is not a regular file is never read --------------------------------------
 
 
@@ -117,16 +131,8 @@ def test_a_key_given_twice_is_refused(tmp_path, where, text):
     if where == "scenario":
         args = simulate(tmp_path, "arena: {width: 6, height: 5}\nstart: {robot: [1, 1.5, 0]}\n"
                         "goal: [4, 1.5]\n" + text)  # fmt: skip
-    elif where == "map":
-        write_map(tmp_path)
-        (tmp_path / "map.yaml").write_text(text)
-        args = simulate(tmp_path)
-    elif where == "topics":
-        (tmp_path / "topics.yaml").write_text(text)
-        args = ["replay", "x.mcap", "--topics", "topics.yaml", "--out", "out"]
     else:
-        (tmp_path / "live.yaml").write_text(text)
-        args = ["live", "--config", "live.yaml", "--dry-run"]
+        args, _ = given_as(tmp_path, where, text.encode())
     refused(tmp_path, args, "is given twice")
 
 
@@ -135,33 +141,14 @@ def test_a_key_given_twice_is_refused(tmp_path, where, text):
 
 @pytest.mark.parametrize("where", ["map", "topics", "live"])
 def test_binary_files_are_refused_as_not_text(tmp_path, where):
-    data = bytes(range(256)) * 4
-    if where == "map":
-        write_map(tmp_path)
-        (tmp_path / "map.yaml").write_bytes(data)
-        args = simulate(tmp_path)
-    elif where == "topics":
-        (tmp_path / "topics.yaml").write_bytes(data)
-        args = ["replay", "x.mcap", "--topics", "topics.yaml", "--out", "out"]
-    else:
-        (tmp_path / "live.yaml").write_bytes(data)
-        args = ["live", "--config", "live.yaml", "--dry-run"]
+    args, _ = given_as(tmp_path, where, bytes(range(256)) * 4)
     refused(tmp_path, args, "not a text file")
 
 
 @pytest.mark.parametrize("where", ["map", "topics", "live"])
 def test_a_yaml_syntax_error_is_one_line_with_line_and_column(tmp_path, where):
     text = "a: [1, 2\nb: 3\n"
-    if where == "map":
-        write_map(tmp_path)
-        (tmp_path / "map.yaml").write_text(text)
-        args, name = simulate(tmp_path), "map.yaml"
-    elif where == "topics":
-        (tmp_path / "topics.yaml").write_text(text)
-        args, name = ["replay", "x.mcap", "--topics", "topics.yaml", "--out", "out"], "topics"
-    else:
-        (tmp_path / "live.yaml").write_text(text)
-        args, name = ["live", "--config", "live.yaml", "--dry-run"], "live.yaml"
+    args, name = given_as(tmp_path, where, text.encode())
     refused(tmp_path, args, name, "line 2, column")
 
 
