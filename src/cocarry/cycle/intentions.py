@@ -221,16 +221,13 @@ class ExplicitIntentions:
         stretch = narrow_stretch(route, nav.grid, g.side_by_side_inflation_m, here, math.inf)
         if stretch is None or stretch[0] <= here:  # narrow from here on: turn where it is
             return _HERE
-        rows, cols = nav.grid.shape
-        res, x0, y0 = nav.grid.resolution_m, nav.grid.x0, nav.grid.y0
+        grid = nav.grid
         need = max(g.bar_length_m + g.human_radius_m, g.side_by_side_inflation_m)
         near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
         best, room = (here, cx, cy), -math.inf
-        for s in np.arange(stretch[0], here, -res):  # from the stretch back towards here
+        for s in np.arange(stretch[0], here, -grid.resolution_m):  # back towards here
             x, y = route.point_at(float(s))
-            r = min(max(int((y - y0) / res), 0), rows - 1)
-            c = min(max(int((x - x0) / res), 0), cols - 1)
-            clearance = float(nav.grid.clearance_m[r, c])
+            clearance = float(grid.clearance_m[grid.cell_of(x, y)])
             if clearance >= need:
                 best = (float(s), x, y)
                 break
