@@ -94,7 +94,10 @@ def monitor_scale(
     x, y, th = pose
     v, omega = twist
     a = accel_max
-    reach = stop_zone + max(slow_zone, v * v / (2 * a) + 0.05)
+    # the fastest body point: the base, or the bar's far end swinging round (braking from
+    # it takes speed² / 2a, which is how far ahead the monitor must look)
+    speed = max(abs(v), abs(omega) * body.bar_length, 1e-9)
+    reach = stop_zone + max(slow_zone, speed * speed / (2 * a) + 0.05)
     here = with_bar(points, x, y, th, c, body)
     if clear_on_grid(here, reach, grid):
         return 1.0
@@ -107,7 +110,6 @@ def monitor_scale(
     th1 = th + omega * tau
     c1, moved = body_points(x1, y1, th1, body)
     later = with_bar(moved, x1, y1, th1, c1, body)
-    speed = max(abs(v), abs(omega) * body.bar_length, 1e-9)
     if clearance(obstacles, later, c1, reach) < near:  # closer than the closest is now
         return min(1.0, math.sqrt(2 * a * max(0.0, near - stop_zone)) / speed)
     # the closest keeps its distance: body by body, as one leaving its obstacle (the person
