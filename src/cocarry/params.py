@@ -130,6 +130,15 @@ class PairGeometry:
         """Commanded yaw of the bar relative to the robot heading (rad)."""
         return math.pi / 2 if formation is Formation.SIDE_BY_SIDE else math.pi
 
+    @property
+    def turn_room_m(self) -> float:
+        """The clearance (m) the pair needs about the bar's midpoint to change formation:
+        the bar swings a quarter turn about the gripper, so its far end comes
+        ``sqrt(1 + 1/4)·L`` from where the midpoint was, and the person walks round with
+        it; never less than the side-by-side pair's own."""
+        swing = math.sqrt(1.25) * self.bar_length_m + self.human_radius_m
+        return max(swing, self.side_by_side_inflation_m)
+
     def inflation_m(self, formation: Formation) -> float:
         if formation is Formation.SIDE_BY_SIDE:
             return self.side_by_side_inflation_m

@@ -93,7 +93,7 @@ class CompiledTick:
         self._twin: tuple[object, object] | None = None  # (compiled functions or None, obstacles)
         self._discs: tuple[object, np.ndarray] = ((), np.zeros((0, 3)))
         self._env: tuple[object, ...] = (None,)  # see inputs_for
-        self.explicit = Explicit(False, False)  # of the environment last run in
+        self.explicit = Explicit(False, False, False)  # of the environment last run in
         zero = (0.0, 0.0)
         self.at_rest = TickResult(  # a safe stop's: no forces, the parameters' weights
             zero, zero, zero, 0.0, zero, 0.0, RolePair.ROBOT_LEADS.value, role_numbers(RoleState()),
@@ -133,9 +133,9 @@ class CompiledTick:
                 self._discs = (env.discs, np.array(env.discs, dtype=float).reshape(-1, 3))
             discs = self._discs[1]
         kinds = env.kinds
-        explicit = Explicit(
-            IntentionKind.TAKE_CONTROL in kinds, IntentionKind.NARROW_PASSAGE in kinds
-        )
+        narrow = IntentionKind.NARROW_PASSAGE in kinds
+        to_goal = narrow and math.dist(env.goal, self.goal) < self.params.planner.goal_tolerance_m
+        explicit = Explicit(IntentionKind.TAKE_CONTROL in kinds, narrow, to_goal)
         k = self.constants(env)  # compiled: as a one-row record (cheaper to cross)
         constants = k if compiled is None else jit.one_row(k)
         self._env = (env, compiled, obstacles, discs, constants, explicit)

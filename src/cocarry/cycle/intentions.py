@@ -78,10 +78,10 @@ class ExplicitIntentions:
     def _expire(self, t: float, cx: float, cy: float, events: list[Event]) -> None:
         watch = self._watch
         if watch[0] is not self.active:  # the earliest end and the sub-goals, per tuple
-            subgoals = tuple(
+            subgoals = tuple(  # (one at the goal is never done: the pair arrives in line)
                 i.subgoal
                 for i in self.active
-                if i.kind is IntentionKind.NARROW_PASSAGE and i.subgoal
+                if i.kind is IntentionKind.NARROW_PASSAGE and i.subgoal and not self._at_goal(i)
             )
             ends = [i.t_end for i in self.active]
             watch = self._watch = (self.active, min(ends, default=math.inf), subgoals)
@@ -100,11 +100,18 @@ class ExplicitIntentions:
                 for i in kept
                 if i.kind is IntentionKind.NARROW_PASSAGE
                 and i.subgoal
+                and not self._at_goal(i)
                 and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy) < near
             )
         if expired or done:  # otherwise the same intentions: keep the tuple
             events.extend(event(EventKind.COMPLETED, "narrow_passage") for _ in done)
             self.active = tuple(i for i in kept if i not in done)
+
+    def _at_goal(self, intention: ActiveIntention) -> bool:
+        """Whether a narrow passage's sub-goal is the task's goal (then it is never done:
+        the pair arrives in line, as :class:`~cocarry.cycle.tick.Explicit` has it)."""
+        goal, tolerance = self.navigator.goal, self.params.planner.goal_tolerance_m
+        return math.dist(intention.subgoal, goal) < tolerance
 
     def press(
         self,
@@ -173,7 +180,8 @@ class ExplicitIntentions:
         The bar turns where it can: while the place where the bar's far end and the
         person can swing round (:meth:`_turning_place`) lies ahead on the in-line route,
         the pair first goes there side by side (:attr:`switch_at`, announced as the
-        switch ahead), and switches on arriving. False when the policy forbids it, the
+        switch ahead), and switches on arriving. The intention lasts until its sub-goal (a
+        press lasts its validity). False when the policy forbids it, the
         pair is in line already, or no in-line route exists either."""
         if self.params.planner.formation_policy == "never" or any(
             i.kind is IntentionKind.NARROW_PASSAGE for i in self.active
@@ -187,7 +195,7 @@ class ExplicitIntentions:
                 events.append(event(EventKind.FORMATION_SWITCH, f"in line ahead, at {where}"))
                 return True
         self.switch_at = None  # here: there, or no side-by-side way there either
-        t_end = t + self.params.intention.validity(IntentionKind.NARROW_PASSAGE)
+        t_end = math.inf  # until its sub-goal: running out mid-way would swing the bar there
         others = tuple(i for i in self.active if i.kind is not IntentionKind.NARROW_PASSAGE)
         candidate, _, text = self._passage(t, t_end, cx, cy, others, math.inf)
         if candidate is None:
@@ -204,9 +212,9 @@ class ExplicitIntentions:
 
     def _turning_place(self, cx: float, cy: float) -> tuple[float, float] | None:
         """The last point before the narrow stretch on the in-line route where the bar can
-        turn: the grid's clearance there is at least the bar's length and the person's
-        radius (the far end and the person swing about frame C within that), and the
-        side-by-side pair fits; short of such a place, the roomiest one before the
+        turn: the grid's clearance there is at least
+        :attr:`~cocarry.params.PairGeometry.turn_room_m` (the far end and the person swing
+        round within that); short of such a place, the roomiest one before the
         stretch. :data:`_HERE` when that is here (as :meth:`reached_switch` has it), or
         when the way is narrow from here on (the pair is in a narrow place already)."""
         g, nav = self.params.geometry, self.navigator
@@ -222,7 +230,7 @@ class ExplicitIntentions:
         if stretch is None or stretch[0] <= here:  # narrow from here on: turn where it is
             return _HERE
         grid = nav.grid
-        need = max(g.bar_length_m + g.human_radius_m, g.side_by_side_inflation_m)
+        need = g.turn_room_m
         near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
         best, room = (here, cx, cy), -math.inf
         for s in np.arange(stretch[0], here, -grid.resolution_m):  # back towards here
@@ -234,6 +242,21 @@ class ExplicitIntentions:
             if clearance > room:
                 best, room = (float(s), x, y), clearance
         return _HERE if best[0] - here < near else (best[1], best[2])
+
+    def _room_to_turn(self, route, s_end: float) -> float:
+        """Where on ``route`` past a narrow stretch ending at ``s_end`` the pair turns back
+        side by side: ``subgoal_beyond_m`` past it, or further on, at the first place where
+        the bar can swing round (:meth:`_turning_place`'s clearance), as the bar must not
+        swing into what it has just passed; the route's end when there is none."""
+        grid = self.navigator.grid
+        need = self.params.geometry.turn_room_m
+        s = s_end + self.params.intention.subgoal_beyond_m
+        while s < route.length_m:
+            x, y = route.point_at(s)
+            if float(grid.clearance_m[grid.cell_of(x, y)]) >= need:
+                return s
+            s += grid.resolution_m
+        return route.length_m
 
     def _passage(
         self,
@@ -264,7 +287,7 @@ class ExplicitIntentions:
             return None, others, f"narrow_passage: no passage within {ip.passage_search_m} m ahead"
         # beyond the stretch (with no stretch found on a route the side-by-side pair cannot
         # take, the whole way: the goal)
-        end = route.length_m if stretch is None else stretch[1] + ip.subgoal_beyond_m
+        end = route.length_m if stretch is None else self._room_to_turn(route, stretch[1])
         subgoal = route.point_at(min(end, route.length_m))
         candidate = ActiveIntention(IntentionKind.NARROW_PASSAGE, t, t_end, subgoal=subgoal)
         return candidate, others, f"narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})"

@@ -202,7 +202,8 @@ class PIACycle:
             return self._stop(
                 p, dt, f"force {r.f_h_raw_norm:.0f} N above the safety limit of {limit}", events
             )
-        reason = s.keep(r, self.tick.explicit.narrow_passage, events)
+        explicit = self.tick.explicit
+        reason = s.keep(r, explicit.narrow_passage and not explicit.to_goal_in_line, events)
         if params.inference.enabled and params.mode is Mode.PIA and not s.goal_reached:
             pressed = presses != self.intentions.presses
             self.inference.update(t, pose, c, r.f_h, p.robot_twist, env, pressed, events)

@@ -72,6 +72,7 @@ class Explicit(NamedTuple):
 
     take_control: bool
     narrow_passage: bool
+    to_goal_in_line: bool  # the narrow passage's sub-goal is the goal: it arrives in line
 
 
 class TickInputs(NamedTuple):
@@ -149,7 +150,7 @@ def decide(
     :func:`~cocarry.model.roles.update_numbers`); the implicit intention and the desired
     force (eqs 11, 13-15: ``w_E`` times the adversarial gain and no potentiation against
     an adversarial human, no human term for the teacher); the goal test (:func:`at_goal`,
-    unless reached or a narrow passage is on); then, unless at the goal,
+    unless reached or a narrow passage short of the goal is on); then, unless at the goal,
     :func:`~cocarry.control.action.drive` on the desired force (the collision monitor
     reads ``clearance`` first), and at the goal the quickest coordinated stop.
     """
@@ -181,7 +182,7 @@ def decide(
     f_human = human_contribution_xy(hx, hy, i_im)
     arrived = False
     settled_since = memory.settled_since
-    if not memory.goal_reached and not explicit.narrow_passage:
+    if not memory.goal_reached and (not explicit.narrow_passage or explicit.to_goal_in_line):
         arrived, settled_since = at_goal(now.t, at.c, f_des, k.goal_test, settled_since)
     previous, limits = memory.previous, k.drive.limits
     if memory.goal_reached or arrived:

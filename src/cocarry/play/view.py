@@ -191,18 +191,20 @@ class View:
         pg.draw.circle(screen, COLOURS["waypoint"], w, 4, 1)
         for intention in info.intentions:
             left = intention.remaining_s(t)
+            shown = left if math.isfinite(left) else None  # None: until its sub-goal
+            lasts = f"{left:.0f} s" if shown is not None else "until reached"
             if intention.disc is not None:
                 x, y, r = intention.disc
                 p = self.to_screen(x, y)
                 pg.draw.circle(screen, COLOURS["virtual_obstacle"], p, max(3, int(r * self.scale)))
                 self._text(
                     screen,
-                    f"not allowed {left:.0f} s",
+                    f"not allowed {lasts}",
                     (p[0] + 6, p[1] - 8),
                     COLOURS["stop"],
                     self.small,
                 )
-                self._log("virtual_obstacle", p, COLOURS["virtual_obstacle"], remaining_s=left)
+                self._log("virtual_obstacle", p, COLOURS["virtual_obstacle"], remaining_s=shown)
             if intention.subgoal is not None:
                 p = self.to_screen(*intention.subgoal)
                 r = max(6, int(self.scale * 0.1))
@@ -213,12 +215,12 @@ class View:
                 )
                 self._text(
                     screen,
-                    f"sub-goal {left:.0f} s",
+                    f"sub-goal {lasts}",
                     (p[0] + r + 2, p[1] - 6),
                     COLOURS["subgoal"],
                     self.small,
                 )
-                self._log("subgoal", p, COLOURS["subgoal"], remaining_s=left)
+                self._log("subgoal", p, COLOURS["subgoal"], remaining_s=shown)
 
     def _draw_pair(self, screen, s, game: Any) -> None:
         pg = self.pg
@@ -345,9 +347,11 @@ class View:
             self._text(screen, "none", (x + 8, y), COLOURS["muted"], self.small)
             y += lh - 4
         for intention in info.intentions:
+            left = intention.remaining_s(info.t)
+            lasts = f"{left:.1f} s left" if math.isfinite(left) else "until its sub-goal"
             self._text(
                 screen,
-                f"{intention.kind.value}: {intention.remaining_s(info.t):.1f} s left",
+                f"{intention.kind.value}: {lasts}",
                 (x + 8, y),
                 font=self.small,
             )
