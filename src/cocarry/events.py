@@ -25,6 +25,7 @@ class EventKind(StrEnum):
     EXPIRED = "expired"
     COMPLETED = "completed"
     FORMATION_SWITCH = "formation_switch"
+    RECOVERY = "recovery"
     BUTTON_UNASSIGNED = "button_unassigned"
     BUTTON_IGNORED = "button_ignored"
     GOAL_REACHED = "goal_reached"
@@ -53,6 +54,7 @@ _TEMPLATES = {
     EventKind.EXPIRED: "expired {}",
     EventKind.COMPLETED: "completed {}",
     EventKind.FORMATION_SWITCH: "formation switch: {}",
+    EventKind.RECOVERY: "recovery: {}",
     EventKind.BUTTON_UNASSIGNED: "button {} is unassigned: ignored",
     EventKind.BUTTON_IGNORED: "button {} ({}) ignored in mode {}",
     EventKind.GOAL_REACHED: "goal reached",

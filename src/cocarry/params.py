@@ -476,6 +476,9 @@ class CycleParams:
     no_route_give_up_s: float = 10.0
     stuck_give_up_s: float = 20.0
     stuck_radius_m: float = 0.3
+    # stalled this long, the robot tries its recovery behaviours (cocarry.cycle.recovery;
+    # 0 turns them off)
+    recovery_after_s: float = 6.0
     slow_zone_m: float = 0.08
     stop_zone_m: float = 0.02
 
@@ -486,6 +489,11 @@ class CycleParams:
         )  # fmt: skip
         if not isinstance(self.mode, Mode):
             raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")
+        after = self.recovery_after_s
+        if not (isinstance(after, int | float) and math.isfinite(after) and after >= 0):
+            raise ParameterError(
+                f"CycleParams.recovery_after_s must be a finite number >= 0, got {after!r}"
+            )
 
     def on_base_clock(self, period_s: float) -> CycleParams:
         """These parameters for a base whose control period is ``period_s`` (see

@@ -204,6 +204,21 @@ class ExplicitIntentions:
         events.append(event(EventKind.FORMATION_SWITCH, "in line, " + text))
         return True
 
+    def other_formation(self, t: float, cx: float, cy: float, events: list[Event]) -> str:
+        """A recovery's try of the other formation (:mod:`cocarry.cycle.recovery`): side
+        by side again when in line (where side by side has no route, the next tick's
+        planning turns the pair into line afresh, from here); else in line, as the robot's
+        own switch. What it did."""
+        if any(i.kind is IntentionKind.NARROW_PASSAGE for i in self.active):
+            narrow = IntentionKind.NARROW_PASSAGE
+            self.active = tuple(i for i in self.active if i.kind is not narrow)
+            self.switch_at = None
+            return "side by side"
+        self.switch_at = None
+        if self.go_in_line(t, cx, cy, events):
+            return "in line"
+        return "none (no in-line route, or the policy is never)"
+
     def reached_switch(self, cx: float, cy: float) -> bool:
         """Whether the pair has come to the place it switches at (then it switches)."""
         place = self.switch_at

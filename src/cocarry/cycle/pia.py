@@ -22,6 +22,7 @@ from cocarry.cycle.compiled import NOMINAL_DT, CompiledTick
 from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
 from cocarry.cycle.projections import Projector
+from cocarry.cycle.recovery import Recovery
 from cocarry.cycle.tick import TickInputs, TickMemory, TickResult
 from cocarry.cycle.unpressed import UnpressedIntentions
 from cocarry.errors import InvalidInputError, PlanningError
@@ -151,6 +152,7 @@ class PIACycle:
             p.inference, self.intentions, self.navigator, self.projector
         )
         self.tick = CompiledTick(p, obstacles, self.grid, self.goal, self.build)
+        self.recovery = Recovery(p, self.grid, self.goal)
         self.reset()
         self.navigator.warm_up()
         self.tick.warm_up()
@@ -161,6 +163,7 @@ class PIACycle:
         self.navigator.reset()
         self.intentions.reset()
         self.inference.reset()
+        self.recovery.reset()
 
     @property
     def last_command(self) -> tuple[float, float]:
@@ -193,8 +196,11 @@ class PIACycle:
         env = self._environment(t, c, events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
+        waypoint = self._recover(t, c, events)  # a stalled pair's way out
+        if isinstance(waypoint, str):  # every behaviour tried: why it stops
+            return self._stop(p, dt, waypoint, events)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
-        now, memory = s.for_tick(p, dt, pose, c, nav.waypoint, weights)
+        now, memory = s.for_tick(p, dt, pose, c, waypoint, weights)
         r = self.tick.run(env, now, memory)
         if r.f_h_raw_norm > params.safety_force_N:
             # power and force limiting (ISO/TS 15066): a pull this hard is no intention
@@ -239,6 +245,28 @@ class PIACycle:
                     return f"no route: {err}"
         raise AssertionError("unreachable")  # pragma: no cover
 
+    def _recover(self, t: float, c: XY, events: list[Event]) -> XY | str:
+        """The tick's waypoint: the route's, or a back-off's while the robot recovers
+        from a stall (:mod:`cocarry.cycle.recovery`); why it stops once it has tried
+        everything."""
+        rec, nav = self.recovery, self.navigator
+        if rec.gave_up:
+            return rec.give_up_reason()
+        if self._s.goal_reached:
+            return nav.waypoint
+        behaviour = rec.watch(t, c)
+        if behaviour == "give up":
+            return rec.give_up_reason()
+        if behaviour in ("back off", "back off further"):
+            if not rec.back_off(t, c, behaviour == "back off further", events):
+                events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
+        elif behaviour == "replan":  # a back-off has ended
+            nav.next_update = -math.inf  # the route from where the pair is, next tick
+        elif behaviour == "other formation":
+            done = self.intentions.other_formation(t, c[0], c[1], events)
+            events.append(event(EventKind.RECOVERY, "other formation: " + done))
+        return self._waypoint()
+
     def _frame_c(self, p: Perception, pose: tuple[float, float, float]) -> tuple[float, float]:
         """Frame C's origin: between the gripper and the handle when the handle is seen,
         else where the formation puts it."""
@@ -273,6 +301,11 @@ class PIACycle:
         info = self._info(p.t, dt, reason, formation, (0.0, 0.0), None, events)
         return Command(v, omega, formation, stopping=True, reason=reason), info
 
+    def _waypoint(self) -> XY:
+        """The waypoint the tick steers for: a back-off's, or the route's."""
+        backing_off = self.recovery.waypoint
+        return self.navigator.waypoint if backing_off is None else backing_off
+
     def _info(
         self,
         t: float,
@@ -292,7 +325,7 @@ class PIACycle:
         else:
             suggested = PAIRS[r.suggested]
         return CycleInfo(  # positional, in its fields' order: a keyword costs 30 ns
-            t, dt, self.params.mode, fault, s.goal_reached, formation, c, nav.waypoint,
+            t, dt, self.params.mode, fault, s.goal_reached, formation, c, self._waypoint(),
             r.f_rep, r.f_goal, r.f_env, r.f_h, r.i_im, r.cos_phi, r.f_human, r.f_des, r.w_e,
             r.w_h, r.effort, current, suggested, mine.active, tuple(events), nav.route,
             nav.replans, nav.route_switches, mine.presses, s.roles.switches, s.projections,

@@ -5,7 +5,9 @@ A pair is stuck while its bar's midpoint stays within ``stuck_radius_m`` of wher
 was (the circle moves on each time the midpoint leaves it) away from the goal (beyond
 the planner's settle radius); after ``stuck_give_up_s`` so, the episode ends with
 ``end_reason: "stuck"``, where and what the robot was doing. After
-``no_route_give_up_s`` of safe stops for want of a route it ends with ``"no route"``.
+``no_route_give_up_s`` of safe stops for want of a route it ends with ``"no route"``;
+at once, when the robot itself stops for good having tried its recovery behaviours
+(:mod:`cocarry.cycle.recovery`).
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ class ProgressWatch:
         ``"no route …"``), for the bar's midpoint ``c`` and the cycle's ``fault``. (Every
         tick: the usual one costs a subtraction or two.)"""
         p = self.params
+        if fault.startswith("stuck at "):  # the robot tried its recoveries, and stopped
+            return fault
         if fault:
             if not fault.startswith("no route"):
                 self.no_route_since = None

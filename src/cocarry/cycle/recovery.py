@@ -1,0 +1,125 @@
+"""The robot's way out of a stall: recovery behaviours in the spirit of Nav2's, in the PIA
+cycle's own terms.
+
+A pair is stalled while its bar's midpoint stays within :data:`_STALL_RADIUS_M` of one
+place for ``CycleParams.recovery_after_s``, away from the goal, with the cycle running
+(not in a safe stop). Then the robot tries, in turn, one behaviour per stall, each
+announced as a ``recovery`` event:
+
+1. **back off**: the waypoint moves, for a few seconds, to the roomiest place within
+   :data:`_BACK_OFF_M` of the bar's midpoint, away from what it is stuck against. The
+   tick runs as ever — virtual forces, the person's force, the collision monitor and the
+   limits — only its attraction points elsewhere: out of the corner the forces held the
+   pair in, and with room for the bar to turn. Then it replans the route from where the
+   pair has got to;
+2. **other formation**: in line if side by side (where an in-line route exists), side by
+   side if in line (where side by side has no route, the cycle's planning turns the pair
+   into line afresh, from where it is);
+3. **back off further**: again, twice as far.
+
+Once the pair gets going again (it leaves the stall's circle and keeps moving for
+:data:`_GOING_AGAIN_S`), the next stall starts from the first behaviour. After the last
+one the robot gives up: it stops, saying what it tried (``"stuck: tried …"``), and an
+episode ends as ``stuck``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cocarry.events import Event, EventKind, event
+from cocarry.params import CycleParams
+from cocarry.planning.grid import OccupancyGrid
+
+XY = tuple[float, float]
+
+_STALL_RADIUS_M = 0.3  # a pair whose midpoint stays this near one place is stalled
+_BACK_OFF_M = 1.0  # how far the first back-off looks for room (the second: twice)
+_BACK_OFF_S = 3.0  # how long a back-off lasts at most
+_GOING_AGAIN_S = 10.0  # moving this long after a recovery: the next stall starts afresh
+BEHAVIOURS = ("back off", "other formation", "back off further")
+
+
+class Recovery:
+    """One episode's stall watch and recovery behaviours (see the module)."""
+
+    def __init__(self, params: CycleParams, grid: OccupancyGrid, goal: XY) -> None:
+        self.params = params
+        self.grid = grid
+        self.goal = goal
+        self.reset()
+
+    def reset(self) -> None:
+        """No stall seen, no behaviour tried."""
+        self.anchor: XY = (math.inf, math.inf)
+        self.since = 0.0
+        self.tried = 0  # behaviours tried since the pair last got going
+        self.count = 0  # recoveries this episode
+        self.waypoint: XY | None = None  # a back-off's, while it lasts
+        self.until = -math.inf
+        self.going_since: float | None = None
+        self.gave_up = False
+
+    def watch(self, t: float, c: XY) -> str:
+        """Fed each running tick with the bar's midpoint ``c``: the behaviour to start now
+        (one of :data:`BEHAVIOURS`), ``"replan"`` as a back-off ends, ``"give up"`` after
+        the last behaviour, or ``""``."""
+        after = self.params.recovery_after_s
+        if after <= 0.0:
+            return ""
+        if self.waypoint is not None:  # backing off: until there, or for its time
+            there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
+            if t >= self.until or there:
+                self.waypoint = None
+                self.anchor, self.since = c, t
+                return "replan"  # the route from where the pair has got to
+            return ""
+        dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
+        if dx * dx + dy * dy > _STALL_RADIUS_M * _STALL_RADIUS_M:
+            self.anchor, self.since = c, t
+            if self.tried and self.going_since is None:
+                self.going_since = t
+            return ""
+        if self.going_since is not None and t - self.since >= 1.0:
+            self.going_since = None  # it stopped again: not going yet
+        if self.tried and self.going_since is not None and t - self.going_since >= _GOING_AGAIN_S:
+            self.tried, self.going_since = 0, None
+        if t - self.since < after:
+            return ""
+        if math.dist(c, self.goal) <= self.params.planner.settle_radius_m:
+            self.anchor, self.since = c, t  # resting at the goal
+            return ""
+        self.anchor, self.since = c, t
+        if self.tried >= len(BEHAVIOURS):
+            self.gave_up = True
+            return "give up"
+        behaviour = BEHAVIOURS[self.tried]
+        self.tried += 1
+        self.count += 1
+        return behaviour
+
+    def give_up_reason(self) -> str:
+        """Why the robot stopped for good: where, and what it tried."""
+        where = f"({self.anchor[0]:.2f}, {self.anchor[1]:.2f})"
+        return f"stuck at {where}: tried " + ", ".join(BEHAVIOURS)
+
+    def back_off(self, t: float, c: XY, further: bool, events: list[Event]) -> bool:
+        """Start backing off from ``c`` to the roomiest place within reach (twice as far
+        ``further``); False when no place has more room than here."""
+        g = self.grid
+        reach = _BACK_OFF_M * (2.0 if further else 1.0)
+        row0, col0 = g.cell_of(c[0], c[1])
+        n = int(reach / g.resolution_m)
+        r0, c0 = max(0, row0 - n), max(0, col0 - n)
+        window = g.clearance_m[r0 : row0 + n + 1, c0 : col0 + n + 1]
+        rows, cols = np.ogrid[r0 : r0 + window.shape[0], c0 : c0 + window.shape[1]]
+        room = np.where((rows - row0) ** 2 + (cols - col0) ** 2 <= n * n, window, -np.inf)
+        best = np.unravel_index(int(np.argmax(room)), room.shape)
+        if not room[best] > g.clearance_m[row0, col0]:
+            return False  # nowhere roomier within reach
+        x, y = g.centre_of(r0 + int(best[0]), c0 + int(best[1]))
+        self.waypoint, self.until = (x, y), t + _BACK_OFF_S * (2.0 if further else 1.0)
+        events.append(event(EventKind.RECOVERY, f"back off to ({x:.2f}, {y:.2f}), then replan"))
+        return True
