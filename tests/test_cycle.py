@@ -739,3 +739,31 @@ def test_a_slave_robot_at_a_corner_slides_round_it_instead_of_waiting():
         assert r.metrics["success"], (seed, r.metrics["failure"])
         slides = [e for e in r.events if e["source"] == "robot" and "slide" in e["text"]]
         assert slides, seed
+
+
+def test_the_monitor_looks_as_far_ahead_as_the_swinging_bar_needs_to_brake():
+    """Turning on the spot (v = 0) with the person 0.30 m from a box on the side the bar
+    swings to: the bar's far end moves at ω·L, so braking it takes (ω·L)² / 2a, and the
+    monitor looks that far. (Before, it looked v² / 2a + 5 cm ahead — 7 cm in all for a
+    turn — and let the bar swing on into the box.)"""
+    from cocarry.control.action import Zones
+    from cocarry.control.monitor import GridClearance, monitor_scale
+    from cocarry.cycle.build import PairBuild
+
+    build = PairBuild(CycleParams())
+    body = build.body(Formation.SIDE_BY_SIDE)
+    c, points = build.points(5.0, 5.0, 0.0, Formation.SIDE_BY_SIDE)
+    person = points[2]
+    assert person == pytest.approx((5.25, 6.35, 0.25))  # the bar's far end, to the left
+    face = person[0] - person[2] - 0.30  # 0.30 m on the side a left turn swings it to
+    obstacles = ObstacleMap((0, 0, 10, 10), [box(face - 0.5, 6.35, 1.0, 0.7)])
+    grid = GridClearance(np.zeros((100, 100)), 0.0, 0.0, 0.1)  # no shortcut: look exactly
+    omega, bar, a = 0.8, 1.2, 0.8
+    scale = monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (0.0, omega), points, c, body,
+                          Zones(0.02, 0.08), a)  # fmt: skip
+    # the far end at 0.96 m/s looks 0.02 + 0.96² / 1.6 + 0.05 = 0.646 m ahead; 0.30 m off,
+    # it may go √(2 · 0.8 · (0.30 - 0.02)) = 0.669 m/s: a factor of 0.697
+    assert scale == pytest.approx(math.sqrt(2 * a * (0.30 - 0.02)) / (omega * bar), rel=1e-9)
+    # turning the other way swings it away: nothing to do
+    assert monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (0.0, -omega), points, c, body,
+                         Zones(0.02, 0.08), a) == 1.0  # fmt: skip

@@ -114,3 +114,52 @@ def test_stress_writes_the_summary_the_causes_and_the_gallery(tmp_path):
     gallery = (tmp_path / "failures.html").read_text()
     assert gallery.count("<figure>") == summary["episodes"] - summary["succeeded"]
     assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 6
+
+
+def test_the_recovery_behaviours_come_in_turn_and_end_in_giving_up_saying_what_was_tried():
+    """A stall (the bar's midpoint within 0.3 m for recovery_after_s, away from the goal)
+    starts one behaviour each: back off (to the roomiest place within 1 m, then replan),
+    the other formation, back off further; after them the robot stops for good."""
+    from cocarry.cycle.recovery import Recovery
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
+    rec = Recovery(CycleParams(recovery_after_s=2.0), grid, (5.5, 2.0))
+    stuck = (0.6, 2.0)  # 0.6 m from the left wall: the room is to the right
+    said = [(t, rec.watch(t, stuck)) for t in np.arange(0.0, 2.6, 0.5)]
+    assert [w for _, w in said if w] == ["back off"] and said[4] == (2.0, "back off")
+    events = []
+    assert rec.back_off(2.0, stuck, False, events)
+    # the roomiest cell within 1 m: 1.6 m from the left wall, mid-way between the others
+    (x, y), count = rec.waypoint, rec.count
+    assert x == pytest.approx(1.575) and y == pytest.approx(2.0, abs=0.025) and count == 1
+    assert str(events[0]) == f"recovery: back off to ({x:.2f}, {y:.2f}), then replan"
+    assert rec.watch(4.0, stuck) == "" and rec.watch(5.0, stuck) == "replan"  # 3 s: over
+    assert rec.waypoint is None
+    # it did not get the pair going: the next stalls bring the next behaviours
+    later = [rec.watch(t, stuck) for t in np.arange(5.5, 13.6, 0.5)]
+    assert [w for w in later if w] == ["other formation", "back off further", "give up"]
+    assert rec.gave_up and rec.give_up_reason() == (
+        "stuck at (0.60, 2.00): tried back off, other formation, back off further"
+    )
+    # a slave goes where it is led; recovery_after_s = 0 turns them off
+    from cocarry.types import Mode
+
+    for params in (CycleParams(mode=Mode.SLAVE), CycleParams(recovery_after_s=0.0)):
+        rec = Recovery(params, grid, (5.5, 2.0))
+        assert not any(rec.watch(t, stuck) for t in np.arange(0.0, 30.0, 0.5))
+
+
+def test_a_pair_going_again_after_a_recovery_starts_afresh_at_the_next_stall():
+    from cocarry.cycle.recovery import Recovery
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 30.0, 4.0), []), 0.05)
+    rec = Recovery(CycleParams(recovery_after_s=2.0), grid, (29.0, 2.0))
+    assert rec.watch(0.0, (1.0, 2.0)) == "" and rec.watch(2.0, (1.0, 2.0)) == "back off"
+    # then it moves on, 0.1 m every 0.2 s, for more than 10 s: going again
+    moved = [rec.watch(2.0 + 0.2 * k, (1.0 + 0.1 * k, 2.0)) for k in range(1, 60)]
+    assert not any(moved)
+    assert rec.watch(20.0, (6.9, 2.0)) == "back off"  # stalled again: the first behaviour

@@ -83,6 +83,27 @@ def test_hold_and_walk_by_hand_in_the_open():
     assert walk_x / walk_y == pytest.approx(0.75)
 
 
+def test_they_slide_along_a_wall_rather_than_walk_into_it():
+    """0.30 m from the arena's left wall (x = 0), they need 0.33 m: of a walk towards the
+    wall and along it, only the part along it is left; walking away, or in the open, they
+    walk as they meant to. So too their push on the bar's end, near the wall."""
+    grid = rasterise(ObstacleMap((0.0, 0.0, 4.0, 3.0), []), 0.05)
+    k = _constants(grid)
+    near_wall, in_the_open = (0.30, 1.5), (2.0, 1.5)
+    c = grid.clearance_m
+    assert motion._not_into(-0.5, 0.2, near_wall, 0.33, k, c) == (0.0, 0.2)
+    assert motion._not_into(0.5, 0.2, near_wall, 0.33, k, c) == (0.5, 0.2)
+    assert motion._not_into(-0.5, 0.2, in_the_open, 0.33, k, c) == (-0.5, 0.2)
+    # a walk 0.15 s ahead, from 0.40 m off at 0.5 m/s towards it: to x = 0.325, too near
+    grip, stride = _walking((1.0, 1.5), 0.0, 0.0, (-0.5, 0.0), (0.40, 1.5), (-0.5, 0.0), (0, 0))
+    _, walk, _ = hold_and_walk((0.0, 0.0), _constants(grid, 0.0), grip, stride, (0, 0), c)
+    assert walk[0] == 0.0
+    # the bar's end 0.10 m from the wall: their 30 N push into it is dropped, along it kept
+    grip, stride = _walking((0.10, 1.5), 0.0, 0.0, (0, 0), (0.40, 1.5), (0, 0), (0, 0))
+    *_, hand = hold_and_walk((-30.0, 10.0), _constants(grid, 0.0), grip, stride, (0, 0), c)
+    assert (hand[0] + 0.40, hand[1] + 1.5) == pytest.approx((0.10, 1.5 + 10.0 / 400.0))
+
+
 def _compiled_by_a_block(function):
     """A walled grid with a block in it, and ``function``'s compiled twin (the test is
     skipped without numba)."""

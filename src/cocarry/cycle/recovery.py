@@ -3,7 +3,8 @@ cycle's own terms.
 
 A pair is stalled while its bar's midpoint stays within :data:`_STALL_RADIUS_M` of one
 place for ``CycleParams.recovery_after_s``, away from the goal, with the cycle running
-(not in a safe stop). Then the robot tries, in turn, one behaviour per stall, each
+(not in a safe stop), in any mode but ``slave`` (a slave goes where it is led). Then the
+robot tries, in turn, one behaviour per stall, each
 announced as a ``recovery`` event:
 
 1. **back off**: the waypoint moves, for a few seconds, to the roomiest place within
@@ -32,6 +33,7 @@ import numpy as np
 from cocarry.events import Event, EventKind, event
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
+from cocarry.types import Mode
 
 XY = tuple[float, float]
 
@@ -67,8 +69,8 @@ class Recovery:
         (one of :data:`BEHAVIOURS`), ``"replan"`` as a back-off ends, ``"give up"`` after
         the last behaviour, or ``""``."""
         after = self.params.recovery_after_s
-        if after <= 0.0:
-            return ""
+        if after <= 0.0 or self.params.mode is Mode.SLAVE or self.gave_up:  # (a slave goes
+            return ""  # where it is led)
         if self.waypoint is not None:  # backing off: until there, or for its time
             there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
             if t >= self.until or there:

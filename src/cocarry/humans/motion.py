@@ -23,6 +23,7 @@ from cocarry.types import Mode
 _TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
 _WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
 _LOOK_AHEAD_S = 0.15  # s: how far ahead they watch their step near walls
+_BAR_END_ROOM_M = 0.15  # m: nearer a wall than this, they push the bar's end along it only
 
 # how a person's force follows from their archetype and the robot's mode (see _style)
 _ADVERSARY, _STILL, _LEADS, _VOLUNTEER = 0, 1, 2, 3
@@ -219,6 +220,7 @@ def hold_and_walk(
     n0, n1 = stride.noise
     n0, n1 = n0 + (-n0 * rate + gain * draws[0]), n1 + (-n1 * rate + gain * draws[1])
     fx, fy = force[0] + n0, force[1] + n1
+    fx, fy = _not_into(fx, fy, handle, _BAR_END_ROOM_M, k, grid)  # the bar's end at a wall
     norm = math.hypot(fx, fy)
     if norm > max_force:
         fx, fy = fx * max_force / norm, fy * max_force / norm
@@ -244,33 +246,35 @@ def hold_and_walk(
     wx, wy = _limit(wx, wy, k.walk_speed)
     ax, ay = _limit((wx - walk[0]) / dt, (wy - walk[1]) / dt, k.walk_accel)
     walk_x, walk_y = walk[0] + ax * dt, walk[1] + ay * dt
-    walk_x, walk_y = _keep_clear(walk_x, walk_y, body, k, grid)
+    ahead = (body[0] + walk_x * _LOOK_AHEAD_S, body[1] + walk_y * _LOOK_AHEAD_S)
+    walk_x, walk_y = _not_into(walk_x, walk_y, ahead, k.clearance, k, grid)
     hand_x, hand_y = handle[0] + fx / k.arm_stiffness, handle[1] + fy / k.arm_stiffness
     return PersonStep((n0, n1), (walk_x, walk_y), (hand_x - body[0], hand_y - body[1]))
 
 
-def _keep_clear(wx: float, wy: float, body, k: PersonBody, grid) -> tuple[float, float]:
-    """Their walk ``(wx, wy)`` without the part that would take them closer to a wall or
-    an obstacle than their clearance within the next :data:`_LOOK_AHEAD_S`: like anyone
-    carrying something, they slide along a wall rather than walk into it (and let the
-    bar's end come away from their place, rather than follow it there)."""
-    x0, y0, res, need = k.grid_x0, k.grid_y0, k.grid_cell, k.clearance
+def _not_into(
+    x: float, y: float, at: tuple[float, float], room: float, k: PersonBody, grid
+) -> tuple[float, float]:
+    """The vector ``(x, y)`` (a walk, a push) without its part towards the nearest wall or
+    obstacle, where that is nearer ``at`` than ``room`` (the grid's clearance; its
+    gradient points away). Like anyone carrying something, they slide along a wall rather
+    than walk into it, and do not push the bar's end on into one: a jam is no way."""
+    x0, y0, res = k.grid_x0, k.grid_y0, k.grid_cell
     rows, cols = grid.shape
-    x, y = body[0] + wx * _LOOK_AHEAD_S, body[1] + wy * _LOOK_AHEAD_S
-    col = min(max(math.floor((x - x0) / res), 0), cols - 1)
-    row = min(max(math.floor((y - y0) / res), 0), rows - 1)
-    if float(grid[row, col]) >= need:
-        return wx, wy
+    col = min(max(math.floor((at[0] - x0) / res), 0), cols - 1)
+    row = min(max(math.floor((at[1] - y0) / res), 0), rows - 1)
+    if float(grid[row, col]) >= room:
+        return x, y
     gx = float(grid[row, min(col + 1, cols - 1)] - grid[row, max(col - 1, 0)])
     gy = float(grid[min(row + 1, rows - 1), col] - grid[max(row - 1, 0), col])
     n = math.hypot(gx, gy)
     if n == 0.0:
-        return 0.0, 0.0  # no way out to be seen: they stand
+        return x, y  # no way out to be seen from here
     gx, gy = gx / n, gy / n
-    inward = wx * gx + wy * gy
+    inward = x * gx + y * gy
     if inward >= 0.0:
-        return wx, wy  # stepping away from it already
-    return wx - inward * gx, wy - inward * gy
+        return x, y  # away from it already
+    return x - inward * gx, y - inward * gy
 
 
 _twins: list = []
