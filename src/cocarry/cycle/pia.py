@@ -35,7 +35,7 @@ from cocarry.params import CycleParams
 from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
-from cocarry.types import Command, Formation, Mode, Perception, Projection
+from cocarry.types import Command, Formation, IntentionKind, Mode, Perception, Projection
 
 _MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
 XY = tuple[float, float]
@@ -254,7 +254,8 @@ class PIACycle:
             return rec.give_up_reason()
         if self._s.goal_reached:
             return nav.waypoint
-        behaviour = rec.watch(t, c)
+        passing = any(i.kind is IntentionKind.NARROW_PASSAGE for i in self.intentions.active)
+        behaviour = rec.watch(t, c, passing)
         if behaviour == "give up":
             return rec.give_up_reason()
         if behaviour in ("back off", "back off further"):

@@ -3,8 +3,10 @@ cycle's own terms.
 
 A pair is stalled while its bar's midpoint stays within :data:`_STALL_RADIUS_M` of one
 place for ``CycleParams.recovery_after_s``, away from the goal, with the cycle running
-(not in a safe stop), in any mode but ``slave`` (a slave goes where it is led). Then the
-robot tries, in turn, one behaviour per stall, each
+(not in a safe stop), in any mode but ``slave`` (a slave goes where it is led), and not in
+line through a narrow passage (there the pair creeps while the person works the bar
+through: in ``paper5`` backing off from the gap undid passages that took a while). Then
+the robot tries, in turn, one behaviour per stall, each
 announced as a ``recovery`` event:
 
 1. **back off**: the waypoint moves, for a few seconds, to the roomiest place within
@@ -64,13 +66,17 @@ class Recovery:
         self.going_since: float | None = None
         self.gave_up = False
 
-    def watch(self, t: float, c: XY) -> str:
+    def watch(self, t: float, c: XY, in_passage: bool = False) -> str:
         """Fed each running tick with the bar's midpoint ``c``: the behaviour to start now
         (one of :data:`BEHAVIOURS`), ``"replan"`` as a back-off ends, ``"give up"`` after
-        the last behaviour, or ``""``."""
+        the last behaviour, or ``""``. Not ``in_passage`` (in line through a narrow
+        passage, where the pair creeps as the person works it through)."""
         after = self.params.recovery_after_s
         if after <= 0.0 or self.params.mode is Mode.SLAVE or self.gave_up:  # (a slave goes
             return ""  # where it is led)
+        if in_passage and self.waypoint is None:
+            self.anchor, self.since = c, t  # creeping through: no stall
+            return ""
         if self.waypoint is not None:  # backing off: until there, or for its time
             there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
             if t >= self.until or there:

@@ -99,6 +99,11 @@ def trajectory_figure(result: EpisodeResult, loaded: LoadedScenario, path: Path)
         [np.column_stack([cx[:-1], cy[:-1]]), np.column_stack([cx[1:], cy[1:]])], axis=1
     )
     colours = [ROLE_COLOURS[r] for r in roles[:-1]]
+    # a safe stop's tick has no frame C (its c is (0, 0)): no segment to or from it
+    running = np.array([not f for f in result.trace.column("fault")], dtype=bool)
+    kept = running[:-1] & running[1:]
+    colours = [colour for colour, keep in zip(colours, kept, strict=True) if keep]
+    segments = segments[kept]
     ax.add_collection(LineCollection(segments, colors=colours, linewidths=3.0, zorder=4))
     ax.plot(rx, ry, color="black", lw=0.8, alpha=0.7, label="robot")
     ax.plot(hx, hy, color="#b15928", lw=0.8, ls=":", alpha=0.9, label="person")
