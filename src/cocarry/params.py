@@ -132,10 +132,8 @@ class PairGeometry:
 
     @property
     def turn_room_m(self) -> float:
-        """The clearance (m) the pair needs about the bar's midpoint to change formation:
-        the bar swings a quarter turn about the gripper, so its far end comes
-        ``sqrt(1 + 1/4)·L`` from where the midpoint was, and the person walks round with
-        it; never less than the side-by-side pair's own."""
+        """The clearance (m) about the bar's midpoint to change formation in: a quarter
+        turn about the gripper takes the far end (and the person) ``sqrt(1.25)·L`` away."""
         swing = math.sqrt(1.25) * self.bar_length_m + self.human_radius_m
         return max(swing, self.side_by_side_inflation_m)
 
@@ -489,11 +487,10 @@ class CycleParams:
         )  # fmt: skip
         if not isinstance(self.mode, Mode):
             raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")
-        after = self.recovery_after_s
-        if not (isinstance(after, int | float) and math.isfinite(after) and after >= 0):
-            raise ParameterError(
-                f"CycleParams.recovery_after_s must be a finite number >= 0, got {after!r}"
-            )
+        r = self.recovery_after_s
+        if not (isinstance(r, int | float) and math.isfinite(r) and r >= 0):
+            msg = "must be 0 (off) or a finite number > 0"
+            raise ParameterError(f"CycleParams.recovery_after_s {msg}, got {r!r}")
 
     def on_base_clock(self, period_s: float) -> CycleParams:
         """These parameters for a base whose control period is ``period_s`` (see
