@@ -204,6 +204,14 @@ class ExplicitIntentions:
         events.append(event(EventKind.FORMATION_SWITCH, "in line, " + text))
         return True
 
+    @property
+    def own_in_line(self) -> bool:
+        """Whether the pair is in line by the robot's own switch (it lasts until its
+        sub-goal; a press, its validity)."""
+        return any(
+            i.kind is IntentionKind.NARROW_PASSAGE and i.t_end == math.inf for i in self.active
+        )
+
     def other_formation(self, t: float, cx: float, cy: float, events: list[Event]) -> str:
         """A recovery's try of the other formation (:mod:`cocarry.cycle.recovery`): side
         by side again when in line (where side by side has no route, the next tick's

@@ -38,6 +38,7 @@ from cocarry.planning.obstacles import ObstacleMap
 from cocarry.types import Command, Formation, IntentionKind, Mode, Perception, Projection
 
 _MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
+_IN_LINE_WITHIN = math.radians(20.0)  # the bar is in line once this near it
 XY = tuple[float, float]
 
 
@@ -109,6 +110,11 @@ class _Memory:
 # tuple.__new__ makes a named tuple without its Python-level __new__: a third of the cost,
 # for the few the cycle makes every tick
 _new = tuple.__new__
+
+
+def _off_line(arm_yaw: float) -> bool:
+    """Whether the bar is still more than 20° from in line (the arm's yaw from π)."""
+    return abs(math.remainder(arm_yaw - math.pi, math.tau)) > _IN_LINE_WITHIN
 
 
 def checked_weights(weights) -> tuple[float, float]:
@@ -210,6 +216,10 @@ class PIACycle:
             )
         explicit = self.tick.explicit
         reason = s.keep(r, explicit.narrow_passage and not explicit.to_goal_in_line, events)
+        if not reason and self.intentions.own_in_line and _off_line(p.sensor_yaw):
+            # its own switch: it waits while the bar comes round and the person walks behind
+            v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, params.limits, True)
+            r, reason = r._replace(v=v, omega=omega), "formation switch: the bar turns"
         if params.inference.enabled and params.mode is Mode.PIA and not s.goal_reached:
             pressed = presses != self.intentions.presses
             self.inference.update(t, pose, c, r.f_h, p.robot_twist, env, pressed, events)
@@ -254,7 +264,10 @@ class PIACycle:
             return rec.give_up_reason()
         if self._s.goal_reached:
             return nav.waypoint
-        passing = any(i.kind is IntentionKind.NARROW_PASSAGE for i in self.intentions.active)
+        mine = self.intentions  # in line through a passage the person asked for: creeping
+        passing = not mine.own_in_line and any(
+            i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active
+        )
         behaviour = rec.watch(t, c, passing)
         if behaviour == "give up":
             return rec.give_up_reason()
