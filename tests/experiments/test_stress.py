@@ -1,6 +1,7 @@
 """The stress suite: seeded layouts beyond the paper's rooms, and what it writes."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -65,6 +66,13 @@ def test_a_room_where_only_the_in_line_pair_fits_is_crossed_in_line():
     formation = np.array([row["formation"] for row in r.trace])
     x = np.array([row["robot_x"] for row in r.trace])
     assert set(formation[(x > 4.5) & (x < 7.5)]) == {"in_line"}  # across the corridor
+    # once it switched, it braked and waited while the bar came round behind it
+    first = next(i for i, row in enumerate(r.trace) if row["formation"] == "in_line")
+    off_line = [abs(math.remainder(row["arm_yaw"] - math.pi, math.tau)) > 0.35 for row in r.trace]
+    turning = r.trace[first : off_line.index(False, first)]  # until the bar is in line
+    assert turning[-1]["t"] - turning[0]["t"] > 1.0
+    braked = [row for row in turning if row["t"] >= turning[0]["t"] + 0.3]
+    assert max(abs(row["v_cmd"]) + abs(row["omega_cmd"]) for row in braked) == 0.0
 
 
 def test_the_never_policy_keeps_the_pair_side_by_side_and_gives_up_without_a_route(tmp_path):
@@ -163,3 +171,29 @@ def test_a_pair_going_again_after_a_recovery_starts_afresh_at_the_next_stall():
     moved = [rec.watch(2.0 + 0.2 * k, (1.0 + 0.1 * k, 2.0)) for k in range(1, 60)]
     assert not any(moved)
     assert rec.watch(20.0, (6.9, 2.0)) == "back off"  # stalled again: the first behaviour
+
+
+GOAL_IN_THE_CORRIDOR = """name: goal-in-the-corridor
+arena: {width: 12.0, height: 6.0}
+obstacles:
+  - {type: rectangle, center: [6.7, 1.2], size: [5.4, 2.4]}
+  - {type: rectangle, center: [6.7, 4.75], size: [5.4, 2.5]}
+start: {robot: [1.5, 2.5, 0.0]}
+goal: [10.7, 3.0]
+time_limit_s: 120
+"""
+
+
+def test_a_pair_whose_goal_lies_in_the_narrow_stretch_arrives_in_line():
+    """Past the corridor, a room 2.6 m across: room for the pair side by side (1.10 m of
+    clearance), none for the bar to swing back (1.59 m). The in-line intention's sub-goal
+    is the goal itself, it is never completed, and the goal test runs in line
+    (before, the pair turned side by side at the goal and swung the bar into the walls)."""
+    loaded = parse_scenario(GOAL_IN_THE_CORRIDOR, "goal-in-the-corridor")
+    r = run_episode(loaded, get_profile("volunteer1"), 0)
+    assert r.metrics["success"], r.metrics["failure"]
+    assert r.metrics["collisions"] == 0
+    robot = [e["text"] for e in r.events if e["source"] == "robot"]
+    assert "formation switch: in line, narrow_passage: sub-goal (10.70, 3.00)" in robot
+    assert "completed narrow_passage" not in robot
+    assert r.trace[-1]["formation"] == "in_line"
