@@ -25,6 +25,7 @@ class EventKind(StrEnum):
     EXPIRED = "expired"
     COMPLETED = "completed"
     FORMATION_SWITCH = "formation_switch"
+    SWITCH_AHEAD = "formation_switch_ahead"
     RECOVERY = "recovery"
     BUTTON_UNASSIGNED = "button_unassigned"
     BUTTON_IGNORED = "button_ignored"
@@ -54,6 +55,7 @@ _TEMPLATES = {
     EventKind.EXPIRED: "expired {}",
     EventKind.COMPLETED: "completed {}",
     EventKind.FORMATION_SWITCH: "formation switch: {}",
+    EventKind.SWITCH_AHEAD: "formation switch: in line ahead, at {}",
     EventKind.RECOVERY: "recovery: {}",
     EventKind.BUTTON_UNASSIGNED: "button {} is unassigned: ignored",
     EventKind.BUTTON_IGNORED: "button {} ({}) ignored in mode {}",

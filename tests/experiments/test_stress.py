@@ -61,8 +61,11 @@ def test_a_room_where_only_the_in_line_pair_fits_is_crossed_in_line():
     loaded = parse_scenario(NARROW_ROOM, "narrow-room")
     r = run_episode(loaded, get_profile("volunteer1"), 0)
     assert r.metrics["success"], r.metrics["failure"]
-    switches = [e for e in r.events if e["source"] == "robot" and e["kind"] == "formation_switch"]
-    assert switches and switches[0]["t"] == 0.0  # no side-by-side route from the start
+    robot = [e for e in r.events if e["source"] == "robot"]
+    ahead = [e for e in robot if e["kind"] == "formation_switch_ahead"]
+    switches = [e for e in robot if e["kind"] == "formation_switch"]
+    assert ahead[0]["t"] == 0.0  # no side-by-side route from the start: announced at once
+    assert 0.0 < switches[0]["t"] < 3.0  # and made at the turning place
     formation = np.array([row["formation"] for row in r.trace])
     x = np.array([row["robot_x"] for row in r.trace])
     assert set(formation[(x > 4.5) & (x < 7.5)]) == {"in_line"}  # across the corridor
@@ -124,16 +127,25 @@ def test_stress_writes_the_summary_the_causes_and_the_gallery(tmp_path):
     assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 6
 
 
+def _recovery(params, grid, goal):
+    """A cycle's recovery, with its navigator and intentions, on ``grid``."""
+    from cocarry.cycle.intentions import ExplicitIntentions
+    from cocarry.cycle.navigator import Navigator
+    from cocarry.cycle.recovery import Recovery
+
+    navigator = Navigator(grid, goal, params)
+    return Recovery(params, grid, navigator, ExplicitIntentions(params, navigator))
+
+
 def test_the_recovery_behaviours_come_in_turn_and_end_in_giving_up_saying_what_was_tried():
     """A stall (the bar's midpoint within 0.3 m for recovery_after_s, away from the goal)
     starts one behaviour each: back off (to the roomiest place within 1 m, then replan),
     the other formation, back off further; after them the robot stops for good."""
-    from cocarry.cycle.recovery import Recovery
     from cocarry.params import CycleParams
     from cocarry.planning import ObstacleMap, rasterise
 
     grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
-    rec = Recovery(CycleParams(recovery_after_s=2.0), grid, (5.5, 2.0))
+    rec = _recovery(CycleParams(recovery_after_s=2.0), grid, (3.5, 2.0))
     stuck = (0.6, 2.0)  # 0.6 m from the left wall: the room is to the right
     said = [(t, rec.watch(t, stuck)) for t in np.arange(0.0, 2.6, 0.5)]
     assert [w for _, w in said if w] == ["back off"] and said[4] == (2.0, "back off")
@@ -155,17 +167,16 @@ def test_the_recovery_behaviours_come_in_turn_and_end_in_giving_up_saying_what_w
     from cocarry.types import Mode
 
     for params in (CycleParams(mode=Mode.SLAVE), CycleParams(recovery_after_s=0.0)):
-        rec = Recovery(params, grid, (5.5, 2.0))
+        rec = _recovery(params, grid, (3.5, 2.0))
         assert not any(rec.watch(t, stuck) for t in np.arange(0.0, 30.0, 0.5))
 
 
 def test_a_pair_going_again_after_a_recovery_starts_afresh_at_the_next_stall():
-    from cocarry.cycle.recovery import Recovery
     from cocarry.params import CycleParams
     from cocarry.planning import ObstacleMap, rasterise
 
     grid = rasterise(ObstacleMap((0.0, 0.0, 30.0, 4.0), []), 0.05)
-    rec = Recovery(CycleParams(recovery_after_s=2.0), grid, (29.0, 2.0))
+    rec = _recovery(CycleParams(recovery_after_s=2.0), grid, (25.0, 2.0))
     assert rec.watch(0.0, (1.0, 2.0)) == "" and rec.watch(2.0, (1.0, 2.0)) == "back off"
     # then it moves on, 0.1 m every 0.2 s, for more than 10 s: going again
     moved = [rec.watch(2.0 + 0.2 * k, (1.0 + 0.1 * k, 2.0)) for k in range(1, 60)]

@@ -192,7 +192,7 @@ class ExplicitIntentions:
             if place is not None and place is not _HERE:
                 self.switch_at = place
                 where = f"({place[0]:.2f}, {place[1]:.2f})"
-                events.append(event(EventKind.FORMATION_SWITCH, f"in line ahead, at {where}"))
+                events.append(event(EventKind.SWITCH_AHEAD, where))
                 return True
         self.switch_at = None  # here: there, or no side-by-side way there either
         t_end = math.inf  # until its sub-goal: running out mid-way would swing the bar there

@@ -23,7 +23,7 @@ from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
 from cocarry.cycle.projections import Projector
 from cocarry.cycle.recovery import Recovery
-from cocarry.cycle.tick import TickInputs, TickMemory, TickResult
+from cocarry.cycle.tick import Explicit, TickInputs, TickMemory, TickResult
 from cocarry.cycle.unpressed import UnpressedIntentions
 from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
@@ -35,7 +35,7 @@ from cocarry.params import CycleParams
 from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
-from cocarry.types import Command, Formation, IntentionKind, Mode, Perception, Projection
+from cocarry.types import Command, Formation, Mode, Perception, Projection
 
 _MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
 _IN_LINE_WITHIN = math.radians(20.0)  # the bar is in line once this near it
@@ -81,14 +81,14 @@ class _Memory:
         memory = (self.role_numbers, self.settled_since, self.goal_reached, self.pd, previous)
         return _new(TickInputs, now), _new(TickMemory, memory)
 
-    def keep(self, r: TickResult, narrow: bool, events: list[Event]) -> str:
-        """Keep the tick's roles (Section V), goal test (unless in a ``narrow`` passage)
-        and controller state; the command's reason (the goal, or the collision monitor's
-        doing)."""
+    def keep(self, r: TickResult, explicit: Explicit, events: list[Event]) -> str:
+        """Keep the tick's roles (Section V), goal test (unless in a narrow passage short
+        of the goal, as ``explicit`` says) and controller state; the command's reason (the
+        goal, or the collision monitor's doing)."""
         if r.roles != self.role_numbers:
             self.roles = role_state(r.roles)
             self.role_numbers = _new(RoleNumbers, r.roles)  # named (compiled: a tuple)
-        if not self.goal_reached and not narrow:
+        if not self.goal_reached and (not explicit.narrow_passage or explicit.to_goal_in_line):
             self.settled_since = r.settled_since
         if r.arrived:
             self.goal_reached = True
@@ -110,6 +110,13 @@ class _Memory:
 # tuple.__new__ makes a named tuple without its Python-level __new__: a third of the cost,
 # for the few the cycle makes every tick
 _new = tuple.__new__
+
+
+def _held(r: TickResult, s: _Memory, dt: float, params: CycleParams) -> TickResult:
+    """The tick ``r`` braking to rest: on its own formation switch the robot waits while
+    the bar comes round and the person walks behind."""
+    v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, params.limits, True)
+    return r._replace(v=v, omega=omega)
 
 
 def _off_line(arm_yaw: float) -> bool:
@@ -150,15 +157,15 @@ class PIACycle:
         self.near_map = (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)  # a reading beyond: bad
         self.goal = (float(goal[0]), float(goal[1]))
         self.grid = grid or rasterise(obstacles, p.planner.resolution_m)
-        self.build = PairBuild(p)
+        build = PairBuild(p)  # the pair's geometry: the tick's (self.tick.build)
         self.navigator = Navigator(self.grid, self.goal, p)
         self.intentions = ExplicitIntentions(p, self.navigator)
-        self.projector = Projector(p, obstacles, self.build, self.navigator)
+        self.projector = Projector(p, obstacles, build, self.navigator)
         self.inference = UnpressedIntentions(
             p.inference, self.intentions, self.navigator, self.projector
         )
-        self.tick = CompiledTick(p, obstacles, self.grid, self.goal, self.build)
-        self.recovery = Recovery(p, self.grid, self.goal)
+        self.tick = CompiledTick(p, obstacles, self.grid, self.goal, build)
+        self.recovery = Recovery(p, self.grid, self.navigator, self.intentions)
         self.reset()
         self.navigator.warm_up()
         self.tick.warm_up()
@@ -202,7 +209,7 @@ class PIACycle:
         env = self._environment(t, c, events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
-        waypoint = self._recover(t, c, events)  # a stalled pair's way out
+        waypoint = self.recovery.steer(t, c, s.goal_reached, events)  # a stall's way out
         if isinstance(waypoint, str):  # every behaviour tried: why it stops
             return self._stop(p, dt, waypoint, events)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
@@ -214,12 +221,9 @@ class PIACycle:
             return self._stop(
                 p, dt, f"force {r.f_h_raw_norm:.0f} N above the safety limit of {limit}", events
             )
-        explicit = self.tick.explicit
-        reason = s.keep(r, explicit.narrow_passage and not explicit.to_goal_in_line, events)
+        reason = s.keep(r, self.tick.explicit, events)
         if not reason and self.intentions.own_in_line and _off_line(p.sensor_yaw):
-            # its own switch: it waits while the bar comes round and the person walks behind
-            v, omega = limit_twist(0.0, 0.0, s.v_cmd, s.omega_cmd, dt, params.limits, True)
-            r, reason = r._replace(v=v, omega=omega), "formation switch: the bar turns"
+            r, reason = _held(r, s, dt, params), "formation switch: the bar turns"
         if params.inference.enabled and params.mode is Mode.PIA and not s.goal_reached:
             pressed = presses != self.intentions.presses
             self.inference.update(t, pose, c, r.f_h, p.robot_twist, env, pressed, events)
@@ -255,43 +259,17 @@ class PIACycle:
                     return f"no route: {err}"
         raise AssertionError("unreachable")  # pragma: no cover
 
-    def _recover(self, t: float, c: XY, events: list[Event]) -> XY | str:
-        """The tick's waypoint: the route's, or a back-off's while the robot recovers
-        from a stall (:mod:`cocarry.cycle.recovery`); why it stops once it has tried
-        everything."""
-        rec, nav = self.recovery, self.navigator
-        if rec.gave_up:
-            return rec.give_up_reason()
-        if self._s.goal_reached:
-            return nav.waypoint
-        mine = self.intentions  # in line through a passage the person asked for: creeping
-        passing = not mine.own_in_line and any(
-            i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active
-        )
-        behaviour = rec.watch(t, c, passing)
-        if behaviour == "give up":
-            return rec.give_up_reason()
-        if behaviour in ("back off", "back off further"):
-            if not rec.back_off(t, c, behaviour == "back off further", events):
-                events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
-        elif behaviour == "replan":  # a back-off has ended
-            nav.next_update = -math.inf  # the route from where the pair is, next tick
-        elif behaviour == "other formation":
-            done = self.intentions.other_formation(t, c[0], c[1], events)
-            events.append(event(EventKind.RECOVERY, "other formation: " + done))
-        return self._waypoint()
-
     def _frame_c(self, p: Perception, pose: tuple[float, float, float]) -> tuple[float, float]:
         """Frame C's origin: between the gripper and the handle when the handle is seen,
         else where the formation puts it."""
         x, y, th = pose
         if p.handle is not None:  # the gripper (rotate_xy of its offset, written out)
-            ax, ay = self.build.grasp
+            ax, ay = self.tick.build.grasp
             ct, st = math.cos(th), math.sin(th)
             gx, gy = x + (ct * ax - st * ay), y + (st * ax + ct * ay)
             return (gx + p.handle[0]) / 2, (gy + p.handle[1]) / 2
         env = self.navigator.env or apply_intentions(self.intentions.active, self.goal)
-        return self.build.c_origin(x, y, th, env.formation)
+        return self.tick.build.c_origin(x, y, th, env.formation)
 
     def _stop(
         self, p: Perception, dt: float, reason: str, events: list[Event]
@@ -315,11 +293,6 @@ class PIACycle:
         info = self._info(p.t, dt, reason, formation, (0.0, 0.0), None, events)
         return Command(v, omega, formation, stopping=True, reason=reason), info
 
-    def _waypoint(self) -> XY:
-        """The waypoint the tick steers for: a back-off's, or the route's."""
-        backing_off = self.recovery.waypoint
-        return self.navigator.waypoint if backing_off is None else backing_off
-
     def _info(
         self,
         t: float,
@@ -339,7 +312,7 @@ class PIACycle:
         else:
             suggested = PAIRS[r.suggested]
         return CycleInfo(  # positional, in its fields' order: a keyword costs 30 ns
-            t, dt, self.params.mode, fault, s.goal_reached, formation, c, self._waypoint(),
+            t, dt, self.params.mode, fault, s.goal_reached, formation, c, self.recovery.target,
             r.f_rep, r.f_goal, r.f_env, r.f_h, r.i_im, r.cos_phi, r.f_human, r.f_des, r.w_e,
             r.w_h, r.effort, current, suggested, mine.active, tuple(events), nav.route,
             nav.replans, nav.route_switches, mine.presses, s.roles.switches, s.projections,

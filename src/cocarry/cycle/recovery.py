@@ -32,10 +32,12 @@ import math
 
 import numpy as np
 
+from cocarry.cycle.intentions import ExplicitIntentions
+from cocarry.cycle.navigator import Navigator
 from cocarry.events import Event, EventKind, event
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
-from cocarry.types import Mode
+from cocarry.types import IntentionKind, Mode
 
 XY = tuple[float, float]
 
@@ -49,10 +51,18 @@ BEHAVIOURS = ("back off", "other formation", "back off further")
 class Recovery:
     """One episode's stall watch and recovery behaviours (see the module)."""
 
-    def __init__(self, params: CycleParams, grid: OccupancyGrid, goal: XY) -> None:
+    def __init__(
+        self,
+        params: CycleParams,
+        grid: OccupancyGrid,
+        navigator: Navigator,
+        intentions: ExplicitIntentions,
+    ) -> None:
         self.params = params
         self.grid = grid
-        self.goal = goal
+        self.navigator = navigator
+        self.intentions = intentions
+        self.goal = navigator.goal
         self.reset()
 
     def reset(self) -> None:
@@ -65,6 +75,36 @@ class Recovery:
         self.until = -math.inf
         self.going_since: float | None = None
         self.gave_up = False
+
+    @property
+    def target(self) -> XY:
+        """The waypoint the tick steers for: a back-off's, or the route's."""
+        return self.navigator.waypoint if self.waypoint is None else self.waypoint
+
+    def steer(self, t: float, c: XY, goal_reached: bool, events: list[Event]) -> XY | str:
+        """The tick's waypoint (:attr:`target`), with the behaviour a stall of the bar's
+        midpoint ``c`` starts now (announced in ``events``); why the robot stops, once it
+        has tried them all."""
+        if self.gave_up:
+            return self.give_up_reason()
+        if goal_reached:
+            return self.navigator.waypoint
+        mine = self.intentions  # in line through a passage the person asked for: creeping
+        passing = not mine.own_in_line and any(
+            i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active
+        )
+        behaviour = self.watch(t, c, passing)
+        if behaviour == "give up":
+            return self.give_up_reason()
+        if behaviour in ("back off", "back off further"):
+            if not self.back_off(t, c, behaviour == "back off further", events):
+                events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
+        elif behaviour == "replan":  # a back-off has ended
+            self.navigator.next_update = -math.inf  # the route from where the pair is
+        elif behaviour == "other formation":
+            done = mine.other_formation(t, c[0], c[1], events)
+            events.append(event(EventKind.RECOVERY, "other formation: " + done))
+        return self.target
 
     def watch(self, t: float, c: XY, in_passage: bool = False) -> str:
         """Fed each running tick with the bar's midpoint ``c``: the behaviour to start now

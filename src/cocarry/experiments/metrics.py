@@ -154,12 +154,8 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "end_reason": result.end_reason,
         "failure": failure(result, reached, collisions, last),
         "time_stuck_s": round(float(getattr(result, "time_stuck_s", 0.0)), 6),
-        "formation_switches": sum(  # the switches, not their announcements ("… ahead")
-            1
-            for e in result.events
-            if e["source"] == "robot"
-            and e["kind"] == "formation_switch"
-            and not e["text"].startswith("formation switch: in line ahead")
+        "formation_switches": sum(  # the switches (their announcements are *_ahead)
+            1 for e in result.events if e["source"] == "robot" and e["kind"] == "formation_switch"
         ),
         "recoveries": sum(
             1 for e in result.events if e["source"] == "robot" and e["kind"] == "recovery"
