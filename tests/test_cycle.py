@@ -715,11 +715,12 @@ def test_one_body_leaving_an_obstacle_does_not_let_another_close_in():
     person = points[2]
     assert person[0] - person[2] - 4.98 == pytest.approx(0.02)  # 2 cm from its wall
     grid = GridClearance(np.zeros((100, 100)), 0.0, 0.0, 0.1)  # no shortcut: look exactly
-    v = 0.3
+    v = 0.2
     scale = monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (v, 0.0), points, c, body,
                           Zones(0.02, 0.08), 0.8)  # fmt: skip
-    # the robot: 0.05 m from the box, 0.02 m of stop zone: v ≤ √(2 · 0.8 · 0.03) = 0.219
-    assert scale == pytest.approx(math.sqrt(2 * 0.8 * 0.03) / v, rel=1e-9)
+    # the robot: 0.05 m from the box, 0.02 m of stop zone and 0.1 s × 0.2 m/s of the base's
+    # response: v ≤ √(2 · 0.8 · 0.01) = 0.126
+    assert scale == pytest.approx(math.sqrt(2 * 0.8 * 0.01) / v, rel=1e-9)
     # backing away from the box takes the person into its wall, 2 cm off: within the
     # stop zone, so that is held too
     assert monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (-v, 0.0), points, c, body,
@@ -743,9 +744,9 @@ def test_a_slave_robot_at_a_corner_slides_round_it_instead_of_waiting():
 
 def test_the_monitor_looks_as_far_ahead_as_the_swinging_bar_needs_to_brake():
     """Turning on the spot (v = 0) with the person 0.30 m from a box on the side the bar
-    swings to: the bar's far end moves at ω·L, so braking it takes (ω·L)² / 2a, and the
-    monitor looks that far. (Before, it looked v² / 2a + 5 cm ahead — 7 cm in all for a
-    turn — and let the bar swing on into the box.)"""
+    swings to: the bar's far end moves at ω·L, so braking it takes (ω·L)² / 2a (and the
+    base's response, 0.1 s), and the monitor looks that far. (Before, it looked
+    v² / 2a + 5 cm ahead — 7 cm in all for a turn — and let the bar swing on into the box.)"""
     from cocarry.control.action import Zones
     from cocarry.control.monitor import GridClearance, monitor_scale
     from cocarry.cycle.build import PairBuild
@@ -761,9 +762,11 @@ def test_the_monitor_looks_as_far_ahead_as_the_swinging_bar_needs_to_brake():
     omega, bar, a = 0.8, 1.2, 0.8
     scale = monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (0.0, omega), points, c, body,
                           Zones(0.02, 0.08), a)  # fmt: skip
-    # the far end at 0.96 m/s looks 0.02 + 0.96² / 1.6 + 0.05 = 0.646 m ahead; 0.30 m off,
-    # it may go √(2 · 0.8 · (0.30 - 0.02)) = 0.669 m/s: a factor of 0.697
-    assert scale == pytest.approx(math.sqrt(2 * a * (0.30 - 0.02)) / (omega * bar), rel=1e-9)
+    # the far end at 0.96 m/s looks 0.02 + 0.96² / 1.6 + 0.096 + 0.05 = 0.742 m ahead (the
+    # 0.1 s of the base's response included); 0.30 m off, it may go
+    # √(2 · 0.8 · (0.30 - 0.02 - 0.096)) = 0.543 m/s: a factor of 0.565
+    room = 0.30 - 0.02 - omega * bar * 0.1
+    assert scale == pytest.approx(math.sqrt(2 * a * room) / (omega * bar), rel=1e-9)
     # turning the other way swings it away: nothing to do
     assert monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (0.0, -omega), points, c, body,
                          Zones(0.02, 0.08), a) == 1.0  # fmt: skip

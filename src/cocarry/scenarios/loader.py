@@ -39,6 +39,7 @@ from cocarry.scenarios.strict import (
     _pydantic_path,
 )
 from cocarry.sim.params import SensorParams, SimParams
+from cocarry.sim.state import standing_slot
 from cocarry.types import Formation, Mode, Pose2D
 from cocarry.yamlfiles import StrictLoader
 
@@ -176,12 +177,17 @@ def _check_geometry(
     c, sn = math.cos(th), math.sin(th)
     hx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m * math.cos(yaw)
     hy = y + sn * g.grasp_x_m + c * g.grasp_y_m + g.bar_length_m * math.sin(yaw)
-    person = shapely.Point(hx, hy).buffer(g.human_radius_m)
+    px, py = standing_slot((hx, hy), yaw, th)  # where the simulated person stands
+    person = shapely.Point(px, py).buffer(g.human_radius_m)
     if not arena.contains(person):
-        raise loc.error(("start",), f"the person's place ({hx:.2f}, {hy:.2f}) is outside the arena")
+        raise loc.error(("start",), f"the person's place ({px:.2f}, {py:.2f}) is outside the arena")
+    grasp = (x + c * g.grasp_x_m - sn * g.grasp_y_m, y + sn * g.grasp_x_m + c * g.grasp_y_m)
+    bar = shapely.LineString([grasp, (hx, hy)]).buffer(0.02)
     for name, poly in named:
         if poly.intersects(person):
-            raise loc.error(("start",), f"the person's place ({hx:.2f}, {hy:.2f}) overlaps {name}")
+            raise loc.error(("start",), f"the person's place ({px:.2f}, {py:.2f}) overlaps {name}")
+        if poly.intersects(bar):
+            raise loc.error(("start",), f"the bar, from the robot's gripper, overlaps {name}")
     try:
         grid = rasterise(obstacles, params.planner.resolution_m)
     except InvalidInputError as err:
