@@ -208,3 +208,37 @@ def test_a_pair_whose_goal_lies_in_the_narrow_stretch_arrives_in_line():
     assert "formation switch: in line, narrow_passage: sub-goal (10.70, 3.00)" in robot
     assert "completed narrow_passage" not in robot
     assert r.trace[-1]["formation"] == "in_line"
+
+
+CORNER_TRAP = """name: corner-trap
+description: the pair starts facing into a box's inner corner, the goal behind it
+arena: {width: 10.0, height: 8.0}
+obstacles:
+  - {type: rectangle, center: [6.9, 4.0], size: [0.6, 5.0]}
+  - {type: rectangle, center: [5.2, 6.2], size: [4.0, 0.6]}
+start: {robot: [5.9, 4.0, 0.2]}
+goal: [1.5, 2.0]
+time_limit_s: 90
+"""
+
+
+def test_a_pair_in_a_corner_trap_backs_off_and_arrives():
+    """Facing into an inner corner, the forces hold the pair there: without its recovery
+    behaviours it stands until given up as stuck; with them it backs off and arrives."""
+    r = run_episode(parse_scenario(CORNER_TRAP, "corner-trap"), get_profile("volunteer1"), 0)
+    assert r.metrics["success"], r.metrics["failure"]
+    assert r.metrics["recoveries"] >= 1 and r.metrics["collisions"] == 0
+    backs = [e for e in r.events if e["kind"] == "recovery" and "back off" in str(e["text"])]
+    assert backs
+    off = CORNER_TRAP + "params: {recovery_after_s: 0}\n"
+    r = run_episode(parse_scenario(off, "corner-trap-off"), get_profile("volunteer1"), 0)
+    assert r.metrics["end_reason"] == "stuck" and r.metrics["recoveries"] == 0
+
+
+def test_paper5_volunteer3_seed6_gets_through_the_gap_without_a_jam():
+    """The bar used to jam at the gap's wall, the wrist reading 283 N: now the person, in
+    line and getting no further, pushes firmer (not into the wall), and the pair passes."""
+    r = run_episode(load_scenario("paper5"), get_profile("volunteer3"), 6)
+    assert r.metrics["success"], r.metrics["failure"]
+    assert r.metrics["safety_stops"] == 0
+    assert r.metrics["peak_human_force_N"] < 140.0

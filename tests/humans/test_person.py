@@ -145,8 +145,8 @@ def _temper(style):
     return Temper(style, *STRENGTH)
 
 
-def _intent(style, plan, pair_dir, agree, taper, moving, impatience, pair_velocity):
-    seen = Judgement(plan, pair_dir, agree, moving, impatience, pair_velocity)
+def _intent(style, plan, pair_dir, agree, taper, moving, impatience, pair_velocity, stalled=0.0):
+    seen = Judgement(plan, pair_dir, agree, moving, impatience, pair_velocity, stalled)
     return intent(_temper(style), seen, agree, taper)
 
 
@@ -178,6 +178,25 @@ def test_the_force_they_mean_when_they_disagree_by_hand():
                    (0.0, 0.5)) == pytest.approx((0.0, 8.0))  # fmt: skip
 
 
+@pytest.mark.parametrize(
+    ("stalled", "want"),
+    [
+        (0.5, 8.0),  # within the 1 s grace: the gentle push
+        (2.0, 8.0 + 22.0 * 0.5),  # 1 s of their 2 s patience: half the firm push added
+        (4.0, 30.0),  # held at the firm push (30 N) for as long again
+        (6.0, 8.0 + 22.0 * 0.5),  # easing off: the bar does not give
+        (8.5, 8.0),  # resting
+        (10.0, 8.0 + 22.0 * 0.5),  # and again
+    ],
+)
+def test_a_volunteer_pushes_harder_on_a_pair_that_gets_no_further_their_way(stalled, want):
+    """Agreeing with the pair's way, but it has got no further along it for ``stalled``
+    seconds: a firmer push, up to the force they disagree with (30 N), then easing off."""
+    fx, fy = _intent(_VOLUNTEER, (1.0, 0.0), (1.0, 0.0), True, 1.0, False, 0.0, (0.0, 0.0),
+                     stalled)  # fmt: skip
+    assert (fx, fy) == pytest.approx((want, 0.0))
+
+
 def test_the_style_of_each_archetype_and_mode():
     from cocarry.humans import get_profile
     from cocarry.types import Mode
@@ -202,7 +221,7 @@ def test_the_tick_compiled_and_plain():
         plan = (math.cos(3 * v[2]), math.sin(3 * v[2])) if i % 5 else (0.0, 0.0)
         k = PersonConstants(_temper(i % 4), body, (2.0, 1.5))
         seen = Judgement(plan, (math.cos(3 * v[3]), math.sin(3 * v[3])), v[4] > 0, v[5] > -0.5,
-                         2.0 + 2.0 * v[6], (0.6 * v[7], 0.6 * v[8]))  # fmt: skip
+                         2.0 + 2.0 * v[6], (0.6 * v[7], 0.6 * v[8]), 5.0 + 5.0 * v[9])  # fmt: skip
         grip, stride = _walking(
             handle, 3 * v[16], 3 * v[17], (v[18], v[19]),
             (handle[0] + 0.2 * v[12], handle[1] + 0.2 * v[13]), (v[14], v[15]),
@@ -212,7 +231,7 @@ def test_the_tick_compiled_and_plain():
         assert twin(*args) == move(*args)
     # by hand: in line and near the goal, a volunteer who disagreed pushes gently along
     k = PersonConstants(_temper(_VOLUNTEER), _constants(grid, 0.0), (2.4, 1.5))
-    seen = Judgement((1.0, 0.0), (0.0, 1.0), False, True, 1.0, (0.0, 0.4))
+    seen = Judgement((1.0, 0.0), (0.0, 1.0), False, True, 1.0, (0.0, 0.4), 0.0)
     grip, stride = _walking((1.0, 1.0), 0.0, 0.0, (0.0, 0.0), (1.0, 1.0), (0.0, 0.0),
                             (0.0, 0.0), c=(2.0, 1.5), arm_yaw=2.5)  # fmt: skip
     force = (8.0 * 0.5, 0.0)  # the push, at half: 0.4 m from the goal

@@ -22,6 +22,7 @@ from cocarry.types import Mode
 
 _TRACK_GAIN = 4.0  # 1/s: how firmly they walk back to their place at the bar
 _WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
+_STALL_GRACE_S = 1.0  # s: a pair getting no further this long is not yet stuck, to them
 _LOOK_AHEAD_S = 0.15  # s: how far ahead they watch their step near walls
 _BAR_END_ROOM_M = 0.15  # m: nearer a wall than this, they push the bar's end along it only
 
@@ -78,7 +79,8 @@ class PersonConstants(NamedTuple):
 class Judgement(NamedTuple):
     """What the person makes of the pair this tick: their own way ``plan`` and the pair's
     direction (unit vectors), whether they agree with where it goes, whether it moves, how
-    long they have disagreed (s), and the pair's velocity (m/s)."""
+    long they have disagreed (s), the pair's velocity (m/s), and how long it has got no
+    further their way while they agreed (s)."""
 
     plan: tuple[float, float]
     pair_dir: tuple[float, float]
@@ -86,6 +88,7 @@ class Judgement(NamedTuple):
     moving: bool
     impatience: float
     pair_velocity: tuple[float, float]
+    stalled: float
 
 
 class Grip(NamedTuple):
@@ -166,8 +169,8 @@ def intent(temper: Temper, seen: Judgement, agree: bool, taper: float) -> tuple[
         f = temper.lead * taper
         return plan[0] * f, plan[1] * f
     push = temper.push
-    if agree:
-        f = push * taper
+    if agree:  # a gentle push; on a pair that gets no further, a firmer one, then a rest
+        f = (push + (temper.dissent - push) * _effort(seen.stalled, temper.patience)) * taper
         return plan[0] * f, plan[1] * f
     level = min(1.0, seen.impatience / temper.patience)
     vx, vy = seen.pair_velocity
@@ -177,6 +180,24 @@ def intent(temper: Temper, seen: Judgement, agree: bool, taper: float) -> tuple[
     miss = min(1.0, n / _WANTED_SPEED)  # 1 when stopped or going the wrong way
     f = (temper.dissent - push) * level * miss
     return plan[0] * push + ux * f, plan[1] * push + uy * f
+
+
+def _effort(stalled: float, patience: float) -> float:
+    """How much of their firm push (0 to 1) a person adds when the pair has got no further
+    their way for ``stalled`` seconds: nothing for :data:`_STALL_GRACE_S`; then more and
+    more over their ``patience``; held as long again; eased off over one more (the bar
+    does not give: they stop pushing harder into it); a rest as long; and again."""
+    x = stalled - _STALL_GRACE_S
+    if x <= 0.0:
+        return 0.0
+    x = x % (4.0 * patience)
+    if x < patience:
+        return x / patience
+    if x < 2.0 * patience:
+        return 1.0
+    if x < 3.0 * patience:
+        return 3.0 - x / patience
+    return 0.0
 
 
 def move(

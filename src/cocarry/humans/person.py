@@ -51,6 +51,7 @@ _AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their
 _CONVINCED_S = 1.0  # how long the pair must go their way before they stop insisting
 _LOOK_AHEAD_M = 2.5  # how far ahead they judge where the pair is heading
 _PASSAGE_NOTICE_M = 3.5  # how near a preferred passage must be before they ask for it
+_GETTING_ON_MPS = 0.05  # the pair going their way slower than this gets no further, to them
 
 
 @dataclass(frozen=True)
@@ -100,7 +101,7 @@ class SimulatedPerson:
             self._constants = jit.one_row(self._constants)  # as compiled code takes them
             z = (0.0, 0.0)
             example = (
-                self._constants, Judgement(z, z, True, True, 0.0, z),
+                self._constants, Judgement(z, z, True, True, 0.0, z, 0.0),
                 Grip(z, 0.0, 0.0, z, z, z, 0.0), Stride(z, z), z, grid.clearance_m,
             )  # fmt: skip
             compiled.move_as_tuple(*example)
@@ -115,6 +116,7 @@ class SimulatedPerson:
         self._pair_velocity = (0.0, 0.0)
         self._last_c: tuple[float, float] | None = None
         self._impatience_s = 0.0
+        self._stalled_s = 0.0  # the pair getting no further their way while they agree
         self._disagree_since: float | None = None
         self._convinced_since: float | None = None
         self._quiet_until = -math.inf
@@ -139,6 +141,7 @@ class SimulatedPerson:
             name: i for i, name in reversed(list(enumerate(task.buttons))) if name is not None
         }
         self._passage_pressed = False
+        self._way_in_line = False  # their way is one only the pair in line takes
         self._was_in_line = False
         self._passage_done = False
         self.log: list[tuple[float, Event]] = []
@@ -159,6 +162,11 @@ class SimulatedPerson:
         if t < self._next_plan:
             return
         route = self._planner.route(c, self.task.goal, self._inflation)
+        self._way_in_line = False
+        if route is None and self._inflation > self.geometry.in_line_inflation_m:
+            # no way side by side: one in line, behind the robot, will do
+            route = self._planner.route(c, self.task.goal, self.geometry.in_line_inflation_m)
+            self._way_in_line = route is not None
         if route is not None:
             self._route = route
         if self._route is not None:
@@ -287,6 +295,8 @@ class SimulatedPerson:
                 and t - self._holding.get(route_index, t) > 2 * p.patience_s
             ):
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
+        if self._way_in_line and not bar_in_line:  # they ask to go behind the robot
+            self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
         if not self.task.passages:
             return
         for passage, bounds, vertices in zip(
@@ -334,13 +344,17 @@ class SimulatedPerson:
             self._impatience_s = max(0.0, self._impatience_s - dt)
         elif t >= self._quiet_until:
             self._impatience_s += dt
+        further = vx * plan[0] + vy * plan[1] >= _GETTING_ON_MPS  # their way, as they see it
+        self._stalled_s = 0.0 if further or plan == (0.0, 0.0) else self._stalled_s + dt
         bar_in_line = abs(s.arm_yaw) > 2.4
         self._decide_buttons(t, c, agree, bar_in_line)
         buttons = self._buttons(t)
 
         r0, r1 = self._noise_draws.next()
         # tuple.__new__: the named tuples without their Python-level __new__ (per tick)
-        seen = (plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity)
+        seen = (
+            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity, self._stalled_s
+        )  # fmt: skip
         judgement = _new(Judgement, seen)
         grip = _new(Grip, (s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw))
         stride = _new(Stride, (self._noise, self._walk))
