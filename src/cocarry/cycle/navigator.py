@@ -21,6 +21,7 @@ from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.route import Route, pick_waypoint
 from cocarry.planning.search import CostField, GridPlanner
+from cocarry.types import Formation
 
 _MAX_FIELDS = 16  # the robot's own cost fields kept (one per environment seen)
 _MAX_HYPOTHESIS_FIELDS = 4
@@ -124,11 +125,15 @@ class Navigator:
         c: tuple[float, float],
         events: list[Event],
         goal: tuple[float, float] | None = None,
+        lead: tuple[float, float] | None = None,
     ) -> Environment:
         """The environment of ``intentions``, replanned if it changed, and the route and
         waypoint from ``c`` renewed when due (or when anything happened this tick);
         ``goal``: another goal than the task's for now (where the pair will change its
-        formation). Raises :class:`~cocarry.errors.PlanningError` when there is no route."""
+        formation). In line the waypoint is picked from ``lead``, the robot at the front
+        (the bar's midpoint trails it by half the bar: a waypoint ahead of the midpoint
+        would be beside the robot, and pull it nowhere). Raises
+        :class:`~cocarry.errors.PlanningError` when there is no route."""
         env = self.env
         if (
             env is None
@@ -146,10 +151,13 @@ class Navigator:
             self.next_update = -math.inf
         self.env_from = intentions
         if t >= self.next_update or events:
-            self._update_route(t, c[0], c[1], events)
+            at = lead if lead is not None and self.env.formation is Formation.IN_LINE else c
+            self._update_route(t, c[0], c[1], events, at)
         return self.env
 
-    def _update_route(self, t: float, cx: float, cy: float, events: list[Event]) -> None:
+    def _update_route(
+        self, t: float, cx: float, cy: float, events: list[Event], at: tuple[float, float]
+    ) -> None:
         field_ = self.cost_field
         assert field_ is not None
         new = field_.route(cx, cy)
@@ -161,5 +169,5 @@ class Navigator:
                 self.route_switches += 1
                 events.append(ROUTE_SWITCHED)
         self.route = new
-        self.waypoint = self.waypoint_of(new, field_, cx, cy, self.sight_mask(field_))
+        self.waypoint = self.waypoint_of(new, field_, at[0], at[1], self.sight_mask(field_))
         self.next_update = t + self.params.planner.update_period_s

@@ -206,7 +206,7 @@ class PIACycle:
         presses = self.intentions.presses
         self.intentions.handle(p, c[0], c[1], events)
         # 3. planning: the environment the intentions make, its route and waypoint
-        env = self._environment(t, c, events)
+        env = self._environment(t, c, (pose[0], pose[1]), events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
         waypoint = self.recovery.steer(t, c, s.goal_reached, events)  # a stall's way out
@@ -244,16 +244,17 @@ class PIACycle:
         command = Command(r.v, r.omega, env.formation, s.goal_reached, reason)
         return command, self._info(t, dt, "", env.formation, c, r, events)
 
-    def _environment(self, t: float, c: XY, events: list[Event]) -> Environment | str:
-        """The environment the intentions make, with its route and waypoint renewed; where
-        the side-by-side pair has no route, the robot's own switch to in line first
-        (``PlannerParams.formation_policy``); or why there is no route."""
+    def _environment(self, t: float, c: XY, lead: XY, events: list[Event]) -> Environment | str:
+        """The environment the intentions make, with its route and waypoint renewed (an
+        in-line pair's picked from ``lead``, the robot); where the side-by-side pair has no
+        route, the robot's own switch to in line first (``PlannerParams.formation_policy``);
+        or why there is no route."""
         mine = self.intentions
         if mine.switch_at is not None and mine.reached_switch(c[0], c[1]):
             mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now
         for attempt in range(3):
             try:
-                return self.navigator.follow(mine.active, t, c, events, mine.switch_at)
+                return self.navigator.follow(mine.active, t, c, events, mine.switch_at, lead)
             except PlanningError as err:
                 if attempt == 2 or not mine.go_in_line(t, c[0], c[1], events):
                     return f"no route: {err}"
