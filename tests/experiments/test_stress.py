@@ -242,3 +242,28 @@ def test_paper5_volunteer3_seed6_gets_through_the_gap_without_a_jam():
     assert r.metrics["success"], r.metrics["failure"]
     assert r.metrics["safety_stops"] == 0
     assert r.metrics["peak_human_force_N"] < 140.0
+
+
+def test_an_in_line_pair_picks_its_waypoint_from_the_robot_at_the_front():
+    """In line, the bar's midpoint trails the robot by half the bar: a waypoint 1.5 m
+    ahead of it would be 0.7 m ahead of the robot (at a door, beside it). In the open, the
+    waypoint is 1.5 m (waypoint_max_ahead_m) ahead of the robot; side by side, of the
+    midpoint, as before."""
+    import math as m
+
+    from cocarry.cycle.navigator import Navigator
+    from cocarry.model.explicit import ActiveIntention
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+    from cocarry.types import IntentionKind
+
+    params = CycleParams()
+    grid = rasterise(ObstacleMap((0.0, 0.0, 12.0, 4.0), []), 0.05)
+    c, robot = (2.0, 2.0), (2.8, 2.0)
+    in_line = (ActiveIntention(IntentionKind.NARROW_PASSAGE, 0.0, m.inf, subgoal=(9.0, 2.0)),)
+    for intentions, ahead_of in ((in_line, robot), ((), c)):
+        nav = Navigator(grid, (9.0, 2.0), params)
+        nav.follow(intentions, 0.0, c, [], None, robot)
+        wx, wy = nav.waypoint
+        assert wy == pytest.approx(2.0, abs=0.06)
+        assert wx - ahead_of[0] == pytest.approx(params.planner.waypoint_max_ahead_m, abs=0.06)
