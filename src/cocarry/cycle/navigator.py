@@ -130,9 +130,11 @@ class Navigator:
         """The environment of ``intentions``, replanned if it changed, and the route and
         waypoint from ``c`` renewed when due (or when anything happened this tick);
         ``goal``: another goal than the task's for now (where the pair will change its
-        formation). In line the waypoint is picked from ``lead``, the robot at the front
-        (the bar's midpoint trails it by half the bar: a waypoint ahead of the midpoint
-        would be beside the robot, and pull it nowhere). Raises
+        formation). In line, the waypoint is picked from ``lead`` when given: the robot at
+        the front, when it leads the pair through on its own switch (the bar's midpoint
+        trails it by half the bar: a waypoint ahead of the midpoint can be beside the
+        robot, and pull it nowhere). Through a passage the person asked for, the waypoint
+        stays the midpoint's, as the paper has it. Raises
         :class:`~cocarry.errors.PlanningError` when there is no route."""
         env = self.env
         if (

@@ -245,16 +245,17 @@ class PIACycle:
         return command, self._info(t, dt, "", env.formation, c, r, events)
 
     def _environment(self, t: float, c: XY, lead: XY, events: list[Event]) -> Environment | str:
-        """The environment the intentions make, with its route and waypoint renewed (an
-        in-line pair's picked from ``lead``, the robot); where the side-by-side pair has no
-        route, the robot's own switch to in line first (``PlannerParams.formation_policy``);
-        or why there is no route."""
+        """The environment the intentions make, with its route and waypoint renewed (in
+        line by its own switch, the robot leads: the waypoint is picked from ``lead``, the
+        robot); where the side-by-side pair has no route, the robot's own switch to in line
+        first (``PlannerParams.formation_policy``); or why there is no route."""
         mine = self.intentions
         if mine.switch_at is not None and mine.reached_switch(c[0], c[1]):
             mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now
         for attempt in range(3):
             try:
-                return self.navigator.follow(mine.active, t, c, events, mine.switch_at, lead)
+                front = lead if mine.own_in_line else None
+                return self.navigator.follow(mine.active, t, c, events, mine.switch_at, front)
             except PlanningError as err:
                 if attempt == 2 or not mine.go_in_line(t, c[0], c[1], events):
                     return f"no route: {err}"
