@@ -366,9 +366,12 @@ class PlannerParams:
     settle_force_N: float = 5.0
     settle_s: float = 1.0
     route_switch_m: float = 0.75
-    # when the robot itself puts the pair in line: "when_needed" where no side-by-side
-    # route exists, "never" only on the person's narrow-passage request
+    # when the robot itself puts the pair in line (docs/stress.md): "when_needed" where no
+    # side-by-side route exists; "when_shorter" also where the in-line way plus
+    # switch_cost_m is under shorter_factor × the side-by-side way; "never"
     formation_policy: str = "when_needed"
+    shorter_factor: float = 0.8
+    switch_cost_m: float = 2.0  # m: what turning the bar into line and back counts for
 
     def __post_init__(self) -> None:
         if self.formation_policy not in FORMATION_POLICIES:
@@ -377,21 +380,16 @@ class PlannerParams:
                 f"got {self.formation_policy!r}"
             )
         _positive(
-            self,
-            "resolution_m",
-            "clearance_band_m",
-            "waypoint_max_ahead_m",
-            "update_period_s",
-            "goal_tolerance_m",
-            "route_switch_m",
-        )
+            self, "resolution_m", "clearance_band_m", "waypoint_max_ahead_m", "update_period_s",
+            "goal_tolerance_m", "route_switch_m", "shorter_factor", "switch_cost_m",
+        )  # fmt: skip
         if not (math.isfinite(self.sight_margin_m) and self.sight_margin_m >= 0):
             raise ParameterError("PlannerParams.sight_margin_m must be finite and >= 0")
         if not (math.isfinite(self.clearance_weight) and self.clearance_weight >= 0):
             raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
 
 
-FORMATION_POLICIES = ("when_needed", "never")
+FORMATION_POLICIES = ("when_needed", "when_shorter", "never")
 HYPOTHESES = ("none", "route_not_allowed", "narrow_passage", "take_control")
 
 

@@ -267,3 +267,30 @@ def test_an_in_line_pair_picks_its_waypoint_from_the_robot_at_the_front():
         wx, wy = nav.waypoint
         assert wy == pytest.approx(2.0, abs=0.06)
         assert wx - ahead_of[0] == pytest.approx(params.planner.waypoint_max_ahead_m, abs=0.06)
+
+
+SHORT_CUT = """name: short-cut
+description: a 1.3 m gap only the in-line pair takes, or a long way round side by side
+arena: {width: 12.0, height: 9.0}
+obstacles:
+  - {type: rectangle, center: [6.0, 1.25], size: [0.4, 2.5]}
+  - {type: rectangle, center: [6.0, 5.15], size: [0.4, 2.7]}
+start: {robot: [1.5, 2.4, 0.0]}
+goal: [10.5, 3.0]
+time_limit_s: 120
+robot_mode: teacher
+"""
+
+
+@pytest.mark.parametrize(("policy", "switches"), [("when_needed", 0), ("when_shorter", 1)])
+def test_the_policy_when_shorter_takes_the_short_cut_in_line(policy, switches):
+    """Side by side the way round the wall is 15 m; in line, through the gap, 9 m: with
+    the 2 m switch cost, 11 m is under 0.8 × 15 m, so when_shorter switches; when_needed
+    (a side-by-side route exists) does not. The robot as teacher: the way is its choice
+    alone (the simulated person, not asked, would rather go round side by side)."""
+    text = SHORT_CUT + f"params: {{planner: {{formation_policy: {policy}}}}}\n"
+    r = run_episode(parse_scenario(text, f"short-cut-{policy}"), get_profile("volunteer1"), 0)
+    assert r.metrics["success"], r.metrics["failure"]
+    assert r.metrics["formation_switches"] == switches and r.metrics["collisions"] == 0
+    top = max(row["c_y"] for row in r.trace if not row["fault"])
+    assert (top > 6.0) is (switches == 0)  # round the top, or through the gap

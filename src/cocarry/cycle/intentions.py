@@ -47,6 +47,7 @@ class ExplicitIntentions:
         self.presses = 0
         self._pressed_at: dict[int, float] = {}
         self.switch_at: tuple[float, float] | None = None  # a formation switch on its way
+        self._next_shorter = -math.inf  # when_shorter: when to compare the ways again
         # the tuple of intentions watched, its earliest end and its sub-goals
         self._watch: tuple[object, float, tuple] = (None, math.inf, ())
 
@@ -241,6 +242,30 @@ class ExplicitIntentions:
         if self.go_in_line(t, cx, cy, events):
             return "in line"
         return "none (no in-line route, or the policy is never)"
+
+    def shorter_in_line(self, t: float, cx: float, cy: float, events: list[Event]) -> bool:
+        """Under the policy ``when_shorter``, the robot's own switch (:meth:`go_in_line`)
+        where the in-line way from ``(cx, cy)`` plus ``switch_cost_m`` is shorter than
+        ``shorter_factor`` times the rest of the side-by-side route; compared once a second,
+        side by side. True when it switched (or set off for the turning place)."""
+        pp, nav = self.params.planner, self.navigator
+        if pp.formation_policy != "when_shorter" or t < self._next_shorter:
+            return False
+        self._next_shorter = t + 1.0
+        side = nav.route
+        if side is None or self.switch_at is not None or self.own_in_line:
+            return False
+        if any(i.kind is IntentionKind.NARROW_PASSAGE for i in self.active):
+            return False
+        env = replace(apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE)
+        try:
+            in_line = nav.field_for(env).route(cx, cy)
+        except PlanningError:
+            return False
+        rest = side.length_m - side.progress(cx, cy)
+        if in_line.length_m + pp.switch_cost_m >= pp.shorter_factor * rest:
+            return False
+        return self.go_in_line(t, cx, cy, events)
 
     def reached_switch(self, cx: float, cy: float) -> bool:
         """Whether the pair has come to the place it switches at (then it switches)."""

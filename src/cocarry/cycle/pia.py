@@ -253,12 +253,15 @@ class PIACycle:
         if mine.switch_at is not None and mine.reached_switch(c[0], c[1]):
             mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now
         for attempt in range(3):
+            front = lead if mine.own_in_line else None
             try:
-                front = lead if mine.own_in_line else None
-                return self.navigator.follow(mine.active, t, c, events, mine.switch_at, front)
+                env = self.navigator.follow(mine.active, t, c, events, mine.switch_at, front)
             except PlanningError as err:
                 if attempt == 2 or not mine.go_in_line(t, c[0], c[1], events):
                     return f"no route: {err}"
+                continue
+            if attempt == 2 or not mine.shorter_in_line(t, c[0], c[1], events):
+                return env  # (policy when_shorter: in line, if that is much shorter)
         raise AssertionError("unreachable")  # pragma: no cover
 
     def _frame_c(self, p: Perception, pose: tuple[float, float, float]) -> tuple[float, float]:
