@@ -74,7 +74,9 @@ def test_a_room_where_only_the_in_line_pair_fits_is_crossed_in_line():
     off_line = [abs(math.remainder(row["arm_yaw"] - math.pi, math.tau)) > 0.35 for row in r.trace]
     turning = r.trace[first : off_line.index(False, first)]  # until the bar is in line
     assert turning[-1]["t"] - turning[0]["t"] > 1.0
-    braked = [row for row in turning if row["t"] >= turning[0]["t"] + 0.3]
+    stop_s = abs(turning[0]["v_cmd"]) / 0.8 + 0.05  # braking at the limit, 0.8 m/s²
+    braked = [row for row in turning if row["t"] >= turning[0]["t"] + stop_s]
+    assert len(braked) > 50  # it waited, standing, for more than half a second
     assert max(abs(row["v_cmd"]) + abs(row["omega_cmd"]) for row in braked) == 0.0
 
 

@@ -84,6 +84,24 @@ BAD = [
         _replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [2.5, 2.0, 0.0]"),
         "start.robot",
     ),
+    (
+        "the person's place, behind the bar's end, inside an obstacle",
+        _replace(
+            GOOD,
+            "obstacles:\n",
+            "obstacles:\n  - {type: rectangle, center: [0.35, 2.1], size: [0.3, 0.2]}\n",
+        ),
+        "the person's place (0.70, 2.05) overlaps obstacle 0",
+    ),
+    (
+        "the bar across an obstacle",
+        _replace(
+            GOOD,
+            "obstacles:\n",
+            "obstacles:\n  - {type: rectangle, center: [0.85, 1.3], size: [0.3, 0.1]}\n",
+        ),
+        "the bar overlaps obstacle 0",
+    ),
     ("goal outside the arena", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [7.0, 2.8]"), "outside"),
     (
         "goal inside an obstacle",

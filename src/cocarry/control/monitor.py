@@ -4,7 +4,7 @@ When the robot, the bar or the person is near an obstacle and the command would 
 closer, the speed is capped so that braking at the deceleration limit, after the base's
 response time ``τ``, still ends ``stop_zone_m`` short of contact
 (``v ≤ sqrt(2·a·(d - stop - v·τ))``), and the robot is held within ``stop_zone_m``; a
-body touching one may only move away. It looks as far ahead as the fastest body point (the base, or
+base touching one may only move away. It looks as far ahead as the fastest body point (the base, or
 the bar's far end swinging round) needs to stop, and at least ``slow_zone_m``. Moving away
 is always allowed. Plain numbers, compiled as they stand with the extra ``fast`` (as
 :mod:`cocarry.model.pair`).
@@ -23,7 +23,7 @@ from cocarry.planning.obstacles import border_vectors
 
 Points = list[tuple[float, float, float]]
 _RESPONSE_S = 0.1  # s: how long the base takes to answer a command (its wheel controller)
-_TOUCHING_M = 1e-3  # m: a body this near an obstacle touches it
+_TOUCHING_M = 1e-3  # m: the base this near an obstacle touches it
 
 
 class GridClearance(NamedTuple):
@@ -77,13 +77,6 @@ def clearance(obstacles, points: Points, c: tuple[float, float], within: float) 
     return near if len(vectors) > 0 else within
 
 
-def _closes_in(later: float, near: float) -> bool:
-    """Whether a body ``near`` an obstacle now (m) and ``later`` after the command closes in:
-    it comes closer; or, touching, it does not get away (touching or overlapping, a body's
-    clearance reads about 0 however deep it goes: there only leaving is moving away)."""
-    return later < near or (near <= _TOUCHING_M and later <= near)
-
-
 def _allowed(near: float, stop_zone: float, speed: float, a: float) -> float:
     """The factor for a body ``near`` an obstacle closing in at ``speed``: braking at ``a``
     after the base's response time still ends ``stop_zone`` short of it."""
@@ -128,7 +121,10 @@ def monitor_scale(
     th1 = th + omega * tau
     c1, moved = body_points(x1, y1, th1, body)
     later = with_bar(moved, x1, y1, th1, c1, body)
-    if _closes_in(clearance(obstacles, later, c1, reach), near):  # the closest
+    base = clearance(obstacles, [here[0]], c, reach)  # the robot's own body, first
+    if base <= _TOUCHING_M and clearance(obstacles, [later[0]], c1, reach) <= base:
+        return 0.0  # touching (its clearance reads 0 however deep it goes): only away
+    if clearance(obstacles, later, c1, reach) < near:  # closer than the closest is now
         return _allowed(near, stop_zone, speed, a)
     # the closest keeps its distance: body by body, as one leaving its obstacle (the person
     # stepping from a wall) must not let another (the robot) close in
@@ -137,7 +133,7 @@ def monitor_scale(
         if clear_on_grid([here[i]], reach, grid):
             continue
         near = clearance(obstacles, [here[i]], c, reach)
-        if near >= reach or not _closes_in(clearance(obstacles, [later[i]], c1, reach), near):
+        if near >= reach or clearance(obstacles, [later[i]], c1, reach) >= near:
             continue  # far enough, or keeping its distance, or leaving
         scale = min(scale, _allowed(near, stop_zone, speed, a))
     return scale

@@ -133,9 +133,10 @@ class ExplicitIntentions:
         candidate, others, text = self.candidate(kind, t, cx, cy)
         if candidate is not None and kind is IntentionKind.ROUTE_NOT_ALLOWED:
             env = apply_intentions((*others, candidate), self.navigator.goal)
-            why = self._no_way(env, cx, cy)  # the pair must still have a way to the goal
-            if why:
-                candidate, text = None, f"route_not_allowed: {why}"
+            try:  # the pair must still have a way to the goal
+                self.navigator.field_for(env).route_from(cx, cy)
+            except PlanningError as err:
+                candidate, text = None, f"route_not_allowed: {err}"
         if candidate is None:
             if not inferred:
                 events.append(event(EventKind.REJECTED, text))
@@ -147,22 +148,6 @@ class ExplicitIntentions:
         self.active = (*others, candidate)
         events.append(event(EventKind.INFERRED if inferred else EventKind.ACCEPTED, text))
         return True
-
-    def _no_way(self, env, cx: float, cy: float) -> str:
-        """Why the pair has no way to the goal in ``env`` from ``(cx, cy)``: none side by
-        side, nor in line where the policy lets the robot switch (``""``: there is one)."""
-        try:
-            self.navigator.field_for(env).route_from(cx, cy)
-            return ""
-        except PlanningError as err:
-            why = str(err)
-        if self.params.planner.formation_policy == "never" or env.formation is Formation.IN_LINE:
-            return why
-        try:  # in line, then: the next tick's planning switches (PIACycle._environment)
-            self.navigator.field_for(replace(env, formation=Formation.IN_LINE)).route_from(cx, cy)
-            return ""
-        except PlanningError:
-            return why
 
     def candidate(self, kind: IntentionKind, t: float, cx: float, cy: float) -> Candidate:
         """The intention a press of ``kind`` would make now, the intentions it would join,

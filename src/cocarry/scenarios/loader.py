@@ -175,32 +175,28 @@ def _check_geometry(
     formation = Formation(s.start.formation)
     yaw = th + g.bar_yaw(formation)
     c, sn = math.cos(th), math.sin(th)
-    hx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m * math.cos(yaw)
-    hy = y + sn * g.grasp_x_m + c * g.grasp_y_m + g.bar_length_m * math.sin(yaw)
+    gx, gy = x + c * g.grasp_x_m - sn * g.grasp_y_m, y + sn * g.grasp_x_m + c * g.grasp_y_m
+    hx, hy = gx + g.bar_length_m * math.cos(yaw), gy + g.bar_length_m * math.sin(yaw)
     px, py = standing_slot((hx, hy), yaw, th)  # where the simulated person stands
     person = shapely.Point(px, py).buffer(g.human_radius_m)
     if not arena.contains(person):
         raise loc.error(("start",), f"the person's place ({px:.2f}, {py:.2f}) is outside the arena")
-    grasp = (x + c * g.grasp_x_m - sn * g.grasp_y_m, y + sn * g.grasp_x_m + c * g.grasp_y_m)
-    bar = shapely.LineString([grasp, (hx, hy)]).buffer(0.02)
+    bar = shapely.LineString([(gx, gy), (hx, hy)]).buffer(0.02)
     for name, poly in named:
-        if poly.intersects(person):
-            raise loc.error(("start",), f"the person's place ({px:.2f}, {py:.2f}) overlaps {name}")
-        if poly.intersects(bar):
-            raise loc.error(("start",), f"the bar, from the robot's gripper, overlaps {name}")
+        for what, shape in ((f"the person's place ({px:.2f}, {py:.2f})", person), ("the bar", bar)):
+            if poly.intersects(shape):
+                raise loc.error(("start",), f"{what} overlaps {name}")
     try:
         grid = rasterise(obstacles, params.planner.resolution_m)
     except InvalidInputError as err:
         raise loc.error(("arena",), str(err)) from None
     planner = GridPlanner(grid, params.planner)
-    cx = x + c * g.grasp_x_m - sn * g.grasp_y_m + g.bar_length_m / 2 * math.cos(yaw)
-    cy = y + sn * g.grasp_x_m + c * g.grasp_y_m + g.bar_length_m / 2 * math.sin(yaw)
     try:
         planner.plan(s.goal, g.side_by_side_inflation_m)
     except PlanningError as err:
         raise loc.error(("goal",), str(err)) from None
     try:
-        planner.plan(s.goal, g.in_line_inflation_m).route_from(cx, cy)
+        planner.plan(s.goal, g.in_line_inflation_m).route_from((gx + hx) / 2, (gy + hy) / 2)
     except PlanningError as err:
         raise loc.error(("goal",), f"no route at all from the start: {err}") from None
     return obstacles, grid
