@@ -121,9 +121,10 @@ def monitor_scale(
     th1 = th + omega * tau
     c1, moved = body_points(x1, y1, th1, body)
     later = with_bar(moved, x1, y1, th1, c1, body)
-    base = clearance(obstacles, [here[0]], c, reach)  # the robot's own body, first
-    if base <= _TOUCHING_M and clearance(obstacles, [later[0]], c1, reach) <= base:
-        return 0.0  # touching (its clearance reads 0 however deep it goes): only away
+    if near <= _TOUCHING_M:  # something touches: the robot's own body, first in the list?
+        base = clearance(obstacles, [here[0]], c, reach)
+        if base <= _TOUCHING_M and clearance(obstacles, [later[0]], c1, reach) <= base:
+            return 0.0  # touching (its clearance reads 0 however deep it goes): only away
     if clearance(obstacles, later, c1, reach) < near:  # closer than the closest is now
         return _allowed(near, stop_zone, speed, a)
     # the closest keeps its distance: body by body, as one leaving its obstacle (the person

@@ -47,7 +47,9 @@ class ExplicitIntentions:
         self.presses = 0
         self._pressed_at: dict[int, float] = {}
         self.switch_at: tuple[float, float] | None = None  # a formation switch on its way
-        self._next_shorter = -math.inf  # when_shorter: when to compare the ways again
+        shorter = self.params.planner.formation_policy == "when_shorter"
+        self._next_shorter = -math.inf if shorter else math.inf  # when to compare the ways
+        self._own: tuple[object, bool] = (None, False)  # own_in_line, per tuple of intentions
         # the tuple of intentions watched, its earliest end and its sub-goals
         self._watch: tuple[object, float, tuple] = (None, math.inf, ())
 
@@ -208,10 +210,14 @@ class ExplicitIntentions:
     @property
     def own_in_line(self) -> bool:
         """Whether the pair is in line by the robot's own switch (it lasts until its
-        sub-goal; a press, its validity)."""
-        return any(
-            i.kind is IntentionKind.NARROW_PASSAGE and i.t_end == math.inf for i in self.active
-        )
+        sub-goal; a press, its validity). Every tick: looked at once per tuple of
+        intentions."""
+        active, own = self._own
+        if active is not self.active:
+            narrow = IntentionKind.NARROW_PASSAGE
+            own = any(i.kind is narrow and i.t_end == math.inf for i in self.active)
+            self._own = (self.active, own)
+        return own
 
     def other_formation(self, t: float, cx: float, cy: float, events: list[Event]) -> str:
         """A recovery's try of the other formation (:mod:`cocarry.cycle.recovery`): side
@@ -233,9 +239,9 @@ class ExplicitIntentions:
         where the in-line way from ``(cx, cy)`` plus ``switch_cost_m`` is shorter than
         ``shorter_factor`` times the rest of the side-by-side route; compared once a second,
         side by side. True when it switched (or set off for the turning place)."""
-        pp, nav = self.params.planner, self.navigator
-        if pp.formation_policy != "when_shorter" or t < self._next_shorter:
+        if t < self._next_shorter:  # (never, unless the policy is when_shorter)
             return False
+        pp, nav = self.params.planner, self.navigator
         self._next_shorter = t + 1.0
         side = nav.route
         if side is None or self.switch_at is not None or self.own_in_line:

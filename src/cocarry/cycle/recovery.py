@@ -29,6 +29,7 @@ episode ends as ``stuck``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -42,6 +43,7 @@ from cocarry.types import IntentionKind, Mode
 XY = tuple[float, float]
 
 _STALL_RADIUS_M = 0.3  # a pair whose midpoint stays this near one place is stalled
+_STALL_R2 = _STALL_RADIUS_M * _STALL_RADIUS_M
 _BACK_OFF_M = 1.0  # how far the first back-off looks for room (the second: twice)
 _BACK_OFF_S = 3.0  # how long a back-off lasts at most
 _GOING_AGAIN_S = 10.0  # moving this long after a recovery: the next stall starts afresh
@@ -63,6 +65,8 @@ class Recovery:
         self.navigator = navigator
         self.intentions = intentions
         self.goal = navigator.goal
+        # stalled this long: a behaviour (a slave goes where it is led: never)
+        self._after = 0.0 if params.mode is Mode.SLAVE else params.recovery_after_s
         self.reset()
 
     def reset(self) -> None:
@@ -85,15 +89,16 @@ class Recovery:
         """The tick's waypoint (:attr:`target`), with the behaviour a stall of the bar's
         midpoint ``c`` starts now (announced in ``events``); why the robot stops, once it
         has tried them all."""
+        if self.waypoint is None and self.going_since is None and not goal_reached:
+            dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]  # the usual tick: within
+            if dx * dx + dy * dy <= _STALL_R2 and t - self.since < self._after:  # the circle,
+                return self.navigator.waypoint  # no stall due yet (what watch would say)
         if self.gave_up:
             return self.give_up_reason()
         if goal_reached:
             return self.navigator.waypoint
-        mine = self.intentions  # in line through a passage the person asked for: creeping
-        passing = not mine.own_in_line and any(
-            i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active
-        )
-        behaviour = self.watch(t, c, passing)
+        mine = self.intentions
+        behaviour = self.watch(t, c, self._passing)
         if behaviour == "give up":
             return self.give_up_reason()
         if behaviour in ("back off", "back off further"):
@@ -106,16 +111,20 @@ class Recovery:
             events.append(event(EventKind.RECOVERY, "other formation: " + done))
         return self.target
 
-    def watch(self, t: float, c: XY, in_passage: bool = False) -> str:
+    def _passing(self) -> bool:
+        """Whether the pair is in line through a passage the person asked for."""
+        mine = self.intentions
+        narrow = any(i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active)
+        return narrow and not mine.own_in_line
+
+    def watch(self, t: float, c: XY, in_passage: Callable[[], bool] = bool) -> str:
         """Fed each running tick with the bar's midpoint ``c``: the behaviour to start now
         (one of :data:`BEHAVIOURS`), ``"replan"`` as a back-off ends, ``"give up"`` after
-        the last behaviour, or ``""``. Not ``in_passage`` (in line through a narrow
-        passage, where the pair creeps as the person works it through)."""
-        after = self.params.recovery_after_s
-        if after <= 0.0 or self.params.mode is Mode.SLAVE or self.gave_up:  # (a slave goes
-            return ""  # where it is led)
-        if in_passage and self.waypoint is None:
-            self.anchor, self.since = c, t  # creeping through: no stall
+        the last behaviour, or ``""``. None while ``in_passage()`` (in line through a narrow
+        passage, where the pair creeps as the person works it through; asked only when a
+        stall is due)."""
+        after = self._after
+        if after <= 0.0 or self.gave_up:
             return ""
         if self.waypoint is not None:  # backing off: until there, or for its time
             there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
@@ -125,7 +134,7 @@ class Recovery:
                 return "replan"  # the route from where the pair has got to
             return ""
         dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
-        if dx * dx + dy * dy > _STALL_RADIUS_M * _STALL_RADIUS_M:
+        if dx * dx + dy * dy > _STALL_R2:
             self.anchor, self.since = c, t
             if self.tried and self.going_since is None:
                 self.going_since = t
@@ -136,8 +145,8 @@ class Recovery:
             self.tried, self.going_since = 0, None
         if t - self.since < after:
             return ""
-        if math.dist(c, self.goal) <= self.params.planner.settle_radius_m:
-            self.anchor, self.since = c, t  # resting at the goal
+        if in_passage() or math.dist(c, self.goal) <= self.params.planner.settle_radius_m:
+            self.anchor, self.since = c, t  # creeping through, or resting at the goal
             return ""
         self.anchor, self.since = c, t
         if self.tried >= len(BEHAVIOURS):
