@@ -126,7 +126,18 @@ def test_stress_writes_the_summary_the_causes_and_the_gallery(tmp_path):
     assert causes[0] == "cause,episodes" and len(causes) == 1 + len(summary["causes"])
     gallery = (tmp_path / "failures.html").read_text()
     assert gallery.count("<figure>") == summary["episodes"] - summary["succeeded"]
-    assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 6
+    import csv
+
+    with open(tmp_path / "metrics.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6
+    episodes = [json.loads(p.read_text()) for p in (tmp_path / "episodes").glob("*/*/episode.json")]
+    by_run = {(e["scenario"], e["human"]): e for e in episodes}
+    for row in rows:  # the stress columns, as each episode has them
+        e = by_run[row["scenario"], row["human"]]
+        assert row["failure"] == e["failure"] and int(row["recoveries"]) == e["recoveries"]
+        assert float(row["time_stuck_s"]) == e["time_stuck_s"]
+        assert int(row["formation_switches"]) == e["formation_switches"]
 
 
 def _recovery(params, grid, goal):

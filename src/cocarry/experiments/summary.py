@@ -128,6 +128,11 @@ def metrics_csv(episodes: Sequence[dict[str, Any]]) -> bytes:
         *[f"role_{r}" for r in ROLES],
         "press_to_replan_s",
         "sign_seen_s",
+        # beyond the paper's rooms (docs/stress.md): why it failed, and how it got on
+        "failure",
+        "time_stuck_s",
+        "recoveries",
+        "formation_switches",
     ]
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n", extrasaction="ignore")
