@@ -22,8 +22,8 @@ announced as a ``recovery`` event:
 
 Once the pair gets going again (it leaves the stall's circle and keeps moving for
 :data:`_GOING_AGAIN_S`), the next stall starts from the first behaviour. After the last
-one the robot gives up: it stops, saying what it tried (``"stuck: tried …"``), and an
-episode ends as ``stuck``.
+one the robot gives up: it stops, saying where and what it tried
+(``"stuck at (x, y): tried …"``), and an episode ends as ``stuck``.
 """
 
 from __future__ import annotations
