@@ -18,6 +18,7 @@ import gymnasium
 import numpy as np
 
 import cocarry.rl  # noqa: F401  (registers cocarry/CoCarry-v0)
+from cocarry.files import fresh
 from cocarry.io.export import export_runs
 
 
@@ -52,4 +53,4 @@ def main(out: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("cocarry-results/learning"))
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else fresh(Path("cocarry-learning")))

@@ -1,5 +1,5 @@
-"""Outputs never replace what cocarry did not write, and an episode folder is all old or
-all new (``cocarry.files``)."""
+"""Outputs never replace what this run did not write (a user's file, a device, an earlier
+run's results), and an episode folder is all old or all new (``cocarry.files``)."""
 
 import errno
 import json
@@ -18,12 +18,48 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
 
 
-def test_a_new_path_and_cocarrys_own_file_may_be_written(tmp_path):
+def test_a_new_path_and_this_runs_own_file_may_be_written(tmp_path):
     path = tmp_path / "deep" / "out.csv"
     claim_file(path)
     write_atomic(path, b"one")
-    write_atomic(path, b"two")  # its own earlier output
+    write_atomic(path, b"two")  # written earlier in this run
     assert path.read_bytes() == b"two"
+
+
+def test_an_earlier_runs_result_is_never_replaced(tmp_path):
+    write_group(tmp_path, {"a.json": b"old", "run.json": b"old"}, last="run.json")
+    files.begin_run()
+    before = snapshot(tmp_path)
+    with pytest.raises(OutputRefused, match=r"a\.json: an earlier run's result"):
+        write_group(tmp_path, {"a.json": b"new", "run.json": b"new"}, last="run.json")
+    with pytest.raises(OutputRefused, match="earlier run"):
+        write_atomic(tmp_path / "run.json", b"new")
+    assert snapshot(tmp_path) == before
+
+
+def test_resume_adopts_the_earlier_runs_unchanged_files_only(tmp_path):
+    write_group(tmp_path / "ep", {"a.json": b"old", "run.json": b"old"}, last="run.json")
+    write_atomic(tmp_path / "summary.json", b"old")
+    files.begin_run()
+    (tmp_path / "ep" / "a.json").write_bytes(b"edited by hand")
+    assert files.adopt(tmp_path) == 2  # run.json and summary.json, not the edited a.json
+    write_atomic(tmp_path / "summary.json", b"new")
+    write_atomic(tmp_path / "ep" / "run.json", b"new")
+    with pytest.raises(OutputRefused, match="did not write"):
+        write_atomic(tmp_path / "ep" / "a.json", b"new")
+    assert (tmp_path / "ep" / "a.json").read_bytes() == b"edited by hand"
+
+
+def test_a_default_folder_that_is_taken_gets_the_next_free_name(tmp_path):
+    base = tmp_path / "cocarry-results"
+    assert files.fresh(base) == base and files.latest(base) == base
+    base.mkdir()
+    assert files.fresh(base) == base  # empty: free
+    (base / "summary.json").write_bytes(b"an earlier run")
+    (tmp_path / "cocarry-results-2").mkdir()
+    (tmp_path / "cocarry-results-2" / "x").write_bytes(b"")
+    assert files.fresh(base) == tmp_path / "cocarry-results-3"
+    assert files.latest(base) == tmp_path / "cocarry-results-2"
 
 
 @pytest.mark.parametrize("kind", ["file", "folder", "fifo", "symlink", "edited"])
@@ -103,13 +139,11 @@ def test_a_group_is_all_new_and_stale_members_go(tmp_path):
     }
 
 
-def test_an_episode_folder_of_an_earlier_version_is_recognised(tmp_path):
+def test_an_episode_folder_of_a_version_before_the_ledger_is_never_replaced(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"cocarry_version": "0.0.9"}))
     (tmp_path / "trace.csv").write_text("t\n0\n")
-    claim_folder(tmp_path, ["trace.csv", "run.json"])
-    (tmp_path / "run.json").write_text(json.dumps({"someone": "else"}))
     with pytest.raises(OutputRefused, match=r"trace\.csv"):
-        claim_folder(tmp_path, ["trace.csv"])
+        claim_folder(tmp_path, ["trace.csv", "run.json"])
 
 
 def test_parallel_writers_keep_every_entry_of_a_shared_ledger(tmp_path):
@@ -199,18 +233,35 @@ def test_export_out_never_replaces_what_is_there(tmp_path):
         "table.csv",
     )
     assert mine.read_bytes() == b"a user's table"
-    # its own earlier export may be written again
+    # nor an earlier export, nor an earlier episode: each command is a run of its own
     ok = tmp_path / "ok.csv"
+    result = CliRunner().invoke(app, ["export", str(runs), "--format", "csv", "--out", str(ok)])
+    assert result.exit_code == 0, result.output
+    exported = ok.read_bytes()
+    again = CliRunner().invoke(app, ["export", str(runs), "--format", "csv", "--out", str(ok)])
+    refused(again, "an earlier run's result")
+    assert ok.read_bytes() == exported
+    episode = (runs / "a" / "episode.json").read_bytes()
+    refused(
+        CliRunner().invoke(app, ["simulate", "paper1", "--seed", "1", "--out", str(runs / "a")]),
+        "an earlier run's result",
+    )
+    assert (runs / "a" / "episode.json").read_bytes() == episode
+
+
+def test_the_default_folders_never_write_over_an_earlier_run(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     for _ in range(2):
-        result = CliRunner().invoke(app, ["export", str(runs), "--format", "csv", "--out", str(ok)])
+        result = CliRunner().invoke(app, ["simulate", "paper1"])
         assert result.exit_code == 0, result.output
-    # and the episode again into its own folder, twice
-    for seed in ("1", "2"):
-        result = CliRunner().invoke(
-            app, ["simulate", "paper1", "--seed", seed, "--out", str(runs / "a")]
-        )
-        assert result.exit_code == 0, result.output
-    assert json.loads((runs / "a" / "episode.json").read_text())["seed"] == 2
+    first = Path("cocarry-episodes") / "paper1-volunteer1-s0"
+    second = Path("cocarry-episodes") / "paper1-volunteer1-s0-2"
+    assert result.output.strip().endswith(str(second))
+    assert (first / "run.json").exists() and (second / "run.json").exists()
+    # an explicit --out that holds an earlier run's report is refused before any work
+    write_atomic(tmp_path / "old" / "summary.json", b"an earlier run")
+    refused(CliRunner().invoke(app, ["run", "--out", "old"]), "an earlier run's result")
+    assert sorted(p.name for p in (tmp_path / "old").iterdir()) == [files.LEDGER, "summary.json"]
 
 
 def test_a_screenshot_never_replaces_a_users_picture(tmp_path, monkeypatch):
@@ -223,7 +274,6 @@ def test_a_screenshot_never_replaces_a_users_picture(tmp_path, monkeypatch):
     refused(CliRunner().invoke(app, [*args, "--screenshot", str(shot)]), "holiday.png")
     assert shot.read_bytes() == b"a user's picture"
     mine = tmp_path / "frame.png"
-    for _ in range(2):  # its own screenshot may be taken again
-        result = CliRunner().invoke(app, [*args, "--screenshot", str(mine)])
-        assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(app, [*args, "--screenshot", str(mine)])
+    assert result.exit_code == 0, result.output
     assert mine.read_bytes()[:4] == b"\x89PNG"

@@ -1,14 +1,16 @@
-"""Output files: each written whole, and never over anything cocarry did not write.
+"""Output files: each written whole, and never over anything this run did not write.
 
 Every folder cocarry writes into keeps a small ledger, ``.cocarry-outputs.json``, of the
-files and folders it wrote there (name, size, modification time). An existing path is
-replaced only when the ledger says cocarry wrote it and it has not changed since; anything
-else (a user's file or folder, a device node, a FIFO, a symbolic link, a file edited after
-the run) is refused with :class:`OutputRefused`, which the command line turns into exit 2.
-Commands check their outputs with :func:`claim_file` / :func:`claim_folder` before the work
-starts, and every writer checks again just before it replaces.
+files and folders it wrote there (name, size, modification time, and the run that wrote
+them). An existing path is replaced only when the ledger says *this run* wrote it and it
+has not changed since. Anything else is refused with :class:`OutputRefused`, which the
+command line turns into exit 2: a user's file or folder, a device node, a FIFO, a symbolic
+link, a file edited after it was written, and an earlier run's results. Commands check
+their outputs with :func:`claim_file` / :func:`claim_folder` before the work starts, and
+every writer checks again just before it replaces.
 
-Episode folders written before the ledger existed are recognised by their ``run.json``.
+A run is one command (:func:`begin_run`); its worker processes inherit it. ``--resume``
+continues an earlier run: :func:`adopt` makes that run's unchanged files this run's.
 """
 
 from __future__ import annotations
@@ -19,20 +21,30 @@ import os
 import shutil
 import stat
 import tempfile
+import time
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 from cocarry.errors import CocarryError
 
 LEDGER = ".cocarry-outputs.json"
-# what an episode folder of an earlier version held; its run.json says cocarry wrote it
-_EPISODE_FILES = frozenset(
-    {"episode.json", "trace.csv", "scenario.yaml", "trajectory.png", "episode.gif", "run.json"}
-)
+_RUN = "COCARRY_RUN"  # the environment variable naming the run (workers inherit it)
 
 
 class OutputRefused(CocarryError):
     """An output path holds something cocarry did not write, or cannot be written."""
+
+
+def begin_run(run: str | None = None) -> str:
+    """Start the run ``run`` (a new one when not given): from now on, what this process and
+    the workers it starts write is this run's, and only that may be replaced."""
+    os.environ[_RUN] = run or f"{os.getpid()}-{time.time_ns()}"
+    return os.environ[_RUN]
+
+
+def current_run() -> str:
+    """The run this process belongs to (started on first use)."""
+    return os.environ.get(_RUN) or begin_run()
 
 
 def _umask_mode() -> int:
@@ -55,6 +67,12 @@ def _file_entry(path: Path) -> dict:
     return {"kind": "file", "size": st.st_size, "mtime_ns": st.st_mtime_ns}
 
 
+def _unchanged(entry: dict, path: Path) -> bool:
+    """Whether ``path`` is as its ledger ``entry`` says it was written."""
+    now = _folder_entry(path) if entry.get("kind") == "folder" else _file_entry(path)
+    return {k: v for k, v in entry.items() if k != "run"} == now
+
+
 def _folder_entry(path: Path) -> dict:
     inside = {}
     for p in sorted(path.rglob("*")):
@@ -66,21 +84,28 @@ def _folder_entry(path: Path) -> dict:
 
 
 def _remember(path: Path) -> None:
-    """Note in the ledger of ``path``'s folder that cocarry has just written ``path``."""
+    """Note in the ledger of ``path``'s folder that this run has just written ``path``."""
     folder = path.parent
     with _locked(folder):
         entries = _ledger(folder)
-        entries[path.name] = _folder_entry(path) if path.is_dir() else _file_entry(path)
-        data = json.dumps({"written_by": "cocarry", "entries": entries}, indent=1) + "\n"
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{LEDGER}.")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(data)
-            os.chmod(tmp, _umask_mode())
-            os.replace(tmp, folder / LEDGER)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        entries[path.name] = {
+            **(_folder_entry(path) if path.is_dir() else _file_entry(path)),
+            "run": current_run(),
+        }
+        _write_ledger(folder, entries)
+
+
+def _write_ledger(folder: Path, entries: dict[str, dict]) -> None:
+    data = json.dumps({"written_by": "cocarry", "entries": entries}, indent=1) + "\n"
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{LEDGER}.")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(data)
+        os.chmod(tmp, _umask_mode())
+        os.replace(tmp, folder / LEDGER)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 @contextlib.contextmanager
@@ -99,32 +124,40 @@ def _locked(folder: Path):
         os.close(fd)
 
 
-def _old_episode_file(path: Path) -> bool:
-    if path.name not in _EPISODE_FILES:
-        return False
-    try:
-        run = json.loads((path.parent / "run.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(run, dict) and "cocarry_version" in run
-
-
-def is_own(path: Path) -> bool:
-    """Whether ``path`` is what cocarry wrote there, unchanged since."""
+def _entry(path: Path) -> dict | None:
+    """The ledger entry of ``path`` if it is a file or folder cocarry wrote, unchanged."""
     try:
         st = path.lstat()
     except FileNotFoundError:
-        return False
-    if stat.S_ISLNK(st.st_mode):
-        return False
+        return None
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)):
+        return None
     entry = _ledger(path.parent).get(path.name)
-    if stat.S_ISREG(st.st_mode):
-        if entry is None:
-            return _old_episode_file(path)
-        return entry == _file_entry(path)
-    if stat.S_ISDIR(st.st_mode):
-        return entry is not None and entry == _folder_entry(path)
-    return False
+    if entry is None or entry.get("kind") != ("folder" if stat.S_ISDIR(st.st_mode) else "file"):
+        return None
+    return entry if _unchanged(entry, path) else None
+
+
+def is_own(path: Path) -> bool:
+    """Whether ``path`` is what this run wrote there, unchanged since."""
+    entry = _entry(path)
+    return entry is not None and entry.get("run") == current_run()
+
+
+def adopt(folder: Path) -> int:
+    """Make the unchanged files an earlier run wrote under ``folder`` (at any depth) this
+    run's, for ``--resume``, which continues that run; return how many were adopted."""
+    run, count = current_run(), 0
+    for ledger in sorted(Path(folder).rglob(LEDGER)):
+        here = ledger.parent
+        with _locked(here):
+            entries = _ledger(here)
+            for name, entry in entries.items():
+                if entry.get("run") != run and _entry(here / name) is not None:
+                    entry["run"] = run
+                    count += 1
+            _write_ledger(here, entries)
+    return count
 
 
 def _describe(path: Path) -> str:
@@ -156,6 +189,11 @@ def claim_file(path: Path) -> Path:
     path = Path(path)
     _check_parent(path)
     if (path.is_symlink() or path.exists()) and not is_own(path):
+        if _entry(path) is not None:
+            raise OutputRefused(
+                f"{path}: an earlier run's result; cocarry never replaces one "
+                "(choose another --out, or --resume to finish that run)"
+            )
         raise OutputRefused(
             f"{path}: {_describe(path)} already there that cocarry did not write; "
             "refusing to replace it (move it away or choose another path)"
@@ -185,6 +223,28 @@ def claim_new_folder(path: Path) -> Path:
     """Check that the folder ``path`` (replaced as a whole) is new or cocarry's own: as
     :func:`claim_file` checks a file (:func:`is_own` knows a folder cocarry wrote)."""
     return claim_file(path)
+
+
+def fresh(base: Path) -> Path:
+    """A default output folder: ``base`` if it is free (missing or empty), else the first
+    free of ``base-2``, ``base-3``, … (an earlier run's results are never written over)."""
+    base = Path(base)
+    for n in range(1, 10_000):
+        path = base if n == 1 else base.with_name(f"{base.name}-{n}")
+        if not os.path.lexists(path) or (path.is_dir() and not any(path.iterdir())):
+            return path
+    raise OutputRefused(f"{base}: 9999 earlier outputs beside it; choose a folder with --out")
+
+
+def latest(base: Path) -> Path:
+    """The last of ``base``, ``base-2``, … that exists (what ``--resume`` continues)."""
+    base, found = Path(base), Path(base)
+    for n in range(2, 10_000):
+        path = base.with_name(f"{base.name}-{n}")
+        if not path.exists():
+            return found
+        found = path
+    return found
 
 
 def commit(tmp: Path, path: Path) -> None:

@@ -6,9 +6,11 @@ import socket
 import pytest
 from typer.testing import CliRunner
 
+from cocarry import files
 from cocarry.cli import app
 from cocarry.experiments import protocol
 from cocarry.experiments.protocol import EpisodeSpec, ProtocolError, run_specs
+from cocarry.files import OutputRefused
 
 SPECS = [
     EpisodeSpec("paper2", "volunteer1", 0),
@@ -58,12 +60,16 @@ def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path):
 def test_resume_redoes_only_what_is_missing(serial, tmp_path, monkeypatch):
     run_specs(SPECS, tmp_path, figures=False)
     (tmp_path / SPECS[1].folder / "run.json").unlink()  # as if interrupted while writing
+    files.begin_run()  # the resume is a later command: it continues the earlier run
+    with pytest.raises(OutputRefused, match="an earlier run's result"):
+        run_specs(SPECS, tmp_path, figures=False)  # without --resume: refused, nothing lost
+    assert (tmp_path / SPECS[1].folder / "episode.json").exists()
     ran = []
     real = protocol.run_spec
 
-    def counting(spec, out, figures=True, record=None):
+    def counting(spec, out, figures=True, record=None, run=None):
         ran.append(spec)
-        return real(spec, out, figures, record)
+        return real(spec, out, figures, record, run)
 
     monkeypatch.setattr(protocol, "run_spec", counting)
     again = run_specs(SPECS, tmp_path, resume=True, figures=False)
@@ -180,6 +186,7 @@ def test_a_killed_and_resumed_run_gives_the_uninterrupted_summary(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         run_protocol(tmp_path / "cut", seeds=1, jobs=1, progress=stop_midway)
     assert len(list((tmp_path / "cut").glob("episodes/*/*/seed0/run.json"))) == 7
+    files.begin_run()  # resumed by a later command, its workers in the new run
     resumed = run_protocol(tmp_path / "cut", seeds=1, jobs=2, resume=True)
     assert json.dumps(resumed["episodes"], sort_keys=True) == json.dumps(
         whole["episodes"], sort_keys=True

@@ -35,6 +35,9 @@ def root(
     ),
 ) -> None:
     """Human-robot collaborative transport with the Perception-Intention-Action cycle."""
+    from cocarry.files import begin_run
+
+    begin_run()  # each command is a run of its own: it replaces only what it wrote itself
 
 
 def _terminate(signum, frame) -> None:

@@ -13,7 +13,12 @@ from cocarry.errors import CocarryError
 
 @app.command()
 def run(
-    out: Path = typer.Option(Path("cocarry-results"), "--out", help="Output folder."),
+    out: Path = typer.Option(
+        None,
+        "--out",
+        help="Output folder [default: cocarry-results, or cocarry-results-2, … when taken; "
+        "with --resume, the last of them].",
+    ),
     seeds: int = typer.Option(3, "--seeds", help="Seeds per experiment and volunteer."),
     jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
     dask: str = typer.Option(
@@ -22,7 +27,9 @@ def run(
         metavar="ADDRESS",
         help="Run on an existing Dask scheduler (tcp://host:port).",
     ),
-    resume: bool = typer.Option(False, "--resume", help="Skip episodes already finished in --out."),
+    resume: bool = typer.Option(
+        False, "--resume", help="Finish an earlier run in --out: keep its finished episodes."
+    ),
     record: Path = typer.Option(
         None,
         "--record",
@@ -40,8 +47,12 @@ def run(
     summary.json, metrics.csv, the figures and report.md / report.html."""
     import os
 
+    from cocarry import files
     from cocarry.experiments.protocol import run_protocol
 
+    if out is None:
+        base = Path("cocarry-results")
+        out = files.latest(base) if resume else files.fresh(base)
     jobs = jobs or os.cpu_count() or 1
     with progress_bar() as bar:
         task = bar.add_task("cocarry run", total=None, last="")
@@ -91,7 +102,9 @@ def run(
 
 @app.command()
 def stress(
-    out: Path = typer.Option(Path("cocarry-results/stress"), "--out", help="Output folder."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-stress, or cocarry-stress-2, …]."
+    ),
     layouts: int = typer.Option(200, "--layouts", help="Generated layouts (× 3 volunteers)."),
     seed: int = typer.Option(0, "--seed", help="The generator's seed."),
     jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
@@ -101,8 +114,10 @@ def stress(
     write stress.json, metrics.csv, causes.csv and failures.html."""
     import os
 
+    from cocarry import files
     from cocarry.experiments.stress import run_stress
 
+    out = out or files.fresh(Path("cocarry-stress"))
     if layouts < 1:
         fail(f"--layouts must be at least 1, got {layouts}", 2)
     jobs = jobs or os.cpu_count() or 1
@@ -146,14 +161,18 @@ def sweep(
     human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
     seeds: int = typer.Option(1, "--seeds", help="Seeds per combination."),
     jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
-    out: Path = typer.Option(Path("cocarry-sweep"), "--out", help="Output folder."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-sweep, or cocarry-sweep-2, …]."
+    ),
 ) -> None:
     """Run SCENARIO over a grid of parameter values; write sweep.csv, sweep.json, sweep.png."""
     import os
 
+    from cocarry import files
     from cocarry.experiments.sweep import parse_set, run_sweep
     from cocarry.humans.profiles import get_profile
 
+    out = out or files.fresh(Path("cocarry-sweep"))
     try:
         sets = [parse_set(text) for text in set_]
         get_profile(human)

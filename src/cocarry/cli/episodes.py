@@ -10,6 +10,7 @@ import typer
 from cocarry.cli import app
 from cocarry.cli.common import claim_outputs, fail, recorders
 from cocarry.errors import CocarryError
+from cocarry.files import fresh
 
 
 @app.command()
@@ -43,7 +44,9 @@ def simulate(
         0, "--seed", help="Random seed: the same seed gives the same episode."
     ),
     out: Path = typer.Option(
-        None, "--out", help="Output folder [default: cocarry-results/SCENARIO-HUMAN-sSEED]."
+        None,
+        "--out",
+        help="Output folder [default: cocarry-episodes/SCENARIO-HUMAN-sSEED; -2, … if taken].",
     ),
     gif: bool = typer.Option(False, "--gif", help="Also write an animation with the force arrows."),
     record: Path = typer.Option(
@@ -85,7 +88,7 @@ def simulate(
 
         loaded = with_inference(loaded)
     name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
-    out = out or Path("cocarry-results") / f"{name}-{human}-s{seed}"
+    out = out or fresh(Path("cocarry-episodes") / f"{name}-{human}-s{seed}")
     claim_outputs(out, record, (foxglove,))
     with Progress(
         TextColumn("[bold]{task.description}"),
@@ -136,7 +139,9 @@ def play(
     ),
     seed: int = typer.Option(0, "--seed", help="Random seed of the sensor noise and faults."),
     out: Path = typer.Option(
-        None, "--out", help="Output folder [default: cocarry-results/SCENARIO-player-sSEED]."
+        None,
+        "--out",
+        help="Output folder [default: cocarry-episodes/SCENARIO-player-sSEED; -2, … if taken].",
     ),
     script: Path = typer.Option(
         None, "--script", help="Play a timed list of input events (YAML) instead of live input."
@@ -179,7 +184,7 @@ def play(
     except CocarryError as err:
         fail(str(err), 2)
     name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
-    out = out or Path("cocarry-results") / f"{name}-player-s{seed}"
+    out = out or fresh(Path("cocarry-episodes") / f"{name}-player-s{seed}")
     elements = None if screenshot is None else screenshot.with_suffix(".elements.json")
     claim_outputs(out, record, (screenshot, elements))
     try:
@@ -214,7 +219,9 @@ def play(
 def replay(
     bag: Path = typer.Argument(..., help="A ROS 2 bag: a *.mcap file or a bag folder."),
     out: Path = typer.Option(
-        None, "--out", help="Output folder [default: cocarry-results/replay-NAME]."
+        None,
+        "--out",
+        help="Output folder [default: cocarry-episodes/replay-NAME; -2, … if taken].",
     ),
     topics: Path = typer.Option(
         None, "--topics", metavar="FILE", help="YAML mapping of cocarry's topic names to the bag's."
@@ -232,7 +239,7 @@ def replay(
     from cocarry.io.replay import replay as run_replay
     from cocarry.io.topics import Topics, load_topics
 
-    out = out or Path("cocarry-results") / f"replay-{bag.stem}"
+    out = out or fresh(Path("cocarry-episodes") / f"replay-{bag.stem}")
     claim_outputs(out)
     try:
         names = load_topics(topics) if topics is not None else Topics()

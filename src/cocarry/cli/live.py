@@ -65,17 +65,21 @@ def live_rig(
     config: Path = typer.Option(..., "--config", help="The same YAML as the bridge's."),
     human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
     seed: int = typer.Option(0, "--seed", help="Random seed."),
-    out: Path = typer.Option(Path("cocarry-results/live-rig"), "--out", help="Output folder."),
+    out: Path = typer.Option(
+        None, "--out", help="Output folder [default: cocarry-live-rig, or cocarry-live-rig-2, …]."
+    ),
     kill_wrench_at: float = typer.Option(
         None, "--kill-wrench-at", help="Stop publishing the wrench at this simulated time (s)."
     ),
 ) -> None:
     """Play the simulator's world over the bridge's topics, in real time (a loop-back test)."""
+    from cocarry.files import fresh
     from cocarry.humans.profiles import get_profile
     from cocarry.live.config import load_live_config, scenario_source
     from cocarry.live.rig import Rig
     from cocarry.scenarios.loader import load_scenario
 
+    out = out or fresh(Path("cocarry-live-rig"))
     claim_outputs(out, files=(out / "cmd_vel.csv",))
     try:
         cfg = load_live_config(config)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from cocarry import __version__, jit
+from cocarry import __version__, files, jit
 from cocarry.errors import CocarryError
 from cocarry.files import claim_file, claim_folder
 from cocarry.scenarios.loader import BUILTIN
@@ -90,18 +90,27 @@ def inputs_hash(spec: EpisodeSpec) -> str:
 
 
 def run_spec(
-    spec: EpisodeSpec, out: str, figures: bool = True, record: str | None = None
+    spec: EpisodeSpec,
+    out: str,
+    figures: bool = True,
+    record: str | None = None,
+    run: str | None = None,
 ) -> dict[str, Any]:
     """Run one episode and write its files under ``out``; return its metrics. With
-    ``record`` (a folder), also write the episode's ROS 2 bag there.
+    ``record`` (a folder), also write the episode's ROS 2 bag there. ``run`` is the run
+    the episode belongs to (:func:`cocarry.files.begin_run`; a Dask worker does not
+    inherit it).
 
     A top-level function, so process pools and Dask workers can call it. After its
     first episode the process settles (:func:`cocarry.jit.settle`).
     """
+    from cocarry import files
     from cocarry.experiments.episode import run_episode
     from cocarry.experiments.outputs import write_episode
     from cocarry.humans.profiles import get_profile
 
+    if run is not None and run != files.current_run():
+        files.begin_run(run)
     loaded = _load(spec.scenario, spec.overrides, spec.infer)
     if record is not None:
         from cocarry.io.record import BagRecorder
@@ -181,6 +190,8 @@ def run_specs(
             results[i] = _without_events(done)
         else:
             todo.append(i)
+    if resume:
+        files.adopt(out)  # a resumed run continues the earlier one: its files are this run's
     claim_outputs([specs[i] for i in todo], out, record)
     out.mkdir(parents=True, exist_ok=True)
     total = len(specs)
@@ -197,7 +208,7 @@ def run_specs(
         _run_dask(specs, todo, out, dask, keep, figures, bags)
     elif jobs == 1 or len(todo) <= 1:
         for i in todo:
-            keep(i, run_spec(specs[i], str(out), figures, bags))
+            keep(i, run_spec(specs[i], str(out), figures, bags, files.current_run()))
     else:
         _run_pool(specs, todo, out, jobs, keep, figures, bags)
     return [results[i] for i in range(total)]
@@ -211,7 +222,8 @@ def _run_pool(
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         futures: dict[Future, int] = {
-            pool.submit(run_spec, specs[i], str(out), figures, bags): i for i in todo
+            pool.submit(run_spec, specs[i], str(out), figures, bags, files.current_run()): i
+            for i in todo
         }
         try:
             pending = set(futures)
@@ -238,7 +250,10 @@ def _run_dask(
         raise ProtocolError(f"cannot reach the Dask scheduler at {address}: {err}") from None
     try:
         futures = {
-            client.submit(run_spec, specs[i], str(out), figures, bags, pure=False): i for i in todo
+            client.submit(
+                run_spec, specs[i], str(out), figures, bags, files.current_run(), pure=False
+            ): i
+            for i in todo
         }
         for future in as_completed(futures):
             record(futures[future], future.result())
@@ -263,6 +278,8 @@ def run_protocol(
     """
     from cocarry.experiments.summary import SUMMARY_FILES, write_summary
 
+    if resume:
+        files.adopt(out)
     claim_folder(out, SUMMARY_FILES)
     specs = paper_specs(seeds)
     extra = []
