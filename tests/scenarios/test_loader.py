@@ -170,6 +170,38 @@ def test_scenarios_lists_and_shows_builtins():
     assert bad.exit_code == 2
 
 
+def test_the_list_read_without_the_loader_says_what_the_loader_reads():
+    from cocarry.scenarios.catalogue import entries
+
+    for entry in entries():
+        s = load_scenario(entry.name).scenario
+        assert (entry.robot_mode, entry.buttons_enabled) == (s.robot_mode, s.buttons_enabled)
+        assert s.description.startswith(entry.summary)
+
+
+def test_ones_own_scenario_is_shown_resolved_checked_and_previewed(tmp_path):
+    path = tmp_path / "lab.yaml"
+    path.write_text(
+        "name: lab\narena: {width: 7, height: 5}\n"
+        "obstacles:\n  - {type: rectangle, center: [3.5, 1], size: [0.6, 2]}\n"
+        "start: {robot: [1.5, 2.5, 0]}\ngoal: [5.5, 2.5]\n"
+    )
+    shown = CliRunner().invoke(app, ["scenarios", "--show", str(path)])
+    assert shown.exit_code == 0, shown.output
+    data = yaml.safe_load(shown.stdout)
+    assert data["robot_mode"] == "pia" and data["time_limit_s"] > 0  # defaults filled in
+    png = tmp_path / "lab.png"
+    checked = CliRunner().invoke(app, ["scenarios", "--check", str(path), "--preview", str(png)])
+    assert checked.exit_code == 0, checked.output
+    assert "7 × 5 m arena, 1 obstacles" in checked.stdout
+    side, inline = [line for line in checked.stdout.splitlines() if "route" in line]
+    assert "side by side" in side and float(side.split(": ")[1].split()[0]) >= 4.0
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    path.write_text("name: lab\narena: {width: 6, height: 4}\nstart: {robot: [9, 2, 0]}\n")
+    bad = CliRunner().invoke(app, ["scenarios", "--check", str(path)])
+    assert bad.exit_code == 2 and "lab.yaml" in bad.stderr
+
+
 def test_yaml_tags_are_refused():
     with pytest.raises(ScenarioError, match="not valid YAML"):
         parse_scenario("name: !!python/object/apply:os.system ['true']\n", "evil.yaml")

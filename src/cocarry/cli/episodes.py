@@ -16,22 +16,97 @@ from cocarry.files import fresh
 @app.command()
 def scenarios(
     show: str = typer.Option(
-        None, "--show", metavar="ID", help="Print one built-in scenario as YAML."
+        None,
+        "--show",
+        metavar="ID|FILE",
+        help="Print a built-in scenario as YAML, or a file's with every default filled in.",
+    ),
+    check: str = typer.Option(
+        None,
+        "--check",
+        metavar="ID|FILE",
+        help="Load a scenario as simulate would and say what it holds, or why it cannot run.",
+    ),
+    preview: Path = typer.Option(
+        None, "--preview", metavar="PNG", help="With --check: also draw its layout."
     ),
 ) -> None:
-    """List the built-in scenarios, one line each, or print one as scenario YAML."""
-    from cocarry.scenarios.loader import BUILTIN, builtin_text, load_scenario
+    """List the built-in scenarios, one line each; print one (--show) or check your own
+    (--check, --preview)."""
+    from cocarry.scenarios.catalogue import BUILTIN, builtin_text, entries
 
+    if preview is not None and check is None:
+        fail("--preview needs --check SCENARIO", 2)
     if show is not None:
-        if show not in BUILTIN:
-            fail(f"unknown scenario {show!r}; built-in: {', '.join(BUILTIN)}", 2)
-        typer.echo(builtin_text(show), nl=False)
+        if show in BUILTIN:
+            typer.echo(builtin_text(show), nl=False)
+            return
+        if not show.endswith((".yaml", ".yml")) and not Path(show).exists():
+            fail(f"unknown scenario {show!r}; built-in: {', '.join(BUILTIN)}, or a YAML file", 2)
+        typer.echo(_resolved_yaml(show), nl=False)
         return
-    for name in BUILTIN:
-        s = load_scenario(name).scenario
-        summary = s.description.split(":")[0].strip()
-        buttons = "buttons on " if s.buttons_enabled else "buttons off"
-        typer.echo(f"{name:8s} {s.robot_mode:8s} {buttons}  {summary}")
+    if check is not None:
+        _check_scenario(check, preview)
+        return
+    for e in entries():
+        buttons = "buttons on " if e.buttons_enabled else "buttons off"
+        typer.echo(f"{e.name:8s} {e.robot_mode:8s} {buttons}  {e.summary}")
+
+
+def _resolved_yaml(source: str) -> str:
+    import yaml
+
+    from cocarry.scenarios.loader import load_scenario
+
+    try:
+        loaded = load_scenario(source)
+    except CocarryError as err:
+        fail(str(err), 2)
+    data = loaded.scenario.model_dump(mode="json", exclude_none=True)
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+def _check_scenario(source: str, preview: Path | None) -> None:
+    """``scenarios --check``: load strictly, then say what the scenario holds."""
+    from cocarry.errors import PlanningError
+    from cocarry.planning.route import Route
+    from cocarry.planning.search import GridPlanner
+    from cocarry.scenarios.loader import load_scenario
+
+    if preview is not None:
+        claim_outputs(files=(preview,))
+    try:
+        loaded = load_scenario(source)
+    except CocarryError as err:
+        fail(str(err), 2)
+    s, g = loaded.scenario, loaded.cycle_params.geometry
+    x0, y0, x1, y1 = s.bounds()
+    x, y, _ = s.start.robot
+    lines = [
+        f"{source}: loads; {x1 - x0:g} × {y1 - y0:g} m arena, "
+        f"{len(loaded.obstacles.polygons)} obstacles, {len(loaded.signs)} signs, "
+        f"{len(loaded.passages)} passages; mode {s.robot_mode}, "
+        f"buttons {'on' if s.buttons_enabled else 'off'}, time limit {s.time_limit_s:g} s",
+        f"  start ({x:g}, {y:g}) {s.start.formation}, goal ({s.goal[0]:g}, {s.goal[1]:g})",
+    ]
+    planner = GridPlanner(loaded.grid, loaded.cycle_params.planner)
+    for name, inflation in (
+        ("side by side", g.side_by_side_inflation_m),
+        ("in line", g.in_line_inflation_m),
+    ):
+        try:
+            route = Route.from_points(planner.plan(s.goal, inflation).route_from(x, y))
+            lines.append(f"  route {name} ({inflation:.2f} m clearance): {route.length_m:.1f} m")
+        except PlanningError:
+            lines.append(f"  route {name} ({inflation:.2f} m clearance): none")
+    typer.echo("\n".join(lines))
+    if preview is not None:
+        from cocarry.experiments.figures import layout_figure
+        from cocarry.files import staged
+
+        with staged(preview, suffix=".png") as tmp:
+            layout_figure(loaded, tmp)
+        typer.echo(f"  layout → {preview}")
 
 
 @app.command()

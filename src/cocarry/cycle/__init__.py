@@ -23,7 +23,9 @@ The cycle is deterministic given its inputs and parameters and keeps all its mem
 itself; the same object runs against a simulator, a recording or a robot.
 """
 
-from cocarry.cycle.pia import PIACycle
-from cocarry.cycle.tick import at_goal
+from cocarry import lazy_exports
 
 __all__ = ["PIACycle", "at_goal"]
+__getattr__ = lazy_exports(
+    __name__, {"PIACycle": "cocarry.cycle.pia", "at_goal": "cocarry.cycle.tick"}
+)

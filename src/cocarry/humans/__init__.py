@@ -1,7 +1,15 @@
 """Simulated people with knowledge the robot lacks."""
 
-from cocarry.humans.knowledge import Passage, Sign
-from cocarry.humans.person import SimulatedPerson, Task
-from cocarry.humans.profiles import PROFILES, HumanProfile, get_profile
+from cocarry import lazy_exports
 
-__all__ = ["PROFILES", "HumanProfile", "Passage", "Sign", "SimulatedPerson", "Task", "get_profile"]
+_WHERE = {
+    "Passage": "cocarry.humans.knowledge",
+    "Sign": "cocarry.humans.knowledge",
+    "SimulatedPerson": "cocarry.humans.person",
+    "Task": "cocarry.humans.person",
+    "PROFILES": "cocarry.humans.profiles",
+    "HumanProfile": "cocarry.humans.profiles",
+    "get_profile": "cocarry.humans.profiles",
+}
+__all__ = sorted(_WHERE)
+__getattr__ = lazy_exports(__name__, _WHERE)

@@ -1,19 +1,14 @@
 """Scenario files: the schema, the strict loader and the built-in paper scenarios."""
 
-from cocarry.scenarios.loader import (
-    BUILTIN,
-    LoadedScenario,
-    ScenarioError,
-    load_scenario,
-    parse_scenario,
-)
-from cocarry.scenarios.schema import Scenario
+from cocarry import lazy_exports
 
-__all__ = [
-    "BUILTIN",
-    "LoadedScenario",
-    "Scenario",
-    "ScenarioError",
-    "load_scenario",
-    "parse_scenario",
-]
+_WHERE = {
+    "BUILTIN": "cocarry.scenarios.catalogue",
+    "LoadedScenario": "cocarry.scenarios.loader",
+    "ScenarioError": "cocarry.scenarios.strict",
+    "load_scenario": "cocarry.scenarios.loader",
+    "parse_scenario": "cocarry.scenarios.loader",
+    "Scenario": "cocarry.scenarios.schema",
+}
+__all__ = sorted(_WHERE)
+__getattr__ = lazy_exports(__name__, _WHERE)

@@ -15,7 +15,6 @@ import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +28,7 @@ from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.search import GridPlanner
+from cocarry.scenarios.catalogue import BUILTIN, builtin_text
 from cocarry.scenarios.schema import Arena, Scenario, polygon_is_valid
 from cocarry.scenarios.strict import (
     ScenarioError,
@@ -42,8 +42,6 @@ from cocarry.sim.params import SensorParams, SimParams
 from cocarry.sim.state import standing_slot
 from cocarry.types import Formation, Mode, Pose2D
 from cocarry.yamlfiles import StrictLoader
-
-BUILTIN = ("paper1", "paper2", "paper3", "paper4", "paper5")
 
 
 @dataclass(frozen=True)
@@ -203,12 +201,6 @@ def _check_geometry(
 
 
 # --- entry points ------------------------------------------------------------------------
-
-
-def builtin_text(name: str) -> str:
-    return (
-        resources.files("cocarry.scenarios").joinpath("builtin", f"{name}.yaml").read_text("utf-8")
-    )
 
 
 def load_scenario(source: str | Path) -> LoadedScenario:
