@@ -195,6 +195,7 @@ def test_ones_own_scenario_is_shown_resolved_checked_and_previewed(tmp_path):
     assert checked.exit_code == 0, checked.output
     assert "7 × 5 m arena, 1 obstacles" in checked.stdout
     side, inline = [line for line in checked.stdout.splitlines() if "route" in line]
+    assert "in line" in inline
     assert "side by side" in side and float(side.split(": ")[1].split()[0]) >= 4.0
     assert png.read_bytes()[:4] == b"\x89PNG"
     path.write_text("name: lab\narena: {width: 6, height: 4}\nstart: {robot: [9, 2, 0]}\n")
