@@ -1,4 +1,6 @@
-"""Figures of one episode, drawn from its results only (never while stepping)."""
+"""Figures of one episode with matplotlib, drawn from its results only (never while
+stepping): the animation (``--gif``), a scenario's layout, and the map that the run's
+figures share. ``trajectory.png`` is drawn by :mod:`cocarry.experiments.picture`."""
 
 from __future__ import annotations
 
@@ -11,25 +13,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.collections import LineCollection
-from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.patches import Polygon as PolygonPatch
-
-from cocarry.events import EventKind, parse_all
-from cocarry.types import Role
 
 if TYPE_CHECKING:
     from cocarry.experiments.episode import EpisodeResult
     from cocarry.scenarios.loader import LoadedScenario
-
-ROLE_COLOURS = {
-    Role.MASTER.value: "#7b3294",
-    Role.SLAVE.value: "#1f78b4",
-    Role.COLLABORATIVE.value: "#33a02c",
-    Role.NEUTRAL.value: "#9e9e9e",
-    Role.ADVERSARIAL.value: "#e31a1c",
-}
 
 
 def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
@@ -80,105 +69,6 @@ def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-
-
-def trajectory_figure(result: EpisodeResult, loaded: LoadedScenario, path: Path) -> None:
-    """``trajectory.png``: map, routes and replans, the pair over time coloured by the human's
-    role, the sign and where buttons were pressed."""
-    fig, ax = plt.subplots(figsize=(9, 7))
-    draw_map(ax, loaded)
-    for k, route in enumerate(result.routes):
-        pts = np.asarray(route["points"])
-        style = dict(color="#1f78b4", lw=1.0, alpha=0.55, ls="-" if k == 0 else "--")
-        ax.plot(pts[:, 0], pts[:, 1], **style)
-    cx, cy = result.column("c_x"), result.column("c_y")
-    rx, ry = result.column("robot_x"), result.column("robot_y")
-    hx, hy = result.column("human_x"), result.column("human_y")
-    roles = result.trace.column("role_human")
-    segments = np.stack(
-        [np.column_stack([cx[:-1], cy[:-1]]), np.column_stack([cx[1:], cy[1:]])], axis=1
-    )
-    colours = [ROLE_COLOURS[r] for r in roles[:-1]]
-    # a safe stop's tick has no frame C (its c is (0, 0)): no segment to or from it
-    running = np.array([not f for f in result.trace.column("fault")], dtype=bool)
-    kept = running[:-1] & running[1:]
-    colours = [colour for colour, keep in zip(colours, kept, strict=True) if keep]
-    segments = segments[kept]
-    ax.add_collection(LineCollection(segments, colors=colours, linewidths=3.0, zorder=4))
-    ax.plot(rx, ry, color="black", lw=0.8, alpha=0.7, label="robot")
-    ax.plot(hx, hy, color="#b15928", lw=0.8, ls=":", alpha=0.9, label="person")
-    t = result.column("t")
-    g = loaded.cycle_params.geometry
-    step = max(1, round(2.0 / max(t[1] - t[0], 1e-6))) if len(t) > 1 else 1
-    for i in [*range(0, len(t), step), len(t) - 1]:
-        row = result.trace[i]
-        ax.plot(
-            [row["grasp_x"], row["handle_x"]],
-            [row["grasp_y"], row["handle_y"]],
-            color="#444444",
-            lw=2.0,
-            alpha=0.6,
-            zorder=5,
-        )
-        ax.add_patch(
-            Circle(
-                (row["robot_x"], row["robot_y"]),
-                g.robot_radius_m,
-                fill=False,
-                ec="black",
-                lw=0.8,
-                alpha=0.6,
-                zorder=5,
-            )
-        )
-        ax.add_patch(
-            Circle(
-                (row["human_x"], row["human_y"]),
-                g.human_radius_m,
-                fill=False,
-                ec="#b15928",
-                lw=0.8,
-                alpha=0.6,
-                zorder=5,
-            )
-        )
-    answers = (EventKind.ACCEPTED, EventKind.REJECTED)
-    presses = []  # the rows where the robot answered a press, and its first answer
-    for row in result.trace:
-        found = [e for e in parse_all(row["events"]) if e.kind in answers]
-        if found:
-            presses.append((row, found[0].text))
-    for row, text in presses:
-        ax.plot(row["c_x"], row["c_y"], marker="P", ms=12, color="#ff7f00", mec="black", zorder=7)
-        ax.annotate(
-            f"{row['t']:.1f} s: {text.split(':')[0]}",
-            (row["c_x"], row["c_y"]),
-            textcoords="offset points",
-            xytext=(8, -12),
-            fontsize=8,
-            bbox=dict(boxstyle="round", fc="white", alpha=0.8),
-        )
-    for c in result.contacts:
-        ax.plot(c["x"], c["y"], marker="X", ms=11, color="red", mec="black", zorder=8)
-    handles = [Line2D([], [], color=c, lw=3, label=f"human {r}") for r, c in ROLE_COLOURS.items()]
-    handles += [
-        Line2D([], [], color="#1f78b4", lw=1, label="route (dashed: replans)"),
-        Line2D([], [], color="black", lw=0.8, label="robot"),
-        Line2D([], [], color="#b15928", lw=0.8, ls=":", label="person"),
-        Line2D([], [], marker="P", color="#ff7f00", ls="", label="button press"),
-        Line2D([], [], marker="X", color="red", ls="", label="contact"),
-    ]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    m = result.metrics
-    ax.set_title(
-        f"{result.scenario} · {result.human} · seed {result.seed} — "
-        f"{'success' if m.get('success') else 'no success'} ({m.get('end_reason', '')}), "
-        f"{m.get('time_s', 0):.1f} s",
-        fontsize=10,
-    )
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def force_arrow(row: dict, name: str) -> tuple[float, float]:

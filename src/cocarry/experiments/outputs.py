@@ -59,7 +59,7 @@ def write_episode(
     (:func:`cocarry.files.write_group`), and nothing in it that cocarry did not write is
     replaced.
     """
-    from cocarry.experiments.figures import animation_gif, trajectory_figure
+    from cocarry.experiments.picture import trajectory_picture
 
     contents: dict = {
         "episode.json": episode_json(result),
@@ -67,8 +67,10 @@ def write_episode(
         "scenario.yaml": loaded.text.encode("utf-8"),
     }
     if figure:
-        contents["trajectory.png"] = lambda path: trajectory_figure(result, loaded, path)
+        contents["trajectory.png"] = lambda path: trajectory_picture(result, loaded, path)
     if gif:
+        from cocarry.experiments.figures import animation_gif
+
         contents["episode.gif"] = lambda path: animation_gif(result, loaded, path)
     run = {
         "cocarry_version": __version__,

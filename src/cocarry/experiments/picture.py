@@ -1,0 +1,308 @@
+"""An episode's picture, ``trajectory.png``, drawn with Pillow: a twentieth of matplotlib's
+cost (no 0.8 s import, about 0.05 s a picture), so every episode of a run can have one.
+
+The run's summary figures (the paper's Fig. 4 and 5, the trajectories of all experiments)
+stay matplotlib's (:mod:`cocarry.experiments.run_figures`); this module draws what one
+episode needs: the map, what only the person knows, the routes, the pair over time
+coloured by the person's role, the button presses and any contact, a legend of what
+occurs, and a title that says how it ended and why.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cocarry.events import EventKind, parse_all
+from cocarry.types import Role
+
+if TYPE_CHECKING:
+    from cocarry.experiments.episode import EpisodeResult
+    from cocarry.scenarios.loader import LoadedScenario
+
+ROLE_COLOURS = {
+    Role.MASTER.value: "#7b3294",
+    Role.SLAVE.value: "#1f78b4",
+    Role.COLLABORATIVE.value: "#33a02c",
+    Role.NEUTRAL.value: "#9e9e9e",
+    Role.ADVERSARIAL.value: "#e31a1c",
+}
+ROUTE, ROBOT, PERSON, PRESS, CONTACT = "#1f78b4", "#000000", "#b15928", "#ff7f00", "#ff0000"
+SUPERSAMPLE = 2  # drawn at twice the size and scaled down: smooth lines without antialiasing
+
+
+def rgba(colour: str, alpha: float = 1.0) -> tuple[int, int, int, int]:
+    """``#rrggbb`` as an RGBA tuple with ``alpha`` in [0, 1]."""
+    return (*(int(colour[i : i + 2], 16) for i in (1, 3, 5)), round(255 * alpha))
+
+
+class Canvas:
+    """A map in metres drawn into pixels: a plot area with metre ticks, a title above and
+    room for a legend on the right."""
+
+    def __init__(
+        self,
+        bounds: tuple[float, float, float, float],
+        plot_px: int = 760,
+        legend_px: int = 210,
+        title_lines: int = 2,
+    ):
+        from PIL import Image, ImageDraw
+
+        x0, y0, x1, y1 = bounds
+        self.x0, self.y1 = x0 - 0.2, y1 + 0.2
+        span_x, span_y = (x1 - x0) + 0.4, (y1 - y0) + 0.4
+        k = SUPERSAMPLE
+        self.px_per_m = k * plot_px / max(span_x, span_y)
+        self.left, self.top = k * 56, k * (14 + 18 * title_lines)
+        plot_w, plot_h = round(span_x * self.px_per_m), round(span_y * self.px_per_m)
+        self.plot = (self.left, self.top, self.left + plot_w, self.top + plot_h)
+        self.legend_x = self.plot[2] + k * 16
+        size = (self.legend_x + k * legend_px, self.plot[3] + k * 44)
+        self.image = Image.new("RGB", size, "white")
+        self.draw = ImageDraw.Draw(self.image, "RGBA")
+        self._fonts: dict[int, object] = {}
+
+    def font(self, size: int):
+        from PIL import ImageFont
+
+        if size not in self._fonts:
+            self._fonts[size] = ImageFont.load_default(size=SUPERSAMPLE * size)
+        return self._fonts[size]
+
+    def px(self, x: float, y: float) -> tuple[float, float]:
+        return (
+            self.left + (x - self.x0) * self.px_per_m,
+            self.top + (self.y1 - y) * self.px_per_m,
+        )
+
+    def pts(self, points: Iterable[Sequence[float]]) -> list[tuple[float, float]]:
+        return [self.px(float(p[0]), float(p[1])) for p in points]
+
+    def w(self, width: float) -> int:
+        return max(1, round(SUPERSAMPLE * width))
+
+    def polygon(self, points, fill=None, outline=None, width: float = 1.0) -> None:
+        self.draw.polygon(self.pts(points), fill=fill, outline=outline, width=self.w(width))
+
+    def line(self, points, colour, width: float = 1.0, dash: float = 0.0) -> None:
+        """A polyline; ``dash`` > 0 draws it in dashes of that many pixels."""
+        xy = _thinned(self.pts(points), SUPERSAMPLE * 1.5)
+        if len(xy) < 2:
+            return
+        if dash <= 0:
+            self.draw.line(xy, fill=colour, width=self.w(width), joint="curve")
+            return
+        on, run = True, SUPERSAMPLE * dash
+        left = run
+        for (ax, ay), (bx, by) in itertools.pairwise(xy):
+            seg = math.hypot(bx - ax, by - ay)
+            done = 0.0
+            while done < seg:
+                step = min(left, seg - done)
+                if on:
+                    f0, f1 = done / seg, (done + step) / seg
+                    self.draw.line(
+                        [(ax + (bx - ax) * f0, ay + (by - ay) * f0),
+                         (ax + (bx - ax) * f1, ay + (by - ay) * f1)],
+                        fill=colour,
+                        width=self.w(width),
+                    )  # fmt: skip
+                done += step
+                left -= step
+                if left <= 1e-9:
+                    on, left = not on, run
+
+    def circle(self, centre, radius_m: float, outline, width: float = 1.0, fill=None) -> None:
+        cx, cy = self.px(*centre)
+        r = radius_m * self.px_per_m
+        self.draw.ellipse(
+            (cx - r, cy - r, cx + r, cy + r), fill=fill, outline=outline, width=self.w(width)
+        )
+
+    def marker(self, centre, shape: str, colour, size: float = 10.0) -> None:
+        """A marker of ``size`` pixels: ``^`` triangle, ``*`` star, ``P`` plus, ``X`` cross."""
+        self._marker_px(self.px(*centre), shape, colour, size)
+
+    def _marker_px(self, at: tuple[float, float], shape: str, colour, size: float) -> None:
+        cx, cy = at
+        r = SUPERSAMPLE * size / 2
+        edge = (0, 0, 0, 255)
+        if shape == "^":
+            pts = [(cx, cy - r), (cx - r, cy + 0.8 * r), (cx + r, cy + 0.8 * r)]
+        elif shape == "*":
+            pts = [
+                (cx + (r if i % 2 == 0 else 0.45 * r) * math.sin(i * math.pi / 5),
+                 cy - (r if i % 2 == 0 else 0.45 * r) * math.cos(i * math.pi / 5))
+                for i in range(10)
+            ]  # fmt: skip
+        else:  # a plus, or a cross: the plus turned by 45°
+            t, turn = 0.34 * r, (math.pi / 4 if shape == "X" else 0.0)
+            base = [(t, r), (t, t), (r, t), (r, -t), (t, -t), (t, -r)]
+            base += [(-x, -y) for x, y in base]
+            c, s = math.cos(turn), math.sin(turn)
+            pts = [(cx + x * c - y * s, cy + x * s + y * c) for x, y in base]
+        self.draw.polygon(pts, fill=colour, outline=edge, width=SUPERSAMPLE)
+
+    def text(self, xy_px, text: str, colour="#000000", size: int = 11, anchor="la") -> None:
+        self.draw.text(xy_px, text, fill=colour, font=self.font(size), anchor=anchor)
+
+    def label(self, centre, text: str, colour="#000000", size: int = 10, dx=8, dy=-14) -> None:
+        """Text beside a point of the map, ``dx``, ``dy`` pixels off."""
+        x, y = self.px(*centre)
+        self.text((x + SUPERSAMPLE * dx, y + SUPERSAMPLE * dy), text, colour, size)
+
+    def axes(self) -> None:
+        """The plot's frame, a tick every metre (every 5 or 10 on large maps), axis names."""
+        x0, y0, x1, y1 = self.plot
+        self.draw.rectangle(self.plot, outline=(0, 0, 0, 255), width=SUPERSAMPLE)
+        span = (x1 - x0) / self.px_per_m
+        step = 1 if span <= 15 else 5 if span <= 60 else 10
+        xs = np.arange(math.ceil(self.x0 / step) * step, self.x0 + span + 1e-9, step)
+        for v in xs:
+            px, _ = self.px(v, 0.0)
+            self.draw.line([(px, y1), (px, y1 + SUPERSAMPLE * 5)], fill="black", width=2)
+            self.text((px, y1 + SUPERSAMPLE * 7), f"{v:g}", size=10, anchor="ma")
+        top = self.y1
+        ys = np.arange(math.ceil((top - (y1 - y0) / self.px_per_m) / step) * step, top, step)
+        for v in ys:
+            _, py = self.px(0.0, v)
+            self.draw.line([(x0 - SUPERSAMPLE * 5, py), (x0, py)], fill="black", width=2)
+            self.text((x0 - SUPERSAMPLE * 7, py), f"{v:g}", size=10, anchor="rm")
+        self.text(((x0 + x1) / 2, y1 + SUPERSAMPLE * 22), "x (m)", size=11, anchor="ma")
+        self.text((SUPERSAMPLE * 6, (y0 + y1) / 2), "y (m)", size=11, anchor="lm")
+
+    def legend(self, entries: Sequence[tuple[str, str, str]]) -> None:
+        """Rows of (kind, colour, text); kind is ``line``, ``dash`` or a marker shape."""
+        k = SUPERSAMPLE
+        x, y = self.legend_x, self.top
+        for kind, colour, text in entries:
+            mid = y + k * 8
+            if kind in ("line", "dash", "thick"):
+                width = 3 if kind == "thick" else 1.2
+                if kind == "dash":
+                    for i in range(3):
+                        a = x + k * 8 * i
+                        self.draw.line([(a, mid), (a + k * 5, mid)], fill=colour, width=self.w(1.2))
+                else:
+                    self.draw.line([(x, mid), (x + k * 22, mid)], fill=colour, width=self.w(width))
+            else:  # a marker, drawn where the map would put it
+                self._marker_px((x + 11 * k, mid), kind, colour, 10.0)
+            self.text((x + k * 30, mid), text, size=10, anchor="lm")
+            y += k * 18
+
+    def save(self, path: Path) -> None:
+        self.image.reduce(SUPERSAMPLE).save(path, format="PNG", compress_level=3)
+
+
+def draw_map(canvas: Canvas, loaded: LoadedScenario) -> None:
+    """Arena, obstacles, signs with their forbidden regions, passages and the goal."""
+    s = loaded.scenario
+    x0, y0, x1, y1 = s.bounds()
+    canvas.polygon([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], outline="black", width=2)
+    for poly in loaded.obstacles.polygons:
+        canvas.polygon(poly.exterior.coords, fill="#5f5f5f", outline="black", width=0.8)
+    for i, sign in enumerate(loaded.signs):
+        canvas.polygon(sign.forbidden.exterior.coords, fill=rgba("#ff0000", 0.1))
+        canvas.line(sign.forbidden.exterior.coords, "#d00000", width=0.8, dash=5)
+        canvas.circle(sign.position, sign.sight_range_m, outline=rgba("#d00000", 0.4), width=0.7)
+        canvas.marker(sign.position, "^", "#d00000", size=12)
+        canvas.label(sign.position, f"sign {i + 1}", "#a00000", size=9)
+    for passage in loaded.passages:
+        canvas.line(passage.region.exterior.coords, "#ff7f00", width=1.2, dash=6)
+    canvas.marker(s.goal, "*", "#ffd700", size=18)
+
+
+def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path) -> None:
+    """``trajectory.png``: map, routes and replans, the pair over time coloured by the
+    person's role, the signs and where buttons were pressed; the title says how it ended."""
+    canvas = Canvas(loaded.scenario.bounds())
+    canvas.axes()
+    draw_map(canvas, loaded)
+    for k, route in enumerate(result.routes):
+        canvas.line(route["points"], rgba(ROUTE, 0.55), width=1.0, dash=0 if k == 0 else 6)
+    trace = result.trace
+    cx, cy = result.column("c_x"), result.column("c_y")
+    roles = trace.column("role_human")
+    running = [not f for f in trace.column("fault")]  # a safe stop's tick has no frame C
+    for first, last in role_runs(roles, running):
+        pts = np.column_stack([cx[first : last + 1], cy[first : last + 1]])
+        canvas.line(pts, ROLE_COLOURS[roles[first]], width=3.0)
+    canvas.line(np.column_stack([result.column("robot_x"), result.column("robot_y")]),
+                rgba(ROBOT, 0.7), width=0.8)  # fmt: skip
+    canvas.line(np.column_stack([result.column("human_x"), result.column("human_y")]),
+                rgba(PERSON, 0.9), width=0.8, dash=3)  # fmt: skip
+    t = result.column("t")
+    g = loaded.cycle_params.geometry
+    step = max(1, round(2.0 / max(t[1] - t[0], 1e-6))) if len(t) > 1 else 1
+    for i in [*range(0, len(t), step), len(t) - 1]:
+        row = trace[i]
+        canvas.line([(row["grasp_x"], row["grasp_y"]), (row["handle_x"], row["handle_y"])],
+                    rgba("#444444", 0.6), width=2.0)  # fmt: skip
+        canvas.circle((row["robot_x"], row["robot_y"]), g.robot_radius_m, rgba(ROBOT, 0.6), 0.8)
+        canvas.circle((row["human_x"], row["human_y"]), g.human_radius_m, rgba(PERSON, 0.6), 0.8)
+    presses = []  # the rows where the robot answered a press, and its first answer
+    for i, events in enumerate(trace.column("events")):
+        found = [e for e in parse_all(events) if e.kind in _ANSWERS] if events else []
+        if found:
+            presses.append((trace[i], found[0].text))
+    for row, text in presses:
+        canvas.marker((row["c_x"], row["c_y"]), "P", PRESS, size=12)
+        canvas.label((row["c_x"], row["c_y"]), f"{row['t']:.1f} s: {text.split(':')[0]}", size=9,
+                     dy=4)  # fmt: skip
+    for c in result.contacts:
+        canvas.marker((c["x"], c["y"]), "X", CONTACT, size=11)
+    occurring = [r for r in ROLE_COLOURS if r in set(roles)]
+    entries = [("thick", ROLE_COLOURS[r], f"person {r}") for r in occurring]
+    entries += [("line", ROUTE, "route"), ("dash", ROUTE, "replans")] if result.routes else []
+    entries += [("line", ROBOT, "robot"), ("dash", PERSON, "person")]
+    entries += [("P", PRESS, "button press")] if presses else []
+    entries += [("X", CONTACT, "contact")] if result.contacts else []
+    canvas.legend(entries)
+    m = result.metrics
+    ended = f"{'success' if m.get('success') else 'no success'} ({m.get('end_reason', '')})"
+    canvas.text((canvas.left, 6 * SUPERSAMPLE),
+                f"{result.scenario} · {result.human} · seed {result.seed}: {ended} in "
+                f"{m.get('time_s', 0):.1f} s", size=13)  # fmt: skip
+    if m.get("failure"):
+        canvas.text((canvas.left, 24 * SUPERSAMPLE), f"why: {m['failure']}"[:140], "#b00000", 10)
+    canvas.save(path)
+
+
+_ANSWERS = (EventKind.ACCEPTED, EventKind.REJECTED)
+
+
+def _thinned(xy: list[tuple[float, float]], min_px: float) -> list[tuple[float, float]]:
+    """``xy`` without the points closer than ``min_px`` to the last one kept (the ends stay):
+    a 100 Hz trace has far more points than the picture has pixels."""
+    if len(xy) <= 2:
+        return xy
+    kept = [xy[0]]
+    for p in xy[1:-1]:
+        if abs(p[0] - kept[-1][0]) + abs(p[1] - kept[-1][1]) >= min_px:
+            kept.append(p)
+    kept.append(xy[-1])
+    return kept
+
+
+def role_runs(roles: Sequence[str], running: Sequence[bool]) -> list[tuple[int, int]]:
+    """The stretches of the midpoint's path drawn in one colour, as (first, last) tick
+    indices: the segment from tick i to i + 1 has tick i's role, and is drawn only when
+    both ticks know frame C. Each stretch ends on the tick where the next begins."""
+    runs: list[tuple[int, int]] = []
+    first = None
+    for i in range(len(roles) - 1):
+        drawn = running[i] and running[i + 1]
+        if first is not None and (not drawn or roles[i] != roles[first]):
+            runs.append((first, i))
+            first = None
+        if drawn and first is None:
+            first = i
+    if first is not None:
+        runs.append((first, len(roles) - 1))
+    return runs
