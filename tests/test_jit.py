@@ -140,3 +140,22 @@ print("ok")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+def test_the_command_lines_numba_skips_the_blas_probe_and_leaves_scipy_importable():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from cocarry import jit\n"
+        "jit.skip_blas_probe()\n"
+        "from cocarry.planning.grid import distance_to_nearest_blocked\n"
+        "import numpy as np\n"
+        "d = distance_to_nearest_blocked(np.pad(np.ones((3, 4), bool), 1))\n"
+        "print('scipy.linalg' in sys.modules, d[2, 2])\n"
+        "import scipy.linalg\n"
+        "print(scipy.linalg.norm([3.0, 4.0]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "2.0", "5.0"]

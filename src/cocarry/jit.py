@@ -180,6 +180,28 @@ def _as_tuple_intrinsic():
     return as_tuple_
 
 
+def skip_blas_probe() -> None:
+    """Tell numba, before it first compiles, that no BLAS is at hand, so that it does not
+    import scipy.linalg to look (0.3 s of every process's start). cocarry's compiled code
+    uses no linear algebra. Only cocarry's own processes call this (the command line and
+    its workers): in a user's program that imports cocarry, numba's ``np.dot`` keeps working.
+    """
+    import importlib
+    import sys
+
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return  # already probed, or scipy.linalg is there anyway (then the probe is free)
+    probe = "scipy.linalg.cython_blas"
+    sys.modules[probe] = None  # type: ignore[assignment]  # importing it now fails at once
+    try:
+        importlib.import_module("numba.np.arraymath")
+    except ImportError:  # pragma: no cover - no numba
+        pass
+    finally:
+        if sys.modules.get(probe, 0) is None:
+            del sys.modules[probe]
+
+
 def hypot_matches(twin: Callable[[float, float], float], n: int = 20000) -> bool:
     """True when ``twin`` equals ``math.hypot`` bit for bit on ``n`` varied arguments."""
     rng = np.random.default_rng(20261216)

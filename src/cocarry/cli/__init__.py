@@ -47,7 +47,10 @@ def _terminate(signum, frame) -> None:
 def main() -> None:
     import signal
 
+    from cocarry import jit
+
     signal.signal(signal.SIGTERM, _terminate)
+    jit.skip_blas_probe()
     try:
         app()
     except CocarryError as err:  # bad input that slipped past a verb's own handling

@@ -17,6 +17,7 @@ import shapely
 from numpy.typing import NDArray
 
 from cocarry.errors import InvalidInputError
+from cocarry.planning.kernels import HAVE_NUMBA, njit
 from cocarry.planning.obstacles import ObstacleMap
 
 
@@ -94,11 +95,72 @@ def rasterise(obstacles: ObstacleMap, resolution_m: float) -> OccupancyGrid:
         gx, gy = np.meshgrid(xs, ys)
         shapely.prepare(grown)
         occupied[r0:r1, c0:c1] |= shapely.contains_xy(grown, gx, gy)
-    from scipy import ndimage  # imported here: it is slow to import and only set-up needs it
-
     # distance from each free centre to the nearest occupied centre or the wall ring around
     padded = np.pad(~occupied, 1, constant_values=False)
-    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+    dist = distance_to_nearest_blocked(padded)[1:-1, 1:-1]
     clearance = np.maximum(dist * resolution_m - half, 0.0).astype(np.float32)
     clearance[occupied] = 0.0
     return OccupancyGrid(xmin, ymin, resolution_m, occupied, clearance)
+
+
+def distance_to_nearest_blocked(free: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """The exact Euclidean distance, in cells, from each cell to the nearest cell that is
+    not ``free`` (0 there); ``free``'s border must hold at least one blocked cell per row
+    and column (the caller pads it with a ring).
+
+    The square of every distance is an integer, found exactly (two passes of
+    Felzenszwalb and Huttenlocher's lower envelope of parabolas), and its square root is
+    the nearest double: the same numbers as scipy's ``distance_transform_edt``, which is
+    what runs without numba (it costs 0.65 s to import; this, compiled, a few ms).
+    """
+    if not HAVE_NUMBA:  # pragma: no cover - exercised where numba is absent
+        from scipy import ndimage
+
+        return ndimage.distance_transform_edt(free)
+    squared = np.empty(free.shape, dtype=np.int64)
+    _squared_distances(np.ascontiguousarray(free), squared)
+    return np.sqrt(squared.astype(np.float64))
+
+
+@njit(cache=True, error_model="numpy")
+def _squared_distances(free, out):  # pragma: no cover - compiled
+    rows, cols = free.shape
+    column = np.empty(rows, dtype=np.int64)
+    for c in range(cols):  # down each column: the squared distance to its nearest blocked
+        last = -1
+        for r in range(rows):
+            if not free[r, c]:
+                last = r
+            column[r] = r - last if last >= 0 else rows + cols
+        last = -1
+        for r in range(rows - 1, -1, -1):
+            if not free[r, c]:
+                last = r
+            if last >= 0 and last - r < column[r]:
+                column[r] = last - r
+        for r in range(rows):
+            out[r, c] = column[r] * column[r]
+    f = np.empty(cols, dtype=np.int64)
+    v = np.empty(cols, dtype=np.int64)
+    z = np.empty(cols + 1, dtype=np.float64)
+    for r in range(rows):  # along each row: the lower envelope of the columns' parabolas
+        for c in range(cols):
+            f[c] = out[r, c]
+        k = 0
+        v[0] = 0
+        z[0] = -np.inf
+        z[1] = np.inf
+        for q in range(1, cols):
+            s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * (q - v[k]))
+            while s <= z[k]:
+                k -= 1
+                s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * (q - v[k]))
+            k += 1
+            v[k] = q
+            z[k] = s
+            z[k + 1] = np.inf
+        k = 0
+        for q in range(cols):
+            while z[k + 1] < q:
+                k += 1
+            out[r, q] = (q - v[k]) * (q - v[k]) + f[v[k]]
