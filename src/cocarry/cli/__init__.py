@@ -62,6 +62,12 @@ def main() -> None:
     except Exception as err:
         typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
         sys.exit(1)
+    finally:
+        import gc
+
+        # the command is done: spare the exit a collection over the 100 000-odd objects
+        # numba and LLVM keep (0.4 s of every command that ran an episode, measured)
+        gc.freeze()
 
 
 # the verbs, each module registering its own on ``app``
