@@ -25,11 +25,11 @@ def records(metrics):
 
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
-    return run_specs(SPECS, tmp_path_factory.mktemp("serial"), jobs=1, figures=False)
+    return run_specs(SPECS, tmp_path_factory.mktemp("serial"), jobs=1, pictures="none")
 
 
 def test_two_jobs_give_the_same_records_as_one(serial, tmp_path):
-    assert records(run_specs(SPECS, tmp_path, jobs=2, figures=False)) == records(serial)
+    assert records(run_specs(SPECS, tmp_path, jobs=2, pictures="none")) == records(serial)
     assert [m["scenario"] for m in serial] == ["paper2", "paper4", "paper1"]
 
 
@@ -44,7 +44,7 @@ def test_a_dask_cluster_gives_the_same_records(serial, tmp_path):
     ) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         assert cluster.dashboard_link.startswith("http://127.0.0.1:")
-        got = run_specs(SPECS, tmp_path, dask=cluster.scheduler_address, figures=False)
+        got = run_specs(SPECS, tmp_path, dask=cluster.scheduler_address, pictures="none")
     assert records(got) == records(serial)
 
 
@@ -58,21 +58,21 @@ def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path):
 
 
 def test_resume_redoes_only_what_is_missing(serial, tmp_path, monkeypatch):
-    run_specs(SPECS, tmp_path, figures=False)
+    run_specs(SPECS, tmp_path, pictures="none")
     (tmp_path / SPECS[1].folder / "run.json").unlink()  # as if interrupted while writing
     files.begin_run()  # the resume is a later command: it continues the earlier run
     with pytest.raises(OutputRefused, match="an earlier run's result"):
-        run_specs(SPECS, tmp_path, figures=False)  # without --resume: refused, nothing lost
+        run_specs(SPECS, tmp_path, pictures="none")  # without --resume: refused, nothing lost
     assert (tmp_path / SPECS[1].folder / "episode.json").exists()
     ran = []
     real = protocol.run_spec
 
-    def counting(spec, out, figures=True, record=None, run=None):
+    def counting(spec, out, pictures="all", record=None, run=None):
         ran.append(spec)
-        return real(spec, out, figures, record, run)
+        return real(spec, out, pictures, record, run)
 
     monkeypatch.setattr(protocol, "run_spec", counting)
-    again = run_specs(SPECS, tmp_path, resume=True, figures=False)
+    again = run_specs(SPECS, tmp_path, resume=True, pictures="none")
     assert ran == [SPECS[1]]
     assert records(again) == records(serial)
 
@@ -83,7 +83,7 @@ def test_an_interrupted_run_keeps_what_finished(tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_specs(SPECS, tmp_path, progress=stop_after_first, figures=False)
+        run_specs(SPECS, tmp_path, progress=stop_after_first, pictures="none")
     assert json.loads((tmp_path / SPECS[0].folder / "episode.json").read_text())["success"]
     assert not (tmp_path / SPECS[1].folder).exists()
 
@@ -158,7 +158,7 @@ def test_run_records_one_bag_per_episode(tmp_path):
 
     # two worker processes: the bags must come from the workers too
     metrics = run_specs(
-        SPECS[:2], tmp_path / "out", jobs=2, figures=False, record=tmp_path / "bags"
+        SPECS[:2], tmp_path / "out", jobs=2, pictures="none", record=tmp_path / "bags"
     )
     bags = sorted(p.name for p in (tmp_path / "bags").glob("*.mcap"))
     assert bags == ["paper2_volunteer1_seed0.mcap", "paper4_volunteer3_seed1.mcap"]
@@ -194,3 +194,29 @@ def test_a_killed_and_resumed_run_gives_the_uninterrupted_summary(tmp_path):
     assert (tmp_path / "cut" / "summary.json").read_text() == (
         tmp_path / "whole" / "summary.json"
     ).read_text()
+
+
+def test_a_run_on_workers_leaves_no_process_behind(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "from pathlib import Path\n"
+        "from cocarry.experiments.protocol import EpisodeSpec, run_specs\n"
+        "specs = [EpisodeSpec('paper2', 'volunteer1', k) for k in range(3)]\n"
+        f"run_specs(specs, Path({str(tmp_path / 'out')!r}), jobs=3, pictures='none')\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
+    assert proc.wait(timeout=300) == 0
+    with pytest.raises(ProcessLookupError):  # its process group is empty: no worker is left
+        os.killpg(proc.pid, 0)
+    assert len(list((tmp_path / "out").glob("episodes/paper2/volunteer1/seed*/run.json"))) == 3
+
+
+def test_a_workers_bad_input_is_said_in_the_command(tmp_path):
+    from cocarry.experiments.pool import WorkerFailed
+
+    specs = [EpisodeSpec("paper2", "volunteer9", 0), EpisodeSpec("paper2", "volunteer1", 0)]
+    with pytest.raises(WorkerFailed, match="volunteer9"):
+        run_specs(specs, tmp_path, jobs=2, pictures="none")

@@ -42,6 +42,12 @@ def run(
         help="Also run every experiment with inference of unpressed intentions, and held-out "
         "maps, and report both.",
     ),
+    pictures: str = typer.Option(
+        "failed",
+        "--pictures",
+        help="Which episodes get a trajectory.png of their own: all, failed or none "
+        "(the run's figures are always drawn).",
+    ),
 ) -> None:
     """Run the paper's experiments (paper1 … paper5 × volunteer1..3 × seeds) and write
     summary.json, metrics.csv, the figures and report.md / report.html."""
@@ -78,6 +84,7 @@ def run(
                 progress=progress,
                 record=record,
                 infer=infer,
+                pictures=pictures,
             )
         except KeyboardInterrupt:
             bar.stop()

@@ -8,23 +8,28 @@ how many workers ran them: every episode owns its seed.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import hashlib
 import json
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cocarry import __version__, files, jit
 from cocarry.errors import CocarryError
 from cocarry.files import claim_file, claim_folder
 from cocarry.scenarios.loader import BUILTIN
 
+if TYPE_CHECKING:
+    from cocarry.experiments.pool import WorkerPool
+
 VOLUNTEERS = ("volunteer1", "volunteer2", "volunteer3")
 DEFAULT_SEEDS = 3
+# which episodes of a batch get their trajectory.png: every one, the failed ones, none
+PICTURES = ("all", "failed", "none")
 
 Progress = Callable[[int, int, dict[str, Any] | None], None]  # (done, total, finished episode)
 
@@ -92,11 +97,12 @@ def inputs_hash(spec: EpisodeSpec) -> str:
 def run_spec(
     spec: EpisodeSpec,
     out: str,
-    figures: bool = True,
+    pictures: str = "all",
     record: str | None = None,
     run: str | None = None,
 ) -> dict[str, Any]:
-    """Run one episode and write its files under ``out``; return its metrics. With
+    """Run one episode and write its files under ``out``; return its metrics.
+    ``pictures`` says whether it gets a ``trajectory.png`` (:data:`PICTURES`). With
     ``record`` (a folder), also write the episode's ROS 2 bag there. ``run`` is the run
     the episode belongs to (:func:`cocarry.files.begin_run`; a Dask worker does not
     inherit it).
@@ -124,7 +130,7 @@ def run_spec(
         result,
         loaded,
         folder,
-        figure=figures,
+        figure=pictures == "all" or (pictures == "failed" and not result.metrics["success"]),
         extra_run={"inputs_hash": inputs_hash(spec), "overrides": list(spec.overrides)},
     )
     jit.settle()
@@ -172,16 +178,22 @@ def run_specs(
     dask: str | None = None,
     resume: bool = False,
     progress: Progress | None = None,
-    figures: bool = True,
+    pictures: str = "all",
     record: Path | None = None,
+    workers: WorkerPool | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``specs`` (skipping finished ones with ``resume``); metrics in ``specs`` order.
-    With ``record`` (a folder), each episode also writes a ROS 2 bag there.
+    ``pictures``: which episodes get a ``trajectory.png`` (:data:`PICTURES`). With
+    ``record`` (a folder), each episode also writes a ROS 2 bag there. ``jobs`` processes
+    run them: this one and ``jobs - 1`` warm workers (``workers``, when the caller keeps
+    them for more work, else started here).
 
     Interrupting (Ctrl-C) stops the remaining work; every finished episode is on disk.
     """
     if jobs < 1:
         raise ProtocolError(f"--jobs must be at least 1, got {jobs}")
+    if pictures not in PICTURES:
+        raise ProtocolError(f"--pictures must be one of {', '.join(PICTURES)}, got {pictures!r}")
     results: dict[int, dict[str, Any]] = {}
     todo = []
     for i, spec in enumerate(specs):
@@ -205,40 +217,28 @@ def run_specs(
 
     bags = None if record is None else str(record)
     if dask is not None:
-        _run_dask(specs, todo, out, dask, keep, figures, bags)
-    elif jobs == 1 or len(todo) <= 1:
+        _run_dask(specs, todo, out, dask, keep, pictures, bags)
+    elif jobs == 1 or len(todo) <= 1 or (workers is not None and not workers.procs):
         for i in todo:
-            keep(i, run_spec(specs[i], str(out), figures, bags, files.current_run()))
+            keep(i, run_spec(specs[i], str(out), pictures, bags, files.current_run()))
     else:
-        _run_pool(specs, todo, out, jobs, keep, figures, bags)
+        from cocarry.experiments.pool import WorkerPool, job_line
+
+        run = files.current_run()
+        lines = [(i, job_line(specs[i], str(out), pictures, bags, run)) for i in todo]
+
+        def here(i: int) -> dict[str, Any]:
+            return run_spec(specs[i], str(out), pictures, bags, run)
+
+        with contextlib.ExitStack() as stack:
+            if workers is None:
+                workers = stack.enter_context(WorkerPool(min(jobs, len(todo)) - 1))
+            workers.run(lines, here, keep)
     return [results[i] for i in range(total)]
 
 
-def _run_pool(
-    specs, todo: Iterable[int], out: Path, jobs: int, record, figures: bool, bags: str | None
-) -> None:
-    import multiprocessing
-
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        futures: dict[Future, int] = {
-            pool.submit(run_spec, specs[i], str(out), figures, bags, files.current_run()): i
-            for i in todo
-        }
-        try:
-            pending = set(futures)
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    record(futures[future], future.result())
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
-
-
 def _run_dask(
-    specs, todo: Sequence[int], out: Path, address: str, record, figures: bool, bags: str | None
+    specs, todo: Sequence[int], out: Path, address: str, record, pictures: str, bags: str | None
 ) -> None:
     try:
         from distributed import Client, as_completed
@@ -251,7 +251,7 @@ def _run_dask(
     try:
         futures = {
             client.submit(
-                run_spec, specs[i], str(out), figures, bags, files.current_run(), pure=False
+                run_spec, specs[i], str(out), pictures, bags, files.current_run(), pure=False
             ): i
             for i in todo
         }
@@ -270,8 +270,11 @@ def run_protocol(
     progress: Progress | None = None,
     record: Path | None = None,
     infer: bool = False,
+    pictures: str = "failed",
 ) -> dict[str, Any]:
     """Run the paper's protocol into ``out`` and write the summary, figures and report.
+    ``pictures``: which episodes get a ``trajectory.png`` of their own (:data:`PICTURES`;
+    the run's figures are always drawn).
 
     ``infer`` also runs every experiment with the inference of unpressed intentions on,
     and the held-out maps, and adds their comparison to the summary and the report.
@@ -287,15 +290,32 @@ def run_protocol(
         from cocarry.experiments.inference_eval import inference_specs
 
         extra = inference_specs(seeds)
-    metrics = run_specs(
-        specs + extra, out, jobs=jobs, dask=dask, resume=resume, progress=progress, record=record
-    )
-    paper, inferred = metrics[: len(specs)], metrics[len(specs) :]
-    protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}
-    section = None
-    if infer:
-        from cocarry.experiments.inference_eval import evaluate
+    if jobs < 1:
+        raise ProtocolError(f"--jobs must be at least 1, got {jobs}")
+    with contextlib.ExitStack() as stack:
+        workers = None
+        if jobs > 1 and dask is None:  # kept for the run's figures too
+            from cocarry.experiments.pool import WorkerPool
 
-        section = evaluate(paper, inferred, extra)
-        protocol["infer"] = True
-    return write_summary(out, paper, [out / s.folder for s in specs], protocol, inference=section)
+            workers = stack.enter_context(WorkerPool(jobs - 1))
+        metrics = run_specs(
+            specs + extra,
+            out,
+            jobs=jobs,
+            dask=dask,
+            resume=resume,
+            progress=progress,
+            record=record,
+            pictures=pictures,
+            workers=workers,
+        )
+        paper, inferred = metrics[: len(specs)], metrics[len(specs) :]
+        protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}
+        section = None
+        if infer:
+            from cocarry.experiments.inference_eval import evaluate
+
+            section = evaluate(paper, inferred, extra)
+            protocol["infer"] = True
+        folders = [out / s.folder for s in specs]
+        return write_summary(out, paper, folders, protocol, inference=section, helper=workers)

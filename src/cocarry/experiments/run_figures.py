@@ -15,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from cocarry.experiments.figures import ROLE_COLOURS, draw_map
+from cocarry.experiments.figures import draw_map
+from cocarry.experiments.picture import ROLE_COLOURS
 from cocarry.experiments.summary import ROLES, read_trace
 from cocarry.files import staged
 
@@ -194,3 +195,19 @@ def role_timelines(episodes: Sequence[dict[str, Any]], traces: Traces, path: Pat
     ax.set_title("The person's role over time", fontsize=11)
     fig.tight_layout()
     save(fig, path)
+
+
+def traces_of(episodes: Sequence[dict[str, Any]], folders: Sequence[Path]) -> dict:
+    """Where each episode's trace is, by (scenario, human, seed)."""
+    return {
+        (e["scenario"], e["human"], e["seed"]): folder
+        for e, folder in zip(episodes, folders, strict=True)
+    }
+
+
+FIGURES = {  # the run's figures, each drawn from (episodes, traces, path)
+    "roles_map3_vs_map4.png": lambda episodes, traces, path: roles_figure(episodes, path),
+    "force_map3_vs_map4.png": force_figure,
+    "trajectories.png": trajectories_figure,
+    "role_timelines.png": role_timelines,
+}

@@ -261,7 +261,7 @@ def run_stress(
         for p in paths
         for human in VOLUNTEERS
     ]
-    metrics = run_specs(specs, out, jobs=jobs, progress=progress)
+    metrics = run_specs(specs, out, jobs=jobs, progress=progress, pictures="failed")
     rows = []
     for spec, m in zip(specs, metrics, strict=True):
         kind = Path(spec.scenario).stem.split("-", 1)[1] if "-" in Path(spec.scenario).stem else ""

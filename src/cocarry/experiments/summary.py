@@ -7,18 +7,22 @@ episode), never the running simulation.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cocarry import __version__
 from cocarry.files import write_atomic
 from cocarry.types import Role
+
+if TYPE_CHECKING:
+    from cocarry.experiments.pool import WorkerPool
 
 ROLES = [r.value for r in Role]
 NUMERIC = (
@@ -145,13 +149,21 @@ def metrics_csv(episodes: Sequence[dict[str, Any]]) -> bytes:
 
 
 def read_trace(folder: Path) -> dict[str, np.ndarray]:
-    """The columns of an episode's ``trace.csv`` that the figures need."""
+    """The columns of an episode's ``trace.csv`` that the figures need (read once per
+    folder: several figures draw the same episode)."""
+    return _read_trace(str(folder))
+
+
+@functools.lru_cache(maxsize=64)
+def _read_trace(folder: str) -> dict[str, np.ndarray]:
     wanted = ("t", "c_x", "c_y", "human_force_N", "role_human")
-    with (folder / "trace.csv").open() as f:
-        rows = list(csv.DictReader(f))
+    with (Path(folder) / "trace.csv").open() as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        at = [header.index(name) for name in wanted]
+        columns = list(zip(*([row[i] for i in at] for row in reader), strict=True)) or [()] * 5
     out = {}
-    for name in wanted:
-        values = [r[name] for r in rows]
+    for name, values in zip(wanted, columns, strict=True):
         out[name] = np.array(values) if name == "role_human" else np.array(values, dtype=float)
     return out
 
@@ -175,16 +187,13 @@ def write_summary(
     folders: Sequence[Path],
     protocol: dict[str, Any],
     inference: dict[str, Any] | None = None,
+    helper: WorkerPool | None = None,
 ) -> dict[str, Any]:
     """Write ``summary.json``, ``metrics.csv``, the figures and the report into ``out``;
-    ``inference`` (from ``cocarry run --infer``) adds its section and figure."""
+    ``inference`` (from ``cocarry run --infer``) adds its section and figure. With
+    ``helper`` (the run's warm workers), they draw the two slowest figures meanwhile."""
     from cocarry.experiments.report import write_report
-    from cocarry.experiments.run_figures import (
-        force_figure,
-        role_timelines,
-        roles_figure,
-        trajectories_figure,
-    )
+    from cocarry.experiments.run_figures import FIGURES, traces_of
 
     summary = {
         "cocarry_version": __version__,
@@ -197,23 +206,25 @@ def write_summary(
     }
     if inference is not None:
         summary["inference"] = inference
+    names = list(FIGURES)
+    away = ["trajectories.png", "role_timelines.png"] if helper and helper.procs else []
+    if away:
+        from cocarry.experiments.pool import figure_line
+
+        for name in away:
+            helper.send(figure_line(name, episodes, [str(f) for f in folders], str(out / name)))
     write_atomic(out / "summary.json", (json.dumps(summary, indent=2) + "\n").encode("utf-8"))
     write_atomic(out / "metrics.csv", metrics_csv(episodes))
-    traces = {
-        (e["scenario"], e["human"], e["seed"]): folder
-        for e, folder in zip(episodes, folders, strict=True)
-    }
-    figures = {
-        "roles_map3_vs_map4.png": lambda p: roles_figure(episodes, p),
-        "force_map3_vs_map4.png": lambda p: force_figure(episodes, traces, p),
-        "trajectories.png": lambda p: trajectories_figure(episodes, traces, p),
-        "role_timelines.png": lambda p: role_timelines(episodes, traces, p),
-    }
+    traces = traces_of(episodes, folders)
+    for name in names:
+        if name not in away:
+            FIGURES[name](episodes, traces, out / name)
     if inference is not None:
         from cocarry.experiments.inference_eval import inference_figure
 
-        figures["inference_map3.png"] = lambda p: inference_figure(inference, p)
-    for name, draw in figures.items():
-        draw(out / name)
-    write_report(out, summary, list(figures))
+        names.append("inference_map3.png")
+        inference_figure(inference, out / "inference_map3.png")
+    if away:
+        helper.settle()
+    write_report(out, summary, names)
     return summary

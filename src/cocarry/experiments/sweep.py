@@ -75,7 +75,7 @@ def run_sweep(
     """Run the sweep and write ``sweep.csv``, ``sweep.json`` and ``sweep.png`` into ``out``."""
     specs = sweep_specs(scenario, sets, human, seeds)
     claim_folder(out, ("sweep.csv", "sweep.json", "sweep.png"))
-    metrics = run_specs(specs, out, jobs=jobs, progress=progress, figures=False)
+    metrics = run_specs(specs, out, jobs=jobs, progress=progress, pictures="none")
     paths = [p for p, _ in sets]
     rows = []
     for spec, m in zip(specs, metrics, strict=True):
