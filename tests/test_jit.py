@@ -150,6 +150,7 @@ def test_the_command_lines_numba_skips_the_blas_probe_and_leaves_scipy_importabl
         "import sys\n"
         "from cocarry import jit\n"
         "jit.skip_blas_probe()\n"
+        "assert 'numba' not in sys.modules\n"
         "from cocarry.planning.grid import distance_to_nearest_blocked\n"
         "import numpy as np\n"
         "d = distance_to_nearest_blocked(np.pad(np.ones((3, 4), bool), 1))\n"

@@ -180,26 +180,37 @@ def _as_tuple_intrinsic():
     return as_tuple_
 
 
-def skip_blas_probe() -> None:
-    """Tell numba, before it first compiles, that no BLAS is at hand, so that it does not
-    import scipy.linalg to look (0.3 s of every process's start). cocarry's compiled code
-    uses no linear algebra. Only cocarry's own processes call this (the command line and
-    its workers): in a user's program that imports cocarry, numba's ``np.dot`` keeps working.
-    """
-    import importlib
-    import sys
+NO_BLAS_PROBE = "COCARRY_NO_BLAS_PROBE"  # set by cocarry's own processes (and inherited)
 
-    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
-        return  # already probed, or scipy.linalg is there anyway (then the probe is free)
+
+def skip_blas_probe() -> None:
+    """Ask that numba, once imported (:func:`import_numba`), be told that no BLAS is at hand,
+    so that it does not import scipy.linalg to look (0.3 s of every process's start).
+    cocarry's compiled code uses no linear algebra. Only cocarry's own processes ask (the
+    command line, and its workers by inheriting the request): in a user's program that
+    imports cocarry, numba's ``np.dot`` keeps working."""
+    import os
+
+    os.environ[NO_BLAS_PROBE] = "1"
+
+
+def import_numba():
+    """``numba``, imported as :func:`skip_blas_probe` asked; ImportError without it."""
+    import importlib
+    import os
+
+    if os.environ.get(NO_BLAS_PROBE) != "1" or "numba.np.arraymath" in sys.modules:
+        return importlib.import_module("numba")
+    if "scipy.linalg" in sys.modules:  # there anyway: the probe is free
+        return importlib.import_module("numba")
     probe = "scipy.linalg.cython_blas"
     sys.modules[probe] = None  # type: ignore[assignment]  # importing it now fails at once
     try:
-        importlib.import_module("numba.np.arraymath")
-    except ImportError:  # pragma: no cover - no numba
-        pass
+        importlib.import_module("numba.np.arraymath")  # where numba probes, once
     finally:
         if sys.modules.get(probe, 0) is None:
             del sys.modules[probe]
+    return importlib.import_module("numba")
 
 
 def hypot_matches(twin: Callable[[float, float], float], n: int = 20000) -> bool:
@@ -225,7 +236,7 @@ def compile_family(
     if not ENABLED:
         return None
     try:
-        from numba import njit
+        njit = import_numba().njit
     except ImportError:  # pragma: no cover - exercised where numba is absent
         return None
     swaps = replace or {}

@@ -17,8 +17,9 @@ app = typer.Typer(
     name="cocarry",
     help="Human-robot collaborative transport with the Perception-Intention-Action cycle.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # --install-completion / --show-completion for bash, zsh, fish
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: "[default: …]" in a help text stays as written
 )
 
 
@@ -45,12 +46,11 @@ def _terminate(signum, frame) -> None:
 
 
 def main() -> None:
+    import os
     import signal
 
-    from cocarry import jit
-
     signal.signal(signal.SIGTERM, _terminate)
-    jit.skip_blas_probe()
+    os.environ["COCARRY_NO_BLAS_PROBE"] = "1"  # cocarry.jit.skip_blas_probe, without numpy
     try:
         app()
     except CocarryError as err:  # bad input that slipped past a verb's own handling

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import claim_outputs, fail, progress_bar
+from cocarry.cli.common import HUMAN_HELP, claim_outputs, fail, progress_bar
 from cocarry.errors import CocarryError
 
 
@@ -19,8 +19,14 @@ def run(
         help="Output folder [default: cocarry-results, or cocarry-results-2, … when taken; "
         "with --resume, the last of them].",
     ),
-    seeds: int = typer.Option(3, "--seeds", help="Seeds per experiment and volunteer."),
-    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    seeds: int = typer.Option(3, "--seeds", min=1, help="Seeds per experiment and volunteer."),
+    jobs: int = typer.Option(
+        0,
+        "--jobs",
+        min=0,
+        help="Processes to run episodes on (0: one per core).",
+        show_default="0: one per core",
+    ),
     dask: str = typer.Option(
         None,
         "--dask",
@@ -113,8 +119,14 @@ def stress(
         None, "--out", help="Output folder [default: cocarry-stress, or cocarry-stress-2, …]."
     ),
     layouts: int = typer.Option(200, "--layouts", help="Generated layouts (× 3 volunteers)."),
-    seed: int = typer.Option(0, "--seed", help="The generator's seed."),
-    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    seed: int = typer.Option(0, "--seed", min=0, help="The generator's seed."),
+    jobs: int = typer.Option(
+        0,
+        "--jobs",
+        min=0,
+        help="Processes to run episodes on (0: one per core).",
+        show_default="0: one per core",
+    ),
 ) -> None:
     """Run the pair beyond the paper's rooms: seeded generated layouts (boxes, corridors,
     doors, L-turns, dead ends, clutter) and building-like maps, with every volunteer;
@@ -165,9 +177,15 @@ def sweep(
         metavar="PATH=V1,V2,...",
         help="Parameter values to sweep, e.g. awareness.w_h=0.5,1,2.",
     ),
-    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
-    seeds: int = typer.Option(1, "--seeds", help="Seeds per combination."),
-    jobs: int = typer.Option(0, "--jobs", help="Local worker processes [default: all cores]."),
+    human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
+    seeds: int = typer.Option(1, "--seeds", min=1, help="Seeds per combination."),
+    jobs: int = typer.Option(
+        0,
+        "--jobs",
+        min=0,
+        help="Processes to run episodes on (0: one per core).",
+        show_default="0: one per core",
+    ),
     out: Path = typer.Option(
         None, "--out", help="Output folder [default: cocarry-sweep, or cocarry-sweep-2, …]."
     ),

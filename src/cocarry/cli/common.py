@@ -11,6 +11,10 @@ import typer
 
 from cocarry.errors import CocarryError
 from cocarry.files import claim_file, claim_folder, claim_new_folder, staged
+from cocarry.humans.profiles import PROFILES
+
+PROFILE_NAMES = ", ".join(PROFILES)
+HUMAN_HELP = f"A built-in simulated person: {PROFILE_NAMES}."
 
 
 def fail(message: str, code: int) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import claim_outputs, fail, recorders
+from cocarry.cli.common import HUMAN_HELP, PROFILE_NAMES, claim_outputs, fail, recorders
 from cocarry.errors import CocarryError
 from cocarry.files import fresh
 
@@ -114,9 +114,9 @@ def simulate(
     scenario: str = typer.Argument(
         ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
     ),
-    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
+    human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
     seed: int = typer.Option(
-        0, "--seed", help="Random seed: the same seed gives the same episode."
+        0, "--seed", min=0, help="Random seed (0 or more): the same seed gives the same episode."
     ),
     out: Path = typer.Option(
         None,
@@ -210,9 +210,11 @@ def play(
         ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
     ),
     arm: str = typer.Option(
-        "volunteer1", "--arm", help="Whose arm and walk (a built-in person) the player gets."
+        "volunteer1", "--arm", help="Whose arm and walk the player gets: " + PROFILE_NAMES
     ),
-    seed: int = typer.Option(0, "--seed", help="Random seed of the sensor noise and faults."),
+    seed: int = typer.Option(
+        0, "--seed", min=0, help="Random seed of the sensor noise and faults."
+    ),
     out: Path = typer.Option(
         None,
         "--out",

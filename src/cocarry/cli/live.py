@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import claim_outputs, fail
+from cocarry.cli.common import HUMAN_HELP, claim_outputs, fail
 from cocarry.errors import CocarryError
 
 
@@ -63,8 +63,8 @@ def live(
 @app.command("live-rig")
 def live_rig(
     config: Path = typer.Option(..., "--config", help="The same YAML as the bridge's."),
-    human: str = typer.Option("volunteer1", "--human", help="A built-in simulated person."),
-    seed: int = typer.Option(0, "--seed", help="Random seed."),
+    human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed."),
     out: Path = typer.Option(
         None, "--out", help="Output folder [default: cocarry-live-rig, or cocarry-live-rig-2, …]."
     ),

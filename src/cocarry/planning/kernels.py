@@ -48,7 +48,7 @@ import numpy as np
 from cocarry import jit
 
 try:  # the extra ``fast``
-    from numba import njit
+    njit = jit.import_numba().njit
 
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - exercised where numba is absent
