@@ -65,3 +65,20 @@ def test_latency_from_a_press_to_the_replan():
     t = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
     assert press_latencies(buttons, events, t) == [pytest.approx(0.2)]
     assert press_latencies(["00000"] * 3, [""] * 3, t[:3]) == []
+
+
+def test_the_metrics_say_how_long_the_collision_monitor_held_the_robot():
+    from cocarry.experiments.episode import monitor_of, run_episode
+    from cocarry.humans.profiles import get_profile
+    from cocarry.scenarios.loader import load_scenario
+
+    assert monitor_of("collision monitor: stop") == "stop" and monitor_of("goal reached") == ""
+    loaded = load_scenario("paper2")
+    result = run_episode(loaded, get_profile("volunteer3"), 4)  # pressed against a corner
+    monitor = result.trace.column("monitor")
+    dt = loaded.sim_params.dt
+    m = result.metrics
+    assert m["time_monitor_stopped_s"] == pytest.approx(dt * monitor.count("stop"))
+    assert m["time_monitor_slowed_s"] == pytest.approx(dt * sum(1 for x in monitor if x))
+    assert 0 < m["time_monitor_stopped_s"] < m["time_monitor_slowed_s"]
+    assert set(monitor) <= {"", "slow", "slide", "stop"}

@@ -64,12 +64,20 @@ def _buttons_text(buttons: tuple[bool, ...]) -> str:
 # the world's and the command's columns of a trace row, after its "t"
 WORLD_COLUMNS = (
     "robot_x", "robot_y", "robot_theta", "v", "omega", "v_cmd", "omega_cmd", "stopping",
-    "human_x", "human_y", "grasp_x", "grasp_y", "handle_x", "handle_y", "handle_vx",
+    "monitor", "human_x", "human_y", "grasp_x", "grasp_y", "handle_x", "handle_y", "handle_vx",
     "handle_vy", "bar_angle", "arm_yaw", "human_fx", "human_fy", "human_force_N",
     "wrench_fx", "wrench_fy", "wrench_tz", "buttons", "contacts", "clearance_m",
 )  # fmt: skip
 # a row's columns with the cycle's own record: its "t" first, the world's, then its others
 TRACE_COLUMNS = ("t", *WORLD_COLUMNS, *ROW_KEYS[1:])
+
+
+def monitor_of(reason: str) -> str:
+    """What the collision monitor did to the command: ``slow``, ``slide``, ``stop`` or ``""``."""
+    return reason[_MONITOR_AT:] if reason.startswith("collision monitor: ") else ""
+
+
+_MONITOR_AT = len("collision monitor: ")
 
 
 def _world_values(state: WorldState, command: Command, action: HumanAction) -> tuple[Any, ...]:
@@ -79,9 +87,10 @@ def _world_values(state: WorldState, command: Command, action: HumanAction) -> t
     grasp, handle, hv, wrench = state.grasp, state.handle, state.handle_velocity, state.wrench
     return (
         robot.x, robot.y, robot.theta, twist.v, twist.omega, command.v, command.omega,
-        command.stopping, human.x, human.y, grasp[0], grasp[1], handle[0], handle[1], hv[0],
-        hv[1], state.bar_angle, state.arm_yaw, fx, fy, math.hypot(fx, fy), wrench.fx,
-        wrench.fy, wrench.tz, _buttons_text(action.buttons), state.contacts, state.clearance_m,
+        command.stopping, monitor_of(command.reason), human.x, human.y, grasp[0], grasp[1],
+        handle[0], handle[1], hv[0], hv[1], state.bar_angle, state.arm_yaw, fx, fy,
+        math.hypot(fx, fy), wrench.fx, wrench.fy, wrench.tz, _buttons_text(action.buttons),
+        state.contacts, state.clearance_m,
     )  # fmt: skip
 
 

@@ -17,7 +17,6 @@ volunteers, a ``leader`` who pushes hard along the fine route and an ``adversary
 from __future__ import annotations
 
 from collections.abc import Sequence
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -39,11 +38,6 @@ MEASURES = (
 )
 
 
-def heldout_path(name: str) -> str:
-    """The file of a held-out scenario shipped with cocarry."""
-    return str(resources.files("cocarry.scenarios") / "heldout" / f"{name}.yaml")
-
-
 def inference_specs(seeds: int) -> list[EpisodeSpec]:
     """Every paper experiment and every held-out map, with inference on."""
     specs = [
@@ -53,7 +47,7 @@ def inference_specs(seeds: int) -> list[EpisodeSpec]:
         for k in range(seeds)
     ]
     specs += [
-        EpisodeSpec(heldout_path(m), h, k, infer=True, label=f"inference/heldout/{m}/{h}/seed{k}")
+        EpisodeSpec(f"heldout/{m}", h, k, infer=True, label=f"inference/heldout/{m}/{h}/seed{k}")
         for m in HELDOUT
         for h in HELDOUT_PEOPLE
         for k in range(seeds)
@@ -62,7 +56,10 @@ def inference_specs(seeds: int) -> list[EpisodeSpec]:
 
 
 def _name(scenario: str) -> str:
-    return Path(scenario).stem if scenario.endswith((".yaml", ".yml")) else scenario
+    """A map's short name: ``paper3``, ``cluttered`` (held out: ``heldout/cluttered``)."""
+    if scenario.endswith((".yaml", ".yml")):
+        return Path(scenario).stem
+    return scenario.removeprefix("heldout/")
 
 
 def _mean(values: Sequence[Any]) -> float | None:

@@ -92,7 +92,7 @@ NUMBERS = (
     "handle_vy", "bar_angle", "clearance_m", "v", "omega",
 )  # fmt: skip
 """The number columns the metrics read (an episode's trace keeps them as doubles too)."""
-_TEXTS = ("role_human", "role_robot", "buttons", "events", "fault")
+_TEXTS = ("role_human", "role_robot", "buttons", "events", "fault", "monitor")
 
 
 def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) -> dict[str, Any]:
@@ -189,6 +189,10 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         ),
         "safety_stops": _stops(values["fault"]),
         "time_stopped_s": sum(dt for fault in values["fault"] if fault),
+        "time_monitor_stopped_s": round(dt * values["monitor"].count("stop"), 6),
+        "time_monitor_slowed_s": round(
+            dt * (len(values["monitor"]) - values["monitor"].count("")), 6
+        ),
         "sign_seen_s": sign_seen[0] if sign_seen else None,
         "sign_to_replan_s": None if replan_after is None else round(replan_after - seen, 6),
         "effort_sign_to_replan_Ns": effort_to_replan,

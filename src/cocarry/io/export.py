@@ -36,6 +36,7 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("scenario", "", "built-in id or scenario file", "str"),
     ("human", "", "the simulated person's profile, or 'player'", "str"),
     ("seed", "", "the episode's random seed", "int"),
+    ("inference", "", "1 when the inference of unpressed intentions was on (--infer)", "int"),
     ("tick", "", "index of the control tick in the episode", "int"),
     ("t", "s", "time since the episode started", "float"),
     ("robot_x", "m", "robot base position", "float"),
@@ -75,6 +76,7 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("buttons", "", "the five handle buttons as pressed, e.g. 00100", "str"),
     ("intentions", "", "active explicit intentions, '+'-joined", "str"),
     ("fault", "", "why the robot is in a safe stop this tick, empty if not", "str"),
+    ("monitor", "", "what the collision monitor did: slow, slide, stop, or empty", "str"),
     ("clearance_m", "m", "smallest clearance of robot, bar and person to obstacles", "float"),
     ("human_fx_ahead", "N", "human_fx at t + horizon, same episode (empty past its end)", "float"),
     ("human_fy_ahead", "N", "human_fy at t + horizon, same episode (empty past its end)", "float"),
@@ -158,6 +160,8 @@ def read_episode(
                 value = seed if isinstance(seed, int) and not isinstance(seed, bool) else -1
             elif name == "tick":
                 value = k
+            elif name == "inference":
+                value = int(bool(metrics.get("inference", False)))
             elif name == "human_fx_ahead":
                 value = fx[k + ahead] if k + ahead < len(rows) else math.nan
             elif name == "human_fy_ahead":

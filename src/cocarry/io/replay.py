@@ -21,7 +21,7 @@ from typing import Any
 from cocarry.cycle import PIACycle
 from cocarry.errors import InvalidInputError
 from cocarry.events import EventKind, any_of, event, logged
-from cocarry.experiments.episode import EpisodeResult
+from cocarry.experiments.episode import EpisodeResult, monitor_of
 from cocarry.experiments.metrics import episode_metrics
 from cocarry.io.topics import MESSAGE_TYPES, Topics, same_type
 from cocarry.model.intention import rotate_xy
@@ -373,6 +373,7 @@ def _row(p: Perception, command, info, recorded, last_handle, rate_hz: float, g,
         "v_cmd": command.v,
         "omega_cmd": command.omega,
         "stopping": command.stopping,
+        "monitor": monitor_of(command.reason),
         "recorded_v_cmd": recorded.linear.x if recorded is not None else math.nan,
         "recorded_omega_cmd": recorded.angular.z if recorded is not None else math.nan,
         "human_x": p.human.x,

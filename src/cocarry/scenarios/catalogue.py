@@ -6,13 +6,14 @@ from dataclasses import dataclass
 from importlib import resources
 
 BUILTIN = ("paper1", "paper2", "paper3", "paper4", "paper5")
+# the held-out maps of the inference's evaluation (`cocarry run --infer`), loadable by id
+HELDOUT = ("heldout/cluttered", "heldout/fine-route")
 
 
 def builtin_text(name: str) -> str:
-    """The YAML of the built-in scenario ``name``."""
-    return (
-        resources.files("cocarry.scenarios").joinpath("builtin", f"{name}.yaml").read_text("utf-8")
-    )
+    """The YAML of the built-in scenario ``name`` (a paper id, or ``heldout/NAME``)."""
+    folder, _, stem = name.rpartition("/") if name in HELDOUT else ("builtin", "", name)
+    return resources.files("cocarry.scenarios").joinpath(folder, f"{stem}.yaml").read_text("utf-8")
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.search import GridPlanner
-from cocarry.scenarios.catalogue import BUILTIN, builtin_text
+from cocarry.scenarios.catalogue import BUILTIN, HELDOUT, builtin_text
 from cocarry.scenarios.schema import Arena, Scenario, polygon_is_valid
 from cocarry.scenarios.strict import (
     ScenarioError,
@@ -206,7 +206,7 @@ def _check_geometry(
 def load_scenario(source: str | Path) -> LoadedScenario:
     """Load a built-in scenario by id (``paper1`` … ``paper5``) or a scenario YAML file."""
     name = str(source)
-    if name in BUILTIN:
+    if name in BUILTIN or name in HELDOUT:
         return parse_scenario(builtin_text(name), name)
     path = Path(name)
     if not path.exists():
