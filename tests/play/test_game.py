@@ -165,3 +165,16 @@ def test_without_a_display_live_play_says_what_to_do(tmp_path):
     assert r.returncode == 2
     assert "SDL_VIDEODRIVER=dummy" in r.stderr
     assert Path(tmp_path / "o").exists() is False
+
+
+def test_play_without_a_display_says_so_instead_of_running_unseen(monkeypatch, tmp_path):
+    from typer.testing import CliRunner
+
+    from cocarry.cli import app
+
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(name, raising=False)
+    result = CliRunner().invoke(app, ["play", "paper4", "--out", str(tmp_path / "ep")])
+    assert result.exit_code == 2
+    assert "needs a display" in result.stderr and "--script" in result.stderr
+    assert not (tmp_path / "ep").exists()

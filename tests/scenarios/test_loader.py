@@ -91,7 +91,7 @@ BAD = [
             "obstacles:\n",
             "obstacles:\n  - {type: rectangle, center: [0.35, 2.1], size: [0.3, 0.2]}\n",
         ),
-        "the person's place (0.70, 2.05) overlaps obstacle 0",
+        "the person's place (0.70, 2.05) overlaps obstacles[0] (the 1st obstacle)",
     ),
     (
         "the bar across an obstacle",
@@ -100,13 +100,13 @@ BAD = [
             "obstacles:\n",
             "obstacles:\n  - {type: rectangle, center: [0.85, 1.3], size: [0.3, 0.1]}\n",
         ),
-        "the bar overlaps obstacle 0",
+        "the bar overlaps obstacles[0] (the 1st obstacle)",
     ),
     ("goal outside the arena", _replace(GOOD, "goal: [3.8, 2.8]", "goal: [7.0, 2.8]"), "outside"),
     (
         "goal inside an obstacle",
         _replace(GOOD, "goal: [3.8, 2.8]", "goal: [2.5, 2.0]"),
-        "inside obstacle 0",
+        "inside obstacles[0] (the 1st obstacle)",
     ),
     (
         "unreachable goal",

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import HUMAN_HELP, claim_outputs, fail, progress_bar
+from cocarry.cli.common import HUMAN_HELP, check_numbers, claim_outputs, fail, progress_bar
 from cocarry.errors import CocarryError
 
 
@@ -19,11 +19,10 @@ def run(
         help="Output folder [default: cocarry-results, or cocarry-results-2, … when taken; "
         "with --resume, the last of them].",
     ),
-    seeds: int = typer.Option(3, "--seeds", min=1, help="Seeds per experiment and volunteer."),
+    seeds: int = typer.Option(3, "--seeds", help="Seeds per experiment and volunteer."),
     jobs: int = typer.Option(
         0,
         "--jobs",
-        min=0,
         help="Processes to run episodes on (0: one per core).",
         show_default="0: one per core",
     ),
@@ -65,6 +64,7 @@ def run(
     if out is None:
         base = Path("cocarry-results")
         out = files.latest(base) if resume else files.fresh(base)
+    check_numbers(jobs=jobs)
     jobs = jobs or os.cpu_count() or 1
     with progress_bar() as bar:
         task = bar.add_task("cocarry run", total=None, last="")
@@ -119,11 +119,10 @@ def stress(
         None, "--out", help="Output folder [default: cocarry-stress, or cocarry-stress-2, …]."
     ),
     layouts: int = typer.Option(200, "--layouts", help="Generated layouts (× 3 volunteers)."),
-    seed: int = typer.Option(0, "--seed", min=0, help="The generator's seed."),
+    seed: int = typer.Option(0, "--seed", help="The generator's seed."),
     jobs: int = typer.Option(
         0,
         "--jobs",
-        min=0,
         help="Processes to run episodes on (0: one per core).",
         show_default="0: one per core",
     ),
@@ -139,6 +138,7 @@ def stress(
     out = out or files.fresh(Path("cocarry-stress"))
     if layouts < 1:
         fail(f"--layouts must be at least 1, got {layouts}", 2)
+    check_numbers(seed=seed, jobs=jobs)
     jobs = jobs or os.cpu_count() or 1
     with progress_bar() as bar:
         task = bar.add_task("cocarry stress", total=None, last="")
@@ -178,11 +178,10 @@ def sweep(
         help="Parameter values to sweep, e.g. awareness.w_h=0.5,1,2.",
     ),
     human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
-    seeds: int = typer.Option(1, "--seeds", min=1, help="Seeds per combination."),
+    seeds: int = typer.Option(1, "--seeds", help="Seeds per combination."),
     jobs: int = typer.Option(
         0,
         "--jobs",
-        min=0,
         help="Processes to run episodes on (0: one per core).",
         show_default="0: one per core",
     ),
@@ -198,6 +197,7 @@ def sweep(
     from cocarry.humans.profiles import get_profile
 
     out = out or files.fresh(Path("cocarry-sweep"))
+    check_numbers(jobs=jobs)
     try:
         sets = [parse_set(text) for text in set_]
         get_profile(human)

@@ -23,6 +23,14 @@ def fail(message: str, code: int) -> None:
     raise typer.Exit(code)
 
 
+def check_numbers(seed: int | None = None, jobs: int | None = None) -> None:
+    """Refuse (exit 2, one line) a negative ``--seed`` or ``--jobs``."""
+    if seed is not None and seed < 0:
+        fail(f"--seed must be 0 or more, got {seed}", 2)
+    if jobs is not None and jobs < 0:
+        fail(f"--jobs must be 0 (one per core) or more, got {jobs}", 2)
+
+
 def claim_outputs(
     episode: Path | None = None,
     record: Path | None = None,

@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import HUMAN_HELP, PROFILE_NAMES, claim_outputs, fail, recorders
+from cocarry.cli.common import (
+    HUMAN_HELP,
+    PROFILE_NAMES,
+    check_numbers,
+    claim_outputs,
+    fail,
+    recorders,
+)
 from cocarry.errors import CocarryError
 from cocarry.files import fresh
 
@@ -116,7 +124,7 @@ def simulate(
     ),
     human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
     seed: int = typer.Option(
-        0, "--seed", min=0, help="Random seed (0 or more): the same seed gives the same episode."
+        0, "--seed", help="Random seed (0 or more): the same seed gives the same episode."
     ),
     out: Path = typer.Option(
         None,
@@ -153,6 +161,7 @@ def simulate(
     from cocarry.humans.profiles import get_profile
     from cocarry.scenarios.loader import load_scenario
 
+    check_numbers(seed=seed)
     try:
         loaded = load_scenario(scenario)
         profile = get_profile(human)
@@ -212,9 +221,7 @@ def play(
     arm: str = typer.Option(
         "volunteer1", "--arm", help="Whose arm and walk the player gets: " + PROFILE_NAMES
     ),
-    seed: int = typer.Option(
-        0, "--seed", min=0, help="Random seed of the sensor noise and faults."
-    ),
+    seed: int = typer.Option(0, "--seed", help="Random seed of the sensor noise and faults."),
     out: Path = typer.Option(
         None,
         "--out",
@@ -244,6 +251,15 @@ def play(
     from cocarry.play.script import load_script
     from cocarry.scenarios.loader import load_scenario
 
+    check_numbers(seed=seed)
+    if _headless():
+        if script is None:
+            fail(
+                "play needs a display, and none is set (DISPLAY, WAYLAND_DISPLAY); without "
+                "one, play a timed list of inputs: --script FILE (see docs/play.md)",
+                2,
+            )
+        os.environ["SDL_VIDEODRIVER"] = "dummy"  # a script plays without a window
     try:
         from cocarry.play.app import _pygame, run_play
 
@@ -290,6 +306,14 @@ def play(
         + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
         + f" → {out}"
     )
+
+
+def _headless() -> bool:
+    """No display to open a window on: on Linux, neither X nor Wayland, and SDL not told
+    to use some other video driver (SDL's own fallback draws offscreen, unseen, forever)."""
+    if not sys.platform.startswith("linux") or os.environ.get("SDL_VIDEODRIVER"):
+        return False
+    return not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 @app.command()

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import HUMAN_HELP, claim_outputs, fail
+from cocarry.cli.common import HUMAN_HELP, check_numbers, claim_outputs, fail
 from cocarry.errors import CocarryError
 
 
@@ -64,7 +64,7 @@ def live(
 def live_rig(
     config: Path = typer.Option(..., "--config", help="The same YAML as the bridge's."),
     human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed."),
+    seed: int = typer.Option(0, "--seed", help="Random seed."),
     out: Path = typer.Option(
         None, "--out", help="Output folder [default: cocarry-live-rig, or cocarry-live-rig-2, …]."
     ),
@@ -79,6 +79,7 @@ def live_rig(
     from cocarry.live.rig import Rig
     from cocarry.scenarios.loader import load_scenario
 
+    check_numbers(seed=seed)
     out = out or fresh(Path("cocarry-live-rig"))
     claim_outputs(out, files=(out / "cmd_vel.csv",))
     try:

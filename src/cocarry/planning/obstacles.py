@@ -94,12 +94,18 @@ class ObstacleMap:
         polygons = []
         for i, poly in enumerate(obstacles):
             if not isinstance(poly, Polygon):
-                raise InvalidInputError(f"obstacle {i} is not a polygon: {type(poly).__name__}")
+                raise InvalidInputError(
+                    f"obstacle {i} (counted from 0) is not a polygon: {type(poly).__name__}"
+                )
             coords = np.asarray(poly.exterior.coords, dtype=float)
             if poly.is_empty or not np.all(np.isfinite(coords)):
-                raise InvalidInputError(f"obstacle {i} is empty or has non-finite coordinates")
+                raise InvalidInputError(
+                    f"obstacle {i} (counted from 0) is empty or has non-finite coordinates"
+                )
             if not poly.is_valid or poly.area <= 0:
-                raise InvalidInputError(f"obstacle {i} is not a valid polygon with positive area")
+                raise InvalidInputError(
+                    f"obstacle {i} (counted from 0) is not a valid polygon with positive area"
+                )
             polygons.append(poly)
         self.polygons: tuple[Polygon, ...] = tuple(polygons)
         self.arena = shapely.box(xmin, ymin, xmax, ymax)

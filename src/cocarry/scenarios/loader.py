@@ -125,6 +125,19 @@ def _sim_params(s: Scenario, loc: _Locator) -> SimParams:
 # --- geometry --------------------------------------------------------------------------
 
 
+_LARGE_M = 100.0  # an arena side beyond which a grid too large suggests centimetres
+
+
+def _obstacle_name(i: int) -> str:
+    """An obstacle as a message names it: its YAML index, and its place in the list."""
+    return f"obstacles[{i}] (the {_ordinal(i + 1)} obstacle)"
+
+
+def _ordinal(n: int) -> str:
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def _check_geometry(
     s: Scenario, params: CycleParams, loc: _Locator, extra: Sequence[Any] = ()
 ) -> tuple[ObstacleMap, OccupancyGrid]:
@@ -145,7 +158,7 @@ def _check_geometry(
     for i, sign in enumerate(s.signs):
         if not polygon_is_valid(sign.forbidden.polygon()):
             raise loc.error(("signs", i, "forbidden"), "the region is not a valid polygon")
-    named = [(f"obstacle {i}", poly) for i, poly in enumerate(polygons)]
+    named = [(_obstacle_name(i), poly) for i, poly in enumerate(polygons)]
     named += [("an occupied cell of the map", poly) for poly in extra]
     polygons = [poly for _, poly in named]
     try:
@@ -163,6 +176,20 @@ def _check_geometry(
             raise loc.error(("goal",), f"goal ({gx}, {gy}) is inside {name}")
     g = params.geometry
     x, y, th = s.start.robot
+    if abs(th) > math.tau + 1e-9:
+        raise loc.error(
+            ("start", "robot"),
+            f"the heading {th:g} is more than a full turn: headings are in radians "
+            f"({th:g}° would be {math.radians(th):.4f})",
+        )
+    diagonal = math.hypot(x1 - x0, y1 - y0)
+    for i, sign in enumerate(s.signs):
+        if sign.sight_range > 2 * diagonal:
+            raise loc.error(
+                ("signs", i, "sight_range"),
+                f"{sign.sight_range:g} m is more than twice the arena's {diagonal:.1f} m "
+                "diagonal: in metres?",
+            )
     robot = shapely.Point(x, y).buffer(g.robot_radius_m)
     arena = shapely.box(x0, y0, x1, y1)
     if not arena.contains(robot):
@@ -320,18 +347,20 @@ def _check_limits(
             f"limit of {MAX_TICKS:,}",
         )
     x0, y0, x1, y1 = s.bounds()
+    size = f"this arena is {x1 - x0:g} × {y1 - y0:g} m"
+    metres = f"{size}: are its numbers in metres? " if max(x1 - x0, y1 - y0) > _LARGE_M else ""
     if max(x1 - x0, y1 - y0) > MAX_ARENA_M:
         raise loc.error(
             ("arena",),
-            f"a side of {max(x1 - x0, y1 - y0):g} m is too large (at most {MAX_ARENA_M:g} m)",
+            f"{metres or size + ': '}a side is at most {MAX_ARENA_M:g} m",
         )
     res = params.planner.resolution_m
     cells = ((x1 - x0) / res) * ((y1 - y0) / res)
     if cells > MAX_CELLS:
         raise loc.error(
             ("arena",),
-            f"{cells:,.0f} planner cells of {res:g} m is too large (at most {MAX_CELLS:,}); "
-            "use a coarser planner.resolution_m or a smaller arena",
+            f"{metres}{cells:,.0f} planner cells of {res:g} m is too many (at most "
+            f"{MAX_CELLS:,}); use a coarser planner.resolution_m or a smaller arena",
         )
     if len(s.obstacles) > MAX_OBSTACLES:
         raise loc.error(

@@ -1,4 +1,4 @@
-# expect: too large
+# expect: are its numbers in metres? a side is at most 1000 m
 name: corpus
 arena: {width: 100000.0, height: 100000.0}
 obstacles:

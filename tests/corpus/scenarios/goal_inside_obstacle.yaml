@@ -1,4 +1,4 @@
-# expect: inside obstacle 0
+# expect: inside obstacles[0] (the 1st obstacle)
 name: corpus
 arena: {width: 5.0, height: 4.0}
 obstacles:
