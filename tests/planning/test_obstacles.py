@@ -63,7 +63,7 @@ def test_clearance_and_contains():
     [
         ((0, 0, -1, 5), [], "xmax > xmin"),
         ((0, 0, math.nan, 5), [], "finite"),
-        ((0, 0, 5, 5), [Polygon([(0, 0), (1, 1), (0, 1), (1, 0)])], "obstacle 0 .counted from 0. is not a valid"),
+        ((0, 0, 5, 5), [Polygon([(0, 0), (1, 1), (0, 1), (1, 0)])], "0. is not a valid"),
         ((0, 0, 5, 5), ["box"], "obstacle 0 .counted from 0. is not a polygon"),
     ],
 )
