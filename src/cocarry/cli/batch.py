@@ -105,12 +105,29 @@ def run(
             fail(str(err), 2)
     episodes = summary["episodes"]
     ok = sum(e["success"] for e in episodes)
-    typer.echo(f"{ok}/{len(episodes)} episodes succeeded → {out}/report.html")
+    typer.echo(f"{ok}/{len(episodes)} episodes of the paper's protocol succeeded")
+    say_failed([e for e in episodes if not e["success"]])
+    if "inference" in summary:
+        section = summary["inference"]
+        typer.echo(
+            f"{section['succeeded']}/{section['episodes']} episodes with the inference on "
+            "(the paper's maps and the held-out ones) succeeded"
+        )
+        say_failed(section["failed"])
+    typer.echo(f"report → {out}/report.html")
     for check in summary["paper_checks"]:
         typer.echo(
             f"  [{'agrees' if check['holds'] else 'does not agree'}] {check['claim']}: "
             f"{check['measured']}"
         )
+
+
+def say_failed(failed: list[dict], most: int = 10) -> None:
+    """Name the failed episodes and why (the first ``most``; metrics.csv has them all)."""
+    for e in failed[:most]:
+        typer.echo(f"  failed: {e['scenario']} · {e['human']} · seed {e['seed']}: {e['failure']}")
+    if len(failed) > most:
+        typer.echo(f"  … and {len(failed) - most} more (column failure of metrics.csv)")
 
 
 @app.command()

@@ -171,7 +171,19 @@ def evaluate(
         "per_volunteer": per_volunteer,
         "false_triggers": by_scenario,
         "checks": checks,
+        "episodes": len(inferred),
+        "succeeded": sum(bool(e["success"]) for e in inferred),
+        "failed": failed_episodes(inferred),
     }
+
+
+def failed_episodes(episodes: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The episodes that did not succeed: what ran and why it failed."""
+    return [
+        {k: e[k] for k in ("scenario", "human", "seed", "failure")}
+        for e in episodes
+        if not e["success"]
+    ]
 
 
 def inference_figure(section: dict[str, Any], path: Path) -> None:

@@ -27,6 +27,31 @@ _CAVEATS = [
 ]
 
 
+_MEANS = (
+    "Means over every episode of an experiment, failed ones included (the success column "
+    "says how many succeeded); ± is one standard deviation across those episodes."
+)
+
+
+def _plural(n: int, one: str, many: str) -> str:
+    return f"{n} {one if n == 1 else many}"
+
+
+def _failed(summary: dict[str, Any]) -> list[str]:
+    """One line per failed episode: what ran and why it failed."""
+    return [
+        f"{e['scenario']} · {e['human']} · seed {e['seed']}: {e.get('failure') or 'no success'}"
+        for e in summary["episodes"]
+        if not e["success"]
+    ]
+
+
+def _inline_html(text: str) -> str:
+    """``text`` escaped, with its ``*emphasis*`` (as in the Markdown) in italics."""
+    parts = html.escape(text).split("*")
+    return "".join(f"<em>{p}</em>" if i % 2 else p for i, p in enumerate(parts))
+
+
 def _rows(summary: dict[str, Any]) -> list[list[str]]:
     rows = []
     for name, s in summary["by_scenario"].items():
@@ -195,20 +220,26 @@ def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
         verdict = "agrees" if check["holds"] else "**does not agree**"
         lines.append(f"| {check['claim']} | {check['measured']} | {verdict} |")
     disagree = [c for c in summary["paper_checks"] if not c["holds"]]
+    failed = _failed(summary)
     lines += [
         "",
         (
             "Every claim holds in this run."
             if not disagree
-            else f"{len(disagree)} claim(s) do not hold in this run; see the table."
+            else _plural(len(disagree), "claim does not hold", "claims do not hold")
+            + " in this run; see the table."
         ),
         "",
         "## Per experiment (mean over volunteers and seeds)",
+        "",
+        _MEANS,
         "",
         "| " + " | ".join(_HEAD) + " |",
         "|" + "---|" * len(_HEAD),
     ]
     lines += ["| " + " | ".join(row) + " |" for row in _rows(summary)]
+    lines += ["", "## Episodes that failed", ""]
+    lines += [f"- {line}" for line in failed] if failed else ["Every episode succeeded."]
     lines += ["", "## Figures", ""]
     for name in figures:
         lines += [
@@ -240,7 +271,7 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
         "padding:4px 8px;text-align:left}th{background:#f3f3f3}.no{color:#b00;font-weight:bold}",
         "img{max-width:100%}</style></head><body>",
         "<h1>cocarry: the paper's experiments in simulation</h1>",
-        f"<p>{e(_INTRO)}</p>",
+        f"<p>{_inline_html(_INTRO)}</p>",
         f"<p>cocarry {e(summary['cocarry_version'])} · {len(summary['episodes'])} episodes: "
         f"{e(', '.join(p['scenarios']))} × {e(', '.join(p['volunteers']))} × "
         f"{p['seeds']} seeds.</p>",
@@ -253,14 +284,32 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
             f"<tr><td>{e(check['claim'])}</td><td>{e(check['measured'])}</td>"
             f"<td>{verdict}</td></tr>"
         )
+    disagree = [c for c in summary["paper_checks"] if not c["holds"]]
+    parts.append(
+        "</table><p>"
+        + (
+            "Every claim holds in this run."
+            if not disagree
+            else _plural(len(disagree), "claim does not hold", "claims do not hold")
+            + " in this run; see the table."
+        )
+        + "</p>"
+    )
     parts += [
-        "</table><h2>Per experiment (mean over volunteers and seeds)</h2><table><tr>",
+        "<h2>Per experiment (mean over volunteers and seeds)</h2>",
+        f"<p>{e(_MEANS)}</p><table><tr>",
         "".join(f"<th>{e(h)}</th>" for h in _HEAD),
         "</tr>",
     ]
     for row in _rows(summary):
         parts.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>")
-    parts.append("</table><h2>Figures</h2>")
+    failed = _failed(summary)
+    parts.append("</table><h2>Episodes that failed</h2>")
+    if failed:
+        parts += ["<ul>", *(f"<li>{e(line)}</li>" for line in failed), "</ul>"]
+    else:
+        parts.append("<p>Every episode succeeded.</p>")
+    parts.append("<h2>Figures</h2>")
     for name in figures:
         data = base64.b64encode((out / name).read_bytes()).decode("ascii")
         caption = e(_CAPTIONS.get(name, name))
