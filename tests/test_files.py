@@ -277,3 +277,24 @@ def test_a_screenshot_never_replaces_a_users_picture(tmp_path, monkeypatch):
     result = CliRunner().invoke(app, [*args, "--screenshot", str(mine)])
     assert result.exit_code == 0, result.output
     assert mine.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_piped_progress_is_a_line_now_and_then_with_the_time_left(capsys):
+    from cocarry.cli.common import LineProgress
+
+    now = [0.0]
+    bar = LineProgress(every_s=10.0)
+    bar.clock = lambda: now[0]
+    task = bar.add_task("cocarry run", total=None, last="")
+    bar.update(task, completed=0, total=40)
+    now[0] = 12.0
+    bar.update(task, completed=10, total=40, last="paper1 · volunteer1 · seed 0: ok")
+    now[0] = 15.0
+    bar.update(task, completed=11)  # within 10 s of the last line: quiet
+    now[0] = 48.0
+    bar.update(task, completed=40)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [
+        "cocarry run: 10/40, 12 s, about 36 s left; paper1 · volunteer1 · seed 0: ok",
+        "cocarry run: 40/40, 48 s; paper1 · volunteer1 · seed 0: ok",
+    ]

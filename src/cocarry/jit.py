@@ -194,8 +194,40 @@ def skip_blas_probe() -> None:
     os.environ[NO_BLAS_PROBE] = "1"
 
 
+SAY_COMPILE = "COCARRY_SAY_COMPILE"  # the pid of the process that says when it compiles
+
+
 def import_numba():
-    """``numba``, imported as :func:`skip_blas_probe` asked; ImportError without it."""
+    """``numba``, imported as :func:`skip_blas_probe` asked; ImportError without it. In
+    the process named by ``COCARRY_SAY_COMPILE`` (the command line), the first compile,
+    which the cache then spares every later run, is said on stderr: it takes minutes."""
+    import os
+
+    numba = _import_numba()
+    if os.environ.get(SAY_COMPILE) == str(os.getpid()) and not _compiling:
+        from numba.core import event
+
+        class SayCompile(event.Listener):
+            def on_start(self, e) -> None:
+                if not _compiling["said"]:
+                    _compiling["said"] = True
+                    sys.stderr.write(
+                        "cocarry: compiling the fast kernels for this machine, once (a "
+                        "minute or two; later runs load them in about a second)\n"
+                    )
+
+            def on_end(self, e) -> None:
+                pass
+
+        _compiling["said"] = False
+        event.register("numba:compile", SayCompile())
+    return numba
+
+
+_compiling: dict[str, bool] = {}  # set once the listener is in: whether it has spoken
+
+
+def _import_numba():
     import importlib
     import os
 

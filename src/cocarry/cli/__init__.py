@@ -51,6 +51,7 @@ def main() -> None:
 
     signal.signal(signal.SIGTERM, _terminate)
     os.environ["COCARRY_NO_BLAS_PROBE"] = "1"  # cocarry.jit.skip_blas_probe, without numpy
+    os.environ["COCARRY_SAY_COMPILE"] = str(os.getpid())  # this process says a first compile
     try:
         app()
     except CocarryError as err:  # bad input that slipped past a verb's own handling

@@ -250,7 +250,12 @@ def export(
 
     try:
         path, episodes, rows = export_runs(
-            runs, fmt, out, horizon, warn=lambda text: typer.echo(f"warning: {text}", err=True)
+            runs,
+            fmt,
+            out,
+            horizon,
+            warn=lambda text: typer.echo(f"warning: {text}", err=True),
+            say=lambda text: typer.echo(f"cocarry: {text}", err=True),
         )
     except CocarryError as err:
         fail(str(err), 2)

@@ -87,7 +87,18 @@ def recorders(record: Path | None, foxglove: Path | None, live: bool, host: str,
 
 
 def progress_bar():
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    """A progress bar on a terminal (with the time left); piped (``| tee``), a line every
+    10 s instead, so a log shows that the work goes on."""
+    if not sys.stderr.isatty():
+        return LineProgress()
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     return Progress(
         TextColumn("[bold]{task.description}"),
@@ -95,5 +106,56 @@ def progress_bar():
         MofNCompleteColumn(),
         TextColumn("{task.fields[last]}"),
         TimeElapsedColumn(),
-        disable=not sys.stderr.isatty(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
     )
+
+
+class LineProgress:
+    """Progress as lines on stderr, at most one every ``every_s`` seconds, and the last."""
+
+    def __init__(self, every_s: float = 10.0):
+        import time
+
+        self.clock = time.monotonic
+        self.every_s = every_s
+        self.tasks: dict[int, dict] = {}
+
+    def __enter__(self) -> LineProgress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def add_task(self, description: str, total=None, **fields) -> int:
+        now = self.clock()
+        task = {"description": description, "total": total, "completed": 0, "fields": fields}
+        task.update(start=now, said=now, done=False)
+        self.tasks[len(self.tasks)] = task
+        return len(self.tasks) - 1
+
+    def update(self, task_id: int, completed=None, total=None, **fields) -> None:
+        task = self.tasks[task_id]
+        if completed is not None:
+            task["completed"] = completed
+        if total is not None:
+            task["total"] = total
+        task["fields"].update(fields)
+        now = self.clock()
+        finished = task["total"] is not None and task["completed"] >= task["total"]
+        if (now - task["said"] >= self.every_s or finished) and not task["done"]:
+            task["said"], task["done"] = now, finished
+            typer.echo(self._line(task, now), err=True)
+
+    def _line(self, task: dict, now: float) -> str:
+        done, total = task["completed"], task["total"]
+        elapsed = now - task["start"]
+        text = f"{task['description']}: {done:g}/{total:g}" if total else task["description"]
+        text += f", {elapsed:.0f} s"
+        if total and 0 < done < total:
+            text += f", about {elapsed * (total - done) / done:.0f} s left"
+        last = task["fields"].get("last")
+        return f"{text}; {last}" if last else text
+
+    def stop(self) -> None:
+        pass

@@ -198,6 +198,8 @@ def simulate(
                 result = go(recorder)
         except CocarryError as err:
             fail(str(err), 2)
+    if gif:
+        typer.echo("cocarry: drawing the animation, episode.gif (about a minute)…", err=True)
     try:
         write_episode(result, loaded, out, gif=gif)
     except OSError as err:

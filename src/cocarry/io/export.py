@@ -185,8 +185,10 @@ def export_runs(
     out: Path | None = None,
     horizon_s: float = 1.0,
     warn: Callable[[str], None] | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> tuple[Path, int, int]:
     """Export every episode under ``root`` to ``out``; return (file, episodes, rows).
+    ``say`` hears what is being done (the number of episodes found).
 
     An episode that cannot be read is skipped with a warning naming it; when none can
     be, :class:`ExportError`. Nothing is written until the table is complete, and the
@@ -204,6 +206,8 @@ def export_runs(
     folders = find_episodes(root)
     if not folders:
         raise ExportError(f"{root}: no episodes (folders with episode.json and trace.csv)")
+    if say is not None:
+        say(f"reading {len(folders)} episodes under {root}…")
     table: dict[str, list] = {c[0]: [] for c in COLUMNS}
     done = 0
     for folder in folders:
