@@ -12,6 +12,9 @@ except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+unknown"
 
 _LAZY = {
+    "simulate": "cocarry.api",
+    "write": "cocarry.api",
+    "run": "cocarry.api",
     "PIACycle": "cocarry.cycle",
     "CycleParams": "cocarry.params",
     **{

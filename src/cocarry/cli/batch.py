@@ -235,6 +235,20 @@ def sweep(
 
 
 @app.command()
+def params(
+    prefix: str = typer.Argument("", help="Only the parameters whose path starts so."),
+) -> None:
+    """List every parameter and its default: set one with --set PATH=VALUE (simulate, sweep)
+    or in a scenario file's params: / sim: (docs/parameters.md)."""
+    from cocarry.experiments.parameters import listing
+
+    lines = listing(prefix)
+    if not lines:
+        fail(f"no parameter starts with {prefix!r}; run cocarry params for all of them", 2)
+    typer.echo("\n".join(lines))
+
+
+@app.command()
 def export(
     runs: Path = typer.Argument(
         ..., help="A folder of episodes (from simulate, run, play, replay)."

@@ -152,6 +152,13 @@ def simulate(
     infer: bool = typer.Option(
         False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
     ),
+    set_: list[str] = typer.Option(
+        None,
+        "--set",
+        metavar="PATH=VALUE",
+        help="Change a parameter, e.g. awareness.w_h=2 (again for more; cocarry params lists "
+        "them).",
+    ),
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -167,6 +174,8 @@ def simulate(
         profile = get_profile(human)
     except CocarryError as err:
         fail(str(err), 2)
+    if set_:
+        loaded = _with_sets(loaded, set_)
     if infer:
         from cocarry.scenarios.loader import with_inference
 
@@ -308,6 +317,24 @@ def play(
         + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
         + f" → {out}"
     )
+
+
+def _with_sets(loaded, texts: list[str]):
+    """``loaded`` with each ``PATH=VALUE`` of ``--set`` (one value each), checked as the
+    same key in a scenario file would be."""
+    from cocarry.experiments.sweep import parse_set
+    from cocarry.scenarios.loader import with_overrides
+
+    try:
+        pairs = []
+        for text in texts:
+            path, values = parse_set(text)
+            if len(values) != 1:
+                raise CocarryError(f"--set {text!r}: one value here (sweep takes several)")
+            pairs.append((path, values[0]))
+        return with_overrides(loaded, pairs)
+    except CocarryError as err:
+        fail(str(err), 2)
 
 
 def _headless() -> bool:

@@ -50,6 +50,7 @@ class EpisodeResult:
     end_detail: str = ""  # where and why, for an episode given up ("stuck", "no route")
     time_stuck_s: float = 0.0  # standing still away from the goal (see experiments.progress)
     metrics: dict[str, Any] = field(default_factory=dict)
+    loaded: LoadedScenario | None = field(default=None, repr=False, compare=False)  # as run
 
     def column(self, name: str) -> np.ndarray:
         return np.array(self.trace.column(name))
@@ -174,7 +175,7 @@ class Episode:
             loaded.obstacles, tuple(s.goal), params.on_base_clock(sim.dt), grid=loaded.grid
         )
         self.result = EpisodeResult(
-            scenario=loaded.origin, human=human_name or profile.name, seed=seed
+            scenario=loaded.origin, human=human_name or profile.name, seed=seed, loaded=loaded
         )
         self.state = self.world.state()
         self.perception: Perception | None = None

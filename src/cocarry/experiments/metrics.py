@@ -96,7 +96,7 @@ _TEXTS = ("role_human", "role_robot", "buttons", "events", "fault", "monitor")
 
 
 def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) -> dict[str, Any]:
-    """The contract fields of ``episode.json`` (DESIGN.md) and the rest of the protocol's."""
+    """The fields of ``episode.json`` (docs/results.md), the contract's and the rest."""
     trace = result.trace
     # the columns used, in one pass over the rows
     values = dict(zip(_TEXTS, trace.columns_of(*_TEXTS), strict=True))

@@ -1,0 +1,72 @@
+"""Every parameter a scenario (``params:``, ``sim:``) or ``--set`` can change, with its
+default: what ``cocarry params`` prints."""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+from typing import Any, NamedTuple
+
+
+class Parameter(NamedTuple):
+    """One parameter: its path (``awareness.w_h``), default, and what its group is for."""
+
+    path: str
+    default: Any
+    group_doc: str
+    settable: bool  # by --set GROUP.NAME (the cycle's own numbers: in a scenario file only)
+
+
+def _first_line(obj: object) -> str:
+    return (type(obj).__doc__ or "").strip().split("\n")[0].rstrip(".")
+
+
+def _shown(value: Any) -> Any:
+    """A default as a scenario file writes it: an enum as its name, a tuple as a list."""
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, tuple):
+        return [_shown(v) for v in value]
+    return value
+
+
+def parameters() -> list[Parameter]:
+    """The cycle's parameter groups, its own numbers, then the simulation's."""
+    from cocarry.params import CycleParams
+    from cocarry.sim.params import SimParams
+
+    cycle, sim = CycleParams(), SimParams()
+    found: list[Parameter] = []
+    own = []
+    for f in dataclasses.fields(cycle):
+        group = getattr(cycle, f.name)
+        if dataclasses.is_dataclass(group):
+            doc = _first_line(group)
+            for g in dataclasses.fields(group):
+                found.append(
+                    Parameter(f"{f.name}.{g.name}", _shown(getattr(group, g.name)), doc, True)
+                )
+        else:
+            own.append(Parameter(f"params.{f.name}", _shown(group), _first_line(cycle), False))
+    sim_doc = _first_line(sim)
+    for f in dataclasses.fields(sim):
+        value = getattr(sim, f.name)
+        if not dataclasses.is_dataclass(value):
+            found.append(Parameter(f"sim.{f.name}", _shown(value), sim_doc, True))
+    return found + own
+
+
+def listing(prefix: str = "") -> list[str]:
+    """``cocarry params``'s lines: each group's purpose, then ``path = default``."""
+    lines, last = [], None
+    for p in parameters():
+        if not p.path.startswith(prefix):
+            continue
+        group = p.path.rsplit(".", 1)[0]
+        if group != last:
+            lines.append(f"{group}: {p.group_doc}" if p.group_doc else f"{group}:")
+            last = group
+        value = json.dumps(p.default)
+        lines.append(f"  {p.path} = {value}" + ("" if p.settable else "  (scenario file)"))
+    return lines
