@@ -88,7 +88,7 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.01
     step = max(1, round(1.0 / (fps * dt)))
     frames = list(range(0, len(result.trace), step))
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    fig, ax = plt.subplots(figsize=(7, 6.2))
     draw_map(ax, loaded)
     (bar,) = ax.plot([], [], color="#444444", lw=3)
     robot = Circle((0, 0), g.robot_radius_m, fc="#cccccc", ec="black")
@@ -115,9 +115,15 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
             ("f_des", "#33a02c", "F_Des (desired)"),
         )
     }
-    ax.legend(
-        loc="upper right", fontsize=7, title=f"arrow of 1 m = {f_max:.0f} N", title_fontsize=7
+    ax.legend(  # below the arena, never over it
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        ncols=3,
+        fontsize=7,
+        title=f"arrow of 1 m = {f_max:.0f} N",
+        title_fontsize=7,
     )
+    fig.subplots_adjust(bottom=0.2)
     title = ax.set_title("")
 
     def update(i: int):

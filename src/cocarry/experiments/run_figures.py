@@ -140,7 +140,10 @@ def trajectories_figure(episodes: Sequence[dict[str, Any]], traces: Traces, path
     people = _volunteers(episodes)
     cols = min(3, len(scenarios))
     rows = int(np.ceil(len(scenarios) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.9 * rows), squeeze=False)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(5 * cols, 3.7 * rows + 0.8), squeeze=False, layout="constrained"
+    )
+    seeds = set()
     for ax, scenario in zip(axes.ravel(), scenarios, strict=False):
         draw_map(ax, load_scenario(scenario))
         for colour, human in zip(VOLUNTEER_COLOURS, people, strict=False):
@@ -149,14 +152,20 @@ def trajectories_figure(episodes: Sequence[dict[str, Any]], traces: Traces, path
                 key=lambda e: e["seed"],
             )
             if runs:
+                seeds.add(runs[0]["seed"])
                 trace = read_trace(traces[(scenario, human, runs[0]["seed"])])
                 ax.plot(trace["c_x"], trace["c_y"], color=colour, lw=1.4, label=human)
         ax.set_title(scenario, fontsize=10)
+        ax.label_outer()  # axis names on the outer panels only
     for ax in axes.ravel()[len(scenarios) :]:
         ax.axis("off")
-    axes[0, 0].legend(fontsize=7, loc="upper right")
-    fig.suptitle("Path of the bar's midpoint in each experiment", fontsize=11)
-    fig.tight_layout()
+    handles = [
+        matplotlib.lines.Line2D([], [], color=c, lw=1.4, label=h)
+        for c, h in zip(VOLUNTEER_COLOURS, people, strict=False)
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(people), fontsize=9)
+    which = ", ".join(f"seed {k}" for k in sorted(seeds))
+    fig.suptitle(f"Path of the bar's midpoint in each experiment (each volunteer's {which})")
     save(fig, path, dpi=90)
 
 

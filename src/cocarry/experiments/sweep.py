@@ -119,25 +119,44 @@ def run_sweep(
 
 
 def _plot(rows: list[dict[str, Any]], paths: list[str], path: Path, scenario: str) -> None:
+    """Each metric against the first swept parameter: the mean over seeds, and a band of
+    one standard deviation across them. A numeric parameter is drawn to scale (a log
+    axis when its values are all positive and span more than a factor of 4)."""
     from cocarry.experiments.run_figures import plt, save
 
     first = paths[0]
     others = paths[1:]
-    fig, axes = plt.subplots(1, len(PLOTTED), figsize=(4 * len(PLOTTED), 3.4))
+    fig, axes = plt.subplots(1, len(PLOTTED), figsize=(4 * len(PLOTTED), 3.6), squeeze=False)
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for row in rows:
         groups.setdefault(tuple(row[p] for p in others), []).append(row)
-    for ax, metric in zip(axes, PLOTTED, strict=True):
+    values = {row[first] for row in rows}
+    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    log = numeric and min(values) > 0 and max(values) / min(values) > 4
+    seeds = max(len([r for r in rows if r[first] == v]) for v in values) // max(1, len(groups))
+    for ax, metric in zip(axes[0], PLOTTED, strict=True):
         for key, members in groups.items():
             xs = sorted({m[first] for m in members}, key=lambda v: (str(type(v)), v))
-            means = [np.mean([float(m[metric]) for m in members if m[first] == x]) for x in xs]
+            samples = [[float(m[metric]) for m in members if m[first] == x] for x in xs]
+            means = np.array([np.mean(s) for s in samples])
+            spread = np.array([np.std(s) for s in samples])
+            at = xs if numeric else [str(x) for x in xs]
             label = ", ".join(f"{p}={v}" for p, v in zip(others, key, strict=True)) or None
-            ax.plot([str(x) for x in xs], means, marker="o", label=label)
+            (line,) = ax.plot(at, means, marker="o", label=label)
+            if seeds > 1:
+                ax.fill_between(at, means - spread, means + spread, alpha=0.2, lw=0,
+                                color=line.get_color())  # fmt: skip
+        if log:
+            ax.set_xscale("log")
+        if numeric:
+            ax.set_xticks(sorted(values), [f"{v:g}" for v in sorted(values)])
+            ax.minorticks_off()
         ax.set_xlabel(first)
         ax.set_title("success rate" if metric == "success" else metric, fontsize=10)
         ax.grid(alpha=0.3)
     if others:
-        axes[-1].legend(fontsize=7)
-    fig.suptitle(f"{scenario}: sweep of {', '.join(paths)}", fontsize=11)
+        axes[0][-1].legend(fontsize=7)
+    band = f"; mean of {seeds} seeds, band: ± one standard deviation" if seeds > 1 else ""
+    fig.suptitle(f"{scenario}: sweep of {', '.join(paths)}{band}", fontsize=11)
     fig.tight_layout()
     save(fig, path)
