@@ -23,6 +23,10 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   ``record_and_world`` (recording the tick and the world's step);
 - ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
 - ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
+- ``user``: what a user waits for, as whole processes: ``simulate_s`` (``cocarry simulate
+  paper3``, trajectory.png written: the median of three after one to warm up, each in
+  ``simulate_all_s``), ``simulate_peak_mib`` (its peak resident memory) and
+  ``scenarios_s`` (``cocarry scenarios``, the median of five);
 - ``budgets``: for each budget of the project (``cycle_median_us`` …), the ``limit``, the
   measured ``value`` and whether it is ``met`` (``null`` when not measured in this run).
 
@@ -231,6 +235,46 @@ def bench_import() -> float:
     return time.perf_counter() - start
 
 
+def _whole_process(args: Sequence[str], cwd: str) -> tuple[float, float | None]:
+    """A ``cocarry`` command as a user runs it: its wall time (s) and peak memory (MiB,
+    None where the system does not say)."""
+    import os
+
+    start = time.perf_counter()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cocarry", *args],
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    if not hasattr(os, "wait4"):  # pragma: no cover - not on POSIX
+        proc.wait()
+        return time.perf_counter() - start, None
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"cocarry {' '.join(args)} exited with {proc.returncode}")
+    return wall, usage.ru_maxrss / 1024  # KiB on Linux
+
+
+def bench_user(runs: int = 3) -> dict[str, Any]:
+    """What a user waits for: whole ``cocarry simulate paper3`` processes (the median of
+    ``runs`` after one to warm up, trajectory.png written) and their peak memory, and
+    whole ``cocarry scenarios`` processes (the median of five)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        _whole_process(["simulate", "paper3"], tmp)
+        simulate = [_whole_process(["simulate", "paper3"], tmp) for _ in range(runs)]
+        scenarios = [_whole_process(["scenarios"], tmp)[0] for _ in range(5)]
+    peaks = [m for _, m in simulate if m is not None]
+    return {
+        "simulate_s": float(np.median([w for w, _ in simulate])),
+        "simulate_all_s": [w for w, _ in simulate],
+        "simulate_peak_mib": max(peaks) if peaks else None,
+        "scenarios_s": float(np.median(scenarios)),
+    }
+
+
 def bench_run() -> float:
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
@@ -252,8 +296,11 @@ BUDGETS: tuple[tuple[str, float, str], ...] = (
     ("planner_4000x4000_ms", 1500.0, "max"),
     ("planner_4000x4000_mib", 1024.0, "max"),
     ("simulation_min_realtime_factor", 200.0, "min"),
-    ("run_s", 60.0, "max"),
+    ("run_s", 8.0, "max"),
     ("import_s", 0.5, "max"),
+    ("simulate_s", 1.5, "max"),
+    ("simulate_peak_mib", 150.0, "max"),
+    ("scenarios_s", 0.5, "max"),
 )
 
 
@@ -274,6 +321,8 @@ def budgets(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
         ),
         "run_s": result.get("run_s"),
         "import_s": result.get("import_s"),
+        **{k: result.get("user", {}).get(k) for k in ("simulate_s", "simulate_peak_mib")},
+        "scenarios_s": result.get("user", {}).get("scenarios_s"),
     }
     for name in ("arena", "1000x1000", "4000x4000"):
         values[f"planner_{name}_ms"] = planner[name]["query_ms"] if name in planner else None
@@ -298,6 +347,8 @@ def run_bench(full: bool = False, progress=None, scaling: bool = False) -> dict[
             progress(text)
 
     out: dict[str, Any] = {"import_s": bench_import()}
+    say("whole processes: cocarry simulate paper3, cocarry scenarios")
+    out["user"] = bench_user()
     out["cycle"] = []
     for n in (10, 100, 1000, 3000) if scaling else (10, 100, 1000):
         say(f"cycle with {n} obstacles")

@@ -26,9 +26,18 @@ def test_each_budget_is_judged_on_its_own_figure():
     assert b["import_s"]["met"] is True
 
 
+def test_the_whole_process_figures_are_judged_too():
+    result = _result()
+    result["user"] = {"simulate_s": 2.2, "simulate_peak_mib": 120.0, "scenarios_s": 0.3}
+    b = budgets(result)
+    assert b["simulate_s"] == {"limit": 1.5, "value": 2.2, "met": False}
+    assert b["simulate_peak_mib"]["met"] is True and b["scenarios_s"]["met"] is True
+
+
 def test_unmeasured_budgets_are_none_and_minimum_budgets_fail_below():
     b = budgets(_result(median_1000=30.0, median_10=10.0, rtf=(250.0, 150.0)))
-    assert b["run_s"] == {"limit": 60.0, "value": None, "met": None}
+    assert b["run_s"] == {"limit": 8.0, "value": None, "met": None}
+    assert b["simulate_s"]["met"] is None  # no whole-process figures in this result
     assert b["planner_4000x4000_mib"]["met"] is None
     assert b["cycle_median_ratio_1000_to_10"]["met"] is False  # 3.0 > 1.5
     assert b["simulation_min_realtime_factor"]["met"] is False  # the slowest scenario counts

@@ -305,6 +305,14 @@ def bench(
         typer.echo(json_.dumps(result, indent=2))
         return
     typer.echo(f"import cocarry: {result['import_s']:.2f} s")
+    user = result["user"]
+    peak = user["simulate_peak_mib"]
+    typer.echo(
+        f"whole processes: cocarry simulate paper3 {user['simulate_s']:.2f} s (median of "
+        f"{', '.join(f'{w:.2f}' for w in user['simulate_all_s'])}), peak memory "
+        + ("—" if peak is None else f"{peak:.0f} MiB")
+        + f"; cocarry scenarios {user['scenarios_s']:.2f} s"
+    )
     for c in result["cycle"]:
         typer.echo(
             f"cycle, {c['obstacles']:4d} obstacles: median {c['median_us']:6.1f} µs, "
