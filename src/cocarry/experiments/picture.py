@@ -38,7 +38,8 @@ SUPERSAMPLE = 2  # drawn at twice the size and scaled down: smooth lines without
 
 def rgba(colour: str, alpha: float = 1.0) -> tuple[int, int, int, int]:
     """``#rrggbb`` as an RGBA tuple with ``alpha`` in [0, 1]."""
-    return (*(int(colour[i : i + 2], 16) for i in (1, 3, 5)), round(255 * alpha))
+    red, green, blue = (int(colour[i : i + 2], 16) for i in (1, 3, 5))
+    return red, green, blue, round(255 * alpha)
 
 
 class Canvas:

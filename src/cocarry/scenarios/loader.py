@@ -22,14 +22,13 @@ import shapely
 import yaml
 from pydantic import ValidationError
 
-from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.humans.knowledge import Passage, Sign
 from cocarry.params import CycleParams
-from cocarry.planning.grid import OccupancyGrid, rasterise
+from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
-from cocarry.planning.search import GridPlanner
 from cocarry.scenarios.catalogue import BUILTIN, HELDOUT, builtin_text
-from cocarry.scenarios.schema import Arena, Scenario, polygon_is_valid
+from cocarry.scenarios.geometry import LARGE_M, check_geometry
+from cocarry.scenarios.schema import Arena, Scenario
 from cocarry.scenarios.strict import (
     ScenarioError,
     _check_keys,
@@ -39,7 +38,6 @@ from cocarry.scenarios.strict import (
     _pydantic_path,
 )
 from cocarry.sim.params import SensorParams, SimParams
-from cocarry.sim.state import standing_slot
 from cocarry.types import Formation, Mode, Pose2D
 from cocarry.yamlfiles import StrictLoader
 
@@ -120,111 +118,6 @@ def _sim_params(s: Scenario, loc: _Locator) -> SimParams:
         rate_hz=s.sensor.rate_hz,
     )
     return _override(SimParams(sensor=sensor), dict(s.sim), ("sim",), loc)
-
-
-# --- geometry --------------------------------------------------------------------------
-
-
-_LARGE_M = 100.0  # an arena side beyond which a grid too large suggests centimetres
-
-
-def _obstacle_name(i: int) -> str:
-    """An obstacle as a message names it: its YAML index, and its place in the list."""
-    return f"obstacles[{i}] (the {_ordinal(i + 1)} obstacle)"
-
-
-def _ordinal(n: int) -> str:
-    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
-    return f"{n}{suffix}"
-
-
-def _check_geometry(
-    s: Scenario, params: CycleParams, loc: _Locator, extra: Sequence[Any] = ()
-) -> tuple[ObstacleMap, OccupancyGrid]:
-    import shapely
-
-    polygons = s.obstacle_polygons()
-    for i, poly in enumerate(polygons):
-        if not polygon_is_valid(poly):
-            raise loc.error(
-                ("obstacles", i), "the polygon is not valid (self-intersecting or no area)"
-            )
-    for i, passage in enumerate(s.passages):
-        if not polygon_is_valid(passage.region.polygon()):
-            raise loc.error(
-                ("passages", i, "region"),
-                "the region is not a valid polygon (self-intersecting or no area)",
-            )
-    for i, sign in enumerate(s.signs):
-        if not polygon_is_valid(sign.forbidden.polygon()):
-            raise loc.error(("signs", i, "forbidden"), "the region is not a valid polygon")
-    named = [(_obstacle_name(i), poly) for i, poly in enumerate(polygons)]
-    named += [("an occupied cell of the map", poly) for poly in extra]
-    polygons = [poly for _, poly in named]
-    try:
-        obstacles = ObstacleMap(s.bounds(), polygons)
-    except InvalidInputError as err:
-        raise loc.error(("obstacles",), str(err)) from None
-    x0, y0, x1, y1 = s.bounds()
-    gx, gy = s.goal
-    if not (x0 < gx < x1 and y0 < gy < y1):
-        raise loc.error(
-            ("goal",), f"goal ({gx}, {gy}) is outside the {x1 - x0:g} × {y1 - y0:g} m arena"
-        )
-    for name, poly in named:
-        if poly.contains(shapely.Point(gx, gy)):
-            raise loc.error(("goal",), f"goal ({gx}, {gy}) is inside {name}")
-    g = params.geometry
-    x, y, th = s.start.robot
-    if abs(th) > math.tau + 1e-9:
-        raise loc.error(
-            ("start", "robot"),
-            f"the heading {th:g} is more than a full turn: headings are in radians "
-            f"({th:g}° would be {math.radians(th):.4f})",
-        )
-    diagonal = math.hypot(x1 - x0, y1 - y0)
-    for i, sign in enumerate(s.signs):
-        if sign.sight_range > 2 * diagonal:
-            raise loc.error(
-                ("signs", i, "sight_range"),
-                f"{sign.sight_range:g} m is more than twice the arena's {diagonal:.1f} m "
-                "diagonal: in metres?",
-            )
-    robot = shapely.Point(x, y).buffer(g.robot_radius_m)
-    arena = shapely.box(x0, y0, x1, y1)
-    if not arena.contains(robot):
-        raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) is not inside the arena")
-    for name, poly in named:
-        if poly.intersects(robot):
-            raise loc.error(("start", "robot"), f"the robot at ({x}, {y}) overlaps {name}")
-    formation = Formation(s.start.formation)
-    yaw = th + g.bar_yaw(formation)
-    c, sn = math.cos(th), math.sin(th)
-    gx, gy = x + c * g.grasp_x_m - sn * g.grasp_y_m, y + sn * g.grasp_x_m + c * g.grasp_y_m
-    hx, hy = gx + g.bar_length_m * math.cos(yaw), gy + g.bar_length_m * math.sin(yaw)
-    px, py = standing_slot((hx, hy), yaw, th)  # where the simulated person stands
-    person = shapely.Point(px, py).buffer(g.human_radius_m)
-    if not arena.contains(person):
-        raise loc.error(("start",), f"the person's place ({px:.2f}, {py:.2f}) is outside the arena")
-    bar = shapely.LineString([(gx, gy), (hx, hy)]).buffer(0.02)
-    for name, poly in named:
-        for what, shape in ((f"the person's place ({px:.2f}, {py:.2f})", person), ("the bar", bar)):
-            if poly.intersects(shape):
-                raise loc.error(("start",), f"{what} overlaps {name}")
-    try:
-        grid = rasterise(obstacles, params.planner.resolution_m)
-    except InvalidInputError as err:
-        raise loc.error(("arena",), str(err)) from None
-    planner = GridPlanner(grid, params.planner)
-    try:
-        planner.plan(s.goal, g.side_by_side_inflation_m)
-    except PlanningError as err:
-        raise loc.error(("goal",), str(err)) from None
-    try:
-        planner.plan(s.goal, g.in_line_inflation_m).route_from((gx + hx) / 2, (gy + hy) / 2)
-    except PlanningError as err:
-        raise loc.error(("goal",), f"no route at all from the start: {err}") from None
-    return obstacles, grid
 
 
 # --- entry points ------------------------------------------------------------------------
@@ -348,7 +241,7 @@ def _check_limits(
         )
     x0, y0, x1, y1 = s.bounds()
     size = f"this arena is {x1 - x0:g} × {y1 - y0:g} m"
-    metres = f"{size}: are its numbers in metres? " if max(x1 - x0, y1 - y0) > _LARGE_M else ""
+    metres = f"{size}: are its numbers in metres? " if max(x1 - x0, y1 - y0) > LARGE_M else ""
     if max(x1 - x0, y1 - y0) > MAX_ARENA_M:
         raise loc.error(
             ("arena",),
@@ -451,7 +344,7 @@ def parse_scenario(
     params = _cycle_params(scenario, loc)
     sim = _sim_params(scenario, loc)
     _check_limits(scenario, params, sim, loc, len(map_polygons))
-    obstacles, grid = _check_geometry(scenario, params, loc, map_polygons)
+    obstacles, grid = check_geometry(scenario, params, loc, map_polygons)
     signs = tuple(
         Sign(tuple(s.position), s.sight_range, s.forbidden.polygon()) for s in scenario.signs
     )
