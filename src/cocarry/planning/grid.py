@@ -113,13 +113,39 @@ def distance_to_nearest_blocked(free: NDArray[np.bool_]) -> NDArray[np.float64]:
     the nearest double: the same numbers as scipy's ``distance_transform_edt``, which is
     what runs without numba (it costs 0.65 s to import; this, compiled, a few ms).
     """
-    if not HAVE_NUMBA:  # pragma: no cover - exercised where numba is absent
+    if HAVE_NUMBA:
+        squared = np.empty(free.shape, dtype=np.int64)
+        _squared_distances(np.ascontiguousarray(free), squared)
+    elif free.shape[0] * free.shape[1] ** 2 <= _BRUTE_FORCE_WORK:
+        squared = squared_distances_numpy(free)
+    else:  # pragma: no cover - large maps without numba
         from scipy import ndimage
 
         return ndimage.distance_transform_edt(free)
-    squared = np.empty(free.shape, dtype=np.int64)
-    _squared_distances(np.ascontiguousarray(free), squared)
     return np.sqrt(squared.astype(np.float64))
+
+
+_BRUTE_FORCE_WORK = 30_000_000  # rows × columns²: the paper's arena is 3 million
+
+
+def squared_distances_numpy(free: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """The squared distances of :func:`distance_to_nearest_blocked` with numpy alone (no
+    scipy import, 0.4 s, for the small maps of a plain install): down each column to its
+    nearest blocked cell, then along each row the smallest ``(j - k)² + column[k]²``."""
+    rows, cols = free.shape
+    index = np.arange(rows)[:, None]
+    above = np.maximum.accumulate(np.where(free, -1, index), axis=0)
+    below = np.where(free, rows + cols, index)[::-1]
+    below = np.minimum.accumulate(below, axis=0)[::-1]
+    far = rows + cols  # no blocked cell in the column (not after the caller's ring)
+    column = np.minimum(np.where(above >= 0, index - above, far), below - index)
+    steps = (np.arange(cols)[:, None] - np.arange(cols)[None, :]) ** 2  # (j - k)²
+    squared = np.empty((rows, cols), dtype=np.int64)
+    chunk = max(1, 4_000_000 // (cols * cols))
+    for r0 in range(0, rows, chunk):
+        g = column[r0 : r0 + chunk].astype(np.int64) ** 2
+        squared[r0 : r0 + chunk] = (g[:, None, :] + steps[None, :, :]).min(axis=2)
+    return squared
 
 
 @njit(cache=True, error_model="numpy")
