@@ -50,6 +50,10 @@ def main() -> None:
     import signal
 
     signal.signal(signal.SIGTERM, _terminate)
+    # Ctrl-C (SIGINT) stops every command, even one started where SIGINT is ignored (a
+    # background job of a script): the live bridge then brakes and stops, a run keeps
+    # what it finished
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     os.environ["COCARRY_NO_BLAS_PROBE"] = "1"  # cocarry.jit.skip_blas_probe, without numpy
     os.environ["COCARRY_SAY_COMPILE"] = str(os.getpid())  # this process says a first compile
     try:
