@@ -268,7 +268,7 @@ def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path
     m = result.metrics
     ended = f"{'success' if m.get('success') else 'no success'} ({m.get('end_reason', '')})"
     canvas.text((canvas.left, 6 * SUPERSAMPLE),
-                f"{result.scenario} · {result.human} · seed {result.seed}: {ended} in "
+                f"{_short(result.scenario)} · {result.human} · seed {result.seed}: {ended} in "
                 f"{m.get('time_s', 0):.1f} s", size=13)  # fmt: skip
     if m.get("failure"):
         canvas.text((canvas.left, 24 * SUPERSAMPLE), f"why: {m['failure']}"[:140], "#b00000", 10)
@@ -276,6 +276,11 @@ def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path
 
 
 _ANSWERS = (EventKind.ACCEPTED, EventKind.REJECTED)
+
+
+def _short(scenario: str) -> str:
+    """A scenario as a title names it: a built-in's id, a file's name (not its folders)."""
+    return Path(scenario).name if scenario.endswith((".yaml", ".yml")) else scenario
 
 
 def _thinned(xy: list[tuple[float, float]], min_px: float) -> list[tuple[float, float]]:
