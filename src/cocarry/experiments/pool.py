@@ -1,6 +1,7 @@
 """Episode workers that start once and run many episodes.
 
-A worker is a ``python -m cocarry.experiments.pool`` process. It imports cocarry and loads
+A worker is a ``python -m cocarry.experiments.worker`` process
+(:mod:`cocarry.experiments.worker`). It imports cocarry and loads
 the compiled kernels once, then reads one job per line on its standard input (an
 :class:`EpisodeSpec` and where to write, as JSON) and answers each with one line on its
 standard output: the episode's metrics, or the error that stopped it. The command's own
@@ -22,7 +23,7 @@ import subprocess
 import sys
 from collections import deque
 from collections.abc import Callable, Sequence
-from typing import IO, Any
+from typing import Any
 
 from cocarry.errors import CocarryError
 
@@ -71,7 +72,7 @@ class WorkerPool:
         self.selector = selectors.DefaultSelector()
         for _ in range(workers):
             proc = subprocess.Popen(
-                [sys.executable, "-m", "cocarry.experiments.pool"],
+                [sys.executable, "-m", "cocarry.experiments.worker"],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 env=os.environ.copy(),  # with the run (cocarry.files.begin_run)
@@ -124,10 +125,12 @@ class WorkerPool:
         jobs: Sequence[tuple[int, bytes]],
         here: Callable[[int], dict[str, Any]],
         keep: Callable[[int, dict[str, Any]], None],
+        drained: Callable[[], None] | None = None,
     ) -> None:
         """Run ``jobs`` ((index, job line)) on the workers and, between their answers,
         ``here(index)`` in this process; hand every result to ``keep(index, metrics)``.
-        A worker left without work imports the run's figures (:data:`PREPARE`) meanwhile."""
+        A worker left without work imports the run's figures (:data:`PREPARE`) meanwhile,
+        and this process calls ``drained()`` once when it has none left to take."""
         queue = deque(jobs)
         prepared: set[subprocess.Popen | None] = set()  # None: this process
         while queue or any(self.owed.values()):
@@ -144,9 +147,8 @@ class WorkerPool:
                 index, _ = queue.popleft()
                 keep(index, here(index))
                 timeout = 0.0
-            elif None not in prepared:  # and, out of work, gets the figures ready too
-                import cocarry.experiments.run_figures  # noqa: F401
-
+            elif None not in prepared and drained is not None:  # and, out of work, too
+                drained()
                 prepared.add(None)
             for key, _ in self.selector.select(timeout):
                 proc = key.data
@@ -172,77 +174,3 @@ def _answer(proc: subprocess.Popen) -> dict[str, Any]:
     if "error" in answer:
         raise (WorkerCrashed if answer.get("internal") else WorkerFailed)(answer["error"])
     return answer["metrics"]
-
-
-def _frozen(value: Any) -> Any:
-    """A JSON list back as the tuple it was (an override's value, hashable again)."""
-    return tuple(_frozen(v) for v in value) if isinstance(value, list) else value
-
-
-def _serve(requests: IO[str], answers: IO[str]) -> None:
-    """A worker's loop: run each job read from ``requests``, answer on ``answers``."""
-    from cocarry.experiments.protocol import EpisodeSpec, _without_events, run_spec
-
-    for line in requests:
-        job = json.loads(line)
-        if job["kind"] == "prepare":
-            import cocarry.experiments.run_figures  # noqa: F401  (matplotlib: 0.8 s)
-
-            continue
-        if job["kind"] == "figure":
-            answers.write(json.dumps(_draw(job)) + "\n")
-            answers.flush()
-            continue
-        spec = EpisodeSpec(
-            job["scenario"],
-            job["human"],
-            job["seed"],
-            tuple((path, _frozen(value)) for path, value in job["overrides"]),
-            job["label"],
-            job["infer"],
-        )
-        try:
-            metrics = run_spec(spec, job["out"], job["pictures"], job["record"], job["run"])
-            answer = {"metrics": _without_events(metrics)}
-        except CocarryError as err:
-            answer = {"error": str(err)}
-        except Exception as err:  # an internal error: say what it was, in the parent
-            answer = {"error": f"{type(err).__name__}: {err}", "internal": True}
-        answers.write(json.dumps(answer) + "\n")
-        answers.flush()
-
-
-def _draw(job: dict[str, Any]) -> dict[str, Any]:
-    from pathlib import Path
-
-    from cocarry.experiments.run_figures import FIGURES, traces_of
-
-    try:
-        episodes = job["episodes"]
-        traces = traces_of(episodes, [Path(f) for f in job["folders"]])
-        FIGURES[job["name"]](episodes, traces, Path(job["path"]))
-        return {"metrics": {}}
-    except CocarryError as err:
-        return {"error": str(err)}
-    except Exception as err:
-        return {"error": f"{type(err).__name__}: {err}", "internal": True}
-
-
-def main() -> None:
-    from cocarry import jit
-
-    jit.skip_blas_probe()
-    answers = os.fdopen(os.dup(sys.stdout.fileno()), "w", encoding="utf-8")
-    sys.stdout = sys.stderr  # a stray print must not get into the answers
-    try:
-        _serve(sys.stdin, answers)
-    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent stops us
-        pass
-    finally:
-        import gc
-
-        gc.freeze()  # a quick exit (see cocarry.cli.main)
-
-
-if __name__ == "__main__":
-    main()
