@@ -3,8 +3,9 @@
 A worker is a ``python -m cocarry.experiments.worker`` process
 (:mod:`cocarry.experiments.worker`). It imports cocarry and loads
 the compiled kernels once, then reads one job per line on its standard input (an
-:class:`EpisodeSpec` and where to write, as JSON) and answers each with one line on its
-standard output: the episode's metrics, or the error that stopped it. The command's own
+:class:`EpisodeSpec` and where to write, or one of the run's figures, as JSON) and
+answers each with one line on its standard output: the episode's metrics, or the error
+that stopped it. The command's own
 process runs episodes too, between reading the answers, so ``--jobs 2`` starts one worker,
 not two.
 

@@ -1,15 +1,20 @@
 """The worker's side of :mod:`cocarry.experiments.pool`: ``python -m
 cocarry.experiments.worker`` imports cocarry once, then runs each job it reads (one JSON
-line: an episode, or one of the run's figures) and answers each with one JSON line."""
+line: an episode, or one of the run's figures) and answers each with one JSON line:
+``{"metrics": …}``, or ``{"error": …}`` (with ``"internal": true`` for a bug, not bad
+input). A ``prepare`` job has no answer: it imports what the figures need."""
 
 from __future__ import annotations
 
 import json
 import os
 import sys
+from collections.abc import Callable
+from pathlib import Path
 from typing import IO, Any
 
 from cocarry.errors import CocarryError
+from cocarry.experiments.protocol import EpisodeSpec, _without_events, run_spec
 
 
 def _frozen(value: Any) -> Any:
@@ -17,53 +22,54 @@ def _frozen(value: Any) -> Any:
     return tuple(_frozen(v) for v in value) if isinstance(value, list) else value
 
 
-def _serve(requests: IO[str], answers: IO[str]) -> None:
-    """A worker's loop: run each job read from ``requests``, answer on ``answers``."""
-    from cocarry.experiments.protocol import EpisodeSpec, _without_events, run_spec
+def _episode(job: dict[str, Any]) -> dict[str, Any]:
+    spec = EpisodeSpec(
+        job["scenario"],
+        job["human"],
+        job["seed"],
+        tuple((path, _frozen(value)) for path, value in job["overrides"]),
+        job["label"],
+        job["infer"],
+    )
+    metrics = run_spec(spec, job["out"], job["pictures"], job["record"], job["run"])
+    return _without_events(metrics)
 
+
+def _figure(job: dict[str, Any]) -> dict[str, Any]:
+    from cocarry.experiments.run_figures import FIGURES, traces_of
+
+    episodes = job["episodes"]
+    traces = traces_of(episodes, [Path(f) for f in job["folders"]])
+    FIGURES[job["name"]](episodes, traces, Path(job["path"]))
+    return {}
+
+
+JOBS: dict[str, Callable[[dict[str, Any]], dict[str, Any]]] = {
+    "episode": _episode,
+    "figure": _figure,
+}
+
+
+def _answer(job: dict[str, Any]) -> dict[str, Any]:
+    """What the parent is told of ``job``: its metrics, or the error that stopped it."""
+    try:
+        return {"metrics": JOBS[job["kind"]](job)}
+    except CocarryError as err:
+        return {"error": str(err)}
+    except Exception as err:  # an internal error: say what it was, in the parent
+        return {"error": f"{type(err).__name__}: {err}", "internal": True}
+
+
+def serve(requests: IO[str], answers: IO[str]) -> None:
+    """A worker's loop: run each job read from ``requests``, answer on ``answers``."""
     for line in requests:
         job = json.loads(line)
         if job["kind"] == "prepare":
             import cocarry.experiments.run_figures  # noqa: F401  (matplotlib: 0.8 s)
 
             continue
-        if job["kind"] == "figure":
-            answers.write(json.dumps(_draw(job)) + "\n")
-            answers.flush()
-            continue
-        spec = EpisodeSpec(
-            job["scenario"],
-            job["human"],
-            job["seed"],
-            tuple((path, _frozen(value)) for path, value in job["overrides"]),
-            job["label"],
-            job["infer"],
-        )
-        try:
-            metrics = run_spec(spec, job["out"], job["pictures"], job["record"], job["run"])
-            answer = {"metrics": _without_events(metrics)}
-        except CocarryError as err:
-            answer = {"error": str(err)}
-        except Exception as err:  # an internal error: say what it was, in the parent
-            answer = {"error": f"{type(err).__name__}: {err}", "internal": True}
-        answers.write(json.dumps(answer) + "\n")
+        answers.write(json.dumps(_answer(job)) + "\n")
         answers.flush()
-
-
-def _draw(job: dict[str, Any]) -> dict[str, Any]:
-    from pathlib import Path
-
-    from cocarry.experiments.run_figures import FIGURES, traces_of
-
-    try:
-        episodes = job["episodes"]
-        traces = traces_of(episodes, [Path(f) for f in job["folders"]])
-        FIGURES[job["name"]](episodes, traces, Path(job["path"]))
-        return {"metrics": {}}
-    except CocarryError as err:
-        return {"error": str(err)}
-    except Exception as err:
-        return {"error": f"{type(err).__name__}: {err}", "internal": True}
 
 
 def main() -> None:
@@ -73,7 +79,7 @@ def main() -> None:
     answers = os.fdopen(os.dup(sys.stdout.fileno()), "w", encoding="utf-8")
     sys.stdout = sys.stderr  # a stray print must not get into the answers
     try:
-        _serve(sys.stdin, answers)
+        serve(sys.stdin, answers)
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent stops us
         pass
     finally:
