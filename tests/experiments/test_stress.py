@@ -307,3 +307,44 @@ def test_the_policy_when_shorter_takes_the_short_cut_in_line(policy, switches):
     assert r.metrics["formation_switches"] == switches and r.metrics["collisions"] == 0
     top = max(row["c_y"] for row in r.trace if not row["fault"])
     assert (top > 6.0) is (switches == 0)  # round the top, or through the gap
+
+
+def test_near_its_route_the_pair_looks_ahead_from_the_route():
+    """Within ON_ROUTE_M of the route the waypoint is the one seen from the route's nearest
+    point; farther off, the one seen from the pair. In line at a 1 m door the free band is
+    a few centimetres wide; seen from just beside it, the farthest visible point was the
+    door's mouth, whose weak pull lost to the jambs' (the stalls at doors in the stress
+    suite)."""
+    import dataclasses
+
+    from cocarry.cycle.navigator import ON_ROUTE_M, Navigator
+    from cocarry.model.explicit import apply_intentions
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, box, rasterise
+    from cocarry.planning.route import pick_waypoint
+    from cocarry.types import Formation
+
+    params = CycleParams()
+    # layout080-door of `cocarry stress --seed 0`: a door from y = 1.742 to 2.745
+    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
+    grid = rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), jambs), 0.05)
+    goal = (11.556, 1.747)
+    nav = Navigator(grid, goal, params)
+    env = dataclasses.replace(apply_intentions((), goal), formation=Formation.IN_LINE)
+    field_ = nav.field_for(env)
+    route = field_.route(1.3, 1.8)
+    sight = nav.sight_of(field_)
+    ahead = params.planner.waypoint_max_ahead_m
+
+    def seen_from(x, y):
+        wx, wy, _ = pick_waypoint(route, x, y, sight, grid, ahead, goal_blocked=field_.blocked)
+        return wx, wy
+
+    px, py = route.point_at(route.progress(5.6, 2.2))  # 0.5 m before the door's jambs
+    beside = (px, py + 0.1)
+    assert seen_from(*beside)[0] < 6.15  # from the pair: short of the door
+    wx, wy = nav.waypoint_of(route, field_, *beside, sight)
+    assert (wx, wy) == seen_from(px, py) and wx > 6.5  # from the route: through it
+    far = (px, py + 0.3)  # farther off: seen from the pair, as before
+    assert ON_ROUTE_M < 0.3
+    assert nav.waypoint_of(route, field_, *far, sight) == seen_from(*far)

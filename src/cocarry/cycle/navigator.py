@@ -24,6 +24,7 @@ from cocarry.planning.search import CostField, GridPlanner
 from cocarry.types import Formation
 
 _MAX_FIELDS = 16  # the robot's own cost fields kept (one per environment seen)
+ON_ROUTE_M = 0.15  # this close to its route, the pair looks ahead from the route itself
 _MAX_HYPOTHESIS_FIELDS = 4
 
 
@@ -94,7 +95,18 @@ class Navigator:
     def waypoint_of(
         self, route: Route, field_: CostField, cx: float, cy: float, sight: np.ndarray
     ) -> tuple[float, float]:
-        """The waypoint on ``route`` in line of sight of ``(cx, cy)``."""
+        """The waypoint on ``route`` in line of sight of ``(cx, cy)``.
+
+        Within :data:`ON_ROUTE_M` of the route, the sight is taken from the route's nearest
+        point instead. In line through a door, the inflation leaves a free band a few
+        centimetres wide; a midpoint just beside it sees no route point inside the door,
+        so the waypoint stayed at the door's mouth and its weak pull lost to the jambs'
+        (a stall, stress suite). The band is the inflation's, so the real obstacles stay
+        at least the inflation less :data:`ON_ROUTE_M` from the line the pair is pulled
+        along."""
+        px, py = route.point_at(route.progress(cx, cy))
+        if math.hypot(px - cx, py - cy) < ON_ROUTE_M:
+            cx, cy = float(px), float(py)
         wx, wy, _ = pick_waypoint(
             route,
             cx,
