@@ -7,7 +7,14 @@ from pathlib import Path
 import typer
 
 from cocarry.cli import app
-from cocarry.cli.common import HUMAN_HELP, check_numbers, claim_outputs, fail, progress_bar
+from cocarry.cli.common import (
+    HUMAN_HELP,
+    check_numbers,
+    claim_outputs,
+    fail,
+    jobs_option,
+    progress_bar,
+)
 from cocarry.errors import CocarryError
 
 
@@ -20,12 +27,7 @@ def run(
         "with --resume, the last of them].",
     ),
     seeds: int = typer.Option(3, "--seeds", help="Seeds per experiment and volunteer."),
-    jobs: int = typer.Option(
-        0,
-        "--jobs",
-        help="Processes to run episodes on (0: one per core).",
-        show_default="0: one per core",
-    ),
+    jobs: int = jobs_option(),
     dask: str = typer.Option(
         None,
         "--dask",
@@ -137,12 +139,7 @@ def stress(
     ),
     layouts: int = typer.Option(200, "--layouts", help="Generated layouts (× 3 volunteers)."),
     seed: int = typer.Option(0, "--seed", help="The generator's seed."),
-    jobs: int = typer.Option(
-        0,
-        "--jobs",
-        help="Processes to run episodes on (0: one per core).",
-        show_default="0: one per core",
-    ),
+    jobs: int = jobs_option(),
 ) -> None:
     """Run the pair beyond the paper's rooms: seeded generated layouts (boxes, corridors,
     doors, L-turns, dead ends, clutter) and building-like maps, with every volunteer;
@@ -196,12 +193,7 @@ def sweep(
     ),
     human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),
     seeds: int = typer.Option(1, "--seeds", help="Seeds per combination."),
-    jobs: int = typer.Option(
-        0,
-        "--jobs",
-        help="Processes to run episodes on (0: one per core).",
-        show_default="0: one per core",
-    ),
+    jobs: int = jobs_option(),
     out: Path = typer.Option(
         None, "--out", help="Output folder [default: cocarry-sweep, or cocarry-sweep-2, …]."
     ),

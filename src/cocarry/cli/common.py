@@ -23,6 +23,16 @@ def fail(message: str, code: int) -> None:
     raise typer.Exit(code)
 
 
+def jobs_option():
+    """The ``--jobs`` option of the verbs that run many episodes (0: one per core)."""
+    return typer.Option(
+        0,
+        "--jobs",
+        help="Processes to run episodes on (0: one per core).",
+        show_default="0: one per core",
+    )
+
+
 def check_numbers(seed: int | None = None, jobs: int | None = None) -> None:
     """Refuse (exit 2, one line) a negative ``--seed`` or ``--jobs``."""
     if seed is not None and seed < 0:
