@@ -344,7 +344,9 @@ class PlannerParams:
 
     Cells closer than the formation's inflation radius to an obstacle are blocked; past it
     the cost of a cell grows by up to ``clearance_weight`` over the next
-    ``clearance_band_m``, so routes keep their distance where they can. The waypoint is
+    ``clearance_band_m``, so routes keep their distance where they can (the robot's own
+    in-line routes by ``own_in_line_clearance_weight`` over
+    ``own_in_line_clearance_band_m``: see :meth:`keep_off`). The waypoint is
     the farthest route point with free line of sight, at most ``waypoint_max_ahead_m``
     along the route, refreshed every ``update_period_s``; line of sight asks for
     ``sight_margin_m`` more clearance than the inflation, because the pair's bodies swing
@@ -372,6 +374,11 @@ class PlannerParams:
     formation_policy: str = "when_needed"
     shorter_factor: float = 0.8
     switch_cost_m: float = 2.0  # m: what turning the bar into line and back counts for
+    # the in-line routes the robot takes by its own switch keep further off (the in-line
+    # pair is 2 m long and swings at each turn); a passage the person asks for keeps the
+    # two above, as the paper's narrow passage has it
+    own_in_line_clearance_weight: float = 4.0
+    own_in_line_clearance_band_m: float = 1.0
 
     def __post_init__(self) -> None:
         if self.formation_policy not in FORMATION_POLICIES:
@@ -385,8 +392,17 @@ class PlannerParams:
         )  # fmt: skip
         if not (math.isfinite(self.sight_margin_m) and self.sight_margin_m >= 0):
             raise ParameterError("PlannerParams.sight_margin_m must be finite and >= 0")
-        if not (math.isfinite(self.clearance_weight) and self.clearance_weight >= 0):
-            raise ParameterError("PlannerParams.clearance_weight must be finite and >= 0")
+        _positive(self, "own_in_line_clearance_band_m")
+        for name in ("clearance_weight", "own_in_line_clearance_weight"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ParameterError(f"PlannerParams.{name} must be finite and >= 0")
+
+    def keep_off(self, own_in_line: bool = False) -> tuple[float, float]:
+        """The clearance cost's ``(weight, band_m)``: the robot's own in-line routes',
+        or everyone else's."""
+        if own_in_line:
+            return self.own_in_line_clearance_weight, self.own_in_line_clearance_band_m
+        return self.clearance_weight, self.clearance_band_m
 
 
 FORMATION_POLICIES = ("when_needed", "when_shorter", "never")

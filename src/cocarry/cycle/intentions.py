@@ -250,7 +250,7 @@ class ExplicitIntentions:
             return False
         env = replace(apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE)
         try:
-            in_line = nav.field_for(env).route(cx, cy)
+            in_line = nav.field_for(env, own=True).route(cx, cy)
         except PlanningError:
             return False
         rest = side.length_m - side.progress(cx, cy)
@@ -276,7 +276,7 @@ class ExplicitIntentions:
             apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE, goal=nav.goal
         )
         try:
-            route = nav.field_for(in_line).route(cx, cy)
+            route = nav.field_for(in_line, own=True).route(cx, cy)
         except PlanningError:
             return None
         here = route.progress(cx, cy)
@@ -325,8 +325,8 @@ class ExplicitIntentions:
         (found within ``within_m`` ahead, the parameters' search distance by default)."""
         ip, goal = self.params.intention, self.navigator.goal
         in_line = replace(apply_intentions(others, goal), formation=Formation.IN_LINE, goal=goal)
-        try:
-            route = self.navigator.field_for(in_line).route(cx, cy)
+        try:  # the robot's own switch (no search limit): its routes keep further off
+            route = self.navigator.field_for(in_line, own=within_m is not None).route(cx, cy)
         except PlanningError as err:
             return None, others, f"narrow_passage: {err}"
         within = ip.passage_search_m if within_m is None else within_m

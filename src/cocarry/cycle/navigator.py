@@ -25,6 +25,7 @@ from cocarry.types import Formation
 
 _MAX_FIELDS = 16  # the robot's own cost fields kept (one per environment seen)
 ON_ROUTE_M = 0.15  # this close to its route, the pair looks ahead from the route itself
+LEAD_MARGIN_M = 0.05  # the robot leading in line sees past what is this near its body
 _MAX_HYPOTHESIS_FIELDS = 4
 
 
@@ -39,6 +40,7 @@ class Navigator:
         self._fields: dict[tuple[object, ...], CostField] = {}
         self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._sight: tuple[CostField | None, np.ndarray] = (None, np.zeros(grid.shape, bool))
+        self._lead_sight: tuple[CostField | None, np.ndarray] = (None, self._sight[1])
         self.field_for(apply_intentions((), goal))  # fails early on a bad goal
         self.reset()
 
@@ -47,6 +49,7 @@ class Navigator:
         self.env: Environment | None = None
         self.env_from: tuple[ActiveIntention, ...] = ()  # the intentions env was made from
         self.env_goal: tuple[float, float] | None = None  # and the goal, if not the task's
+        self.env_own = False  # in line by the robot's own switch
         self.cost_field: CostField | None = None
         self.route: Route | None = None
         self.waypoint: tuple[float, float] = (0.0, 0.0)
@@ -56,14 +59,15 @@ class Navigator:
 
     # --- cost fields ----------------------------------------------------------------------
 
-    def field_for(self, env: Environment) -> CostField:
+    def field_for(self, env: Environment, own: bool = False) -> CostField:
         """The robot's cost field for ``env`` (its goal, its formation's inflation, its
-        virtual obstacles)."""
-        key = self._key(env)
+        virtual obstacles); ``own``: in line by the robot's own switch, whose routes keep
+        further off (:meth:`~cocarry.params.PlannerParams.keep_off`)."""
+        key = self._key(env, own)
         if key not in self._fields:
             if len(self._fields) > _MAX_FIELDS:
                 self._fields.clear()
-            self._fields[key] = shared.field(self.planner, env.goal, key[1], env.discs)
+            self._fields[key] = shared.field(self.planner, env.goal, key[1], env.discs, key[3])
         return self._fields[key]
 
     def hypothesis_field(self, env: Environment) -> CostField:
@@ -75,11 +79,13 @@ class Navigator:
         if key not in cache:
             if len(cache) >= _MAX_HYPOTHESIS_FIELDS:
                 cache.pop(next(iter(cache)))
-            cache[key] = shared.field(self.planner, env.goal, key[1], env.discs)
+            cache[key] = shared.field(self.planner, env.goal, key[1], env.discs, key[3])
         return cache[key]
 
-    def _key(self, env: Environment) -> tuple[object, ...]:
-        return (env.goal, self.params.geometry.inflation_m(env.formation), env.discs)
+    def _key(self, env: Environment, own: bool = False) -> tuple[object, ...]:
+        own_in_line = own and env.formation is Formation.IN_LINE
+        inflation = self.params.geometry.inflation_m(env.formation)
+        return (env.goal, inflation, env.discs, self.params.planner.keep_off(own_in_line))
 
     def sight_of(self, field_: CostField) -> np.ndarray:
         """Cells a line of sight may not cross: the field's blocked cells plus a margin."""
@@ -91,6 +97,18 @@ class Navigator:
         if self._sight[0] is not field_:  # the field itself: an id can be reused
             self._sight = (field_, self.sight_of(field_))
         return self._sight[1]
+
+    def lead_sight_mask(self, field_: CostField) -> np.ndarray:
+        """Cells a line of sight from the robot leading the pair in line may not cross:
+        those within the robot's radius plus :data:`LEAD_MARGIN_M` of an obstacle, and the
+        field's virtual obstacles grown as much. The person walks behind, in the robot's
+        track, so the way ahead needs the robot's room, not the pair's inflation (in a
+        1.0 m door that leaves the robot a 0.34 m band to see through; the inflation's
+        band is 0.1 m wide). Kept while the field stays."""
+        if self._lead_sight[0] is not field_:
+            reach = self.params.geometry.robot_radius_m + LEAD_MARGIN_M
+            self._lead_sight = (field_, self.planner.blocked_mask(reach, field_.discs))
+        return self._lead_sight[1]
 
     def waypoint_of(
         self, route: Route, field_: CostField, cx: float, cy: float, sight: np.ndarray
@@ -138,6 +156,7 @@ class Navigator:
         events: list[Event],
         goal: tuple[float, float] | None = None,
         lead: tuple[float, float] | None = None,
+        own: bool = False,
     ) -> Environment:
         """The environment of ``intentions``, replanned if it changed, and the route and
         waypoint from ``c`` renewed when due (or when anything happened this tick);
@@ -146,7 +165,8 @@ class Navigator:
         the front, when it leads the pair through on its own switch (the bar's midpoint
         trails it by half the bar: a waypoint ahead of the midpoint can be beside the
         robot, and pull it nowhere). Through a passage the person asked for, the waypoint
-        stays the midpoint's, as the paper has it. Raises
+        stays the midpoint's, as the paper has it. ``own``: in line by the robot's own
+        switch (its routes keep further off, :meth:`field_for`). Raises
         :class:`~cocarry.errors.PlanningError` when there is no route."""
         env = self.env
         if (
@@ -156,8 +176,9 @@ class Navigator:
         ):
             env = apply_intentions(intentions, self.goal if goal is None else goal)
         self.env_goal = goal
-        if not (self.env is env or self.env == env):
-            self.cost_field = self.field_for(env)
+        if not (self.env is env or self.env == env) or own != self.env_own:
+            self.cost_field = self.field_for(env, own)
+            self.env_own = own
             if self.env is not None:
                 self.replans += 1
                 events.append(REPLANNED)
@@ -183,5 +204,7 @@ class Navigator:
                 self.route_switches += 1
                 events.append(ROUTE_SWITCHED)
         self.route = new
-        self.waypoint = self.waypoint_of(new, field_, at[0], at[1], self.sight_mask(field_))
+        led = at[0] != cx or at[1] != cy  # from the robot, leading in line
+        sight = self.lead_sight_mask(field_) if led else self.sight_mask(field_)
+        self.waypoint = self.waypoint_of(new, field_, at[0], at[1], sight)
         self.next_update = t + self.params.planner.update_period_s

@@ -253,9 +253,10 @@ class PIACycle:
         if mine.switch_at is not None and mine.reached_switch(c[0], c[1]):
             mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now
         for attempt in range(3):
-            front = lead if mine.own_in_line else None
+            own = mine.own_in_line
+            front = lead if own else None
             try:
-                env = self.navigator.follow(mine.active, t, c, events, mine.switch_at, front)
+                env = self.navigator.follow(mine.active, t, c, events, mine.switch_at, front, own)
             except PlanningError as err:
                 if attempt == 2 or not mine.go_in_line(t, c[0], c[1], events):
                     return f"no route: {err}"

@@ -33,6 +33,7 @@ if TYPE_CHECKING:
     from cocarry.planning.kernels import LazySearch
 
 Disc = tuple[float, float, float]  # x, y, radius (m)
+KeepOff = tuple[float, float]  # the clearance cost's weight and band (m)
 
 _STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 _NO_PRED = -9999
@@ -332,7 +333,8 @@ class GridPlanner:
             self.engine = "scipy"
         self._lengths = np.array([math.hypot(dr, dc) for dr, dc in _STEPS]) * grid.resolution_m
         self._base: dict[
-            float, tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64] | None]
+            tuple[float, KeepOff],
+            tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64] | None],
         ] = {}
         if self.engine == "scipy":
             self._build_graph()
@@ -386,10 +388,10 @@ class GridPlanner:
         inside = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2 <= radius * radius
         mask[r0:r1, c0:c1] |= inside
 
-    def _cell_cost(self, inflation_m: float) -> NDArray[np.float64]:
-        p = self.params
-        extra = np.clip(1.0 - (self.grid.clearance_m - inflation_m) / p.clearance_band_m, 0.0, 1.0)
-        return (1.0 + p.clearance_weight * extra**2).astype(np.float64).ravel()
+    def _cell_cost(self, inflation_m: float, keep_off: KeepOff) -> NDArray[np.float64]:
+        weight, band = keep_off
+        extra = np.clip(1.0 - (self.grid.clearance_m - inflation_m) / band, 0.0, 1.0)
+        return (1.0 + weight * extra**2).astype(np.float64).ravel()
 
     def _weights(
         self,
@@ -408,21 +410,30 @@ class GridPlanner:
         return w
 
     def _base_for(
-        self, inflation_m: float
+        self, inflation_m: float, keep_off: KeepOff | None = None
     ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64] | None]:
-        """Per inflation, built once: blocked cells, cell costs and (scipy) the weights."""
-        key = round(float(inflation_m), 6)
+        """Per inflation and clearance cost (:meth:`plan`'s ``keep_off``), built once:
+        blocked cells, cell costs and (scipy) the weights."""
+        keep_off = self.params.keep_off() if keep_off is None else keep_off
+        keep_off = (float(keep_off[0]), float(keep_off[1]))
+        key = (round(float(inflation_m), 6), keep_off)
         if key not in self._base:
             blocked = self.blocked_mask(inflation_m)
-            cost = self._cell_cost(inflation_m)
+            cost = self._cell_cost(inflation_m, keep_off)
             weights = self._weights(slice(None), blocked, cost) if self.engine == "scipy" else None
             self._base[key] = (blocked, cost, weights)
         return self._base[key]
 
     def plan(
-        self, goal: tuple[float, float], inflation_m: float, discs: Sequence[Disc] = ()
+        self,
+        goal: tuple[float, float],
+        inflation_m: float,
+        discs: Sequence[Disc] = (),
+        keep_off: KeepOff | None = None,
     ) -> CostField:
-        """The cost-to-go field towards ``goal`` for a pair needing ``inflation_m`` of clearance.
+        """The cost-to-go field towards ``goal`` for a pair needing ``inflation_m`` of clearance,
+        with the clearance cost ``keep_off`` (``(weight, band_m)``; the parameters'
+        ``clearance_weight`` and ``clearance_band_m`` by default).
 
         Raises :class:`GoalBlockedError` when the goal is outside the arena, inside an
         obstacle or a virtual obstacle, or closer to one than the inflation allows.
@@ -438,7 +449,7 @@ class GridPlanner:
             and ymin <= gy <= ymin + rows * g.resolution_m
         ):
             raise GoalBlockedError(f"goal ({gx:.2f}, {gy:.2f}) is outside the arena")
-        blocked_base, cost, weights = self._base_for(inflation_m)
+        blocked_base, cost, weights = self._base_for(inflation_m, keep_off)
         if discs:
             blocked = blocked_base.copy()
             for x, y, r in discs:

@@ -24,7 +24,7 @@ from shapely.geometry import Polygon
 from cocarry.params import PlannerParams
 from cocarry.planning.grid import rasterise
 from cocarry.planning.obstacles import ObstacleMap
-from cocarry.planning.search import CostField, Disc, GridPlanner
+from cocarry.planning.search import CostField, Disc, GridPlanner, KeepOff
 
 MAX_CELLS = 1_000_000  # larger grids are planned afresh each time
 _MAX_FIELDS = 32
@@ -46,13 +46,17 @@ def _caches() -> dict[str, OrderedDict]:
 
 
 def field(
-    planner: GridPlanner, goal: tuple[float, float], inflation_m: float, discs: Sequence[Disc] = ()
+    planner: GridPlanner,
+    goal: tuple[float, float],
+    inflation_m: float,
+    discs: Sequence[Disc] = (),
+    keep_off: KeepOff | None = None,
 ) -> CostField:
-    """``planner.plan(goal, inflation_m, discs)``, or the field planned before for an equal
-    grid, planner and request."""
+    """``planner.plan(goal, inflation_m, discs, keep_off)``, or the field planned before for
+    an equal grid, planner and request."""
     grid = planner.grid
     if grid.occupied.size > MAX_CELLS:
-        return planner.plan(goal, inflation_m, discs)
+        return planner.plan(goal, inflation_m, discs, keep_off)
     key = (
         grid.fingerprint,
         planner.engine,
@@ -60,8 +64,11 @@ def field(
         (float(goal[0]), float(goal[1])),
         float(inflation_m),
         tuple(tuple(float(v) for v in d) for d in discs),
+        keep_off,
     )
-    return _cached("fields", _MAX_FIELDS, key, lambda: planner.plan(goal, inflation_m, discs))
+    return _cached(
+        "fields", _MAX_FIELDS, key, lambda: planner.plan(goal, inflation_m, discs, keep_off)
+    )
 
 
 def planner(obstacles: ObstacleMap, params: PlannerParams) -> GridPlanner:
