@@ -348,3 +348,61 @@ def test_near_its_route_the_pair_looks_ahead_from_the_route():
     far = (px, py + 0.3)  # farther off: seen from the pair, as before
     assert ON_ROUTE_M < 0.3
     assert nav.waypoint_of(route, field_, *far, sight) == seen_from(*far)
+
+
+def test_the_robot_leading_in_line_sees_past_a_door_from_beside_its_line():
+    """Leading the pair in line, the robot looks ahead past what is near its own body,
+    not past the pair's inflation. At layout080-door (seed 0) the robot stood 0.2 m below
+    the route, 0.6 m before the 1.0 m door: seen with the inflation's mask the farthest
+    point was the door's mouth (its pull lost to the jambs', and the pair stalled); with
+    the robot's own room, a point beyond the door."""
+    import dataclasses
+
+    from cocarry.cycle.navigator import LEAD_MARGIN_M, Navigator
+    from cocarry.model.explicit import apply_intentions
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, box, rasterise
+    from cocarry.types import Formation
+
+    params = CycleParams()
+    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
+    grid = rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), jambs), 0.05)
+    goal = (11.556, 1.747)
+    nav = Navigator(grid, goal, params)
+    env = dataclasses.replace(apply_intentions((), goal), formation=Formation.IN_LINE)
+    field_ = nav.field_for(env, own=True)
+    route = field_.route(1.3, 1.8)
+    robot = (5.5, 2.03)  # where it stood (the route runs at y = 2.23 through the door)
+    assert route.distance_to(*robot) == pytest.approx(0.2, abs=0.03)
+    lead = nav.lead_sight_mask(field_)
+    reach = params.geometry.robot_radius_m + LEAD_MARGIN_M
+    assert np.array_equal(lead, grid.clearance_m < reach)
+    short = nav.waypoint_of(route, field_, *robot, nav.sight_mask(field_))
+    through = nav.waypoint_of(route, field_, *robot, lead)
+    assert short[0] < 6.12 < 6.32 < through[0]  # the jambs span x 6.12-6.32
+
+
+def test_the_robots_own_in_line_routes_keep_further_off():
+    """A box leaves a 1.0 m gap above it and a 1.6 m gap below. With the paper's clearance
+    cost (weight 2 over 0.5 m) the in-line route takes the gap above, 8.6 m; the robot's
+    own in-line routes (weight 4 over 1.0 m: the in-line pair is 2 m long and swings at
+    each turn) the gap below, 11.8 m. A passage the person asks for keeps the paper's."""
+    import dataclasses
+
+    from cocarry.cycle.navigator import Navigator
+    from cocarry.model.explicit import apply_intentions
+    from cocarry.params import CycleParams, PlannerParams
+    from cocarry.planning import ObstacleMap, box, rasterise
+    from cocarry.types import Formation
+
+    assert PlannerParams().keep_off() == (2.0, 0.5)
+    assert PlannerParams().keep_off(own_in_line=True) == (4.0, 1.0)
+    grid = rasterise(ObstacleMap((0.0, 0.0, 10.0, 6.0), [box(5.0, 3.3, 0.6, 3.4)]), 0.05)
+    goal = (8.8, 4.5)
+    nav = Navigator(grid, goal, CycleParams())
+    env = dataclasses.replace(apply_intentions((), goal), formation=Formation.IN_LINE)
+    papers, own = nav.field_for(env).route(1.0, 4.5), nav.field_for(env, own=True).route(1.0, 4.5)
+    assert papers.length_m == pytest.approx(8.6, abs=0.1) and papers.points[:, 1].max() > 5.4
+    assert own.length_m == pytest.approx(11.8, abs=0.1) and own.points[:, 1].min() < 1.0
+    side = apply_intentions((), goal)  # side by side: one cost, own or not
+    assert nav.field_for(side, own=True) is nav.field_for(side)
