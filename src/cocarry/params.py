@@ -19,13 +19,14 @@ from cocarry.types import Formation, IntentionKind, Mode
 # named tuple's fields by name, at a plain tuple's cost; a text would be slow there).
 
 
-def _positive(obj: object, *names: str) -> None:
+def _positive(obj: object, *names: str, zero_ok: bool = False) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise ParameterError(
-                f"{type(obj).__name__}.{name} must be a finite number > 0, got {value!r}"
-            )
+        ok = isinstance(value, int | float) and math.isfinite(value)
+        if not (ok and (value >= 0 if zero_ok else value > 0)):
+            bound = ">= 0" if zero_ok else "> 0"
+            name = f"{type(obj).__name__}.{name}"
+            raise ParameterError(f"{name} must be a finite number {bound}, got {value!r}")
 
 
 def _finite(obj: object) -> None:
@@ -184,8 +185,7 @@ class IntentionParams:
             "passage_search_m",
             "subgoal_beyond_m",
         )
-        if not (math.isfinite(self.debounce_s) and self.debounce_s >= 0):
-            raise ParameterError("IntentionParams.debounce_s must be finite and >= 0")
+        _positive(self, "debounce_s", zero_ok=True)
         kinds = {kind for kind, _ in self.validity_s}
         for kind in IntentionKind:
             if kind not in kinds:
@@ -252,8 +252,7 @@ class RoleParams:
         _finite(self)
         if not -1.0 <= self.adversarial_cos < self.collaborative_cos <= 1.0:
             raise ParameterError("RoleParams needs -1 <= adversarial_cos < collaborative_cos <= 1")
-        if self.min_dwell_s < 0:
-            raise ParameterError("RoleParams.min_dwell_s must be >= 0")
+        _positive(self, "min_dwell_s", zero_ok=True)
 
 
 @dataclass(frozen=True)
@@ -343,12 +342,10 @@ class PlannerParams:
     """Global planner on an occupancy grid.
 
     Cells closer than the formation's inflation radius to an obstacle are blocked; past it
-    the cost of a cell grows by up to ``clearance_weight`` over the next
-    ``clearance_band_m``, so routes keep their distance where they can (the robot's own
-    in-line routes by ``own_in_line_clearance_weight`` over
-    ``own_in_line_clearance_band_m``: see :meth:`keep_off`). The waypoint is
-    the farthest route point with free line of sight, at most ``waypoint_max_ahead_m``
-    along the route, refreshed every ``update_period_s``; line of sight asks for
+    the cost of a cell grows by up to ``clearance_weight`` over the next ``clearance_band_m``
+    (:meth:`keep_off`), so routes keep their distance where they can. The waypoint is the
+    farthest route point with free line of sight, at most ``waypoint_max_ahead_m`` along
+    the route, refreshed every ``update_period_s``; line of sight asks for
     ``sight_margin_m`` more clearance than the inflation, because the pair's bodies swing
     about the robot's centre when it turns. The goal counts as reached within
     ``goal_tolerance_m``, or when the pair has rested (desired force under
@@ -368,16 +365,12 @@ class PlannerParams:
     settle_force_N: float = 5.0
     settle_s: float = 1.0
     route_switch_m: float = 0.75
-    # when the robot itself puts the pair in line (docs/stress.md): "when_needed" where no
-    # side-by-side route exists; "when_shorter" also where the in-line way plus
-    # switch_cost_m is under shorter_factor × the side-by-side way; "never"
+    # the robot's own switch into line (docs/stress.md): "when_needed", "when_shorter"
+    # (in-line metres count 1 / shorter_factor times in the search over both) or "never"
     formation_policy: str = "when_needed"
     shorter_factor: float = 0.8
     switch_cost_m: float = 2.0  # m: what turning the bar into line and back counts for
-    # the in-line routes the robot takes by its own switch keep further off (the in-line
-    # pair is 2 m long and swings at each turn); a passage the person asks for keeps the
-    # two above, as the paper's narrow passage has it
-    own_in_line_clearance_weight: float = 4.0
+    own_in_line_clearance_weight: float = 4.0  # and band: its own in-line routes keep off more
     own_in_line_clearance_band_m: float = 1.0
 
     def __post_init__(self) -> None:
@@ -389,17 +382,14 @@ class PlannerParams:
         _positive(
             self, "resolution_m", "clearance_band_m", "waypoint_max_ahead_m", "update_period_s",
             "goal_tolerance_m", "route_switch_m", "shorter_factor", "switch_cost_m",
+            "own_in_line_clearance_band_m",
         )  # fmt: skip
-        if not (math.isfinite(self.sight_margin_m) and self.sight_margin_m >= 0):
-            raise ParameterError("PlannerParams.sight_margin_m must be finite and >= 0")
-        _positive(self, "own_in_line_clearance_band_m")
-        for name in ("clearance_weight", "own_in_line_clearance_weight"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ParameterError(f"PlannerParams.{name} must be finite and >= 0")
+        _positive(
+            self, "sight_margin_m", "clearance_weight", "own_in_line_clearance_weight", zero_ok=True
+        )
 
     def keep_off(self, own_in_line: bool = False) -> tuple[float, float]:
-        """The clearance cost's ``(weight, band_m)``: the robot's own in-line routes',
-        or everyone else's."""
+        """The clearance cost (weight, band_m): the robot's own in-line routes', or others'."""
         if own_in_line:
             return self.own_in_line_clearance_weight, self.own_in_line_clearance_band_m
         return self.clearance_weight, self.clearance_band_m
@@ -441,10 +431,7 @@ class InferenceParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"InferenceParams.{name} must be > 0, got {v}")
-        for name in ("force_floor_N", "dwell_s", "refractory_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ParameterError(f"InferenceParams.{name} must be >= 0, got {v}")
+        _positive(self, "force_floor_N", "dwell_s", "refractory_s", zero_ok=True)
         if not self.force_full_N > self.force_floor_N:
             raise ParameterError("InferenceParams.force_full_N must exceed force_floor_N")
         for name in ("stay", "prior_none", "threshold"):

@@ -284,10 +284,10 @@ def test_an_in_line_pair_picks_its_waypoint_from_the_robot_at_the_front():
 
 SHORT_CUT = """name: short-cut
 description: a 1.3 m gap only the in-line pair takes, or a long way round side by side
-arena: {width: 12.0, height: 9.0}
+arena: {width: 12.0, height: 10.3}
 obstacles:
   - {type: rectangle, center: [6.0, 1.25], size: [0.4, 2.5]}
-  - {type: rectangle, center: [6.0, 5.15], size: [0.4, 2.7]}
+  - {type: rectangle, center: [6.0, 5.8], size: [0.4, 4.0]}
 start: {robot: [1.5, 2.4, 0.0]}
 goal: [10.5, 3.0]
 time_limit_s: 120
@@ -297,10 +297,13 @@ robot_mode: teacher
 
 @pytest.mark.parametrize(("policy", "switches"), [("when_needed", 0), ("when_shorter", 1)])
 def test_the_policy_when_shorter_takes_the_short_cut_in_line(policy, switches):
-    """Side by side the way round the wall is 15 m; in line, through the gap, 9 m: with
-    the 2 m switch cost, 11 m is under 0.8 × 15 m, so when_shorter switches; when_needed
-    (a side-by-side route exists) does not. The robot as teacher: the way is its choice
-    alone (the simulated person, not asked, would rather go round side by side)."""
+    """Side by side the way round the wall is 16.8 m; in line, through the gap, about
+    9 m: counted 1/0.8 times, with its switch and its clearance cost, the search over both
+    formations finds it cheaper, so when_shorter switches; when_needed (a side-by-side
+    route exists) does not. With the wall 1.3 m lower (the way round 14.2 m) it does not
+    either (``test_the_search_over_both_formations_places_the_switches``). The robot as
+    teacher: the way is its choice alone (the simulated person, not asked, would rather go
+    round side by side)."""
     text = SHORT_CUT + f"params: {{planner: {{formation_policy: {policy}}}}}\n"
     r = run_episode(parse_scenario(text, f"short-cut-{policy}"), get_profile("volunteer1"), 0)
     assert r.metrics["success"], r.metrics["failure"]
@@ -406,3 +409,47 @@ def test_the_robots_own_in_line_routes_keep_further_off():
     assert own.length_m == pytest.approx(11.8, abs=0.1) and own.points[:, 1].min() < 1.0
     side = apply_intentions((), goal)  # side by side: one cost, own or not
     assert nav.field_for(side, own=True) is nav.field_for(side)
+
+
+def test_the_search_over_both_formations_places_the_switches():
+    """One search over (cell, formation). At layout080-door (seed 0), a 1.0 m door only the
+    in-line pair fits: side by side to the last cell before the door with room to turn the
+    bar (clearance at least turn_room_m, 1.59 m), in line through it, side by side again at
+    the first such cell past it. In the short-cut room, counted 1/0.8 times, the in-line
+    way through the gap is taken when the way round is 16.8 m, not when it is 14.2 m."""
+    from cocarry.errors import UnreachableGoalError
+    from cocarry.params import CycleParams
+    from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
+    from cocarry.planning.formations import plan_over_formations
+    from cocarry.types import Formation
+
+    params = CycleParams()
+    geometry, side, in_line = params.geometry, Formation.SIDE_BY_SIDE, Formation.IN_LINE
+    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
+    grid = rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), jambs), 0.05)
+    planner = GridPlanner(grid, params.planner)
+    legs = plan_over_formations(planner, geometry, (1.25, 1.8), side, (11.556, 1.747))
+    assert [leg.formation for leg in legs] == [side, in_line, side]
+    into, back = legs[1].points[0], legs[2].points[0]
+    assert into[0] < 6.12 < 6.32 < back[0]  # either side of the door's jambs
+    room = [float(grid.clearance_m[grid.cell_of(*p)]) for p in (into, back)]
+    assert min(room) >= geometry.turn_room_m == pytest.approx(1.5916, abs=1e-4)
+    # the last cell with that room before the door, the first past it: none between
+    inside = legs[1].points[1:-1]
+    assert all(grid.clearance_m[grid.cell_of(*p)] < geometry.turn_room_m for p in inside)
+    # a side-by-side start that cannot turn (in the door) turns where it stands
+    legs = plan_over_formations(planner, geometry, (6.22, 2.24), side, (11.556, 1.747))
+    assert legs[0].formation is in_line and legs[0].points[0] == pytest.approx((6.225, 2.225))
+    with pytest.raises(UnreachableGoalError):  # the door shut: no way in either formation
+        closed = [box(6.221, 2.5, 0.2, 5.047)]
+        shut = GridPlanner(rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), closed), 0.05))
+        plan_over_formations(shut, geometry, (1.25, 1.8), side, (11.556, 1.747))
+    for height, top, taken in ((9.0, 2.7, [side]), (10.3, 4.0, [side, in_line])):
+        text = SHORT_CUT.replace("height: 10.3", f"height: {height}")
+        text = text.replace(
+            "[6.0, 5.8], size: [0.4, 4.0]", f"[6.0, {3.8 + top / 2}], size: [0.4, {top}]"
+        )
+        room = parse_scenario(text, "short-cut")
+        planner = GridPlanner(room.grid, room.cycle_params.planner)
+        legs = plan_over_formations(planner, geometry, (1.75, 3.15), side, (10.5, 3.0), (), 1.25)
+        assert [leg.formation for leg in legs] == taken

@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cocarry.planning import kernels
-from cocarry.planning.search import GridPlanner, predecessors_from
+from cocarry.planning.explicit import predecessors_from
+from cocarry.planning.search import GridPlanner
 from cocarry.scenarios import load_scenario
 from cocarry.types import Formation
 
@@ -49,7 +50,7 @@ def test_the_next_cell_rule_is_what_scipys_dijkstra_reports(paper, formation):
     _, _, weights = planner._base_for(paper.cycle_params.geometry.inflation_m(formation))
     n = field.cost_to_go.size
     graph = csr_matrix(
-        (weights.ravel(), planner._neighbours.ravel(), planner._indptr), shape=(n, n)
+        (weights.ravel(), planner.graph.neighbours.ravel(), planner.graph.indptr), shape=(n, n)
     )
     source = int(np.flatnonzero(field.cost_to_go == 0.0)[0])
     dist, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)
@@ -80,10 +81,10 @@ def _scipy_field(blocked, cost, source):
     weights = planner._weights(slice(None), blocked, cost)
     n = rows * cols
     graph = csr_matrix(
-        (weights.ravel(), planner._neighbours.ravel(), planner._indptr), shape=(n, n)
+        (weights.ravel(), planner.graph.neighbours.ravel(), planner.graph.indptr), shape=(n, n)
     )
     dist = dijkstra(graph, directed=True, indices=source)
-    return dist, predecessors_from(planner._neighbours, weights, dist)
+    return dist, predecessors_from(planner.graph.neighbours, weights, dist)
 
 
 @contextlib.contextmanager

@@ -25,11 +25,12 @@ from cocarry.model.explicit import (
     split_expired,
 )
 from cocarry.params import CycleParams
+from cocarry.planning.formations import ONLY_WHERE_NEEDED, Leg, plan_over_formations
 from cocarry.planning.route import narrow_stretch
 from cocarry.types import Formation, IntentionKind, Mode, Perception
 
 Candidate = tuple[ActiveIntention | None, tuple[ActiveIntention, ...], str]
-_HERE = (math.nan, math.nan)  # _turning_place: the bar turns where the pair is
+IN_LINE_LENGTH_M = 2.0  # the in-line pair from the robot's front to the person's back, about
 
 
 class ExplicitIntentions:
@@ -174,38 +175,100 @@ class ExplicitIntentions:
         candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
         return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
 
-    def go_in_line(self, t: float, cx: float, cy: float, events: list[Event]) -> bool:
+    def go_in_line(
+        self, t: float, cx: float, cy: float, events: list[Event], here: bool = False
+    ) -> bool:
         """The robot's own intention to carry in line where the side-by-side pair has no
         route (``PlannerParams.formation_policy``): the narrow-passage intention, with its
-        sub-goal beyond the whole narrow stretch ahead (the goal when it is all narrow),
-        announced as a formation switch.
+        sub-goal where the route over both formations
+        (:func:`~cocarry.planning.formations.plan_over_formations`) turns back side by side
+        (the goal when it stays in line), announced as a formation switch.
 
-        The bar turns where it can: while the place where the bar's far end and the
-        person can swing round (:meth:`_turning_place`) lies ahead on the in-line route,
-        the pair first goes there side by side (:attr:`switch_at`, announced as the
-        switch ahead), and switches on arriving. The intention lasts until its sub-goal (a
-        press lasts its validity). False when the policy forbids it, the
-        pair is in line already, or no in-line route exists either."""
+        The bar turns where that route says: while its first in-line leg starts ahead, the
+        pair first goes there side by side (:attr:`switch_at`, announced as the switch
+        ahead), and switches on arriving. ``here``: in line from where the pair is (a
+        recovery's other formation). The intention lasts until its sub-goal (a press lasts
+        its validity). False when the policy forbids it, the pair is in line already, or
+        the route over both formations has no in-line leg."""
         if self.params.planner.formation_policy == "never" or any(
             i.kind is IntentionKind.NARROW_PASSAGE for i in self.active
         ):
             return False
-        if self.switch_at is None:  # not on the way to a turning place yet: find one
-            place = self._turning_place(cx, cy)
-            if place is not None and place is not _HERE:
-                self.switch_at = place
-                where = f"({place[0]:.2f}, {place[1]:.2f})"
-                events.append(event(EventKind.SWITCH_AHEAD, where))
-                return True
-        self.switch_at = None  # here: there, or no side-by-side way there either
-        t_end = math.inf  # until its sub-goal: running out mid-way would swing the bar there
-        others = tuple(i for i in self.active if i.kind is not IntentionKind.NARROW_PASSAGE)
-        candidate, _, text = self._passage(t, t_end, cx, cy, others, math.inf)
-        if candidate is None:
+        leg = self._in_line_leg(cx, cy, here)
+        if leg is None:
             return False
+        (sx, sy), subgoal = leg
+        near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
+        if self.switch_at is None and not here and math.hypot(sx - cx, sy - cy) >= near:
+            self.switch_at = (sx, sy)  # not here: side by side to where the bar turns
+            events.append(event(EventKind.SWITCH_AHEAD, f"({sx:.2f}, {sy:.2f})"))
+            return True
+        self.switch_at = None  # here: there, or from where the pair is
+        others = tuple(i for i in self.active if i.kind is not IntentionKind.NARROW_PASSAGE)
+        # until its sub-goal: running out mid-way would swing the bar there
+        candidate = ActiveIntention(IntentionKind.NARROW_PASSAGE, t, math.inf, subgoal=subgoal)
         self.active = (*others, candidate)
-        events.append(event(EventKind.FORMATION_SWITCH, "in line, " + text))
+        where = f"({subgoal[0]:.2f}, {subgoal[1]:.2f})"
+        events.append(
+            event(EventKind.FORMATION_SWITCH, f"in line, narrow_passage: sub-goal {where}")
+        )
         return True
+
+    def _in_line_leg(
+        self, cx: float, cy: float, here: bool
+    ) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """Where the first in-line leg of the route over both formations from ``(cx, cy)``
+        starts, and where it ends (the goal, when the route arrives in line); None when
+        the route has no in-line leg, or there is none. Side by side now, or in line
+        ``here``; the policy's factor on the in-line metres (``when_needed``:
+        :data:`~cocarry.planning.formations.ONLY_WHERE_NEEDED`; ``when_shorter``:
+        ``1 / shorter_factor``)."""
+        pp, nav = self.params.planner, self.navigator
+        factor = (
+            ONLY_WHERE_NEEDED if pp.formation_policy == "when_needed" else 1 / pp.shorter_factor
+        )
+        now = Formation.IN_LINE if here else Formation.SIDE_BY_SIDE
+        discs = apply_intentions(self.active, nav.goal).discs
+        try:
+            legs = plan_over_formations(
+                nav.planner, self.params.geometry, (cx, cy), now, nav.goal, discs, factor
+            )
+        except PlanningError:
+            return None
+        for k, leg in enumerate(legs):
+            if leg.formation is Formation.IN_LINE:
+                sx, sy = leg.points[0]
+                if k == len(legs) - 1:
+                    return (float(sx), float(sy)), nav.goal
+                return (float(sx), float(sy)), self._back_side_by_side(leg, legs[k + 1 :])
+        return None
+
+    def _back_side_by_side(self, leg: Leg, rest: tuple[Leg, ...]) -> tuple[float, float]:
+        """Where the pair turns back side by side after the in-line ``leg``: where the route
+        over both formations turns back, or further on the side-by-side leg after it,
+        until that is at least :data:`IN_LINE_LENGTH_M` along past the leg's last point too
+        narrow for the side-by-side pair: all of the pair is past it then. (The first place
+        with room to turn lies at the narrow stretch's very edge; turning there, the pair
+        jammed with the person still in the narrow part.) The goal when that leg ends
+        there."""
+        grid, geometry = self.navigator.grid, self.params.geometry
+        points = np.vstack([leg.points, rest[0].points])
+        rows, cols = grid.shape
+        cells = grid.clearance_m[
+            np.clip(((points[:, 1] - grid.y0) / grid.resolution_m).astype(np.int64), 0, rows - 1),
+            np.clip(((points[:, 0] - grid.x0) / grid.resolution_m).astype(np.int64), 0, cols - 1),
+        ]
+        narrow = np.flatnonzero(cells[: len(leg.points)] < geometry.side_by_side_inflation_m)
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+        past = along[narrow[-1]] if narrow.size else along[len(leg.points) - 1]
+        beyond = max(self.params.intention.subgoal_beyond_m, IN_LINE_LENGTH_M)
+        for j in range(len(leg.points) - 1, len(points)):
+            if along[j] - past >= beyond and cells[j] >= geometry.turn_room_m:
+                return float(points[j, 0]), float(points[j, 1])
+        if len(rest) == 1:  # the side-by-side leg ends at the goal
+            return self.navigator.goal
+        x, y = leg.points[-1]
+        return float(x), float(y)
 
     @property
     def own_in_line(self) -> bool:
@@ -230,31 +293,21 @@ class ExplicitIntentions:
             self.switch_at = None
             return "side by side"
         self.switch_at = None
-        if self.go_in_line(t, cx, cy, events):
+        if self.go_in_line(t, cx, cy, events, here=True):
             return "in line"
         return "none (no in-line route, or the policy is never)"
 
     def shorter_in_line(self, t: float, cx: float, cy: float, events: list[Event]) -> bool:
-        """Under the policy ``when_shorter``, the robot's own switch (:meth:`go_in_line`)
-        where the in-line way from ``(cx, cy)`` plus ``switch_cost_m`` is shorter than
-        ``shorter_factor`` times the rest of the side-by-side route; compared once a second,
-        side by side. True when it switched (or set off for the turning place)."""
+        """Under the policy ``when_shorter``, once a second side by side: the robot's own
+        switch (:meth:`go_in_line`) where the route over both formations, its in-line
+        metres counted ``1 / shorter_factor`` times, takes an in-line way. True when it
+        switched (or set off for the turning place)."""
         if t < self._next_shorter:  # (never, unless the policy is when_shorter)
             return False
-        pp, nav = self.params.planner, self.navigator
         self._next_shorter = t + 1.0
-        side = nav.route
-        if side is None or self.switch_at is not None or self.own_in_line:
+        if self.navigator.route is None or self.switch_at is not None or self.own_in_line:
             return False
         if any(i.kind is IntentionKind.NARROW_PASSAGE for i in self.active):
-            return False
-        env = replace(apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE)
-        try:
-            in_line = nav.field_for(env, own=True).route(cx, cy)
-        except PlanningError:
-            return False
-        rest = side.length_m - side.progress(cx, cy)
-        if in_line.length_m + pp.switch_cost_m >= pp.shorter_factor * rest:
             return False
         return self.go_in_line(t, cx, cy, events)
 
@@ -264,44 +317,11 @@ class ExplicitIntentions:
         near = 2 * self.params.planner.goal_tolerance_m
         return place is not None and math.hypot(place[0] - cx, place[1] - cy) < near
 
-    def _turning_place(self, cx: float, cy: float) -> tuple[float, float] | None:
-        """The last point before the narrow stretch on the in-line route where the bar can
-        turn: the grid's clearance there is at least
-        :attr:`~cocarry.params.PairGeometry.turn_room_m` (the far end and the person swing
-        round within that); short of such a place, the roomiest one before the
-        stretch. :data:`_HERE` when that is here (as :meth:`reached_switch` has it), or
-        when the way is narrow from here on (the pair is in a narrow place already)."""
-        g, nav = self.params.geometry, self.navigator
-        in_line = replace(
-            apply_intentions(self.active, nav.goal), formation=Formation.IN_LINE, goal=nav.goal
-        )
-        try:
-            route = nav.field_for(in_line, own=True).route(cx, cy)
-        except PlanningError:
-            return None
-        here = route.progress(cx, cy)
-        stretch = narrow_stretch(route, nav.grid, g.side_by_side_inflation_m, here, math.inf)
-        if stretch is None or stretch[0] <= here:  # narrow from here on: turn where it is
-            return _HERE
-        grid = nav.grid
-        need = g.turn_room_m
-        near = 2 * self.params.planner.goal_tolerance_m  # as reached_switch has it
-        best, room = (here, cx, cy), -math.inf
-        for s in np.arange(stretch[0], here, -grid.resolution_m):  # back towards here
-            x, y = route.point_at(float(s))
-            clearance = float(grid.clearance_m[grid.cell_of(x, y)])
-            if clearance >= need:
-                best = (float(s), x, y)
-                break
-            if clearance > room:
-                best, room = (float(s), x, y), clearance
-        return _HERE if best[0] - here < near else (best[1], best[2])
-
     def _room_to_turn(self, route, s_end: float) -> float:
         """Where on ``route`` past a narrow stretch ending at ``s_end`` the pair turns back
         side by side: ``subgoal_beyond_m`` past it, or further on, at the first place where
-        the bar can swing round (:meth:`_turning_place`'s clearance), as the bar must not
-        swing into what it has just passed; the route's end when there is none."""
+        the bar can swing round (``PairGeometry.turn_room_m``), as the bar must not swing
+        into what it has just passed; the route's end when there is none."""
         grid = self.navigator.grid
         need = self.params.geometry.turn_room_m
         s = s_end + self.params.intention.subgoal_beyond_m
@@ -313,35 +333,26 @@ class ExplicitIntentions:
         return route.length_m
 
     def _passage(
-        self,
-        t: float,
-        t_end: float,
-        cx: float,
-        cy: float,
-        others: tuple[ActiveIntention, ...],
-        within_m: float | None = None,
+        self, t: float, t_end: float, cx: float, cy: float, others: tuple[ActiveIntention, ...]
     ) -> Candidate:
-        """Narrow passage: in line, with a sub-goal beyond the passage on the in-line route
-        (found within ``within_m`` ahead, the parameters' search distance by default)."""
+        """Narrow passage, as the person asks for it: in line, with a sub-goal beyond the
+        passage found on the in-line route within ``passage_search_m`` ahead."""
         ip, goal = self.params.intention, self.navigator.goal
         in_line = replace(apply_intentions(others, goal), formation=Formation.IN_LINE, goal=goal)
-        try:  # the robot's own switch (no search limit): its routes keep further off
-            route = self.navigator.field_for(in_line, own=within_m is not None).route(cx, cy)
+        try:
+            route = self.navigator.field_for(in_line).route(cx, cy)
         except PlanningError as err:
             return None, others, f"narrow_passage: {err}"
-        within = ip.passage_search_m if within_m is None else within_m
         stretch = narrow_stretch(
             route,
             self.navigator.grid,
             self.params.geometry.side_by_side_inflation_m,
             route.progress(cx, cy),
-            within,
+            ip.passage_search_m,
         )
-        if stretch is None and within_m is None:
+        if stretch is None:
             return None, others, f"narrow_passage: no passage within {ip.passage_search_m} m ahead"
-        # beyond the stretch (with no stretch found on a route the side-by-side pair cannot
-        # take, the whole way: the goal)
-        end = route.length_m if stretch is None else self._room_to_turn(route, stretch[1])
+        end = self._room_to_turn(route, stretch[1])
         subgoal = route.point_at(min(end, route.length_m))
         candidate = ActiveIntention(IntentionKind.NARROW_PASSAGE, t, t_end, subgoal=subgoal)
         return candidate, others, f"narrow_passage: sub-goal ({subgoal[0]:.2f}, {subgoal[1]:.2f})"

@@ -26,6 +26,14 @@ from numpy.typing import NDArray
 
 from cocarry.errors import GoalBlockedError, StartBlockedError, UnreachableGoalError
 from cocarry.params import PlannerParams
+from cocarry.planning.explicit import (
+    NO_PRED,
+    STEPS,
+    ExplicitGraph,
+    explicit_graph,
+    predecessors_from,
+    step_weights,
+)
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.route import Route
 
@@ -35,8 +43,6 @@ if TYPE_CHECKING:
 Disc = tuple[float, float, float]  # x, y, radius (m)
 KeepOff = tuple[float, float]  # the clearance cost's weight and band (m)
 
-_STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
-_NO_PRED = -9999
 _NONE = np.zeros(0, dtype=np.int64)  # no chain known yet
 
 
@@ -149,7 +155,7 @@ class CostField:
                     break
                 cells.append(node)
                 node = int(self.pred[node])  # type: ignore[index]
-                if node == _NO_PRED:
+                if node == NO_PRED:
                     break
             new = np.asarray(cells, dtype=np.int64)
             head = self.grid.centres(new)
@@ -289,23 +295,6 @@ def _step_lengths(points: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.hypot(*np.diff(points, axis=0).T)
 
 
-def predecessors_from(
-    neighbours: NDArray[np.int32], weights: NDArray[np.float64], dist: NDArray[np.float64]
-) -> NDArray[np.int32]:
-    """Each cell's next cell towards the goal, from the distances (the rule of
-    :mod:`cocarry.planning.kernels`): of the neighbours ``u`` with ``dist[u] + w == dist[v]``,
-    the one with the smallest ``dist[u]``, then the first in the order of the steps."""
-    via = dist[neighbours]
-    candidate = via + weights  # the edge out of v towards u weighs what u's towards v does
-    ok = np.isfinite(candidate) & (candidate == dist[:, None])
-    key = np.where(ok, via, np.inf)
-    choose = ok & (key == key.min(axis=1)[:, None])
-    k = np.argmax(choose, axis=1)
-    found = choose.any(axis=1) & (dist != 0.0)
-    pred = np.where(found, neighbours[np.arange(dist.size), k], _NO_PRED)
-    return pred.astype(np.int32)
-
-
 ENGINES = ("auto", "numba", "scipy")
 
 
@@ -331,40 +320,30 @@ class GridPlanner:
         self.engine = "numba" if engine == "auto" and kernels.HAVE_NUMBA else engine
         if self.engine == "auto":
             self.engine = "scipy"
-        self._lengths = np.array([math.hypot(dr, dc) for dr, dc in _STEPS]) * grid.resolution_m
+        self._lengths = np.array([math.hypot(dr, dc) for dr, dc in STEPS]) * grid.resolution_m
         self._base: dict[
             tuple[float, KeepOff],
             tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64] | None],
         ] = {}
-        if self.engine == "scipy":
-            self._build_graph()
+        self._graph: ExplicitGraph | None = None  # the scipy engine's (built once)
 
-    def _build_graph(self) -> None:
-        """The explicit graph for scipy: each cell's 8 neighbours (itself where none)."""
-        grid = self.grid
-        rows, cols = grid.shape
-        n = rows * cols
-        index = np.arange(n, dtype=np.int64).reshape(rows, cols)
-        neighbours = np.empty((n, 8), dtype=np.int32)
-        valid = np.zeros((n, 8), dtype=bool)
-        for k, (dr, dc) in enumerate(_STEPS):
-            target = np.full((rows, cols), -1, dtype=np.int64)
-            rs = slice(max(0, -dr), rows - max(0, dr))
-            rt = slice(max(0, dr), rows - max(0, -dr))
-            cs = slice(max(0, -dc), cols - max(0, dc))
-            ct = slice(max(0, dc), cols - max(0, -dc))
-            target[rs, cs] = index[rt, ct]
-            ok = target >= 0
-            valid[:, k] = ok.ravel()
-            neighbours[:, k] = np.where(ok, target, index).ravel()
-        self._neighbours = neighbours
-        self._valid = valid
-        # for a diagonal step, the two orthogonal steps whose cells it must not cut
-        lookup = {step: k for k, step in enumerate(_STEPS)}
-        self._corners = {
-            k: (lookup[(dr, 0)], lookup[(0, dc)]) for k, (dr, dc) in enumerate(_STEPS) if dr and dc
-        }
-        self._indptr = np.arange(0, 8 * n + 1, 8, dtype=np.int64)
+    @property
+    def graph(self) -> ExplicitGraph:
+        """The grid as an explicit graph (:mod:`cocarry.planning.explicit`), built once."""
+        if self._graph is None:
+            self._graph = explicit_graph(*self.grid.shape)
+        return self._graph
+
+    def explicit_weights(
+        self, inflation_m: float, discs: Sequence[Disc] = (), keep_off: KeepOff | None = None
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """The blocked cells and the weight (n, 8) of each step to the :attr:`graph`'s
+        neighbours (``inf`` where none may be taken) for a pair needing ``inflation_m``
+        among ``discs``, with :meth:`plan`'s clearance cost ``keep_off``."""
+        blocked = self.blocked_mask(inflation_m, discs)
+        keep_off = self.params.keep_off() if keep_off is None else keep_off
+        cost = self._cell_cost(inflation_m, (float(keep_off[0]), float(keep_off[1])))
+        return blocked, self._weights(slice(None), blocked, cost)
 
     def blocked_mask(self, inflation_m: float, discs: Sequence[Disc] = ()) -> NDArray[np.bool_]:
         """Cells the pair's reference point may not enter for this inflation and these discs."""
@@ -399,15 +378,7 @@ class GridPlanner:
         blocked: NDArray[np.bool_],
         cost: NDArray[np.float64],
     ) -> NDArray[np.float64]:
-        nb = self._neighbours[rows_idx]
-        flat_blocked = blocked.ravel()
-        own = np.arange(blocked.size)[rows_idx]
-        bad = ~self._valid[rows_idx] | flat_blocked[nb] | flat_blocked[own][:, None]
-        for k, (ka, kb) in self._corners.items():
-            bad[:, k] |= flat_blocked[nb[:, ka]] | flat_blocked[nb[:, kb]]
-        w = self._lengths[None, :] * 0.5 * (cost[own][:, None] + cost[nb])
-        w[bad] = np.inf
-        return w
+        return step_weights(self.graph, self._lengths, rows_idx, blocked, cost)
 
     def _base_for(
         self, inflation_m: float, keep_off: KeepOff | None = None
@@ -457,7 +428,9 @@ class GridPlanner:
             changed = np.flatnonzero(blocked.ravel() != blocked_base.ravel())
             if changed.size and weights is not None:
                 weights = weights.copy()
-                touched = np.unique(np.concatenate([changed, self._neighbours[changed].ravel()]))
+                touched = np.unique(
+                    np.concatenate([changed, self.graph.neighbours[changed].ravel()])
+                )
                 weights[touched] = self._weights(touched, blocked, cost)
         else:
             blocked = blocked_base
@@ -494,10 +467,10 @@ class GridPlanner:
 
             n = rows * cols
             graph = csr_matrix(
-                (weights.ravel(), self._neighbours.ravel(), self._indptr), shape=(n, n)
+                (weights.ravel(), self.graph.neighbours.ravel(), self.graph.indptr), shape=(n, n)
             )
             dist = dijkstra(graph, directed=True, indices=source)
-            pred = predecessors_from(self._neighbours, weights, dist)
+            pred = predecessors_from(self.graph.neighbours, weights, dist)
         return CostField(
             grid=g,
             goal=(float(gx), float(gy)),

@@ -1,0 +1,88 @@
+"""The grid as an explicit graph, for scipy's Dijkstra (the planner's scipy engine, and the
+search over both formations): each cell's eight neighbours, the weight of each step, and
+each cell's next cell from the distances.
+
+A step costs its length weighted by the mean cell cost of its two ends; it may not leave
+the grid, enter or leave a blocked cell, or, diagonally, cut the corner of a blocked cell.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+NO_PRED = -9999
+
+
+class ExplicitGraph(NamedTuple):
+    """Each cell's 8 neighbours (n, 8; itself where it has none), which of them exist, for
+    each diagonal step the two orthogonal ones whose cells it must not cut, and the CSR
+    row pointers of the (n, 8) layout."""
+
+    neighbours: NDArray[np.int32]
+    valid: NDArray[np.bool_]
+    corners: dict[int, tuple[int, int]]
+    indptr: NDArray[np.int64]
+
+
+def explicit_graph(rows: int, cols: int) -> ExplicitGraph:
+    """The explicit graph of a ``rows × cols`` grid."""
+    n = rows * cols
+    index = np.arange(n, dtype=np.int64).reshape(rows, cols)
+    neighbours = np.empty((n, 8), dtype=np.int32)
+    valid = np.zeros((n, 8), dtype=bool)
+    for k, (dr, dc) in enumerate(STEPS):
+        target = np.full((rows, cols), -1, dtype=np.int64)
+        rs = slice(max(0, -dr), rows - max(0, dr))
+        rt = slice(max(0, dr), rows - max(0, -dr))
+        cs = slice(max(0, -dc), cols - max(0, dc))
+        ct = slice(max(0, dc), cols - max(0, -dc))
+        target[rs, cs] = index[rt, ct]
+        ok = target >= 0
+        valid[:, k] = ok.ravel()
+        neighbours[:, k] = np.where(ok, target, index).ravel()
+    lookup = {step: k for k, step in enumerate(STEPS)}
+    corners = {
+        k: (lookup[(dr, 0)], lookup[(0, dc)]) for k, (dr, dc) in enumerate(STEPS) if dr and dc
+    }
+    return ExplicitGraph(neighbours, valid, corners, np.arange(0, 8 * n + 1, 8, dtype=np.int64))
+
+
+def step_weights(
+    graph: ExplicitGraph,
+    lengths: NDArray[np.float64],
+    rows_idx: NDArray[np.int64] | slice,
+    blocked: NDArray[np.bool_],
+    cost: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """The weights of the steps out of the cells ``rows_idx`` (``inf`` where a step may not
+    be taken), the steps' ``lengths`` weighted by the mean ``cost`` of their two cells."""
+    nb = graph.neighbours[rows_idx]
+    flat_blocked = blocked.ravel()
+    own = np.arange(blocked.size)[rows_idx]
+    bad = ~graph.valid[rows_idx] | flat_blocked[nb] | flat_blocked[own][:, None]
+    for k, (ka, kb) in graph.corners.items():
+        bad[:, k] |= flat_blocked[nb[:, ka]] | flat_blocked[nb[:, kb]]
+    w = lengths[None, :] * 0.5 * (cost[own][:, None] + cost[nb])
+    w[bad] = np.inf
+    return w
+
+
+def predecessors_from(
+    neighbours: NDArray[np.int32], weights: NDArray[np.float64], dist: NDArray[np.float64]
+) -> NDArray[np.int32]:
+    """Each cell's next cell towards the goal, from the distances (the rule of
+    :mod:`cocarry.planning.kernels`): of the neighbours ``u`` with ``dist[u] + w == dist[v]``,
+    the one with the smallest ``dist[u]``, then the first in the order of the steps."""
+    via = dist[neighbours]
+    candidate = via + weights  # the edge out of v towards u weighs what u's towards v does
+    ok = np.isfinite(candidate) & (candidate == dist[:, None])
+    key = np.where(ok, via, np.inf)
+    choose = ok & (key == key.min(axis=1)[:, None])
+    k = np.argmax(choose, axis=1)
+    found = choose.any(axis=1) & (dist != 0.0)
+    pred = np.where(found, neighbours[np.arange(dist.size), k], NO_PRED)
+    return pred.astype(np.int32)
