@@ -770,3 +770,26 @@ def test_the_monitor_looks_as_far_ahead_as_the_swinging_bar_needs_to_brake():
     # turning the other way swings it away: nothing to do
     assert monitor_scale(obstacles, grid, (5.0, 5.0, 0.0), (0.0, -omega), points, c, body,
                          Zones(0.02, 0.08), a) == 1.0  # fmt: skip
+
+
+def test_a_back_off_is_led_by_the_robot_alone_only_from_a_collaborative_person():
+    """While it backs off from a stall, the robot leaves the person's force out of eq 14
+    (w_h = 0) when, as the back-off began, the roles read the person as collaborative:
+    pushing the way that got stuck. A person read as adversarial or neutral is telling it
+    something (paper3's hidden route), and keeps their term. Decided once per back-off."""
+    from cocarry.model.roles import RolePair
+
+    cycle = PIACycle(OPEN, goal=(18.0, 5.75), params=CycleParams())
+    s, recovery = cycle._s, cycle.recovery
+    assert not recovery.backing_off
+    recovery.waypoint, recovery.until = (3.0, 5.0), 12.0
+    assert recovery.backing_off
+    s.role_numbers = s.role_numbers._replace(current=int(RolePair.TOGETHER))
+    assert cycle._leads_out()
+    s.role_numbers = s.role_numbers._replace(current=int(RolePair.OPPOSED))
+    assert cycle._leads_out()  # the same back-off: decided as it began
+    recovery.until = 20.0  # the next back-off, begun with an adversarial person
+    assert not cycle._leads_out()
+    s.role_numbers = s.role_numbers._replace(current=int(RolePair.ROBOT_LEADS))
+    recovery.until = 30.0
+    assert not cycle._leads_out()

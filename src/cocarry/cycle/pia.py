@@ -30,7 +30,14 @@ from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
 from cocarry.info import CycleInfo
 from cocarry.model.explicit import Environment, apply_intentions
 from cocarry.model.projection import RolloutStart
-from cocarry.model.roles import PAIRS, RoleNumbers, RoleState, role_numbers, role_state
+from cocarry.model.roles import (
+    PAIRS,
+    RoleNumbers,
+    RolePair,
+    RoleState,
+    role_numbers,
+    role_state,
+)
 from cocarry.params import CycleParams
 from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
@@ -61,6 +68,7 @@ class _Memory:
     monitor: str = ""
     next_projection: float = -math.inf
     projections: Sequence[Projection] = ()
+    lead_out: tuple[float, bool] = (math.nan, False)  # a back-off's end, and if the robot leads
 
     def for_tick(
         self, p: Perception, dt: float, pose: tuple[float, float, float], c: XY, waypoint: XY,
@@ -212,6 +220,8 @@ class PIACycle:
         waypoint = self.recovery.steer(t, c, s.goal_reached, events)  # a stall's way out
         if isinstance(waypoint, str):  # every behaviour tried: why it stops
             return self._stop(p, dt, waypoint, events)
+        if self.recovery.backing_off and self._leads_out():  # eq 14 without the person's term
+            weights = (weights[0], 0.0)
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
         now, memory = s.for_tick(p, dt, pose, c, waypoint, weights)
         r = self.tick.run(env, now, memory)
@@ -243,6 +253,16 @@ class PIACycle:
             s.fault = ""
         command = Command(r.v, r.omega, env.formation, s.goal_reached, reason)
         return command, self._info(t, dt, "", env.formation, c, r, events)
+
+    def _leads_out(self) -> bool:
+        """Whether the robot leads this back-off alone: when, as it began, the roles read the
+        person as collaborative, pushing the way that got stuck (a person pushing against
+        it, adversarial or neutral, is telling the robot something: paper3's hidden
+        forbidden route). Decided once per back-off."""
+        s, started = self._s, self.recovery.until
+        if s.lead_out[0] != started:
+            s.lead_out = (started, s.role_numbers.current == RolePair.TOGETHER)
+        return s.lead_out[1]
 
     def _environment(self, t: float, c: XY, lead: XY, events: list[Event]) -> Environment | str:
         """The environment the intentions make, with its route and waypoint renewed (in

@@ -13,8 +13,10 @@ announced as a ``recovery`` event:
    :data:`_BACK_OFF_M` of the bar's midpoint, away from what it is stuck against. The
    tick runs as ever — virtual forces, the person's force, the collision monitor and the
    limits — only its attraction points elsewhere: out of the corner the forces held the
-   pair in, and with room for the bar to turn. Then it replans the route from where the
-   pair has got to;
+   pair in, and with room for the bar to turn. The robot leads meanwhile: eq 14 takes no
+   term of the person's force (``w_h = 0``), since a person still pushing the way that got
+   stuck held the pair in the corner (the stress suite). Then it replans the route from
+   where the pair has got to;
 2. **other formation**: in line if side by side (where an in-line route exists), side by
    side if in line (where side by side has no route, the cycle's planning turns the pair
    into line afresh, from where it is);
@@ -79,6 +81,11 @@ class Recovery:
         self.until = -math.inf
         self.going_since: float | None = None
         self.gave_up = False
+
+    @property
+    def backing_off(self) -> bool:
+        """Whether a back-off is on (the robot leads: see the module)."""
+        return self.waypoint is not None
 
     @property
     def target(self) -> XY:
