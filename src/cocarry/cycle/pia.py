@@ -214,6 +214,8 @@ class PIACycle:
         presses = self.intentions.presses
         self.intentions.handle(p, c[0], c[1], events)
         # 3. planning: the environment the intentions make, its route and waypoint
+        if s.t_prev is None:  # the first tick: no room to turn side by side, in line first
+            self.intentions.cramped_start(t, c[0], c[1], events)
         env = self._environment(t, c, (pose[0], pose[1]), events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
