@@ -793,3 +793,21 @@ def test_a_back_off_is_led_by_the_robot_alone_only_from_a_collaborative_person()
     s.role_numbers = s.role_numbers._replace(current=int(RolePair.ROBOT_LEADS))
     recovery.until = 30.0
     assert not cycle._leads_out()
+
+
+def test_a_safe_stop_is_announced_once_however_its_reading_changes():
+    """A pull over the safety limit that keeps growing is one stop: one safe-stop event as
+    it begins, not one for each new reading of the force (it was one a tick, in the
+    stress suite's jams); a stop of another kind is announced again."""
+    cycle = PIACycle(OPEN, goal=(18.0, 5.75))
+    texts, t = [], 0.0
+    for k in range(50):
+        pull = Wrench2D(0.0, 150.0 + k, 0.0)  # 150 N and up: over the 140 N limit
+        _, info = cycle.step(_perception(t, pull))
+        texts += [e.text for e in info.events if e.kind == "safe_stop"]
+        t += 0.01
+    _, info = cycle.step(_perception(t, Wrench2D(math.nan, 0.0, 0.0)))
+    texts += [e.text for e in info.events if e.kind == "safe_stop"]
+    assert len(texts) == 2, texts
+    assert texts[0] == "safe stop: force 150 N above the safety limit of 140 N"
+    assert "not finite" in texts[1]

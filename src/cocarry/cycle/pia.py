@@ -11,6 +11,7 @@ parts keep theirs: :class:`~cocarry.cycle.intentions.ExplicitIntentions`,
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -45,6 +46,7 @@ from cocarry.planning.obstacles import ObstacleMap
 from cocarry.types import Command, Formation, Mode, Perception, Projection
 
 _MAX_DT = 0.2  # s: a longer gap between ticks counts as this long
+_NUMBER = re.compile(r"-?\d+(\.\d+)?")  # a stop's reason without its readings
 _IN_LINE_WITHIN = math.radians(20.0)  # the bar is in line once this near it
 XY = tuple[float, float]
 
@@ -315,8 +317,8 @@ class PIACycle:
         s.pd = (0.0, 0.0, 0.0, 0.0, False)  # a PDState's at rest
         env = self.navigator.env
         formation = env.formation if env else Formation.SIDE_BY_SIDE
-        if s.fault != reason:
-            events.append(event(EventKind.SAFE_STOP, reason))  # once, when a stop begins
+        if _NUMBER.sub("#", s.fault) != _NUMBER.sub("#", reason):  # once, as a stop begins:
+            events.append(event(EventKind.SAFE_STOP, reason))  # not for each new reading
         s.fault = reason
         info = self._info(p.t, dt, reason, formation, (0.0, 0.0), None, events)
         return Command(v, omega, formation, stopping=True, reason=reason), info
