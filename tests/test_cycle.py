@@ -779,20 +779,18 @@ def test_a_back_off_is_led_by_the_robot_alone_only_from_a_collaborative_person()
     something (paper3's hidden route), and keeps their term. Decided once per back-off."""
     from cocarry.model.roles import RolePair
 
-    cycle = PIACycle(OPEN, goal=(18.0, 5.75), params=CycleParams())
-    s, recovery = cycle._s, cycle.recovery
-    assert not recovery.backing_off
+    recovery = PIACycle(OPEN, goal=(18.0, 5.75), params=CycleParams()).recovery
+    together, opposed, robot_leads = RolePair.TOGETHER, RolePair.OPPOSED, RolePair.ROBOT_LEADS
+    assert not recovery.backing_off and not recovery.leads_out(together)
     recovery.waypoint, recovery.until = (3.0, 5.0), 12.0
-    assert recovery.backing_off
-    s.role_numbers = s.role_numbers._replace(current=int(RolePair.TOGETHER))
-    assert cycle._leads_out()
-    s.role_numbers = s.role_numbers._replace(current=int(RolePair.OPPOSED))
-    assert cycle._leads_out()  # the same back-off: decided as it began
+    assert recovery.backing_off and recovery.leads_out(together)
+    assert recovery.leads_out(opposed)  # the same back-off: decided as it began
     recovery.until = 20.0  # the next back-off, begun with an adversarial person
-    assert not cycle._leads_out()
-    s.role_numbers = s.role_numbers._replace(current=int(RolePair.ROBOT_LEADS))
+    assert not recovery.leads_out(opposed) and not recovery.leads_out(together)
     recovery.until = 30.0
-    assert not cycle._leads_out()
+    assert not recovery.leads_out(robot_leads)
+    recovery.waypoint = None  # over
+    assert not recovery.leads_out(together)
 
 
 def test_a_safe_stop_is_announced_once_however_its_reading_changes():

@@ -453,33 +453,3 @@ def test_the_search_over_both_formations_places_the_switches():
         planner = GridPlanner(room.grid, room.cycle_params.planner)
         legs = plan_over_formations(planner, geometry, (1.75, 3.15), side, (10.5, 3.0), (), 1.25)
         assert [leg.formation for leg in legs] == taken
-
-
-CRAMPED = """name: cramped-start
-description: layout132-boxes of cocarry stress --seed 0, the bar's midpoint 0.85 m from a box
-arena: {width: 8.953, height: 9.729}
-start: {robot: [1.000, 3.339, 0.000]}
-goal: [7.753, 8.029]
-time_limit_s: 150
-obstacles:
-  - {type: rectangle, center: [4.728, 1.418], size: [0.311, 0.873], yaw: -1.477}
-  - {type: rectangle, center: [3.916, 3.904], size: [1.153, 0.488], yaw: 2.893}
-  - {type: rectangle, center: [2.360, 2.794], size: [0.469, 0.829], yaw: -2.526}
-  - {type: rectangle, center: [2.654, 4.046], size: [0.306, 1.380], yaw: -2.367}
-"""
-
-
-def test_a_pair_that_starts_where_side_by_side_does_not_fit_goes_in_line_first():
-    """The bar's midpoint starts 0.85 m from a box, inside the side-by-side inflation
-    (1.10 m): side by side, the pair pivoted into the box and stood until it gave up as
-    stuck. At its first tick the robot now switches into line where it stands, and side by
-    side again once the whole pair is clear; it arrives."""
-    loaded = parse_scenario(CRAMPED, "cramped-start")
-    c = (1.25, 4.09)  # the bar's midpoint at the start
-    assert loaded.grid.clearance_m[loaded.grid.cell_of(*c)] < 1.1
-    r = run_episode(loaded, get_profile("volunteer1"), 0)
-    first = [e for e in r.events if e["kind"] == "formation_switch"][0]
-    assert first["t"] == 0.0 and first["text"].startswith("formation switch: in line")
-    assert r.metrics["success"] and r.metrics["collisions"] == 0, r.metrics["failure"]
-    never = parse_scenario(CRAMPED + "params: {planner: {formation_policy: never}}\n", "never")
-    assert not run_episode(never, get_profile("volunteer1"), 0).metrics["success"]

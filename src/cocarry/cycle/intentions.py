@@ -214,21 +214,6 @@ class ExplicitIntentions:
         )
         return True
 
-    def cramped_start(self, t: float, cx: float, cy: float, events: list[Event]) -> bool:
-        """At the first tick: a side-by-side pair whose bar's midpoint stands nearer an
-        obstacle than the side-by-side inflation cannot turn where it is (it pivoted into
-        a box, ``layout132-boxes``); the robot's own switch puts it in line from there, as
-        the search over both formations has it, and side by side again once the whole
-        pair is clear. True when it switched."""
-        grid, geometry = self.navigator.grid, self.params.geometry
-        if self.params.planner.formation_policy == "never" or self.active:
-            return False
-        if apply_intentions((), self.navigator.goal).formation is not Formation.SIDE_BY_SIDE:
-            return False
-        if float(grid.clearance_m[grid.cell_of(cx, cy)]) >= geometry.side_by_side_inflation_m:
-            return False
-        return self.go_in_line(t, cx, cy, events)
-
     def _in_line_leg(
         self, cx: float, cy: float, here: bool
     ) -> tuple[tuple[float, float], tuple[float, float]] | None:

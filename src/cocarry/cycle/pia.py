@@ -31,14 +31,7 @@ from cocarry.events import GOAL_REACHED, RESUMED, Event, EventKind, event
 from cocarry.info import CycleInfo
 from cocarry.model.explicit import Environment, apply_intentions
 from cocarry.model.projection import RolloutStart
-from cocarry.model.roles import (
-    PAIRS,
-    RoleNumbers,
-    RolePair,
-    RoleState,
-    role_numbers,
-    role_state,
-)
+from cocarry.model.roles import PAIRS, RoleNumbers, RoleState, role_numbers, role_state
 from cocarry.params import CycleParams
 from cocarry.planning import shared
 from cocarry.planning.grid import OccupancyGrid, rasterise
@@ -70,7 +63,6 @@ class _Memory:
     monitor: str = ""
     next_projection: float = -math.inf
     projections: Sequence[Projection] = ()
-    lead_out: tuple[float, bool] = (math.nan, False)  # a back-off's end, and if the robot leads
 
     def for_tick(
         self, p: Perception, dt: float, pose: tuple[float, float, float], c: XY, waypoint: XY,
@@ -201,10 +193,8 @@ class PIACycle:
         p, s, params, nav = perception, self._s, self.params, self.navigator
         weights = self.tick.weights if weights is None else checked_weights(weights)
         events: list[Event] = []
-        t = p.t
-        if s.t_prev is None:
-            dt = NOMINAL_DT
-        else:
+        t, dt = p.t, NOMINAL_DT
+        if s.t_prev is not None:
             dt = min(t - s.t_prev, _MAX_DT) if math.isfinite(t) and t > s.t_prev else 0.0
         # 1. guards: stale, missing, non-finite or impossible input stops the robot
         fault = input_fault(p, params.stale_timeout_s, self.near_map)
@@ -216,16 +206,13 @@ class PIACycle:
         presses = self.intentions.presses
         self.intentions.handle(p, c[0], c[1], events)
         # 3. planning: the environment the intentions make, its route and waypoint
-        if s.t_prev is None:  # the first tick: no room to turn side by side, in line first
-            self.intentions.cramped_start(t, c[0], c[1], events)
         env = self._environment(t, c, (pose[0], pose[1]), events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
         waypoint = self.recovery.steer(t, c, s.goal_reached, events)  # a stall's way out
         if isinstance(waypoint, str):  # every behaviour tried: why it stops
             return self._stop(p, dt, waypoint, events)
-        if self.recovery.backing_off and self._leads_out():  # eq 14 without the person's term
-            weights = (weights[0], 0.0)
+        weights = self.recovery.weights(weights, s.role_numbers.current)  # while backing off
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
         now, memory = s.for_tick(p, dt, pose, c, waypoint, weights)
         r = self.tick.run(env, now, memory)
@@ -257,16 +244,6 @@ class PIACycle:
             s.fault = ""
         command = Command(r.v, r.omega, env.formation, s.goal_reached, reason)
         return command, self._info(t, dt, "", env.formation, c, r, events)
-
-    def _leads_out(self) -> bool:
-        """Whether the robot leads this back-off alone: when, as it began, the roles read the
-        person as collaborative, pushing the way that got stuck (a person pushing against
-        it, adversarial or neutral, is telling the robot something: paper3's hidden
-        forbidden route). Decided once per back-off."""
-        s, started = self._s, self.recovery.until
-        if s.lead_out[0] != started:
-            s.lead_out = (started, s.role_numbers.current == RolePair.TOGETHER)
-        return s.lead_out[1]
 
     def _environment(self, t: float, c: XY, lead: XY, events: list[Event]) -> Environment | str:
         """The environment the intentions make, with its route and waypoint renewed (in

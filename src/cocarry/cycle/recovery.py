@@ -38,6 +38,7 @@ import numpy as np
 from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
 from cocarry.events import Event, EventKind, event
+from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.types import IntentionKind, Mode
@@ -81,11 +82,29 @@ class Recovery:
         self.until = -math.inf
         self.going_since: float | None = None
         self.gave_up = False
+        self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
 
     @property
     def backing_off(self) -> bool:
-        """Whether a back-off is on (the robot leads: see the module)."""
+        """Whether a back-off is on."""
         return self.waypoint is not None
+
+    def weights(self, weights: XY, roles: int) -> XY:
+        """Eq 14's ``(w_E, w_h)`` this tick: without the person's term while the robot
+        leads a back-off alone (:meth:`leads_out`)."""
+        return (weights[0], 0.0) if self.leads_out(roles) else weights
+
+    def leads_out(self, roles: int) -> bool:
+        """Whether the robot leads the back-off that is on alone (see the module): when,
+        as it began, the roles (a :class:`~cocarry.model.roles.RolePair` number) read the
+        person as collaborative, pushing the way that got stuck. A person pushing against
+        it, adversarial or neutral, is telling the robot something (paper3's hidden
+        forbidden route). Decided once per back-off."""
+        if self.waypoint is None:
+            return False
+        if self._lead_out[0] != self.until:
+            self._lead_out = (self.until, roles == RolePair.TOGETHER)
+        return self._lead_out[1]
 
     @property
     def target(self) -> XY:
