@@ -453,3 +453,26 @@ def test_the_search_over_both_formations_places_the_switches():
         planner = GridPlanner(room.grid, room.cycle_params.planner)
         legs = plan_over_formations(planner, geometry, (1.75, 3.15), side, (10.5, 3.0), (), 1.25)
         assert [leg.formation for leg in legs] == taken
+
+
+def test_on_a_large_map_the_search_over_both_formations_keeps_to_a_window():
+    """A 60 m hall with the 1.0 m door of layout080 near its start: the search looks
+    WINDOW_M (15 m) round the pair, towards where the in-line route to the goal leaves the
+    window, and places the same switches at the door as on the small map."""
+    from cocarry.params import CycleParams
+    from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
+    from cocarry.planning.formations import WINDOW_M, plan_over_formations
+    from cocarry.types import Formation
+
+    params = CycleParams()
+    side, in_line = Formation.SIDE_BY_SIDE, Formation.IN_LINE
+    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
+    grid = rasterise(ObstacleMap((0.0, 0.0, 60.0, 5.047), jambs), 0.05)
+    planner = GridPlanner(grid, params.planner)
+    goal = (55.0, 1.747)
+    route = planner.plan(goal, 0.45).route(1.25, 1.8).points
+    legs = plan_over_formations(planner, params.geometry, (1.25, 1.8), side, goal, (), 100.0, route)
+    assert [leg.formation for leg in legs] == [side, in_line, side]
+    assert legs[1].points[0][0] < 6.12 < 6.32 < legs[2].points[0][0] < 9.0
+    end = legs[-1].points[-1]
+    assert 1.25 + WINDOW_M - 1.0 < end[0] <= 1.25 + WINDOW_M  # where the route leaves it

@@ -228,11 +228,14 @@ class ExplicitIntentions:
             ONLY_WHERE_NEEDED if pp.formation_policy == "when_needed" else 1 / pp.shorter_factor
         )
         now = Formation.IN_LINE if here else Formation.SIDE_BY_SIDE
-        discs = apply_intentions(self.active, nav.goal).discs
-        try:
+        env = apply_intentions(self.active, nav.goal)
+        in_line = replace(env, formation=Formation.IN_LINE, goal=nav.goal)
+        try:  # (the in-line route: where the goal lies beyond the search's window)
+            toward = nav.field_for(in_line, own=True).route(cx, cy).points
             legs = plan_over_formations(
-                nav.planner, self.params.geometry, (cx, cy), now, nav.goal, discs, factor
-            )
+                nav.planner, self.params.geometry, (cx, cy), now, nav.goal, env.discs, factor,
+                toward,
+            )  # fmt: skip
         except PlanningError:
             return None
         for k, leg in enumerate(legs):

@@ -294,8 +294,9 @@ class PIACycle:
         s.pd = (0.0, 0.0, 0.0, 0.0, False)  # a PDState's at rest
         env = self.navigator.env
         formation = env.formation if env else Formation.SIDE_BY_SIDE
-        if _NUMBER.sub("#", s.fault) != _NUMBER.sub("#", reason):  # once, as a stop begins:
-            events.append(event(EventKind.SAFE_STOP, reason))  # not for each new reading
+        # announced as a stop begins, not again for each new reading (its numbers)
+        if s.fault != reason and _NUMBER.sub("#", s.fault) != _NUMBER.sub("#", reason):
+            events.append(event(EventKind.SAFE_STOP, reason))
         s.fault = reason
         info = self._info(p.t, dt, reason, formation, (0.0, 0.0), None, events)
         return Command(v, omega, formation, stopping=True, reason=reason), info

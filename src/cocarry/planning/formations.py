@@ -20,7 +20,11 @@ room before such a stretch and back at the first one past it; ``1 / shorter_fact
 (``when_shorter``) takes an in-line way when it, with its switches, is that much shorter.
 
 One Dijkstra over both layers (scipy's, on the explicit graph the planner's scipy engine
-builds) gives the route and its legs: :func:`plan_over_formations`.
+builds) gives the route and its legs: :func:`plan_over_formations`. On a map larger than
+:data:`WINDOW_M` around the pair, it searches that window only (a building's 1000² cells
+would take two layers of 18 million edges), towards where a given route to the goal
+leaves it: the switches it places are the near ones, and the pair stays in line to the
+goal when the in-line leg reaches the window's edge.
 """
 
 from __future__ import annotations
@@ -34,10 +38,12 @@ from numpy.typing import NDArray
 
 from cocarry.errors import UnreachableGoalError
 from cocarry.params import PairGeometry
+from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.search import Disc, GridPlanner
 from cocarry.types import Formation
 
 ONLY_WHERE_NEEDED = 100.0  # the in-line factor of the policy when_needed
+WINDOW_M = 15.0  # m: the search looks this far round the pair (a square twice as wide)
 WORTH_TURNING_BACK_M = 3.0  # a side-by-side stretch shorter than this is carried in line
 _START_SEARCH_M = 1.5  # a start in a blocked cell leaves through a free one this near
 _LAYERS = (Formation.SIDE_BY_SIDE, Formation.IN_LINE)
@@ -59,13 +65,17 @@ def plan_over_formations(
     goal: tuple[float, float],
     discs: Sequence[Disc] = (),
     in_line_factor: float = ONLY_WHERE_NEEDED,
+    toward: NDArray[np.float64] | None = None,
 ) -> tuple[Leg, ...]:
     """The cheapest route from ``start``, in ``formation`` now, to ``goal`` in either
-    formation, as its legs (see the module). Raises
+    formation, as its legs (see the module). ``toward``: route points (k, 2) from the
+    start to the goal; where the goal lies beyond :data:`WINDOW_M`, the search ends at the
+    last of them within the window instead. Raises
     :class:`~cocarry.errors.UnreachableGoalError` when neither footprint reaches the goal."""
     from scipy.sparse import csr_matrix  # imported here: slow to import, and rarely needed
     from scipy.sparse.csgraph import dijkstra
 
+    planner, goal = _window(planner, start, goal, toward)
     grid, params = planner.grid, planner.params
     n = grid.occupied.size
     neighbours = planner.graph.neighbours
@@ -86,17 +96,18 @@ def plan_over_formations(
     # two in-line stretches cheaper carried in line (its metres cost in_line_factor - 1 more)
     extra = max(0.0, (in_line_factor - 1.0) * WORTH_TURNING_BACK_M - params.switch_cost_m)
     switch = (half, half + extra)
-    cells = np.repeat(np.arange(n, dtype=np.int64), 8)
+    cells = np.repeat(np.arange(n, dtype=np.int32), 8)  # (int32: 2·n is far below 2³¹)
+    turn = turn.astype(np.int32)
     tails, heads, costs = [], [], []
     for k in range(2):
         ok = np.isfinite(weights[k]).ravel()
         tails += [cells[ok] + k * n, turn + k * n]
-        heads += [neighbours.ravel()[ok].astype(np.int64) + k * n, turn + (1 - k) * n]
+        heads += [neighbours.ravel()[ok] + k * n, turn + (1 - k) * n]
         costs += [weights[k].ravel()[ok], np.full(turn.size, switch[k])]
     here, other = first % n, (1 - first // n) * n + first % n
     if not blocked[other // n][here]:  # the start's own cell: turning where it stands
-        tails.append(np.array([first]))
-        heads.append(np.array([other]))
+        tails.append(np.array([first], dtype=np.int32))
+        heads.append(np.array([other], dtype=np.int32))
         costs.append(np.array([switch[first // n]]))
     graph = csr_matrix(
         (np.concatenate(costs), (np.concatenate(tails), np.concatenate(heads))),
@@ -112,6 +123,39 @@ def plan_over_formations(
             f"({goal[0]:.2f}, {goal[1]:.2f}) side by side or in line"
         )
     return _legs(grid, _walk(pred, first, end), n)
+
+
+def _window(
+    planner: GridPlanner, at: tuple[float, float], goal: tuple[float, float], toward
+) -> tuple[GridPlanner, tuple[float, float]]:
+    """The planner on the grid within :data:`WINDOW_M` of ``at``, and the goal there: the
+    goal itself when inside, else the last point of ``toward`` inside (half a metre from
+    the window's edge). The planner itself when the window holds the whole grid."""
+    grid = planner.grid
+    rows, cols = grid.shape
+    res, k = grid.resolution_m, math.ceil(WINDOW_M / grid.resolution_m)
+    row, col = grid.cell_of(*at)
+    r0, r1, c0, c1 = (
+        max(0, row - k),
+        min(rows, row + k + 1),
+        max(0, col - k),
+        min(cols, col + k + 1),
+    )
+    if (r0, r1, c0, c1) == (0, rows, 0, cols):
+        return planner, goal
+    x0, y0 = grid.x0 + c0 * res, grid.y0 + r0 * res
+    x1, y1 = grid.x0 + c1 * res, grid.y0 + r1 * res
+
+    def inside(p) -> bool:
+        return x0 + 0.5 <= p[0] <= x1 - 0.5 and y0 + 0.5 <= p[1] <= y1 - 0.5
+
+    if not inside(goal):
+        if toward is None or not len(toward) or not inside(toward[0]):
+            raise UnreachableGoalError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) beyond the window")
+        last = next((i for i, p in enumerate(toward) if not inside(p)), len(toward)) - 1
+        goal = (float(toward[last][0]), float(toward[last][1]))
+    sub = OccupancyGrid(x0, y0, res, grid.occupied[r0:r1, c0:c1], grid.clearance_m[r0:r1, c0:c1])
+    return GridPlanner(sub, planner.params, engine=planner.engine), goal
 
 
 def _start_node(grid, blocked: list[NDArray[np.bool_]], formation: Formation, at) -> int:
