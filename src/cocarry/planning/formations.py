@@ -24,7 +24,9 @@ builds) gives the route and its legs: :func:`plan_over_formations`. On a map lar
 :data:`WINDOW_M` around the pair, it searches that window only (a building's 1000² cells
 would take two layers of 18 million edges), towards where a given route to the goal
 leaves it: the switches it places are the near ones, and the pair stays in line to the
-goal when the in-line leg reaches the window's edge.
+goal when the in-line leg reaches the window's edge. Where the window's route has no
+in-line leg (the narrow part lies beyond it: a goal in an office off a long corridor),
+the whole map is searched.
 """
 
 from __future__ import annotations
@@ -75,7 +77,13 @@ def plan_over_formations(
     from scipy.sparse import csr_matrix  # imported here: slow to import, and rarely needed
     from scipy.sparse.csgraph import dijkstra
 
-    planner, goal = _window(planner, start, goal, toward)
+    near, near_goal = _window(planner, start, goal, toward)
+    if near is not planner:  # the window first; the whole map when it has no in-line leg
+        legs = plan_over_formations(
+            near, geometry, start, formation, near_goal, discs, in_line_factor
+        )
+        if any(leg.formation is Formation.IN_LINE for leg in legs):
+            return legs
     grid, params = planner.grid, planner.params
     n = grid.occupied.size
     neighbours = planner.graph.neighbours
