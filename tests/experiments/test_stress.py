@@ -22,6 +22,15 @@ time_limit_s: 120
 """
 
 
+def door_room(width: float = 12.756):
+    """The grid of layout080-door of ``cocarry stress --seed 0``: two rooms, and between them
+    a 1.0 m door (y = 1.742 to 2.745) in a 0.2 m wall at x = 6.22; ``width`` long."""
+    from cocarry.planning import ObstacleMap, box, rasterise
+
+    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
+    return rasterise(ObstacleMap((0.0, 0.0, width, 5.047), jambs), 0.05)
+
+
 def test_the_generator_is_seeded_and_every_layout_loads(tmp_path):
     first = generate(12, 5, tmp_path / "a")
     again = generate(12, 5, tmp_path / "b")
@@ -323,14 +332,11 @@ def test_near_its_route_the_pair_looks_ahead_from_the_route():
     from cocarry.cycle.navigator import ON_ROUTE_M, Navigator
     from cocarry.model.explicit import apply_intentions
     from cocarry.params import CycleParams
-    from cocarry.planning import ObstacleMap, box, rasterise
     from cocarry.planning.route import pick_waypoint
     from cocarry.types import Formation
 
     params = CycleParams()
-    # layout080-door of `cocarry stress --seed 0`: a door from y = 1.742 to 2.745
-    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
-    grid = rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), jambs), 0.05)
+    grid = door_room()  # layout080-door of `cocarry stress --seed 0`
     goal = (11.556, 1.747)
     nav = Navigator(grid, goal, params)
     env = dataclasses.replace(apply_intentions((), goal), formation=Formation.IN_LINE)
@@ -364,12 +370,10 @@ def test_the_robot_leading_in_line_sees_past_a_door_from_beside_its_line():
     from cocarry.cycle.navigator import LEAD_MARGIN_M, Navigator
     from cocarry.model.explicit import apply_intentions
     from cocarry.params import CycleParams
-    from cocarry.planning import ObstacleMap, box, rasterise
     from cocarry.types import Formation
 
     params = CycleParams()
-    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
-    grid = rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), jambs), 0.05)
+    grid = door_room()
     goal = (11.556, 1.747)
     nav = Navigator(grid, goal, params)
     env = dataclasses.replace(apply_intentions((), goal), formation=Formation.IN_LINE)
@@ -425,8 +429,7 @@ def test_the_search_over_both_formations_places_the_switches():
 
     params = CycleParams()
     geometry, side, in_line = params.geometry, Formation.SIDE_BY_SIDE, Formation.IN_LINE
-    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
-    grid = rasterise(ObstacleMap((0.0, 0.0, 12.756, 5.047), jambs), 0.05)
+    grid = door_room()
     planner = GridPlanner(grid, params.planner)
     legs = plan_over_formations(planner, geometry, (1.25, 1.8), side, (11.556, 1.747))
     assert [leg.formation for leg in legs] == [side, in_line, side]
@@ -460,14 +463,13 @@ def test_on_a_large_map_the_search_over_both_formations_keeps_to_a_window():
     WINDOW_M (15 m) round the pair, towards where the in-line route to the goal leaves the
     window, and places the same switches at the door as on the small map."""
     from cocarry.params import CycleParams
-    from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
+    from cocarry.planning import GridPlanner
     from cocarry.planning.formations import WINDOW_M, plan_over_formations
     from cocarry.types import Formation
 
     params = CycleParams()
     side, in_line = Formation.SIDE_BY_SIDE, Formation.IN_LINE
-    jambs = [box(6.221, 0.871, 0.2, 1.742), box(6.221, 3.896, 0.2, 2.302)]
-    grid = rasterise(ObstacleMap((0.0, 0.0, 60.0, 5.047), jambs), 0.05)
+    grid = door_room(width=60.0)
     planner = GridPlanner(grid, params.planner)
     goal = (55.0, 1.747)
     route = planner.plan(goal, 0.45).route(1.25, 1.8).points
