@@ -478,3 +478,24 @@ def test_on_a_large_map_the_search_over_both_formations_keeps_to_a_window():
     assert legs[1].points[0][0] < 6.12 < 6.32 < legs[2].points[0][0] < 9.0
     end = legs[-1].points[-1]
     assert 1.25 + WINDOW_M - 1.0 < end[0] <= 1.25 + WINDOW_M  # where the route leaves it
+
+
+@pytest.mark.parametrize("buttons", [False, True])
+def test_in_the_signed_building_the_bar_never_enters_the_closed_corridor(tmp_path, buttons):
+    """The building whose wide corridor a sign closes, with a way round only the in-line
+    pair fits: the person who has read the sign pulls towards that way (and, with buttons,
+    presses "route not allowed" and "narrow passage"). No tick has the bar's midpoint
+    inside the forbidden region, with buttons or without. (The pair does not arrive yet:
+    docs/stress.md, "Not done yet".)"""
+    import shapely
+
+    path = next(p for p in draw_buildings(tmp_path) if p.stem == "building-signed")
+    if buttons:
+        path.write_text(path.read_text() + "buttons_enabled: true\n")
+    loaded = load_scenario(path)
+    region = loaded.signs[0].forbidden
+    r = run_episode(loaded, get_profile("volunteer1"), 0)
+    assert r.metrics["sign_seen_s"] is not None and r.metrics["buttons_enabled"] is buttons
+    assert (r.metrics["button_presses"] > 0) is buttons
+    inside = [row["t"] for row in r.trace if region.contains(shapely.Point(row["c_x"], row["c_y"]))]
+    assert inside == []
