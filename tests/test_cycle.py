@@ -781,9 +781,9 @@ def test_a_back_off_is_led_by_the_robot_alone_only_from_a_collaborative_person()
 
     recovery = PIACycle(OPEN, goal=(18.0, 5.75), params=CycleParams()).recovery
     together, opposed, robot_leads = RolePair.TOGETHER, RolePair.OPPOSED, RolePair.ROBOT_LEADS
-    assert not recovery.backing_off and not recovery.leads_out(together)
+    assert recovery.waypoint is None and not recovery.leads_out(together)  # no back-off on
     recovery.waypoint, recovery.until = (3.0, 5.0), 12.0
-    assert recovery.backing_off and recovery.leads_out(together)
+    assert recovery.leads_out(together)
     assert recovery.leads_out(opposed)  # the same back-off: decided as it began
     recovery.until = 20.0  # the next back-off, begun with an adversarial person
     assert not recovery.leads_out(opposed) and not recovery.leads_out(together)

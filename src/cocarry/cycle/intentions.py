@@ -256,11 +256,7 @@ class ExplicitIntentions:
         there."""
         grid, geometry = self.navigator.grid, self.params.geometry
         points = np.vstack([leg.points, rest[0].points])
-        rows, cols = grid.shape
-        cells = grid.clearance_m[
-            np.clip(((points[:, 1] - grid.y0) / grid.resolution_m).astype(np.int64), 0, rows - 1),
-            np.clip(((points[:, 0] - grid.x0) / grid.resolution_m).astype(np.int64), 0, cols - 1),
-        ]
+        cells = grid.clearance_along(points)
         narrow = np.flatnonzero(cells[: len(leg.points)] < geometry.side_by_side_inflation_m)
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
         past = along[narrow[-1]] if narrow.size else along[len(leg.points) - 1]

@@ -186,13 +186,20 @@ class Navigator:
             self.next_update = -math.inf
         self.env_from = intentions
         if t >= self.next_update or events:
-            at = lead if lead is not None and self.env.formation is Formation.IN_LINE else c
-            self._update_route(t, c[0], c[1], events, at)
+            led = lead is not None and self.env.formation is Formation.IN_LINE
+            self._update_route(t, c, events, lead if led else None)
         return self.env
 
     def _update_route(
-        self, t: float, cx: float, cy: float, events: list[Event], at: tuple[float, float]
+        self,
+        t: float,
+        c: tuple[float, float],
+        events: list[Event],
+        lead: tuple[float, float] | None,
     ) -> None:
+        """The route from the bar's midpoint ``c``, and its waypoint seen from there, or
+        from ``lead`` (the robot leading in line: :meth:`lead_sight_mask`)."""
+        cx, cy = c
         field_ = self.cost_field
         assert field_ is not None
         new = field_.route(cx, cy)
@@ -204,7 +211,9 @@ class Navigator:
                 self.route_switches += 1
                 events.append(ROUTE_SWITCHED)
         self.route = new
-        led = at[0] != cx or at[1] != cy  # from the robot, leading in line
-        sight = self.lead_sight_mask(field_) if led else self.sight_mask(field_)
-        self.waypoint = self.waypoint_of(new, field_, at[0], at[1], sight)
+        if lead is None:
+            self.waypoint = self.waypoint_of(new, field_, cx, cy, self.sight_mask(field_))
+        else:
+            sight = self.lead_sight_mask(field_)
+            self.waypoint = self.waypoint_of(new, field_, lead[0], lead[1], sight)
         self.next_update = t + self.params.planner.update_period_s

@@ -84,11 +84,6 @@ class Recovery:
         self.gave_up = False
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
 
-    @property
-    def backing_off(self) -> bool:
-        """Whether a back-off is on."""
-        return self.waypoint is not None
-
     def weights(self, weights: XY, roles: int) -> XY:
         """Eq 14's ``(w_E, w_h)`` this tick: without the person's term while the robot
         leads a back-off alone (:meth:`leads_out`)."""

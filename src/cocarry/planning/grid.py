@@ -59,6 +59,13 @@ class OccupancyGrid:
             self.y0 + (row + 0.5) * self.resolution_m,
         )
 
+    def clearance_along(self, points: NDArray[np.float64]) -> NDArray[np.float32]:
+        """The clearance (m) of the cells holding ``points`` (k, 2), clipped to the grid."""
+        rows, cols = self.shape
+        c = np.clip(((points[:, 0] - self.x0) / self.resolution_m).astype(np.int64), 0, cols - 1)
+        r = np.clip(((points[:, 1] - self.y0) / self.resolution_m).astype(np.int64), 0, rows - 1)
+        return self.clearance_m[r, c]
+
     def centres(self, flat_index: NDArray[np.int64]) -> NDArray[np.float64]:
         """World coordinates (n, 2) of cells given by flat index."""
         rows, cols = np.divmod(flat_index, self.shape[1])

@@ -184,15 +184,11 @@ def narrow_stretch(
     below ``clearance_needed_m`` (where the side-by-side pair would not fit) and returns the
     arc lengths where that stretch begins and ends, or ``None``.
     """
-    rows, cols = grid.shape
     sel = (route.s >= from_s) & (route.s <= from_s + within_m)
     idx = np.flatnonzero(sel)
     if idx.size == 0:
         return None
-    pts = route.points[idx]
-    c = np.clip(((pts[:, 0] - grid.x0) / grid.resolution_m).astype(np.int64), 0, cols - 1)
-    r = np.clip(((pts[:, 1] - grid.y0) / grid.resolution_m).astype(np.int64), 0, rows - 1)
-    tight = grid.clearance_m[r, c] < clearance_needed_m
+    tight = grid.clearance_along(route.points[idx]) < clearance_needed_m
     if not tight.any():
         return None
     first = int(np.argmax(tight))
