@@ -38,7 +38,7 @@ def test_params_lists_every_parameter_with_its_default():
     assert "  awareness.w_h = 1.0" in result.stdout
     assert f"  force.f_max_N = {CycleParams().force.f_max_N}" in result.stdout
     assert "  sim.control_hz = " in result.stdout
-    assert "  params.recovery_after_s = 6.0  (scenario file)" in result.stdout
+    assert "  params.recovery_after_s = 4.0  (scenario file)" in result.stdout
     only = CliRunner().invoke(app, ["params", "planner."])
     assert all("planner" in line for line in only.stdout.splitlines())
     assert CliRunner().invoke(app, ["params", "nonsense"]).exit_code == 2

@@ -470,21 +470,21 @@ class CycleParams:
     inference: InferenceParams = field(default_factory=InferenceParams)
     stale_timeout_s: float = 0.1
     safety_force_N: float = 140.0
-    # give up, rather than wait for the time limit: after this long with no route, or
-    # with the bar's midpoint within stuck_radius_m away from the goal
+    # give up, not wait: after this long with no route, or the bar's midpoint within
+    # stuck_radius_m away from the goal. Stalled recovery_after_s, the robot tries its
+    # recoveries (cocarry.cycle.recovery; 0: off) and gives up after recovery_give_up_s
     no_route_give_up_s: float = 10.0
     stuck_give_up_s: float = 20.0
     stuck_radius_m: float = 0.3
-    # stalled this long, the robot tries its recovery behaviours (cocarry.cycle.recovery;
-    # 0 turns them off)
-    recovery_after_s: float = 6.0
+    recovery_after_s: float = 4.0
+    recovery_give_up_s: float = 9.0
     slow_zone_m: float = 0.08
     stop_zone_m: float = 0.02
 
     def __post_init__(self) -> None:
         _positive(
             self, "stale_timeout_s", "safety_force_N", "no_route_give_up_s", "stuck_give_up_s",
-            "stuck_radius_m",
+            "stuck_radius_m", "recovery_give_up_s",
         )  # fmt: skip
         if not isinstance(self.mode, Mode):
             raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")

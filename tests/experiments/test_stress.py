@@ -169,19 +169,25 @@ def test_the_recovery_behaviours_come_in_turn_and_end_in_giving_up_saying_what_w
     grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
     rec = _recovery(CycleParams(recovery_after_s=2.0), grid, (3.5, 2.0))
     stuck = (0.6, 2.0)  # 0.6 m from the left wall: the room is to the right
-    said = [(t, rec.watch(t, stuck)) for t in np.arange(0.0, 2.6, 0.5)]
+    said = [(t, rec.watch(t, stuck)) for t in np.arange(0.0, 2.1, 0.5)]
     assert [w for _, w in said if w] == ["back off"] and said[4] == (2.0, "back off")
     events = []
-    assert rec.back_off(2.0, stuck, False, events)
+    assert rec.back_off(2.0, stuck, (1.2, 2.0), False, events)  # the robot on the room side
     # the roomiest cell within 1 m: 1.6 m from the left wall, mid-way between the others
     (x, y), count = rec.waypoint, rec.count
     assert x == pytest.approx(1.575) and y == pytest.approx(2.0, abs=0.025) and count == 1
     assert str(events[0]) == f"recovery: back off to ({x:.2f}, {y:.2f}), then replan"
-    assert rec.watch(4.0, stuck) == "" and rec.watch(5.0, stuck) == "replan"  # 3 s: over
+    budged = (0.7, 2.0)  # moved 0.1 m: within the stall's circle, but the back-off works
+    assert rec.watch(4.0, budged) == "" and rec.watch(5.0, budged) == "replan"  # 3 s: over
     assert rec.waypoint is None
-    # it did not get the pair going: the next stalls bring the next behaviours
-    later = [rec.watch(t, stuck) for t in np.arange(5.5, 13.6, 0.5)]
-    assert [w for w in later if w] == ["other formation", "back off further", "give up"]
+    # it did not get the pair out of the stall's circle: the next behaviour 1 s after the
+    # back-off ended, the last 2 s after the switch (the person walks to the new slot)
+    later = [(t, rec.watch(t, budged)) for t in np.arange(5.5, 13.6, 0.5)]
+    assert [(t, w) for t, w in later if w] == [
+        (6.0, "other formation"),
+        (8.0, "back off further"),
+        (8.5, "give up"),
+    ]  # (that back-off was not started here: nothing to wait for)
     assert rec.gave_up and rec.give_up_reason() == (
         "stuck at (0.60, 2.00): tried back off, other formation, back off further"
     )
@@ -193,6 +199,108 @@ def test_the_recovery_behaviours_come_in_turn_and_end_in_giving_up_saying_what_w
         assert not any(rec.watch(t, stuck) for t in np.arange(0.0, 30.0, 0.5))
 
 
+def test_a_stall_ends_in_giving_up_after_recovery_give_up_s_whatever_is_left_to_try():
+    """Stalled from t = 0 in an open room: back off at 4 s, over at 5 s (in 1 s it moved
+    the bar's midpoint less than 5 cm), the other formation at 6 s, back off further at
+    8 s, and at 9 s (recovery_give_up_s) the robot gives up in the middle of it, saying
+    what it tried: a stall the robot cannot get out of is not sat out."""
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
+    rec = _recovery(CycleParams(), grid, (3.5, 2.0))
+    stuck, said = (0.6, 2.0), []
+    for t in np.arange(0.0, 12.0, 0.25):
+        w = rec.watch(t, stuck)
+        if w.startswith("back off"):
+            assert rec.back_off(t, stuck, (1.2, 2.0), w == "back off further", [])
+        said += [(t, w)] if w else []
+    assert said == [
+        (4.0, "back off"), (5.0, "replan"), (6.0, "other formation"),
+        (8.0, "back off further"), (9.0, "give up"),
+    ]  # fmt: skip
+    assert rec.give_up_reason() == (
+        "stuck at (0.60, 2.00): tried back off, other formation, back off further"
+    )
+
+
+def test_a_person_pushing_against_the_robot_gets_the_old_patience():
+    """While the roles read the person adversarial (they may be saying where not to go,
+    paper3), each behaviour comes 1.5 times later, each a stall of its own, and no
+    give-up bound applies: 6 s, over at 7 s (it did not move the pair), 6 s after that the
+    other formation, 6 s after that back off further."""
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
+    rec = _recovery(CycleParams(), grid, (3.5, 2.0))
+    stuck, said = (0.6, 2.0), []
+    for t in np.arange(0.0, 20.0, 0.25):
+        w = rec.watch(t, stuck, against=lambda: True)
+        if w.startswith("back off"):
+            assert rec.back_off(t, stuck, (1.2, 2.0), w == "back off further", [])
+        said += [(t, w)] if w else []
+    assert said == [
+        (6.0, "back off"),
+        (7.0, "replan"),
+        (13.0, "other formation"),
+        (19.0, "back off further"),
+    ]
+    assert not rec.gave_up
+
+
+def test_only_a_person_pushing_against_the_robot_in_the_open_is_negotiating():
+    """Adversarial roles with every body 0.3 m or more from obstacles: a disagreement
+    (paper3's start, 0.6 m of room); the same roles with the robot 0.1 m from a wall, or
+    collaborative roles in the open: not (a deadlock, or no disagreement)."""
+    from cocarry.model.roles import RolePair
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 8.0, 6.0), []), 0.05)
+    rec = _recovery(CycleParams(), grid, (6.0, 3.0))
+    open_c, open_base = (3.0, 3.0), (3.7, 3.0)  # base 2.3 m, far end 2.0 m from a wall
+    assert rec.negotiating(open_c, open_base, RolePair.OPPOSED)
+    assert not rec.negotiating(open_c, open_base, RolePair.TOGETHER)
+    walled_c, walled_base = (3.0, 1.08), (3.0, 0.38)  # the base's edge 0.1 m from a wall
+    assert not rec.negotiating(walled_c, walled_base, RolePair.OPPOSED)
+
+
+def test_a_back_off_goes_to_the_side_away_from_what_the_robot_is_pressed_against():
+    """layout132 of the stress suite: the robot pressed against the south-west face of a
+    box turned 45 degrees (face normal (-0.71, -0.70)), the bar's midpoint to its west.
+    The roomiest place within 1 m of the midpoint lies north, past the box's end, where
+    the way is what the robot is stuck on; the back-off takes the roomiest place on the
+    side the face looks to."""
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, box, rasterise
+
+    boxes = [
+        box(2.654, 4.046, 0.306, 1.380, yaw=-2.367),  # the one pressed against
+        box(2.360, 2.794, 0.469, 0.829, yaw=-2.526),
+        box(3.916, 3.904, 1.153, 0.488, yaw=2.893),
+        box(4.728, 1.418, 0.311, 0.873, yaw=-1.477),
+    ]
+    grid = rasterise(ObstacleMap((0.0, 0.0, 8.953, 9.729), boxes), 0.05)
+    rec = _recovery(CycleParams(), grid, (7.75, 8.03))
+    base, c = (1.99, 4.08), (1.23, 4.38)  # the base 0.015 m from the face
+    normal = (math.cos(-2.367), math.sin(-2.367))  # (-0.71, -0.70): the short side's axis
+    assert rec.back_off(0.0, c, base, False, [])
+    x, y = rec.waypoint
+    assert (x - c[0]) * normal[0] + (y - c[1]) * normal[1] >= 0.0 and math.dist((x, y), c) <= 1.0
+    assert grid.clearance_m[grid.cell_of(x, y)] > grid.clearance_m[grid.cell_of(*c)]
+    # the roomiest place within 1 m regardless of side: past the box, against the normal
+    row0, col0 = grid.cell_of(*c)
+    room, (bx, by) = max(
+        (float(grid.clearance_m[r, k]), grid.centre_of(r, k))
+        for r in range(row0 - 20, row0 + 21)
+        for k in range(col0 - 20, col0 + 21)
+        if (r - row0) ** 2 + (k - col0) ** 2 <= 400
+    )
+    assert (bx - c[0]) * normal[0] + (by - c[1]) * normal[1] < 0.0 and by > c[1] + 0.5
+    assert room > float(grid.clearance_m[grid.cell_of(x, y)])
+
+
 def test_a_pair_going_again_after_a_recovery_starts_afresh_at_the_next_stall():
     from cocarry.params import CycleParams
     from cocarry.planning import ObstacleMap, rasterise
@@ -200,9 +308,10 @@ def test_a_pair_going_again_after_a_recovery_starts_afresh_at_the_next_stall():
     grid = rasterise(ObstacleMap((0.0, 0.0, 30.0, 4.0), []), 0.05)
     rec = _recovery(CycleParams(recovery_after_s=2.0), grid, (25.0, 2.0))
     assert rec.watch(0.0, (1.0, 2.0)) == "" and rec.watch(2.0, (1.0, 2.0)) == "back off"
+    assert rec.back_off(2.0, (1.0, 2.0), (1.6, 2.0), False, [])
     # then it moves on, 0.1 m every 0.2 s, for more than 10 s: going again
     moved = [rec.watch(2.0 + 0.2 * k, (1.0 + 0.1 * k, 2.0)) for k in range(1, 60)]
-    assert not any(moved)
+    assert [w for w in moved if w] == ["replan"]  # the back-off's end
     assert rec.watch(20.0, (6.9, 2.0)) == "back off"  # stalled again: the first behaviour
 
 
@@ -312,11 +421,15 @@ def test_the_policy_when_shorter_takes_the_short_cut_in_line(policy, switches):
     route exists) does not. With the wall 1.3 m lower (the way round 14.2 m) it does not
     either (``test_the_search_over_both_formations_places_the_switches``). The robot as
     teacher: the way is its choice alone (the simulated person, not asked, would rather go
-    round side by side)."""
+    round side by side). Switches a recovery makes are not the policy's: round the top of
+    the wall the pair creeps at 5 cm/s, which the stall watch takes for a stall."""
     text = SHORT_CUT + f"params: {{planner: {{formation_policy: {policy}}}}}\n"
     r = run_episode(parse_scenario(text, f"short-cut-{policy}"), get_profile("volunteer1"), 0)
     assert r.metrics["success"], r.metrics["failure"]
-    assert r.metrics["formation_switches"] == switches and r.metrics["collisions"] == 0
+    texts = [e["text"] for e in r.events]
+    by_recovery = texts.count("recovery: other formation: in line")  # a formation_switch
+    planned = r.metrics["formation_switches"] - by_recovery
+    assert planned == switches and r.metrics["collisions"] == 0
     top = max(row["c_y"] for row in r.trace if not row["fault"])
     assert (top > 6.0) is (switches == 0)  # round the top, or through the gap
 

@@ -209,7 +209,8 @@ class PIACycle:
         env = self._environment(t, c, (pose[0], pose[1]), events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
-        waypoint = self.recovery.steer(t, c, s.goal_reached, events)  # a stall's way out
+        at = (c, pose[:2], s.role_numbers.current)
+        waypoint = self.recovery.steer(t, at, s.goal_reached, events)  # a stall's way out
         if isinstance(waypoint, str):  # every behaviour tried: why it stops
             return self._stop(p, dt, waypoint, events)
         weights = self.recovery.weights(weights, s.role_numbers.current)  # while backing off

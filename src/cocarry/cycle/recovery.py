@@ -5,27 +5,36 @@ A pair is stalled while its bar's midpoint stays within :data:`_STALL_RADIUS_M` 
 place for ``CycleParams.recovery_after_s``, away from the goal, with the cycle running
 (not in a safe stop), in any mode but ``slave`` (a slave goes where it is led), and not in
 line through a narrow passage (there the pair creeps while the person works the bar
-through: in ``paper5`` backing off from the gap undid passages that took a while). Then
-the robot tries, in turn, one behaviour per stall, each
-announced as a ``recovery`` event:
+through: in ``paper5`` backing off from the gap undid passages that took a while). The
+robot tries, in turn, each announced as a ``recovery`` event:
 
 1. **back off**: the waypoint moves, for a few seconds, to the roomiest place within
-   :data:`_BACK_OFF_M` of the bar's midpoint, away from what it is stuck against. The
-   tick runs as ever — virtual forces, the person's force, the collision monitor and the
-   limits — only its attraction points elsewhere: out of the corner the forces held the
-   pair in, and with room for the bar to turn. The robot leads meanwhile: eq 14 takes no
-   term of the person's force (``w_h = 0``), since a person still pushing the way that got
-   stuck held the pair in the corner (the stress suite). Then it replans the route from
-   where the pair has got to;
+   :data:`_BACK_OFF_M` of the bar's midpoint on the side away from what it is stuck
+   against (the clearance's rise at the body nearest an obstacle: the base, the bar's
+   midpoint or its far end; a place past the obstacle may be roomier, but the way there
+   is what the pair is stuck on). The tick runs as ever — virtual forces, the person's
+   force, the collision monitor and the limits — only its attraction points elsewhere:
+   out of the corner the forces held the pair in, and with room for the bar to turn. When
+   the roles read the person collaborative as it begins, the robot leads it alone: eq 14
+   takes no term of the person's force (``w_h = 0``), since a person still pushing the
+   way that got stuck held the pair in the corner (the stress suite). A back-off that has
+   not moved the midpoint :data:`_PROBE_M` in :data:`_PROBE_S` ends early. Then it
+   replans the route from where the pair has got to;
 2. **other formation**: in line if side by side (where an in-line route exists), side by
    side if in line (where side by side has no route, the cycle's planning turns the pair
    into line afresh, from where it is);
 3. **back off further**: again, twice as far.
 
-Once the pair gets going again (it leaves the stall's circle and keeps moving for
-:data:`_GOING_AGAIN_S`), the next stall starts from the first behaviour. After the last
-one the robot gives up: it stops, saying where and what it tried
-(``"stuck at (x, y): tried …"``), and an episode ends as ``stuck``.
+Each behaviour follows the last as soon as that one has shown it did not get the pair out
+of the stall's circle (:data:`_SHOWS_S` after a back-off, :data:`_SWITCH_SHOWS_S` after a
+switch). After ``CycleParams.recovery_give_up_s`` of the stall, or after the last
+behaviour, the robot gives up: it stops, saying where and what it tried
+(``"stuck at (x, y): tried …"``), and an episode ends as ``stuck``. A person pushing
+against the robot in the open (:meth:`Recovery.negotiating`) is a disagreement, not a
+deadlock: then each behaviour waits :data:`_PATIENT` times as long, each is a stall of
+its own, and there is no give-up bound but the episode's. Once the pair gets going again
+(it leaves the stall's circle and keeps moving for :data:`_GOING_AGAIN_S`), the next
+stall starts from the first behaviour.
 """
 
 from __future__ import annotations
@@ -50,6 +59,11 @@ _STALL_R2 = _STALL_RADIUS_M * _STALL_RADIUS_M
 _BACK_OFF_M = 1.0  # how far the first back-off looks for room (the second: twice)
 _BACK_OFF_S = 3.0  # how long a back-off lasts at most
 _GOING_AGAIN_S = 10.0  # moving this long after a recovery: the next stall starts afresh
+_SHOWS_S = 1.0  # a back-off ended this long ago has shown whether it got the pair out
+_SWITCH_SHOWS_S = 2.0  # so has a formation switch (the person walks to the new slot)
+_PROBE_S, _PROBE_M = 1.0, 0.05  # a back-off that has not moved the bar this far this soon ends
+_OPEN_M = 0.3  # every body this far from obstacles: the pair is in the open
+_PATIENT = 1.5  # a person pushing against the robot: each behaviour this many times later
 BEHAVIOURS = ("back off", "other formation", "back off further")
 
 
@@ -76,10 +90,14 @@ class Recovery:
         """No stall seen, no behaviour tried."""
         self.anchor: XY = (math.inf, math.inf)
         self.since = 0.0
+        self.due: float | None = None  # the next behaviour's time, if not since + after
+        self._shown = False  # due is when the last behaviour has shown what it did
+        self.patient = False  # the behaviour on began with the person pushing against
         self.tried = 0  # behaviours tried since the pair last got going
         self.count = 0  # recoveries this episode
         self.waypoint: XY | None = None  # a back-off's, while it lasts
         self.until = -math.inf
+        self._begun: tuple[float, XY] = (-math.inf, (math.inf, math.inf))  # a back-off's start
         self.going_since: float | None = None
         self.gave_up = False
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
@@ -106,10 +124,12 @@ class Recovery:
         """The waypoint the tick steers for: a back-off's, or the route's."""
         return self.navigator.waypoint if self.waypoint is None else self.waypoint
 
-    def steer(self, t: float, c: XY, goal_reached: bool, events: list[Event]) -> XY | str:
-        """The tick's waypoint (:attr:`target`), with the behaviour a stall of the bar's
-        midpoint ``c`` starts now (announced in ``events``); why the robot stops, once it
-        has tried them all."""
+    def steer(self, t: float, at: tuple[XY, XY, int], goal_reached: bool, events: list[Event]):
+        """The tick's waypoint (:attr:`target`), with the behaviour a stall starts now
+        (announced in ``events``); why the robot stops, once it has given up. ``at`` is
+        the bar's midpoint ``c``, the robot's position and the roles (a
+        :class:`~cocarry.model.roles.RolePair` number) of the last tick."""
+        c, base, roles = at
         if self.waypoint is None and self.going_since is None and not goal_reached:
             dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]  # the usual tick: within
             if dx * dx + dy * dy <= _STALL_R2 and t - self.since < self._after:  # the circle,
@@ -119,11 +139,11 @@ class Recovery:
         if goal_reached:
             return self.navigator.waypoint
         mine = self.intentions
-        behaviour = self.watch(t, c, self._passing)
+        behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
             return self.give_up_reason()
         if behaviour in ("back off", "back off further"):
-            if not self.back_off(t, c, behaviour == "back off further", events):
+            if not self.back_off(t, c, base, behaviour == "back off further", events):
                 events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
         elif behaviour == "replan":  # a back-off has ended
             self.navigator.next_update = -math.inf  # the route from where the pair is
@@ -138,25 +158,40 @@ class Recovery:
         narrow = any(i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active)
         return narrow and not mine.own_in_line
 
-    def watch(self, t: float, c: XY, in_passage: Callable[[], bool] = bool) -> str:
+    def watch(
+        self,
+        t: float,
+        c: XY,
+        in_passage: Callable[[], bool] = bool,
+        against: Callable[[], bool] = bool,
+    ) -> str:
         """Fed each running tick with the bar's midpoint ``c``: the behaviour to start now
-        (one of :data:`BEHAVIOURS`), ``"replan"`` as a back-off ends, ``"give up"`` after
-        the last behaviour, or ``""``. None while ``in_passage()`` (in line through a narrow
-        passage, where the pair creeps as the person works it through; asked only when a
-        stall is due)."""
+        (one of :data:`BEHAVIOURS`), ``"replan"`` as a back-off ends, ``"give up"``, or
+        ``""``. None while ``in_passage()`` (in line through a narrow passage, where the
+        pair creeps as the person works it through); each later while ``against()`` (the
+        person pushes against the robot). Both are asked only when a behaviour is due."""
         after = self._after
         if after <= 0.0 or self.gave_up:
             return ""
         if self.waypoint is not None:  # backing off: until there, or for its time
             there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
+            begun_t, begun_c = self._begun
+            if t - begun_t >= _PROBE_S and math.dist(c, begun_c) < _PROBE_M:
+                there = True  # it does not get the pair anywhere: on to the next
+            if self._out_of_time(t):
+                self.waypoint, self.gave_up = None, True
+                return "give up"
             if t >= self.until or there:
                 self.waypoint = None
-                self.anchor, self.since = c, t
+                if self.patient:  # as a stall of its own
+                    self._restart(c, t)
+                else:
+                    self.due, self._shown = t + _SHOWS_S, True
                 return "replan"  # the route from where the pair has got to
             return ""
         dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
         if dx * dx + dy * dy > _STALL_R2:
-            self.anchor, self.since = c, t
+            self._restart(c, t)
             if self.tried and self.going_since is None:
                 self.going_since = t
             return ""
@@ -164,28 +199,48 @@ class Recovery:
             self.going_since = None  # it stopped again: not going yet
         if self.tried and self.going_since is not None and t - self.going_since >= _GOING_AGAIN_S:
             self.tried, self.going_since = 0, None
-        if t - self.since < after:
+        out_of_time = self._out_of_time(t)
+        if not out_of_time and t < (self.since + after if self.due is None else self.due):
             return ""
         if in_passage() or math.dist(c, self.goal) <= self.params.planner.settle_radius_m:
-            self.anchor, self.since = c, t  # creeping through, or resting at the goal
+            self._restart(c, t)  # creeping through, or resting at the goal
             return ""
-        self.anchor, self.since = c, t
-        if self.tried >= len(BEHAVIOURS):
+        if not out_of_time:
+            self.patient = against()
+            if self.patient and not self._shown and t - self.since < _PATIENT * after:
+                return ""  # they may be saying where not to go (paper3): later
+        if out_of_time or self.tried >= len(BEHAVIOURS):
             self.gave_up = True
             return "give up"
         behaviour = BEHAVIOURS[self.tried]
         self.tried += 1
         self.count += 1
+        if self.patient:
+            self._restart(c, t)
+        elif behaviour == "other formation":
+            self.due, self._shown = t + _SWITCH_SHOWS_S, True
         return behaviour
+
+    def _restart(self, c: XY, t: float) -> None:
+        """A stall's circle from ``c`` at ``t``: no behaviour due before ``recovery_after_s``."""
+        self.anchor, self.since, self.due = c, t, None
+        self._shown = False
+
+    def _out_of_time(self, t: float) -> bool:
+        """Whether a stall the robot has tried something on, not negotiating, has lasted
+        ``recovery_give_up_s``."""
+        long = t - self.since >= self.params.recovery_give_up_s
+        return self.tried > 0 and not self.patient and long
 
     def give_up_reason(self) -> str:
         """Why the robot stopped for good: where, and what it tried."""
         where = f"({self.anchor[0]:.2f}, {self.anchor[1]:.2f})"
-        return f"stuck at {where}: tried " + ", ".join(BEHAVIOURS)
+        return f"stuck at {where}: tried " + (", ".join(BEHAVIOURS[: self.tried]) or "nothing")
 
-    def back_off(self, t: float, c: XY, further: bool, events: list[Event]) -> bool:
+    def back_off(self, t: float, c: XY, base: XY, further: bool, events: list[Event]) -> bool:
         """Start backing off from ``c`` to the roomiest place within reach (twice as far
-        ``further``); False when no place has more room than here."""
+        ``further``) on the side away from what the pair is pressed against (``base`` is
+        the robot's position); False when no place there has more room than here."""
         g = self.grid
         reach = _BACK_OFF_M * (2.0 if further else 1.0)
         row0, col0 = g.cell_of(c[0], c[1])
@@ -194,10 +249,50 @@ class Recovery:
         window = g.clearance_m[r0 : row0 + n + 1, c0 : col0 + n + 1]
         rows, cols = np.ogrid[r0 : r0 + window.shape[0], c0 : c0 + window.shape[1]]
         room = np.where((rows - row0) ** 2 + (cols - col0) ** 2 <= n * n, window, -np.inf)
+        away = self._away(c, base)
+        room = np.where((rows - row0) * away[1] + (cols - col0) * away[0] >= 0.0, room, -np.inf)
         best = np.unravel_index(int(np.argmax(room)), room.shape)
         if not room[best] > g.clearance_m[row0, col0]:
             return False  # nowhere roomier within reach
         x, y = g.centre_of(r0 + int(best[0]), c0 + int(best[1]))
         self.waypoint, self.until = (x, y), t + _BACK_OFF_S * (2.0 if further else 1.0)
+        self._begun = (t, c)
         events.append(event(EventKind.RECOVERY, f"back off to ({x:.2f}, {y:.2f}), then replan"))
         return True
+
+    def _away(self, c: XY, base: XY) -> XY:
+        """The direction ``(x, y)`` the clearance rises in at whichever of the base, the
+        bar's midpoint and its far end is nearest an obstacle (for its size); ``(0, 0)``
+        where the grid is flat or at its edge there."""
+        _, row, col = self._tightest(c, base)
+        if row < 0:
+            return (0.0, 0.0)
+        cl = self.grid.clearance_m
+        return (
+            float(cl[row, col + 1]) - float(cl[row, col - 1]),
+            float(cl[row + 1, col]) - float(cl[row - 1, col]),
+        )
+
+    def _tightest(self, c: XY, base: XY) -> tuple[float, int, int]:
+        """The room (m) of whichever of the base, the bar's midpoint and its far end is
+        nearest an obstacle for its size, and its cell (``-1, -1``: all at the grid's
+        edge)."""
+        g, geo = self.grid, self.params.geometry
+        far = (2.0 * c[0] - base[0], 2.0 * c[1] - base[1])
+        rows, cols = g.clearance_m.shape
+        tightest, where = math.inf, (-1, -1)
+        for (x, y), size in ((base, geo.robot_radius_m), (c, 0.0), (far, geo.human_radius_m)):
+            row, col = g.cell_of(x, y)
+            if 1 <= row < rows - 1 and 1 <= col < cols - 1:
+                room = float(g.clearance_m[row, col]) - size
+                if room < tightest:
+                    tightest, where = room, (row, col)
+        return tightest, where[0], where[1]
+
+    def negotiating(self, c: XY, base: XY, roles: int) -> bool:
+        """Whether the person pushes against the robot with nothing holding the pair: the
+        roles read them adversarial, and every body has :data:`_OPEN_M` of room. That is
+        a disagreement (``paper3``'s hidden forbidden route: the person stands against the
+        robot in the open for 6–11 s before it gives way), not a deadlock at an obstacle,
+        and the robot is patient with it (see the module)."""
+        return roles == RolePair.OPPOSED and self._tightest(c, base)[0] >= _OPEN_M
