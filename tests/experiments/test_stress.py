@@ -224,6 +224,32 @@ def test_a_stall_ends_in_giving_up_after_recovery_give_up_s_whatever_is_left_to_
     )
 
 
+def test_a_back_off_that_gets_the_pair_out_of_the_circle_starts_the_stall_afresh():
+    """Stalled from t = 0; the back-off at 4 s moves the midpoint 0.5 m by 5 s, where it
+    stops again. The stall's circle moves with it at 5 s, as the episode's own watch
+    counts, so the give-up bound (9 s) runs from there: the back-off runs its 3 s, the
+    other formation comes 1 s later (8 s), back off further 2 s after that, over at 11 s
+    (it does not move the pair), and the give-up at 12 s, after the last behaviour, not
+    at 9 s."""
+    from cocarry.params import CycleParams
+    from cocarry.planning import ObstacleMap, rasterise
+
+    grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
+    rec = _recovery(CycleParams(), grid, (3.5, 2.0))
+    said = []
+    for t in np.arange(0.0, 14.0, 0.25):
+        c = (0.6, 2.0) if t < 5.0 else (1.1, 2.0)
+        w = rec.watch(t, c)
+        if w.startswith("back off"):
+            assert rec.back_off(t, c, (c[0] + 0.6, 2.0), w == "back off further", [])
+        said += [(t, w)] if w else []
+    assert rec.anchor == (1.1, 2.0) and rec.since == 5.0
+    assert said == [
+        (4.0, "back off"), (7.0, "replan"), (8.0, "other formation"),
+        (10.0, "back off further"), (11.0, "replan"), (12.0, "give up"),
+    ]  # fmt: skip
+
+
 def test_a_person_pushing_against_the_robot_gets_the_old_patience():
     """While the roles read the person adversarial (they may be saying where not to go,
     paper3), each behaviour comes 1.5 times later, each a stall of its own, and no

@@ -174,6 +174,11 @@ class Recovery:
         if after <= 0.0 or self.gave_up:
             return ""
         if self.waypoint is not None:  # backing off: until there, or for its time
+            dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
+            if dx * dx + dy * dy > _STALL_R2:  # out of the circle: any stall starts afresh
+                self.anchor, self.since = c, t  # (as the episode's own watch counts it)
+                if self.going_since is None:
+                    self.going_since = t
             there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
             begun_t, begun_c = self._begun
             if t - begun_t >= _PROBE_S and math.dist(c, begun_c) < _PROBE_M:
