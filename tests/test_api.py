@@ -30,6 +30,44 @@ def test_simulate_from_python_gives_the_command_lines_episode(tmp_path):
         cocarry.simulate("paper3", set={"awareness.w_hh": 2})
 
 
+_SIMULATE = """import runpy, sys
+sys.argv = ["cocarry", "simulate", "paper1", "--out", *sys.argv[1:]]
+try:
+    runpy.run_module("cocarry", run_name="__main__")
+except SystemExit:
+    pass
+print("numba imported:", "numba" in sys.modules)
+"""
+
+
+def test_simulate_runs_plain_unless_asked_compiled_with_the_same_trace(tmp_path):
+    """One of the paper's episodes: `cocarry simulate` never imports numba (loading it and
+    the kernels costs what they save there); `--compiled` does, and writes the same
+    trace.csv to the byte. In-process, the command leaves the compiled paths as they
+    were."""
+    import subprocess
+    import sys
+
+    from cocarry import jit
+    from cocarry.planning import kernels
+
+    def simulate(*args: str) -> str:
+        done = subprocess.run(
+            [sys.executable, "-c", _SIMULATE, *args], capture_output=True, text=True, check=True
+        )
+        return done.stdout.strip().splitlines()[-1]
+
+    assert simulate(str(tmp_path / "plain")) == "numba imported: False"
+    if kernels.HAVE_NUMBA:
+        assert simulate(str(tmp_path / "compiled"), "--compiled") == "numba imported: True"
+        plain, compiled = (tmp_path / k / "trace.csv" for k in ("plain", "compiled"))
+        assert plain.read_bytes() == compiled.read_bytes()
+    before = jit.ENABLED
+    result = CliRunner().invoke(app, ["simulate", "paper1", "--out", str(tmp_path / "in")])
+    assert result.exit_code == 0, result.output
+    assert jit.ENABLED is before
+
+
 def test_params_lists_every_parameter_with_its_default():
     from cocarry.params import CycleParams
 

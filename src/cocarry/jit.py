@@ -16,6 +16,7 @@ Numba is imported on first use (it costs 0.4 s), and nothing here is needed with
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import sys
@@ -301,6 +302,19 @@ def compile_family(
         return twins[plain]
 
     return types.SimpleNamespace(**{f.__name__: twin(f) for f in functions})
+
+
+@contextlib.contextmanager
+def compiled_only(wanted: bool):
+    """Within it, the compiled paths run only if ``wanted`` (and :data:`ENABLED` was on);
+    :data:`ENABLED` is as before afterwards."""
+    global ENABLED
+    previous = ENABLED
+    ENABLED = previous and wanted
+    try:
+        yield
+    finally:
+        ENABLED = previous
 
 
 def fixed(twin: Callable, example: Sequence[object]) -> Callable:

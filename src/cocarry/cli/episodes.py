@@ -159,69 +159,80 @@ def simulate(
         help="Change a parameter, e.g. awareness.w_h=2 (again for more; cocarry params lists "
         "them).",
     ),
+    compiled: bool = typer.Option(
+        False,
+        "--compiled",
+        help="Run the compiled kernels (the extra fast), for a long episode: loading them "
+        "takes longer than one of the paper's episodes runs without them (same results).",
+    ),
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from cocarry.experiments.episode import run_episode
-    from cocarry.experiments.outputs import write_episode
-    from cocarry.humans.profiles import get_profile
-    from cocarry.scenarios.loader import load_scenario
+    from cocarry import jit
 
-    check_numbers(seed=seed)
-    try:
-        loaded = load_scenario(scenario)
-        profile = get_profile(human)
-    except CocarryError as err:
-        fail(str(err), 2)
-    if set_:
-        loaded = _with_sets(loaded, set_)
-    if infer:
-        from cocarry.scenarios.loader import with_inference
+    with jit.compiled_only(compiled):  # plain: numba is not even imported (performance.md)
+        from cocarry.experiments.episode import run_episode
+        from cocarry.experiments.outputs import write_episode
+        from cocarry.humans.profiles import get_profile
+        from cocarry.scenarios.loader import load_scenario
 
-        loaded = with_inference(loaded)
-    name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
-    out = out or fresh(Path("cocarry-episodes") / f"{name}-{human}-s{seed}")
-    claim_outputs(out, record, (foxglove,))
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed:.1f}/{task.total:.0f} s simulated"),
-        TimeElapsedColumn(),
-        transient=True,
-        disable=not sys.stderr.isatty(),
-    ) as bar:
-        task = bar.add_task(f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s)
-
-        def go(recorder=None):
-            return run_episode(
-                loaded,
-                profile,
-                seed,
-                recorder=recorder,
-                progress=lambda t, total: bar.update(task, completed=t),
-            )
-
+        check_numbers(seed=seed)
         try:
-            with recorders(record, foxglove, live, host, port) as recorder:
-                result = go(recorder)
+            loaded = load_scenario(scenario)
+            profile = get_profile(human)
         except CocarryError as err:
             fail(str(err), 2)
-    if gif:
-        typer.echo("cocarry: drawing the animation, episode.gif (about a minute)…", err=True)
-    try:
-        write_episode(result, loaded, out, gif=gif)
-    except OSError as err:
-        fail(f"{out}: cannot write results: {err.strerror}", 2)
-    m = result.metrics
-    typer.echo(
-        f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
-        f"({m['failure'] or m['end_reason']}) in {m['time_s']:.1f} s, "
-        f"{m['collisions']} collisions, "
-        f"peak force {m['peak_human_force_N']:.0f} N, human "
-        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
-        + f" → {out}"
-    )
+        if set_:
+            loaded = _with_sets(loaded, set_)
+        if infer:
+            from cocarry.scenarios.loader import with_inference
+
+            loaded = with_inference(loaded)
+        name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
+        out = out or fresh(Path("cocarry-episodes") / f"{name}-{human}-s{seed}")
+        claim_outputs(out, record, (foxglove,))
+        with Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed:.1f}/{task.total:.0f} s simulated"),
+            TimeElapsedColumn(),
+            transient=True,
+            disable=not sys.stderr.isatty(),
+        ) as bar:
+            task = bar.add_task(
+                f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s
+            )
+
+            def go(recorder=None):
+                return run_episode(
+                    loaded,
+                    profile,
+                    seed,
+                    recorder=recorder,
+                    progress=lambda t, total: bar.update(task, completed=t),
+                )
+
+            try:
+                with recorders(record, foxglove, live, host, port) as recorder:
+                    result = go(recorder)
+            except CocarryError as err:
+                fail(str(err), 2)
+        if gif:
+            typer.echo("cocarry: drawing the animation, episode.gif (about a minute)…", err=True)
+        try:
+            write_episode(result, loaded, out, gif=gif)
+        except OSError as err:
+            fail(f"{out}: cannot write results: {err.strerror}", 2)
+        m = result.metrics
+        typer.echo(
+            f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
+            f"({m['failure'] or m['end_reason']}) in {m['time_s']:.1f} s, "
+            f"{m['collisions']} collisions, "
+            f"peak force {m['peak_human_force_N']:.0f} N, human "
+            + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+            + f" → {out}"
+        )
 
 
 @app.command()

@@ -40,24 +40,62 @@ lets a 4000 × 4000 grid plan in well under a gigabyte.
 
 from __future__ import annotations
 
+import importlib.util
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
 from cocarry import jit
 
-try:  # the extra ``fast``
-    njit = jit.import_numba().njit
+# the extra ``fast``: installed, it is imported when a kernel first runs (0.4 s and
+# 70 MiB), not with this module: a process that plans with numpy alone never pays it
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    HAVE_NUMBA = False
 
-    def njit(*args, **kwargs):  # the same source runs, slowly, as plain Python
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
+class _Deferred:
+    """A kernel compiled on first use: then numba is imported and every deferred kernel
+    of the module is put in its place (they call each other by their module's names)."""
+
+    def __init__(self, plain: Callable, options: dict) -> None:
+        self.plain, self.options = plain, options
+        self.compiled: Callable | None = None
+
+    def __call__(self, *args):
+        return self.twin()(*args)
+
+    def twin(self) -> Callable:
+        """The compiled function (numba's dispatcher)."""
+        if self.compiled is None:
+            numba_njit = jit.import_numba().njit
+            for kernel in _DEFERRED:
+                if kernel.compiled is None:
+                    kernel.compiled = numba_njit(**kernel.options)(kernel.plain)
+                    kernel.plain.__globals__[kernel.plain.__name__] = kernel.compiled
+        return self.compiled  # type: ignore[return-value]
+
+
+_DEFERRED: list[_Deferred] = []
+
+
+def njit(**options) -> Callable[[Callable], Callable]:
+    """numba's ``njit(**options)``, deferred to the kernel's first use (:class:`_Deferred`);
+    without numba the same source runs, slowly, as plain Python."""
+
+    def wrap(plain: Callable) -> Callable:
+        if not HAVE_NUMBA:
+            return plain
+        _DEFERRED.append(_Deferred(plain, options))
+        return _DEFERRED[-1]
+
+    return wrap
+
+
+def compiled(kernel: Callable) -> Callable:
+    """The compiled twin of a kernel made with :func:`njit` (the kernel itself if it is
+    not deferred, or compiled already)."""
+    return kernel.twin() if isinstance(kernel, _Deferred) else kernel
 
 
 STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
@@ -413,5 +451,5 @@ class LazySearch:
         (C-ordered, made here and in ``search``), and the numbers are cast above."""
         entry = self._entries.get(kernel)
         if entry is None:
-            entry = self._entries[kernel] = jit.fixed(kernel, args)
+            entry = self._entries[kernel] = jit.fixed(compiled(kernel), args)
         return entry(*args)

@@ -317,7 +317,10 @@ class GridPlanner:
             raise ImportError("the numba engine needs the fast extra: pip install 'cocarry[fast]'")
         self.grid = grid
         self.params = params or PlannerParams()
-        self.engine = "numba" if engine == "auto" and kernels.HAVE_NUMBA else engine
+        from cocarry import jit
+
+        compiled = kernels.HAVE_NUMBA and jit.ENABLED  # (off: numba is not even imported)
+        self.engine = "numba" if engine == "auto" and compiled else engine
         if self.engine == "auto":
             self.engine = "scipy"
         self._lengths = np.array([math.hypot(dr, dc) for dr, dc in STEPS]) * grid.resolution_m
