@@ -173,27 +173,8 @@ class Recovery:
         after = self._after
         if after <= 0.0 or self.gave_up:
             return ""
-        if self.waypoint is not None:  # backing off: until there, or for its time
-            dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
-            if dx * dx + dy * dy > _STALL_R2:  # out of the circle: any stall starts afresh
-                self.anchor, self.since = c, t  # (as the episode's own watch counts it)
-                if self.going_since is None:
-                    self.going_since = t
-            there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
-            begun_t, begun_c = self._begun
-            if t - begun_t >= _PROBE_S and math.dist(c, begun_c) < _PROBE_M:
-                there = True  # it does not get the pair anywhere: on to the next
-            if self._out_of_time(t):
-                self.waypoint, self.gave_up = None, True
-                return "give up"
-            if t >= self.until or there:
-                self.waypoint = None
-                if self.patient:  # as a stall of its own
-                    self._restart(c, t)
-                else:
-                    self.due, self._shown = t + _SHOWS_S, True
-                return "replan"  # the route from where the pair has got to
-            return ""
+        if self.waypoint is not None:
+            return self._backing_off(t, c)
         dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
         if dx * dx + dy * dy > _STALL_R2:
             self._restart(c, t)
@@ -225,6 +206,30 @@ class Recovery:
         elif behaviour == "other formation":
             self.due, self._shown = t + _SWITCH_SHOWS_S, True
         return behaviour
+
+    def _backing_off(self, t: float, c: XY) -> str:
+        """:meth:`watch` while a back-off is on: ``"replan"`` as it ends (there, out of its
+        time, or not getting the pair anywhere), ``"give up"`` out of the stall's time."""
+        dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
+        if dx * dx + dy * dy > _STALL_R2:  # out of the circle: any stall starts afresh
+            self.anchor, self.since = c, t  # (as the episode's own watch counts it)
+            if self.going_since is None:
+                self.going_since = t
+        there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
+        begun_t, begun_c = self._begun
+        if t - begun_t >= _PROBE_S and math.dist(c, begun_c) < _PROBE_M:
+            there = True  # it does not get the pair anywhere: on to the next
+        if self._out_of_time(t):
+            self.waypoint, self.gave_up = None, True
+            return "give up"
+        if t >= self.until or there:
+            self.waypoint = None
+            if self.patient:  # as a stall of its own
+                self._restart(c, t)
+            else:
+                self.due, self._shown = t + _SHOWS_S, True
+            return "replan"  # the route from where the pair has got to
+        return ""
 
     def _restart(self, c: XY, t: float) -> None:
         """A stall's circle from ``c`` at ``t``: no behaviour due before ``recovery_after_s``."""
