@@ -16,9 +16,9 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from cocarry import jit
 from cocarry.errors import InvalidInputError
-from cocarry.planning.kernels import HAVE_NUMBA, njit
+from cocarry.planning import kernels
+from cocarry.planning.kernels import njit
 from cocarry.planning.obstacles import ObstacleMap
 
 
@@ -121,7 +121,7 @@ def distance_to_nearest_blocked(free: NDArray[np.bool_]) -> NDArray[np.float64]:
     the nearest double: the same numbers as scipy's ``distance_transform_edt``, which is
     what runs without numba (it costs 0.65 s to import; this, compiled, a few ms).
     """
-    if HAVE_NUMBA and jit.ENABLED:
+    if kernels.in_use():
         squared = np.empty(free.shape, dtype=np.int64)
         _squared_distances(np.ascontiguousarray(free), squared)
     elif free.shape[0] * free.shape[1] ** 2 <= _BRUTE_FORCE_WORK:

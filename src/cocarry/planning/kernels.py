@@ -92,6 +92,12 @@ def njit(**options) -> Callable[[Callable], Callable]:
     return wrap
 
 
+def in_use() -> bool:
+    """Whether the compiled kernels run: numba installed and :data:`cocarry.jit.ENABLED`
+    on (off, numba is not even imported)."""
+    return HAVE_NUMBA and jit.ENABLED
+
+
 def compiled(kernel: Callable) -> Callable:
     """The compiled twin of a kernel made with :func:`njit` (the kernel itself if it is
     not deferred, or compiled already)."""

@@ -317,10 +317,7 @@ class GridPlanner:
             raise ImportError("the numba engine needs the fast extra: pip install 'cocarry[fast]'")
         self.grid = grid
         self.params = params or PlannerParams()
-        from cocarry import jit
-
-        compiled = kernels.HAVE_NUMBA and jit.ENABLED  # (off: numba is not even imported)
-        self.engine = "numba" if engine == "auto" and compiled else engine
+        self.engine = "numba" if engine == "auto" and kernels.in_use() else engine
         if self.engine == "auto":
             self.engine = "scipy"
         self._lengths = np.array([math.hypot(dr, dc) for dr, dc in STEPS]) * grid.resolution_m
