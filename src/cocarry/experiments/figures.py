@@ -1,6 +1,8 @@
-"""Figures of one episode with matplotlib, drawn from its results only (never while
-stepping): the animation (``--gif``), a scenario's layout, and the map that the run's
-figures share. ``trajectory.png`` is drawn by :mod:`cocarry.experiments.picture`."""
+"""Figures with matplotlib, drawn from results only (never while stepping): an episode's
+animation (``--gif``), a scenario's layout, and the map they share; the sweep's and the
+inference's figures save through :func:`save_figure`. ``trajectory.png`` and the run's
+figures are drawn with Pillow (:mod:`cocarry.experiments.picture`,
+:mod:`cocarry.experiments.run_figures`)."""
 
 from __future__ import annotations
 
@@ -19,6 +21,17 @@ from matplotlib.patches import Polygon as PolygonPatch
 if TYPE_CHECKING:
     from cocarry.experiments.episode import EpisodeResult
     from cocarry.scenarios.loader import LoadedScenario
+
+
+def save_figure(fig: plt.Figure, path: Path, dpi: int = 110) -> None:
+    """Save through a temporary file, so a half-drawn figure never replaces a good one."""
+    from cocarry.files import staged
+
+    try:
+        with staged(path, suffix=path.suffix) as tmp:
+            fig.savefig(tmp, dpi=dpi)
+    finally:
+        plt.close(fig)
 
 
 def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:

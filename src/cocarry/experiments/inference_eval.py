@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from cocarry.experiments.protocol import VOLUNTEERS, EpisodeSpec
-from cocarry.files import staged
 from cocarry.scenarios.loader import BUILTIN
 
 HELDOUT = ("fine-route", "cluttered")
@@ -188,10 +187,7 @@ def failed_episodes(episodes: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def inference_figure(section: dict[str, Any], path: Path) -> None:
     """Effort and time from the sign to the replan, per volunteer, in the three conditions."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cocarry.experiments.figures import plt, save_figure
 
     labels = {
         "map3_paper": "map 3 (paper: no buttons)",
@@ -226,8 +222,4 @@ def inference_figure(section: dict[str, Any], path: Path) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle("Inferring the unpressed intention (bars: means; dots: seeds)")
     fig.tight_layout()
-    try:
-        with staged(path, suffix=path.suffix) as tmp:
-            fig.savefig(tmp, dpi=110)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)

@@ -1,24 +1,25 @@
-"""An episode's picture, ``trajectory.png``, drawn with Pillow: a twentieth of matplotlib's
-cost (no 0.8 s import, about 0.05 s a picture), so every episode of a run can have one.
+"""An episode's picture, ``trajectory.png``, drawn with Pillow (:mod:`.drawing`): a
+twentieth of matplotlib's cost (no 0.8 s import, about 0.05 s a picture), so every
+episode of a run can have one.
 
-The run's summary figures (the paper's Fig. 4 and 5, the trajectories of all experiments)
-stay matplotlib's (:mod:`cocarry.experiments.run_figures`); this module draws what one
-episode needs: the map, what only the person knows, the routes, the pair over time
-coloured by the person's role, the button presses and any contact, a legend of what
-occurs, and a title that says how it ended and why.
+It draws what one episode needs: the map, what only the person knows, the routes, the
+pair over time coloured by the person's role, the button presses and any contact, a
+legend of what occurs, and a title that says how it ended and why. The map
+(:class:`Canvas`, :func:`draw_map`) also serves the run's ``trajectories.png``
+(:mod:`cocarry.experiments.run_figures`).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cocarry.events import EventKind, parse_all
+from cocarry.experiments.drawing import SUPERSAMPLE, Drawing, rgba
 from cocarry.types import Role
 
 if TYPE_CHECKING:
@@ -33,16 +34,9 @@ ROLE_COLOURS = {
     Role.ADVERSARIAL.value: "#e31a1c",
 }
 ROUTE, ROBOT, PERSON, PRESS, CONTACT = "#1f78b4", "#000000", "#b15928", "#ff7f00", "#ff0000"
-SUPERSAMPLE = 2  # drawn at twice the size and scaled down: smooth lines without antialiasing
 
 
-def rgba(colour: str, alpha: float = 1.0) -> tuple[int, int, int, int]:
-    """``#rrggbb`` as an RGBA tuple with ``alpha`` in [0, 1]."""
-    red, green, blue = (int(colour[i : i + 2], 16) for i in (1, 3, 5))
-    return red, green, blue, round(255 * alpha)
-
-
-class Canvas:
+class Canvas(Drawing):
     """A map in metres drawn into pixels: a plot area with metre ticks, a title above and
     room for a legend on the right."""
 
@@ -53,8 +47,6 @@ class Canvas:
         legend_px: int = 210,
         title_lines: int = 2,
     ):
-        from PIL import Image, ImageDraw
-
         x0, y0, x1, y1 = bounds
         self.x0, self.y1 = x0 - 0.2, y1 + 0.2
         span_x, span_y = (x1 - x0) + 0.4, (y1 - y0) + 0.4
@@ -62,62 +54,15 @@ class Canvas:
         self.px_per_m = k * plot_px / max(span_x, span_y)
         self.left, self.top = k * 56, k * (14 + 18 * title_lines)
         plot_w, plot_h = round(span_x * self.px_per_m), round(span_y * self.px_per_m)
+        self.legend_x = self.left + plot_w + k * 16
+        super().__init__((self.legend_x + k * legend_px, self.top + plot_h + k * 44))
         self.plot = (self.left, self.top, self.left + plot_w, self.top + plot_h)
-        self.legend_x = self.plot[2] + k * 16
-        size = (self.legend_x + k * legend_px, self.plot[3] + k * 44)
-        self.image = Image.new("RGB", size, "white")
-        self.draw = ImageDraw.Draw(self.image, "RGBA")
-        self._fonts: dict[int, object] = {}
-
-    def font(self, size: int):
-        from PIL import ImageFont
-
-        if size not in self._fonts:
-            self._fonts[size] = ImageFont.load_default(size=SUPERSAMPLE * size)
-        return self._fonts[size]
 
     def px(self, x: float, y: float) -> tuple[float, float]:
         return (
             self.left + (x - self.x0) * self.px_per_m,
             self.top + (self.y1 - y) * self.px_per_m,
         )
-
-    def pts(self, points: Iterable[Sequence[float]]) -> list[tuple[float, float]]:
-        return [self.px(float(p[0]), float(p[1])) for p in points]
-
-    def w(self, width: float) -> int:
-        return max(1, round(SUPERSAMPLE * width))
-
-    def polygon(self, points, fill=None, outline=None, width: float = 1.0) -> None:
-        self.draw.polygon(self.pts(points), fill=fill, outline=outline, width=self.w(width))
-
-    def line(self, points, colour, width: float = 1.0, dash: float = 0.0) -> None:
-        """A polyline; ``dash`` > 0 draws it in dashes of that many pixels."""
-        xy = _thinned(self.pts(points), SUPERSAMPLE * 1.5)
-        if len(xy) < 2:
-            return
-        if dash <= 0:
-            self.draw.line(xy, fill=colour, width=self.w(width), joint="curve")
-            return
-        on, run = True, SUPERSAMPLE * dash
-        left = run
-        for (ax, ay), (bx, by) in itertools.pairwise(xy):
-            seg = math.hypot(bx - ax, by - ay)
-            done = 0.0
-            while done < seg:
-                step = min(left, seg - done)
-                if on:
-                    f0, f1 = done / seg, (done + step) / seg
-                    self.draw.line(
-                        [(ax + (bx - ax) * f0, ay + (by - ay) * f0),
-                         (ax + (bx - ax) * f1, ay + (by - ay) * f1)],
-                        fill=colour,
-                        width=self.w(width),
-                    )  # fmt: skip
-                done += step
-                left -= step
-                if left <= 1e-9:
-                    on, left = not on, run
 
     def circle(self, centre, radius_m: float, outline, width: float = 1.0, fill=None) -> None:
         cx, cy = self.px(*centre)
@@ -128,30 +73,7 @@ class Canvas:
 
     def marker(self, centre, shape: str, colour, size: float = 10.0) -> None:
         """A marker of ``size`` pixels: ``^`` triangle, ``*`` star, ``P`` plus, ``X`` cross."""
-        self._marker_px(self.px(*centre), shape, colour, size)
-
-    def _marker_px(self, at: tuple[float, float], shape: str, colour, size: float) -> None:
-        cx, cy = at
-        r = SUPERSAMPLE * size / 2
-        edge = (0, 0, 0, 255)
-        if shape == "^":
-            pts = [(cx, cy - r), (cx - r, cy + 0.8 * r), (cx + r, cy + 0.8 * r)]
-        elif shape == "*":
-            pts = [
-                (cx + (r if i % 2 == 0 else 0.45 * r) * math.sin(i * math.pi / 5),
-                 cy - (r if i % 2 == 0 else 0.45 * r) * math.cos(i * math.pi / 5))
-                for i in range(10)
-            ]  # fmt: skip
-        else:  # a plus, or a cross: the plus turned by 45°
-            t, turn = 0.34 * r, (math.pi / 4 if shape == "X" else 0.0)
-            base = [(t, r), (t, t), (r, t), (r, -t), (t, -t), (t, -r)]
-            base += [(-x, -y) for x, y in base]
-            c, s = math.cos(turn), math.sin(turn)
-            pts = [(cx + x * c - y * s, cy + x * s + y * c) for x, y in base]
-        self.draw.polygon(pts, fill=colour, outline=edge, width=SUPERSAMPLE)
-
-    def text(self, xy_px, text: str, colour="#000000", size: int = 11, anchor="la") -> None:
-        self.draw.text(xy_px, text, fill=colour, font=self.font(size), anchor=anchor)
+        self.marker_px(self.px(*centre), shape, colour, size)
 
     def label(self, centre, text: str, colour="#000000", size: int = 10, dx=8, dy=-14) -> None:
         """Text beside a point of the map, ``dx``, ``dy`` pixels off."""
@@ -179,26 +101,8 @@ class Canvas:
         self.text((SUPERSAMPLE * 6, (y0 + y1) / 2), "y (m)", size=11, anchor="lm")
 
     def legend(self, entries: Sequence[tuple[str, str, str]]) -> None:
-        """Rows of (kind, colour, text); kind is ``line``, ``dash`` or a marker shape."""
-        k = SUPERSAMPLE
-        x, y = self.legend_x, self.top
-        for kind, colour, text in entries:
-            mid = y + k * 8
-            if kind in ("line", "dash", "thick"):
-                width = 3 if kind == "thick" else 1.2
-                if kind == "dash":
-                    for i in range(3):
-                        a = x + k * 8 * i
-                        self.draw.line([(a, mid), (a + k * 5, mid)], fill=colour, width=self.w(1.2))
-                else:
-                    self.draw.line([(x, mid), (x + k * 22, mid)], fill=colour, width=self.w(width))
-            else:  # a marker, drawn where the map would put it
-                self._marker_px((x + 11 * k, mid), kind, colour, 10.0)
-            self.text((x + k * 30, mid), text, size=10, anchor="lm")
-            y += k * 18
-
-    def save(self, path: Path) -> None:
-        self.image.reduce(SUPERSAMPLE).save(path, format="PNG", compress_level=3)
+        """Rows of (kind, colour, text) right of the map (:meth:`Drawing.legend_at`)."""
+        self.legend_at(entries, self.legend_x, self.top)
 
 
 def draw_map(canvas: Canvas, loaded: LoadedScenario) -> None:
@@ -281,19 +185,6 @@ _ANSWERS = (EventKind.ACCEPTED, EventKind.REJECTED)
 def _short(scenario: str) -> str:
     """A scenario as a title names it: a built-in's id, a file's name (not its folders)."""
     return Path(scenario).name if scenario.endswith((".yaml", ".yml")) else scenario
-
-
-def _thinned(xy: list[tuple[float, float]], min_px: float) -> list[tuple[float, float]]:
-    """``xy`` without the points closer than ``min_px`` to the last one kept (the ends stay):
-    a 100 Hz trace has far more points than the picture has pixels."""
-    if len(xy) <= 2:
-        return xy
-    kept = [xy[0]]
-    for p in xy[1:-1]:
-        if abs(p[0] - kept[-1][0]) + abs(p[1] - kept[-1][1]) >= min_px:
-            kept.append(p)
-    kept.append(xy[-1])
-    return kept
 
 
 def role_runs(roles: Sequence[str], running: Sequence[bool]) -> list[tuple[int, int]]:

@@ -1,6 +1,8 @@
 """The protocol's figures: the paper's Fig. 4 and Fig. 5, trajectories and role timelines.
 
-They read episode metrics and traces from disk only.
+They read episode metrics and traces from disk only, and are drawn with Pillow
+(:mod:`.charts`, :mod:`.picture`): no matplotlib import (0.8 s a process), about 0.1 s a
+figure, so the run's last seconds are not spent drawing.
 """
 
 from __future__ import annotations
@@ -9,127 +11,99 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
-from cocarry.experiments.figures import draw_map
-from cocarry.experiments.picture import ROLE_COLOURS
+from cocarry.experiments.charts import Chart
+from cocarry.experiments.drawing import SUPERSAMPLE, Drawing, sheet
+from cocarry.experiments.picture import ROLE_COLOURS, Canvas, draw_map
 from cocarry.experiments.summary import ROLES, read_trace
 from cocarry.files import staged
 
 Traces = Mapping[tuple[str, str, int], Path]
 VOLUNTEER_COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02")
+PAPER_MAPS = (("paper3", "map 3 (buttons disabled)"), ("paper4", "map 4 (buttons enabled)"))
 
 
-def save(fig: plt.Figure, path: Path, dpi: int = 110) -> None:
+def save(drawing: Drawing, path: Path) -> None:
     """Save through a temporary file, so a half-drawn figure never replaces a good one."""
-    try:
-        with staged(path, suffix=path.suffix) as tmp:
-            fig.savefig(tmp, dpi=dpi)
-    finally:
-        plt.close(fig)
+    with staged(path, suffix=path.suffix) as tmp:
+        drawing.save(tmp)
 
 
 def _volunteers(episodes: Sequence[dict[str, Any]]) -> list[str]:
     return sorted({e["human"] for e in episodes})
 
 
+def _first_seed(episodes: Sequence[dict[str, Any]], scenario: str, human: str) -> dict | None:
+    runs = [e for e in episodes if e["scenario"] == scenario and e["human"] == human]
+    return min(runs, key=lambda e: e["seed"]) if runs else None
+
+
 def roles_figure(episodes: Sequence[dict[str, Any]], path: Path) -> None:
     """Fig. 4: the share of each role detected per volunteer, map 3 beside map 4."""
     people = _volunteers(episodes)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
-    for ax, scenario, title in (
-        (axes[0], "paper3", "map 3 (buttons disabled)"),
-        (axes[1], "paper4", "map 4 (buttons enabled)"),
-    ):
-        bottom = np.zeros(len(people))
-        for role in ROLES:
-            share = (
-                np.array(
-                    [
-                        np.mean(
-                            [
-                                e["roles"][role]
-                                for e in episodes
-                                if e["scenario"] == scenario and e["human"] == h
-                            ]
-                            or [0.0]
-                        )
-                        for h in people
-                    ]
-                )
-                * 100
-            )
-            bars = ax.bar(
-                people,
-                share,
-                bottom=bottom,
-                color=ROLE_COLOURS[role],
-                label=role,
-                edgecolor="white",
-            )
-            for bar, value, base in zip(bars, share, bottom, strict=True):
-                if value >= 6:
-                    ax.text(
-                        bar.get_x() + bar.get_width() / 2,
-                        base + value / 2,
-                        f"{value:.0f}%",
-                        ha="center",
-                        va="center",
-                        fontsize=8,
-                        color="white",
-                    )
-            bottom += share
-        ax.set_title(title)
-        ax.set_ylim(0, 100)
-    axes[0].set_ylabel("share of the episode (%)")
-    axes[1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="human role")
-    fig.suptitle("Roles of the person detected by the robot (cf. the paper's Fig. 4)", fontsize=11)
-    fig.tight_layout()
-    save(fig, path)
+    x_range = (-0.5, len(people) - 0.5)
+    panels = []
+    for k, (scenario, title) in enumerate(PAPER_MAPS):
+        last = k == len(PAPER_MAPS) - 1
+        chart = Chart(x_range, (0, 100), (400, 300), title, left=70 if k == 0 else 20,
+                      legend_px=130 if last else 0)  # fmt: skip
+        chart.axes(
+            y_name="share of the episode (%)" if k == 0 else "",
+            x_ticks=[(i, h) for i, h in enumerate(people)],
+            y_labels=k == 0,
+        )
+        for i, human in enumerate(people):
+            bottom = 0.0
+            for role in ROLES:
+                runs = [e["roles"][role] for e in episodes
+                        if e["scenario"] == scenario and e["human"] == human]  # fmt: skip
+                share = float(np.mean(runs)) * 100 if runs else 0.0
+                chart.bar(i, 0.8, bottom, share, ROLE_COLOURS[role])
+                if share >= 6:
+                    chart.text(chart.px(i, bottom + share / 2), f"{share:.0f}%", "white", 11,
+                               anchor="mm")  # fmt: skip
+                bottom += share
+        chart.frame()
+        if last:
+            chart.legend([("bar", ROLE_COLOURS[r], r) for r in ROLES], title="human role")
+        panels.append(chart)
+    title = "Roles of the person detected by the robot (cf. the paper's Fig. 4)"
+    save(sheet(panels, len(panels), title), path)
 
 
 def force_figure(episodes: Sequence[dict[str, Any]], traces: Traces, path: Path) -> None:
     """Fig. 5: the person's force over time per volunteer in map 3 and map 4, each on its
     own scale, with the moment the sign was seen."""
     people = _volunteers(episodes)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, scenario, title in (
-        (axes[0], "paper3", "map 3 (buttons disabled)"),
-        (axes[1], "paper4", "map 4 (buttons enabled)"),
-    ):
+    panels = []
+    for k, (scenario, title) in enumerate(PAPER_MAPS):
+        lines, seen = [], []
         for colour, human in zip(VOLUNTEER_COLOURS, people, strict=False):
-            runs = sorted(
-                (e for e in episodes if e["scenario"] == scenario and e["human"] == human),
-                key=lambda e: e["seed"],
-            )
-            if not runs:
+            e = _first_seed(episodes, scenario, human)
+            if e is None:
                 continue
-            e = runs[0]
             trace = read_trace(traces[(scenario, human, e["seed"])])
-            ax.plot(
-                trace["t"],
-                trace["human_force_N"],
-                color=colour,
-                lw=1.0,
-                label=f"{human} (seed {e['seed']})",
+            lines.append(
+                (colour, f"{human} (seed {e['seed']})", trace["t"], trace["human_force_N"])
             )
             if e.get("sign_seen_s") is not None:
-                ax.axvline(e["sign_seen_s"], color=colour, ls="--", lw=0.8)
-        ax.set_title(title)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("|f_h| (N)")
-        ax.grid(alpha=0.3)
-    axes[0].plot([], [], color="grey", ls="--", lw=0.8, label="sign seen")
-    axes[0].legend(fontsize=8)
-    fig.suptitle(
-        "The person's force (cf. the paper's Fig. 5; note the different scales)", fontsize=11
-    )
-    fig.tight_layout()
-    save(fig, path)
+                seen.append((colour, e["sign_seen_s"]))
+        t_end = max((float(t[-1]) for _, _, t, _ in lines if len(t)), default=1.0)
+        f_top = max((float(np.max(f)) for *_, f in lines if len(f)), default=1.0)
+        chart = Chart((0.0, t_end), (0.0, 1.05 * f_top or 1.0), (460, 300), title, left=70)
+        chart.axes("time (s)", "|f_h| (N)")
+        for colour, at in seen:
+            chart.vline(at, colour)
+        for colour, _, t, force in lines:
+            chart.line(np.column_stack([t, force]), colour, width=1.0)
+        chart.frame()
+        if k == 0 and lines:
+            entries = [("line", colour, label) for colour, label, *_ in lines]
+            chart.legend([*entries, ("dash", "#808080", "sign seen")], inside=True)
+        panels.append(chart)
+    title = "The person's force (cf. the paper's Fig. 5; note the different scales)"
+    save(sheet(panels, len(panels), title), path)
 
 
 def trajectories_figure(episodes: Sequence[dict[str, Any]], traces: Traces, path: Path) -> None:
@@ -138,72 +112,58 @@ def trajectories_figure(episodes: Sequence[dict[str, Any]], traces: Traces, path
 
     scenarios = sorted({e["scenario"] for e in episodes})
     people = _volunteers(episodes)
-    cols = min(3, len(scenarios))
-    rows = int(np.ceil(len(scenarios) / cols))
-    fig, axes = plt.subplots(
-        rows, cols, figsize=(5 * cols, 3.7 * rows + 0.8), squeeze=False, layout="constrained"
-    )
-    seeds = set()
-    for ax, scenario in zip(axes.ravel(), scenarios, strict=False):
-        draw_map(ax, load_scenario(scenario))
+    seeds, panels = set(), []
+    for scenario in scenarios:
+        loaded = load_scenario(scenario)
+        canvas = Canvas(loaded.scenario.bounds(), plot_px=380, legend_px=0, title_lines=1)
+        canvas.axes()
+        draw_map(canvas, loaded)
         for colour, human in zip(VOLUNTEER_COLOURS, people, strict=False):
-            runs = sorted(
-                (e for e in episodes if e["scenario"] == scenario and e["human"] == human),
-                key=lambda e: e["seed"],
-            )
-            if runs:
-                seeds.add(runs[0]["seed"])
-                trace = read_trace(traces[(scenario, human, runs[0]["seed"])])
-                ax.plot(trace["c_x"], trace["c_y"], color=colour, lw=1.4, label=human)
-        ax.set_title(scenario, fontsize=10)
-        ax.label_outer()  # axis names on the outer panels only
-    for ax in axes.ravel()[len(scenarios) :]:
-        ax.axis("off")
-    handles = [
-        matplotlib.lines.Line2D([], [], color=c, lw=1.4, label=h)
-        for c, h in zip(VOLUNTEER_COLOURS, people, strict=False)
-    ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=len(people), fontsize=9)
+            e = _first_seed(episodes, scenario, human)
+            if e is not None:
+                seeds.add(e["seed"])
+                trace = read_trace(traces[(scenario, human, e["seed"])])
+                canvas.line(np.column_stack([trace["c_x"], trace["c_y"]]), colour, width=1.4)
+        centre = (canvas.plot[0] + canvas.plot[2]) / 2
+        canvas.text((centre, SUPERSAMPLE * 8), scenario, size=11, anchor="ma")
+        panels.append(canvas)
+    legend = [("line", c, h) for c, h in zip(VOLUNTEER_COLOURS, people, strict=False)]
     which = ", ".join(f"seed {k}" for k in sorted(seeds))
-    fig.suptitle(f"Path of the bar's midpoint in each experiment (each volunteer's {which})")
-    save(fig, path, dpi=90)
+    title = f"Path of the bar's midpoint in each experiment (each volunteer's {which})"
+    save(sheet(panels, min(3, len(panels)), title, legend), path)
 
 
 def role_timelines(episodes: Sequence[dict[str, Any]], traces: Traces, path: Path) -> None:
     """The person's role over time in each experiment, one band per volunteer (first seed)."""
     pairs = sorted({(e["scenario"], e["human"]) for e in episodes})
-    colour_index = {r: i for i, r in enumerate(ROLES)}
-    fig, ax = plt.subplots(figsize=(10, 0.38 * len(pairs) + 1.2))
-    cmap = matplotlib.colors.ListedColormap([ROLE_COLOURS[r] for r in ROLES])
-    t_max = 0.0
-    for row, (scenario, human) in enumerate(pairs):
-        runs = sorted(
-            (e for e in episodes if e["scenario"] == scenario and e["human"] == human),
-            key=lambda e: e["seed"],
-        )
-        trace = read_trace(traces[(scenario, human, runs[0]["seed"])])
-        codes = np.array([[colour_index[r] for r in trace["role_human"]]])
-        t = trace["t"]
-        t_max = max(t_max, float(t[-1]))
-        ax.imshow(
-            codes,
-            aspect="auto",
-            cmap=cmap,
-            vmin=-0.5,
-            vmax=len(ROLES) - 0.5,
-            extent=(0, float(t[-1]), row + 0.9, row + 0.1),
-            interpolation="nearest",
-        )
-    ax.set_xlim(0, t_max)
-    ax.set_ylim(len(pairs), 0)
-    ax.set_yticks([i + 0.5 for i in range(len(pairs))])
-    ax.set_yticklabels([f"{s} · {h}" for s, h in pairs], fontsize=8)
-    ax.set_xlabel("time (s)")
-    handles = [matplotlib.patches.Patch(color=ROLE_COLOURS[r], label=r) for r in ROLES]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    ax.set_title("The person's role over time", fontsize=11)
-    fig.tight_layout()
-    save(fig, path)
+    bands = []
+    for scenario, human in pairs:
+        e = _first_seed(episodes, scenario, human)
+        trace = read_trace(traces[(scenario, human, e["seed"])])
+        bands.append((trace["t"], trace["role_human"]))
+    t_max = max((float(t[-1]) for t, _ in bands if len(t)), default=1.0)
+    chart = Chart((0.0, t_max), (len(pairs), 0), (760, 22 * len(pairs)),
+                  "The person's role over time", left=170, legend_px=130)  # fmt: skip
+    chart.axes("time (s)", y_ticks=[(i + 0.5, f"{s} · {h}") for i, (s, h) in enumerate(pairs)])
+    for row, (t, roles) in enumerate(bands):
+        for first, last in _runs(roles):
+            end = t[last + 1] if last + 1 < len(t) else t[last]
+            chart.span(
+                float(t[first]), float(end), row + 0.1, row + 0.9, ROLE_COLOURS[roles[first]]
+            )
+    chart.frame()
+    chart.legend([("bar", ROLE_COLOURS[r], r) for r in ROLES])
+    save(chart, path)
+
+
+def _runs(values: Sequence[str]) -> list[tuple[int, int]]:
+    """The stretches of equal values, as (first, last) indices."""
+    runs, first = [], 0
+    for i in range(1, len(values) + 1):
+        if i == len(values) or values[i] != values[first]:
+            runs.append((first, i - 1))
+            first = i
+    return runs
 
 
 def traces_of(episodes: Sequence[dict[str, Any]], folders: Sequence[Path]) -> dict:

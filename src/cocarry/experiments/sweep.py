@@ -122,7 +122,8 @@ def _plot(rows: list[dict[str, Any]], paths: list[str], path: Path, scenario: st
     """Each metric against the first swept parameter: the mean over seeds, and a band of
     one standard deviation across them. A numeric parameter is drawn to scale (a log
     axis when its values are all positive and span more than a factor of 4)."""
-    from cocarry.experiments.run_figures import plt, save
+    from cocarry.experiments.figures import plt
+    from cocarry.experiments.figures import save_figure as save
 
     first = paths[0]
     others = paths[1:]
