@@ -5,9 +5,10 @@ A worker is a ``python -m cocarry.experiments.worker`` process
 the compiled kernels once, then reads one job per line on its standard input (an
 :class:`EpisodeSpec` and where to write, or one of the run's figures, as JSON) and
 answers each with one line on its standard output: the episode's metrics, or the error
-that stopped it. The command's own
-process runs episodes too, between reading the answers, so ``--jobs 2`` starts one worker,
-not two.
+that stopped it. The command's own process runs episodes too, between reading the
+answers, so ``--jobs 2`` starts one worker, not two. While there is enough work left, a
+worker holds its next episode in its pipe as it runs one, so it never waits for this
+process to finish an episode of its own.
 
 Plain pipes and processes, no ``multiprocessing``: nothing is left running when the pool
 closes. Closing a worker's input ends it; :meth:`WorkerPool.close` waits for every worker
@@ -19,9 +20,11 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import queue
 import selectors
 import subprocess
 import sys
+import threading
 from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -61,25 +64,27 @@ def figure_line(name: str, episodes: Sequence[dict], folders: Sequence[str], pat
     return (json.dumps({**job, "path": path}) + "\n").encode("utf-8")
 
 
-PREPARE = b'{"kind": "prepare"}\n'  # import what the run's figures need; no answer
-
-
 class WorkerPool:
     """``workers`` worker processes, started at once, warm for every job after."""
 
     def __init__(self, workers: int):
         self.procs: list[subprocess.Popen] = []
         self.owed: dict[subprocess.Popen, deque[int]] = {}  # the answers each one owes
+        self.inbox: dict[subprocess.Popen, _Inbox] = {}
+        self.outbox: dict[subprocess.Popen, _Outbox] = {}
         self.selector = selectors.DefaultSelector()
         for _ in range(workers):
             proc = subprocess.Popen(
                 [sys.executable, "-m", "cocarry.experiments.worker"],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
+                bufsize=0,  # answers are read as they come (see _Inbox), nothing held back
                 env=os.environ.copy(),  # with the run (cocarry.files.begin_run)
             )
             self.procs.append(proc)
             self.owed[proc] = deque()
+            self.inbox[proc] = _Inbox(proc)
+            self.outbox[proc] = _Outbox(proc)
             self.selector.register(proc.stdout, selectors.EVENT_READ, proc)
 
     def __enter__(self) -> WorkerPool:
@@ -92,6 +97,7 @@ class WorkerPool:
         """End every worker: close its input and wait (kill it at once with ``kill``, or
         when it has not ended within 10 s)."""
         for proc in self.procs:
+            self.outbox[proc].close()
             if kill:
                 proc.kill()
             elif proc.stdin and not proc.stdin.closed:
@@ -109,53 +115,53 @@ class WorkerPool:
         self.procs = []
 
     def send(self, line: bytes, tag: int = -1) -> None:
-        """Give the job ``line`` to the worker that owes the fewest answers."""
+        """Give the job ``line`` to the worker that owes the fewest answers, without
+        waiting for it to take the line (a figure's job is larger than a pipe holds, and
+        the worker may still be busy)."""
         proc = min(self.procs, key=lambda p: len(self.owed[p]))
-        _send(proc, line)
+        self.outbox[proc].put(line)
         self.owed[proc].append(tag)
 
     def settle(self) -> None:
         """Wait for every answer owed (the figures sent away, say)."""
         for proc in self.procs:
+            self.outbox[proc].flush()
             while self.owed[proc]:
                 self.owed[proc].popleft()
-                _answer(proc)
+                _answer(self.inbox[proc].wait())
 
     def run(
         self,
         jobs: Sequence[tuple[int, bytes]],
         here: Callable[[int], dict[str, Any]],
         keep: Callable[[int, dict[str, Any]], None],
-        drained: Callable[[], None] | None = None,
     ) -> None:
         """Run ``jobs`` ((index, job line)) on the workers and, between their answers,
-        ``here(index)`` in this process; hand every result to ``keep(index, metrics)``.
-        A worker left without work imports the run's figures (:data:`PREPARE`) meanwhile,
-        and this process calls ``drained()`` once when it has none left to take."""
+        ``here(index)`` in this process; hand every result to ``keep(index, metrics)``."""
+        for proc in self.procs:
+            self.outbox[proc].flush()  # the jobs below are written here, after those
         queue = deque(jobs)
-        prepared: set[subprocess.Popen | None] = set()  # None: this process
         while queue or any(self.owed.values()):
             for proc in self.procs:
-                if queue and not self.owed[proc]:
+                while queue and len(self.owed[proc]) < self._ahead(len(queue)):
                     index, line = queue.popleft()
                     _send(proc, line)
                     self.owed[proc].append(index)
-                elif not queue and not self.owed[proc] and proc not in prepared:
-                    _send(proc, PREPARE)
-                    prepared.add(proc)
             timeout = None
             if queue:  # this process takes the next episode itself
                 index, _ = queue.popleft()
                 keep(index, here(index))
                 timeout = 0.0
-            elif None not in prepared and drained is not None:  # and, out of work, too
-                drained()
-                prepared.add(None)
             for key, _ in self.selector.select(timeout):
                 proc = key.data
-                if self.owed[proc]:
-                    index = self.owed[proc].popleft()
-                    keep(index, _answer(proc))
+                for line in self.inbox[proc].read():
+                    keep(self.owed[proc].popleft(), _answer(line))
+
+    def _ahead(self, left: int) -> int:
+        """How many episodes a worker is given at once: one to run and, while there are
+        more than enough for everyone, one waiting, so it never waits for this process to
+        finish its own episode before it gets the next."""
+        return 2 if left > len(self.procs) + 1 else 1
 
 
 def _send(proc: subprocess.Popen, line: bytes) -> None:
@@ -166,11 +172,76 @@ def _send(proc: subprocess.Popen, line: bytes) -> None:
         raise WorkerCrashed(f"an episode worker ended early (exit code {proc.poll()})") from None
 
 
-def _answer(proc: subprocess.Popen) -> dict[str, Any]:
-    line = proc.stdout.readline()
-    if not line:
-        code = proc.wait()
-        raise WorkerCrashed(f"an episode worker ended early (exit code {code})")
+class _Outbox:
+    """Lines for a worker, written in order by a thread of its own (started on the first),
+    so that giving a job never waits for the worker to read it."""
+
+    def __init__(self, proc: subprocess.Popen):
+        self.proc = proc
+        self.lines: queue.Queue[bytes | None] = queue.Queue()
+        self.thread: threading.Thread | None = None
+        self.error: WorkerCrashed | None = None
+
+    def put(self, line: bytes) -> None:
+        if self.thread is None:
+            self.thread = threading.Thread(target=self._write, daemon=True)
+            self.thread.start()
+        self.lines.put(line)
+
+    def _write(self) -> None:
+        while True:
+            line = self.lines.get()
+            try:
+                if line is None:
+                    return
+                if self.error is None:
+                    _send(self.proc, line)
+            except WorkerCrashed as err:
+                self.error = err
+            finally:
+                self.lines.task_done()
+
+    def flush(self) -> None:
+        """Wait until every line is written; raise if the worker could not take one."""
+        self.lines.join()
+        if self.error is not None:
+            raise self.error
+
+    def close(self) -> None:
+        if self.thread is not None:
+            self.lines.put(None)
+
+
+class _Inbox:
+    """A worker's answers, read from its pipe as they come: one read may bring several
+    lines, or part of one (a line-buffered reader would keep the rest where the selector
+    does not see it)."""
+
+    def __init__(self, proc: subprocess.Popen):
+        self.proc = proc
+        self.partial = b""
+        self.lines: deque[bytes] = deque()
+
+    def read(self) -> list[bytes]:
+        """Read what the pipe holds now (it is ready): the whole lines not yet taken."""
+        data = os.read(self.proc.stdout.fileno(), 1 << 16)
+        if not data:
+            code = self.proc.wait()
+            raise WorkerCrashed(f"an episode worker ended early (exit code {code})")
+        *whole, self.partial = (self.partial + data).split(b"\n")
+        self.lines.extend(whole)
+        taken = list(self.lines)
+        self.lines.clear()
+        return taken
+
+    def wait(self) -> bytes:
+        """The next answer, waiting for it."""
+        while not self.lines:
+            self.lines.extend(self.read())
+        return self.lines.popleft()
+
+
+def _answer(line: bytes) -> dict[str, Any]:
     answer = json.loads(line)
     if "error" in answer:
         raise (WorkerCrashed if answer.get("internal") else WorkerFailed)(answer["error"])

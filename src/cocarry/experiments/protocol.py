@@ -233,13 +233,8 @@ def run_specs(
         with contextlib.ExitStack() as stack:
             if workers is None:
                 workers = stack.enter_context(WorkerPool(min(jobs, len(todo)) - 1))
-            workers.run(lines, here, keep, drained=_prepare_figures)
+            workers.run(lines, here, keep)
     return [results[i] for i in range(total)]
-
-
-def _prepare_figures() -> None:
-    """Import what the run's figures need (matplotlib, 0.8 s) while workers finish."""
-    import cocarry.experiments.run_figures  # noqa: F401
 
 
 def _run_dask(

@@ -2,7 +2,7 @@
 cocarry.experiments.worker`` imports cocarry once, then runs each job it reads (one JSON
 line: an episode, or one of the run's figures) and answers each with one JSON line:
 ``{"metrics": …}``, or ``{"error": …}`` (with ``"internal": true`` for a bug, not bad
-input). A ``prepare`` job has no answer: it imports what the figures need."""
+input)."""
 
 from __future__ import annotations
 
@@ -64,10 +64,6 @@ def serve(requests: IO[str], answers: IO[str]) -> None:
     """A worker's loop: run each job read from ``requests``, answer on ``answers``."""
     for line in requests:
         job = json.loads(line)
-        if job["kind"] == "prepare":
-            import cocarry.experiments.run_figures  # noqa: F401  (matplotlib: 0.8 s)
-
-            continue
         answers.write(json.dumps(_answer(job)) + "\n")
         answers.flush()
 
