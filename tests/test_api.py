@@ -80,3 +80,21 @@ def test_params_lists_every_parameter_with_its_default():
     only = CliRunner().invoke(app, ["params", "planner."])
     assert all("planner" in line for line in only.stdout.splitlines())
     assert CliRunner().invoke(app, ["params", "nonsense"]).exit_code == 2
+
+
+def test_the_version_is_said_once_and_installed_as_said():
+    import importlib.metadata
+    import subprocess
+    import sys
+    import tomllib
+    from pathlib import Path
+
+    import cocarry
+
+    project = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert "version" not in project["project"] and "version" in project["project"]["dynamic"]
+    assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "cocarry.__version__"}
+    assert importlib.metadata.version("cocarry") == cocarry.__version__  # this install's
+    code = "import sys, cocarry; print(cocarry.__version__, 'importlib.metadata' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [cocarry.__version__, "False"]  # no metadata look-up (60 ms)

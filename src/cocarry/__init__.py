@@ -4,12 +4,7 @@ The names below are imported on first use (``cocarry.PIACycle`` loads the cycle,
 it numba's kernels): a command that only lists scenarios never pays for them.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("cocarry")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0.0.0+unknown"
+__version__ = "0.1.0"  # the package's one version: pyproject.toml reads it from here
 
 _LAZY = {
     "simulate": "cocarry.api",
