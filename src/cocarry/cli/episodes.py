@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -167,8 +168,6 @@ def simulate(
     ),
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
     from cocarry import jit
 
     with jit.compiled_only(compiled):  # plain: numba is not even imported (performance.md)
@@ -192,14 +191,7 @@ def simulate(
         name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
         out = out or fresh(Path("cocarry-episodes") / f"{name}-{human}-s{seed}")
         claim_outputs(out, record, (foxglove,))
-        with Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            TextColumn("{task.completed:.1f}/{task.total:.0f} s simulated"),
-            TimeElapsedColumn(),
-            transient=True,
-            disable=not sys.stderr.isatty(),
-        ) as bar:
+        with _episode_bar() as bar:
             task = bar.add_task(
                 f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s
             )
@@ -233,6 +225,33 @@ def simulate(
             + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
             + f" → {out}"
         )
+
+
+def _episode_bar():
+    """Simulated time against the time limit on a terminal; nothing where none is shown
+    (then rich is not even imported)."""
+    if not sys.stderr.isatty():
+        return _NoBar()
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} s simulated"),
+        TimeElapsedColumn(),
+        transient=True,
+    )
+
+
+class _NoBar(contextlib.nullcontext):
+    def __enter__(self) -> _NoBar:
+        return self
+
+    def add_task(self, *args, **kwargs) -> int:
+        return 0
+
+    def update(self, *args, **kwargs) -> None:
+        pass
 
 
 @app.command()
