@@ -21,7 +21,8 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   the episodes after the first in a process do, see ``cocarry.planning.shared``), and
   its ``tick_us``: the mean tick's time in ``person_and_sensor``, ``cycle`` and
   ``record_and_world`` (recording the tick and the world's step);
-- ``run_s``: the wall time of the default ``cocarry run`` (with ``--full``);
+- ``run_s``: the wall time of the default ``cocarry run``, the median of three after one
+  to warm up (with ``--full``; each in ``run_all_s``);
 - ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
 - ``user``: what a user waits for, as whole processes: ``simulate_s`` (``cocarry simulate
   paper3``, trajectory.png written: the median of three after one to warm up, each in
@@ -275,15 +276,21 @@ def bench_user(runs: int = 3) -> dict[str, Any]:
     }
 
 
-def bench_run() -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        start = time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "cocarry", "run", "--out", str(Path(tmp) / "r")],
-            check=True,
-            capture_output=True,
-        )
-        return time.perf_counter() - start
+def bench_run(runs: int = 3) -> dict[str, Any]:
+    """Whole default ``cocarry run`` processes: the median of ``runs`` after one to warm
+    up (the machine's caches and clock settle after the measurements before it)."""
+    times = []
+    for k in range(runs + 1):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-m", "cocarry", "run", "--out", str(Path(tmp) / "r")],
+                check=True,
+                capture_output=True,
+            )
+            if k > 0:
+                times.append(time.perf_counter() - start)
+    return {"run_s": float(np.median(times)), "run_all_s": times}
 
 
 # (key, limit, how the value is read from the results, "max" or "min")
@@ -368,7 +375,7 @@ def run_bench(full: bool = False, progress=None, scaling: bool = False) -> dict[
     out["simulation"] = bench_simulations(BUILTIN)
     if full:
         say("the default cocarry run")
-        out["run_s"] = bench_run()
+        out.update(bench_run())
     out["budgets"] = budgets(out)
     return out
 

@@ -327,7 +327,8 @@ def bench(
             f"fastest (all: {', '.join(f'{r:.0f}×' for r in m['all_realtime_factors'])})"
         )
     if "run_s" in result:
-        typer.echo(f"default cocarry run: {result['run_s']:.1f} s")
+        each = ", ".join(f"{t:.1f}" for t in result["run_all_s"])
+        typer.echo(f"default cocarry run: {result['run_s']:.1f} s (median of {each})")
     typer.echo("budgets:")
     for key, b in result["budgets"].items():
         mark = {True: "met", False: "NOT met", None: "not measured (--full)"}[b["met"]]
