@@ -140,16 +140,16 @@ class WorkerPool:
         ``here(index)`` in this process; hand every result to ``keep(index, metrics)``."""
         for proc in self.procs:
             self.outbox[proc].flush()  # the jobs below are written here, after those
-        queue = deque(jobs)
-        while queue or any(self.owed.values()):
+        todo = deque(jobs)
+        while todo or any(self.owed.values()):
             for proc in self.procs:
-                while queue and len(self.owed[proc]) < self._ahead(len(queue)):
-                    index, line = queue.popleft()
+                while todo and len(self.owed[proc]) < self._ahead(len(todo)):
+                    index, line = todo.popleft()
                     _send(proc, line)
                     self.owed[proc].append(index)
             timeout = None
-            if queue:  # this process takes the next episode itself
-                index, _ = queue.popleft()
+            if todo:  # this process takes the next episode itself
+                index, _ = todo.popleft()
                 keep(index, here(index))
                 timeout = 0.0
             for key, _ in self.selector.select(timeout):
