@@ -35,6 +35,14 @@ def test_data_lands_where_its_scale_puts_it_and_a_reversed_range_turns_the_axis(
     assert rows.px(0, 0)[1] == rows.plot[1] and rows.px(0, 3)[1] == rows.plot[3]
 
 
+def test_a_range_of_no_width_is_drawn_one_unit_wide():
+    chart = Chart((0.0, 0.0), (5.0, 5.0), plot_size=(100, 60))  # one tick, a constant
+    assert chart.x_range == (0.0, 1.0) and chart.y_range == (5.0, 6.0)
+    assert chart.px(0.0, 5.0) == (chart.plot[0], chart.plot[3])
+    chart.axes("time (s)", "|f_h| (N)")
+    chart.line([(0.0, 5.0), (0.0, 5.0)], "#000000")
+
+
 def test_a_bar_fills_its_share_and_the_rest_stays_white():
     chart = Chart((-0.5, 0.5), (0.0, 100.0), plot_size=(100, 200))
     chart.bar(0.0, 0.8, 0.0, 25.0, "#e31a1c")

@@ -48,7 +48,7 @@ class Chart(Drawing):
         legend_px: int = 0,
     ):
         k = SUPERSAMPLE
-        self.x_range, self.y_range = x_range, y_range
+        self.x_range, self.y_range = _widened(x_range), _widened(y_range)
         top = k * (36 if title else 12)
         self.left = k * left
         width, height = k * plot_size[0], k * plot_size[1]
@@ -128,6 +128,12 @@ class Chart(Drawing):
         wide = max(self.text_width(t, 12) for _, _, t in entries) + k * 38
         x, y = self.plot[2] - wide - k * 6, self.plot[1] + k * 8
         self.legend_at(entries, x, y, title, box=True, size=12)
+
+
+def _widened(bounds: tuple[float, float]) -> tuple[float, float]:
+    """A range of no width (an episode of one tick, a force of zero) made one unit wide."""
+    low, high = bounds
+    return (low, high) if high != low else (low, low + 1.0)
 
 
 def _ticks(bounds: tuple[float, float]) -> list[tuple[float, str]]:
