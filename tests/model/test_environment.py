@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from cocarry.errors import InvalidInputError
@@ -103,6 +103,8 @@ def test_bad_goal_and_parameters_are_refused():
 
 
 @given(st.lists(st.tuples(finite, finite), max_size=12), st.tuples(finite, finite))
+@example([(5e-324, 5e-324)], (0.0, -1.0))  # subnormal parts: r/|r| was (1, 1) (CI found it)
+@example([(-5e-324, 1e-320), (0.3, 0.0)], (2.0, 0.0))
 def test_normalised_environment_force_never_exceeds_f_max(borders, goal):
     p = ForceParams()
     r = np.array(borders, dtype=float).reshape(-1, 2)
@@ -129,3 +131,12 @@ def test_float_path_matches_array_path(borders, goal, weighting):
     assert environment_force_xy(rep, att, 0.99, 1.01) == pytest.approx(
         tuple(environment_force(f_obs, att, 0.99, 1.01)), abs=1e-9
     )
+
+
+@pytest.mark.parametrize("r", [(5e-324, 5e-324), (-1e-310, 3e-310), (0.0, -5e-324)])
+def test_a_border_at_a_subnormal_distance_pushes_at_most_f_rep_max_straight_away(r):
+    f = repulsive_forces([r], 60.0, 1.0)[0]  # exp(-0) = 1: the full 60 N
+    assert np.hypot(*f) == pytest.approx(60.0, rel=1e-12)
+    sx, sy = np.array(r) * 2.0**600  # r's direction, in normal doubles
+    assert f[0] * sx + f[1] * sy < 0 and abs(f[0] * sy - f[1] * sx) < 1e-9 * np.hypot(sx, sy)
+    assert repulsion_sum_xy([r], 60.0, 1.0, "magnitude") == pytest.approx(tuple(f), rel=1e-12)

@@ -46,6 +46,13 @@ def _positive(value: float, name: str) -> None:
         raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
 
 
+# A border vector shorter than the smallest normal double has subnormal parts: its hypot
+# keeps a digit or two, and r/|r| was no unit vector ((5e-324, 5e-324) gave (-1, -1), a
+# push of f_rep_max·√2). Scaled by a power of two (exact) its direction is whole again.
+TINY_M = 2.2250738585072014e-308
+UNTINY = 2.0**600
+
+
 def obstacle_weights(magnitudes: ArrayLike, weighting: str = "magnitude") -> Vector:
     """The ``w_obs`` of eq 5: non-negative, summing to 1 over the obstacles that push.
 
@@ -87,7 +94,11 @@ def repulsive_forces(
     inside = (dist < d_max) & (dist > 0.0)
     magnitude = np.where(inside, f_rep_max * np.exp(-dist / d_max), 0.0)
     unit = np.zeros_like(r)
-    unit[inside] = -r[inside] / dist[inside, None]
+    tiny = inside & (dist < TINY_M)  # its length lost its digits: the direction, scaled up
+    scaled = r[tiny] * UNTINY
+    unit[tiny] = -scaled / np.hypot(scaled[:, 0], scaled[:, 1])[:, None]
+    normal = inside & ~tiny
+    unit[normal] = -r[normal] / dist[normal, None]
     weights = obstacle_weights(magnitude, weighting)
     return unit * (weights * magnitude)[:, None]
 
@@ -149,7 +160,12 @@ def repulsion_sum_xy(
         dist = math.hypot(rx, ry)
         if 0.0 < dist < d_max:
             magnitude = f_rep_max * math.exp(-dist / d_max)
-            terms.append((-rx / dist, -ry / dist, magnitude))
+            if dist < TINY_M:  # its length lost its digits: the direction, scaled up
+                sx, sy = rx * UNTINY, ry * UNTINY
+                length = math.hypot(sx, sy)
+                terms.append((-sx / length, -sy / length, magnitude))
+            else:
+                terms.append((-rx / dist, -ry / dist, magnitude))
             total += magnitude
     if not terms:
         return 0.0, 0.0
