@@ -125,7 +125,7 @@ class Chart(Drawing):
         if not inside:
             self.legend_at(entries, self.legend_x, self.plot[1], title, size=12)
             return
-        wide = max(self.text_width(t, 12) for _, _, t in entries) + k * 38
+        wide = self.legend_width(entries, 12)
         x, y = self.plot[2] - wide - k * 6, self.plot[1] + k * 8
         self.legend_at(entries, x, y, title, box=True, size=12)
 

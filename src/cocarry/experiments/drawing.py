@@ -10,6 +10,7 @@ the methods are in pixels of the saved picture.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Iterable, Sequence
@@ -24,16 +25,12 @@ def rgba(colour: str, alpha: float = 1.0) -> tuple[int, int, int, int]:
     return red, green, blue, round(255 * alpha)
 
 
-_FONTS: dict[int, object] = {}
-
-
+@functools.cache
 def font(size: int):
-    """Pillow's own scalable font at ``size`` pixels of the saved picture."""
+    """Pillow's own scalable font at ``size`` pixels of the saved picture (made once)."""
     from PIL import ImageFont
 
-    if size not in _FONTS:
-        _FONTS[size] = ImageFont.load_default(size=SUPERSAMPLE * size)
-    return _FONTS[size]
+    return ImageFont.load_default(size=SUPERSAMPLE * size)
 
 
 class Drawing:
@@ -138,7 +135,7 @@ class Drawing:
         pitch = k * (size + 8)
         rows = len(entries) + (title is not None)
         if box:
-            wide = max(self.text_width(t, size) for _, _, t in entries) + k * 38
+            wide = self.legend_width(entries, size)
             self.draw.rectangle((x - k * 4, y - k * 3, x + wide, y + pitch * rows + k),
                                 fill="white", outline=(170, 170, 170, 255), width=1)  # fmt: skip
         if title is not None:
@@ -149,6 +146,10 @@ class Drawing:
             self._sample(kind, colour, x, mid)
             self.text((x + k * 30, mid), text, size=size, anchor="lm")
             y += pitch
+
+    def legend_width(self, entries: Sequence[tuple[str, str, str]], size: int = 10) -> float:
+        """The width of :meth:`legend_at`'s rows (its sample and longest text)."""
+        return max(self.text_width(t, size) for _, _, t in entries) + SUPERSAMPLE * 38
 
     def legend_row(self, entries: Sequence[tuple[str, str, str]], centre_x: float,
                    y: float, size: int = 10) -> None:  # fmt: skip

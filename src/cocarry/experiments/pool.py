@@ -229,8 +229,7 @@ class _Inbox:
             code = self.proc.wait()
             raise WorkerCrashed(f"an episode worker ended early (exit code {code})")
         *whole, self.partial = (self.partial + data).split(b"\n")
-        self.lines.extend(whole)
-        taken = list(self.lines)
+        taken = [*self.lines, *whole]  # any that wait() read ahead come first
         self.lines.clear()
         return taken
 
