@@ -36,13 +36,15 @@ try:
     runpy.run_module("cocarry", run_name="__main__")
 except SystemExit:
     pass
+print("scipy's graph search imported:", "scipy.sparse.csgraph" in sys.modules)
 print("numba imported:", "numba" in sys.modules)
 """
 
 
 def test_simulate_runs_plain_unless_asked_compiled_with_the_same_trace(tmp_path):
     """One of the paper's episodes: `cocarry simulate` never imports numba (loading it and
-    the kernels costs what they save there); `--compiled` does, and writes the same
+    the kernels costs what they save there) nor scipy's graph search; `--compiled` does
+    import numba, and writes the same
     trace.csv to the byte. In-process, the command leaves the compiled paths as they
     were."""
     import subprocess
@@ -51,15 +53,17 @@ def test_simulate_runs_plain_unless_asked_compiled_with_the_same_trace(tmp_path)
     from cocarry import jit
     from cocarry.planning import kernels
 
-    def simulate(*args: str) -> str:
+    def simulate(*args: str) -> list[str]:
         done = subprocess.run(
             [sys.executable, "-c", _SIMULATE, *args], capture_output=True, text=True, check=True
         )
-        return done.stdout.strip().splitlines()[-1]
+        return done.stdout.strip().splitlines()[-2:]
 
-    assert simulate(str(tmp_path / "plain")) == "numba imported: False"
+    # nor scipy's graph search (0.4 s to import): its few plans run in plain Python
+    plain = ["scipy's graph search imported: False", "numba imported: False"]
+    assert simulate(str(tmp_path / "plain")) == plain
     if kernels.HAVE_NUMBA:
-        assert simulate(str(tmp_path / "compiled"), "--compiled") == "numba imported: True"
+        assert simulate(str(tmp_path / "compiled"), "--compiled")[-1] == "numba imported: True"
         plain, compiled = (tmp_path / k / "trace.csv" for k in ("plain", "compiled"))
         assert plain.read_bytes() == compiled.read_bytes()
     before = jit.ENABLED

@@ -1,13 +1,22 @@
-"""The grid as an explicit graph, for scipy's Dijkstra (the planner's scipy engine, and the
-search over both formations): each cell's eight neighbours, the weight of each step, and
-each cell's next cell from the distances.
+"""The grid as an explicit graph, for Dijkstra's search (the planner's scipy engine, and the
+search over both formations): each cell's eight neighbours, the weight of each step, each
+cell's distance from the goal and its next cell from the distances.
 
 A step costs its length weighted by the mean cell cost of its two ends; it may not leave
 the grid, enter or leave a blocked cell, or, diagonally, cut the corner of a blocked cell.
+
+The distances are scipy's Dijkstra's, or the same doubles from :func:`plain_distances`:
+importing ``scipy.sparse.csgraph`` takes 0.4 s (measured 2026-12-18), more than a plain
+install's ``cocarry simulate`` plans in plain Python. So :func:`distances` searches in
+plain Python until a process has settled :data:`PLAIN_CELLS` cells so (some 0.4 s of
+searching), and hands larger grids, and every search after that, to scipy.
 """
 
 from __future__ import annotations
 
+import heapq
+import math
+import sys
 from typing import NamedTuple
 
 import numpy as np
@@ -86,3 +95,63 @@ def predecessors_from(
     found = choose.any(axis=1) & (dist != 0.0)
     pred = np.where(found, neighbours[np.arange(dist.size), k], NO_PRED)
     return pred.astype(np.int32)
+
+
+PLAIN_CELLS = 100_000  # cells a process settles in plain Python before scipy takes over
+_plain_settled = [0]  # how many it has settled so far
+
+
+def distances(
+    graph: ExplicitGraph, weights: NDArray[np.float64], source: int
+) -> NDArray[np.float64]:
+    """Each cell's distance from ``source`` along steps of ``weights`` (n, 8; ``inf``:
+    no step): :func:`plain_distances` while this process has not imported scipy's graph
+    search and has settled fewer than :data:`PLAIN_CELLS` cells in plain Python, on a grid
+    of at most that many cells; else scipy's Dijkstra. The same doubles either way."""
+    n = len(weights)
+    if n <= PLAIN_CELLS and _plain_settled[0] < PLAIN_CELLS and not _scipy_imported():
+        dist, settled = plain_distances(graph.neighbours, weights, source)
+        _plain_settled[0] += settled
+        return dist
+    from scipy.sparse import csr_matrix  # imported here: slow to import
+    from scipy.sparse.csgraph import dijkstra
+
+    matrix = csr_matrix((weights.ravel(), graph.neighbours.ravel(), graph.indptr), shape=(n, n))
+    return dijkstra(matrix, directed=True, indices=source)
+
+
+def _scipy_imported() -> bool:
+    return "scipy.sparse.csgraph" in sys.modules
+
+
+def plain_distances(
+    neighbours: NDArray[np.int32], weights: NDArray[np.float64], source: int
+) -> tuple[NDArray[np.float64], int]:
+    """Dijkstra's search from ``source`` in plain Python, and how many cells it settled.
+
+    Its distances are scipy's to the last bit: both settle each cell at the least
+    ``dist[u] + w(u, v)`` over its neighbours, and a cell settled later has no smaller
+    distance (weights are >= 0, so the sum rounds to no less than ``dist[u]``), so both
+    find the one fixed point of ``dist[v] = min(dist[u] + w(u, v))`` in floating point.
+    """
+    steps = memoryview(np.ascontiguousarray(neighbours, dtype=np.int32).reshape(-1))
+    step_weight = memoryview(np.ascontiguousarray(weights, dtype=np.float64).reshape(-1))
+    n = len(weights)
+    dist = [math.inf] * n
+    dist[source] = 0.0
+    settled = bytearray(n)
+    count = 0
+    queue = [(0.0, source)]
+    while queue:
+        d, u = heapq.heappop(queue)
+        if settled[u]:
+            continue  # an older, longer entry of a cell settled since
+        settled[u] = 1
+        count += 1
+        for k in range(8 * u, 8 * u + 8):
+            through = d + step_weight[k]
+            v = steps[k]
+            if through < dist[v]:
+                dist[v] = through
+                heapq.heappush(queue, (through, v))
+    return np.array(dist), count

@@ -1,8 +1,9 @@
 """Optimal grid search: a cost-to-go field from the goal over an 8-connected grid.
 
 A query searches from the goal (numba's compiled kernel over the implicit grid with the
-extra ``fast``, only as far as each route needs; else scipy's Dijkstra over an explicit
-graph, every cell at once; identical routes and fields, see ``kernels``) over an octile
+extra ``fast``, only as far as each route needs; else Dijkstra's search over an explicit
+graph, every cell at once: scipy's, or the same in plain Python where that is quicker than
+importing scipy, see ``explicit``; identical routes and fields, see ``kernels``) over an octile
 graph — straight steps cost one cell, diagonal steps √2 cells, and a diagonal step may not
 cut the corner of a blocked cell — with each step's length weighted by the mean cell cost
 of its two ends. The result is a field: the optimal route from *any* start follows its
@@ -30,6 +31,7 @@ from cocarry.planning.explicit import (
     NO_PRED,
     STEPS,
     ExplicitGraph,
+    distances,
     explicit_graph,
     predecessors_from,
     step_weights,
@@ -302,8 +304,10 @@ class GridPlanner:
     """Plans routes on one occupancy grid.
 
     ``engine``: ``"numba"`` searches the implicit grid with the compiled kernel (extra
-    ``fast``), ``"scipy"`` builds the graph once and uses scipy's Dijkstra, ``"auto"``
-    (default) the first available. Both give identical fields (see ``kernels``).
+    ``fast``), ``"scipy"`` builds the graph once and uses Dijkstra's search over it
+    (:func:`~cocarry.planning.explicit.distances`: scipy's, or the same in plain Python on
+    a process's first small maps), ``"auto"`` (default) the first available. They give
+    identical fields (see ``kernels``).
     """
 
     def __init__(
@@ -462,14 +466,7 @@ class GridPlanner:
                 search=lazy,
             )
         else:
-            from scipy.sparse import csr_matrix  # imported here: slow to import, per plan
-            from scipy.sparse.csgraph import dijkstra
-
-            n = rows * cols
-            graph = csr_matrix(
-                (weights.ravel(), self.graph.neighbours.ravel(), self.graph.indptr), shape=(n, n)
-            )
-            dist = dijkstra(graph, directed=True, indices=source)
+            dist = distances(self.graph, weights, source)
             pred = predecessors_from(self.graph.neighbours, weights, dist)
         return CostField(
             grid=g,
