@@ -1,5 +1,5 @@
 """Dijkstra's search over the explicit graph in plain Python gives scipy's distances to
-the last bit, and a process hands its searches to scipy once that pays."""
+the last bit, and a short command hands its searches to scipy once that pays."""
 
 import math
 
@@ -62,9 +62,10 @@ def test_plain_distances_are_scipys_to_the_last_bit(rows, cols, seed):
     assert settled == np.isfinite(expected).sum()
 
 
-def test_a_process_searches_in_plain_python_until_scipy_pays(monkeypatch):
-    """Plain while fewer than PLAIN_CELLS cells are settled so and scipy is not imported
-    (here: said not to be); after that, and for a grid larger than the limit, scipy."""
+def test_plain_search_runs_until_scipy_pays_and_only_where_asked(monkeypatch):
+    """Within plain_search: plain while fewer than PLAIN_CELLS cells are settled so and
+    scipy is not imported (here: said not to be); after that, and for a grid larger than
+    the limit, scipy. Outside it (a run, the live bridge): scipy from the first search."""
     monkeypatch.setattr(explicit, "PLAIN_CELLS", 60)
     monkeypatch.setattr(explicit, "_plain_settled", [0])
     monkeypatch.setattr(explicit, "_scipy_imported", lambda: False)
@@ -76,14 +77,21 @@ def test_a_process_searches_in_plain_python_until_scipy_pays(monkeypatch):
 
     monkeypatch.setattr(explicit, "plain_distances", spy)
     graph, weights = _weights(np.zeros((5, 5), bool), np.ones(25))
-    for source in range(4):  # 25 cells settled each: plain, plain, plain (75), then scipy
-        dist = explicit.distances(graph, weights, source)
-        assert np.array_equal(dist, _scipy(graph, weights, source))
-    assert plain_runs == [25, 25, 25]
+    assert np.array_equal(explicit.distances(graph, weights, 0), _scipy(graph, weights, 0))
+    assert plain_runs == []  # not asked for
+    with explicit.plain_search():
+        for source in range(4):  # 25 cells settled each: plain, plain, plain (75), scipy
+            dist = explicit.distances(graph, weights, source)
+            assert np.array_equal(dist, _scipy(graph, weights, source))
+        assert plain_runs == [25, 25, 25]
+        monkeypatch.setattr(explicit, "_plain_settled", [0])
+        big, big_weights = _weights(np.zeros((8, 8), bool), np.ones(64))  # 64 cells > 60
+        assert np.array_equal(explicit.distances(big, big_weights, 0), _scipy(big, big_weights, 0))
+        assert plain_runs == [25, 25, 25]
+        monkeypatch.setattr(explicit, "_scipy_imported", lambda: True)  # imported: scipy's
+        explicit.distances(graph, weights, 0)
+        assert plain_runs == [25, 25, 25]
+    monkeypatch.setattr(explicit, "_scipy_imported", lambda: False)
     monkeypatch.setattr(explicit, "_plain_settled", [0])
-    big, big_weights = _weights(np.zeros((8, 8), bool), np.ones(64))  # 64 cells > 60
-    assert np.array_equal(explicit.distances(big, big_weights, 0), _scipy(big, big_weights, 0))
-    assert plain_runs == [25, 25, 25]
-    monkeypatch.setattr(explicit, "_scipy_imported", lambda: True)  # imported: scipy's, now
     explicit.distances(graph, weights, 0)
-    assert plain_runs == [25, 25, 25]
+    assert plain_runs == [25, 25, 25]  # after it, as before it

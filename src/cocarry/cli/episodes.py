@@ -42,6 +42,7 @@ def scenarios(
 ) -> None:
     """List the built-in scenarios, one line each; print one (--show) or check your own
     (--check, --preview)."""
+    from cocarry.planning.explicit import plain_search
     from cocarry.scenarios.catalogue import BUILTIN, builtin_text, entries
 
     if preview is not None and check is None:
@@ -52,10 +53,12 @@ def scenarios(
             return
         if not show.endswith((".yaml", ".yml")) and not Path(show).exists():
             fail(f"unknown scenario {show!r}; built-in: {', '.join(BUILTIN)}, or a YAML file", 2)
-        typer.echo(_resolved_yaml(show), nl=False)
+        with plain_search():  # a few plans and done: scipy's import would cost more
+            typer.echo(_resolved_yaml(show), nl=False)
         return
     if check is not None:
-        _check_scenario(check, preview)
+        with plain_search():
+            _check_scenario(check, preview)
         return
     for e in entries():
         buttons = "buttons on " if e.buttons_enabled else "buttons off"
@@ -169,8 +172,10 @@ def simulate(
 ) -> None:
     """Run one episode and write episode.json, trace.csv and trajectory.png."""
     from cocarry import jit
+    from cocarry.planning.explicit import plain_search
 
-    with jit.compiled_only(compiled):  # plain: numba is not even imported (performance.md)
+    # plain: numba is not even imported, nor scipy's graph search (performance.md)
+    with jit.compiled_only(compiled), plain_search():
         from cocarry.experiments.episode import run_episode
         from cocarry.experiments.outputs import write_episode
         from cocarry.humans.profiles import get_profile

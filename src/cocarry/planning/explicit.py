@@ -7,16 +7,22 @@ the grid, enter or leave a blocked cell, or, diagonally, cut the corner of a blo
 
 The distances are scipy's Dijkstra's, or the same doubles from :func:`plain_distances`:
 importing ``scipy.sparse.csgraph`` takes 0.4 s (measured 2026-12-18), more than a plain
-install's ``cocarry simulate`` plans in plain Python. So :func:`distances` searches in
-plain Python until a process has settled :data:`PLAIN_CELLS` cells so (some 0.4 s of
-searching), and hands larger grids, and every search after that, to scipy.
+install's ``cocarry simulate`` plans in plain Python, which settles a cell in about 3 µs
+(scipy: a tenth of that). So a command that plans a few routes and ends asks for
+:func:`plain_search`: within it, :func:`distances` searches in plain Python until the
+process has settled :data:`PLAIN_CELLS` cells so (some 0.4 s of searching), and hands
+larger grids, and every search after that, to scipy. Everything else (runs of many
+episodes, the live bridge, whose control loop must not wait for an import or a slow
+search mid-run) uses scipy's from its first plan, as before.
 """
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import math
 import sys
+from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
@@ -99,17 +105,36 @@ def predecessors_from(
 
 PLAIN_CELLS = 100_000  # cells a process settles in plain Python before scipy takes over
 _plain_settled = [0]  # how many it has settled so far
+_plain_wanted = [False]  # within plain_search()
+
+
+@contextlib.contextmanager
+def plain_search() -> Iterator[None]:
+    """Within it, :func:`distances` may search in plain Python (see the module): for a
+    command that plans a few routes and ends. Afterwards as before."""
+    previous = _plain_wanted[0]
+    _plain_wanted[0] = True
+    try:
+        yield
+    finally:
+        _plain_wanted[0] = previous
 
 
 def distances(
     graph: ExplicitGraph, weights: NDArray[np.float64], source: int
 ) -> NDArray[np.float64]:
     """Each cell's distance from ``source`` along steps of ``weights`` (n, 8; ``inf``:
-    no step): :func:`plain_distances` while this process has not imported scipy's graph
-    search and has settled fewer than :data:`PLAIN_CELLS` cells in plain Python, on a grid
-    of at most that many cells; else scipy's Dijkstra. The same doubles either way."""
+    no step): within :func:`plain_search`, :func:`plain_distances` while this process
+    has not imported scipy's graph search and has settled fewer than :data:`PLAIN_CELLS`
+    cells in plain Python, on a grid of at most that many cells; else scipy's Dijkstra.
+    The same doubles either way."""
     n = len(weights)
-    if n <= PLAIN_CELLS and _plain_settled[0] < PLAIN_CELLS and not _scipy_imported():
+    if (
+        _plain_wanted[0]
+        and n <= PLAIN_CELLS
+        and _plain_settled[0] < PLAIN_CELLS
+        and not _scipy_imported()
+    ):
         dist, settled = plain_distances(graph.neighbours, weights, source)
         _plain_settled[0] += settled
         return dist
