@@ -2,8 +2,8 @@
 
 A query searches from the goal (numba's compiled kernel over the implicit grid with the
 extra ``fast``, only as far as each route needs; else Dijkstra's search over an explicit
-graph, every cell at once: scipy's, or the same in plain Python where that is quicker than
-importing scipy, see ``explicit``; identical routes and fields, see ``kernels``) over an octile
+graph, every cell at once: scipy's, or the same in plain Python for a command that plans a
+few routes and ends, see ``explicit``; identical routes and fields, see ``kernels``) over an octile
 graph — straight steps cost one cell, diagonal steps √2 cells, and a diagonal step may not
 cut the corner of a blocked cell — with each step's length weighted by the mean cell cost
 of its two ends. The result is a field: the optimal route from *any* start follows its
@@ -305,9 +305,9 @@ class GridPlanner:
 
     ``engine``: ``"numba"`` searches the implicit grid with the compiled kernel (extra
     ``fast``), ``"scipy"`` builds the graph once and uses Dijkstra's search over it
-    (:func:`~cocarry.planning.explicit.distances`: scipy's, or the same in plain Python on
-    a process's first small maps), ``"auto"`` (default) the first available. They give
-    identical fields (see ``kernels``).
+    (:func:`~cocarry.planning.explicit.distances`: scipy's, or the same in plain Python
+    for a short command's first small maps), ``"auto"`` (default) the first available.
+    They give identical fields (see ``kernels``).
     """
 
     def __init__(
