@@ -178,3 +178,87 @@ def test_play_without_a_display_says_so_instead_of_running_unseen(monkeypatch, t
     assert result.exit_code == 2
     assert "needs a display" in result.stderr and "--script" in result.stderr
     assert not (tmp_path / "ep").exists()
+
+
+def test_a_signal_during_a_game_ends_it_at_a_frame_and_keeps_the_episode_so_far(paper4):
+    import signal
+
+    def interrupt_at_2s(t, limit):
+        if abs(t - 2.0) < 1e-9:
+            signal.raise_signal(signal.SIGTERM)
+
+    previous = signal.getsignal(signal.SIGTERM)
+    script = parse_script("events:\n  - {t: 1.0, pull: [0.05, 0.0]}\n  - {t: 60.0, key: escape}\n")
+    outcome = run_play(paper4, get_profile("volunteer1"), 0, script=script, on_tick=interrupt_at_2s)
+    assert outcome.interrupted == "SIGTERM"
+    assert outcome.result.end_reason == "interrupted"
+    assert outcome.result.metrics["time_s"] == pytest.approx(2.0, abs=0.02)
+    assert not outcome.result.metrics["success"]
+    assert signal.getsignal(signal.SIGTERM) is previous  # the game's handler is gone again
+
+
+def test_a_lost_window_ends_the_game_with_the_episode_so_far(paper4, monkeypatch):
+    flips = []
+
+    def flip():
+        flips.append(1)
+        if len(flips) > 3:
+            raise pygame.error("video system not initialized")
+
+    monkeypatch.setattr(pygame.display, "flip", flip)
+    script = parse_script("events:\n  - {t: 60.0, key: escape}\n")
+    outcome = run_play(paper4, get_profile("volunteer1"), 0, script=script)
+    assert outcome.interrupted == "window lost: video system not initialized"
+    assert outcome.result.end_reason == "interrupted"
+    # 25 ticks a drawn frame without --realtime: the fourth drawing failed at 1.0 s
+    assert outcome.result.metrics["time_s"] == pytest.approx(1.0, abs=0.02)
+
+
+def test_live_play_on_a_driver_that_shows_nothing_is_refused(paper4):
+    from cocarry.play.display import PlayError
+
+    def unseen(t, limit):
+        raise AssertionError(f"a live game ran unseen to {t} s")
+
+    with pytest.raises(PlayError, match="SDL_VIDEODRIVER=dummy shows no window"):
+        run_play(paper4, get_profile("volunteer1"), 0, script=None, on_tick=unseen)
+
+
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_cli_play_interrupted_writes_the_episode_so_far_and_says_where(tmp_path, signame):
+    import signal
+    import time
+
+    script = tmp_path / "s.yaml"
+    script.write_text("events:\n  - {t: 0.5, pull: [0.05, 0.0]}\n  - {t: 50.0, key: escape}\n")
+    out, bag = tmp_path / "out", tmp_path / "play.mcap"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cocarry", "play", "paper4", "--script", str(script), "--realtime",
+         "--out", str(out), "--record", str(bag)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".play.mcap.*")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the bag's temporary folder: the game is about to start
+    time.sleep(2.0)  # a couple of seconds of playing, paced to the wall clock
+    proc.send_signal(getattr(signal, signame))
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert f"play interrupted ({signame})" in stderr and str(out) in stderr
+    episode = json.loads((out / "episode.json").read_text())
+    assert episode["end_reason"] == "interrupted" and episode["time_s"] > 0.5
+    ticks = len((out / "trace.csv").read_text().splitlines()) - 1
+    assert ticks == round(episode["time_s"] / 0.01) + 1 or ticks == round(episode["time_s"] / 0.01)
+    assert bag.exists()  # the played ticks are in the bag too
+
+
+def test_cli_live_play_on_the_dummy_driver_explains_itself_instead_of_running_unseen(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "cocarry", "play", "paper4", "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=60,
+        env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert "SDL_VIDEODRIVER=dummy shows no window" in r.stderr and "--script FILE" in r.stderr
+    assert not (tmp_path / "o").exists()

@@ -294,22 +294,23 @@ def play(
     """Be the person at the bar's end: mouse pulls, keys walk and press the buttons."""
     from cocarry.experiments.outputs import write_episode
     from cocarry.humans.profiles import get_profile
+    from cocarry.play.display import headless, no_display_message, pygame_ce, why_no_display
     from cocarry.play.script import load_script
     from cocarry.scenarios.loader import load_scenario
 
     check_numbers(seed=seed)
-    if _headless():
-        if script is None:
-            fail(
-                "play needs a display, and none is set (DISPLAY, WAYLAND_DISPLAY); without "
-                "one, play a timed list of inputs: --script FILE (see docs/play.md)",
-                2,
-            )
-        os.environ["SDL_VIDEODRIVER"] = "dummy"  # a script plays without a window
     try:
-        from cocarry.play.app import _pygame, run_play
+        pygame_ce()
+    except CocarryError as err:
+        fail(str(err), 2)
+    why = why_no_display(scripted=script is not None)
+    if why is not None:
+        fail(no_display_message(why), 2)
+    if headless():
+        os.environ["SDL_VIDEODRIVER"] = "dummy"  # a script plays without a window
+    from cocarry.play.app import run_play
 
-        _pygame()
+    try:
         loaded = load_scenario(scenario)
         if infer:
             from cocarry.scenarios.loader import with_inference
@@ -340,11 +341,19 @@ def play(
             )
     except CocarryError as err:
         fail(str(err), 2)
-    try:
-        write_episode(outcome.result, loaded, out)
-    except OSError as err:
-        fail(f"{out}: cannot write results: {err.strerror}", 2)
+    with _signals_held():  # a second Ctrl-C must not cut the played run's writing short
+        try:
+            write_episode(outcome.result, loaded, out)
+        except OSError as err:
+            fail(f"{out}: cannot write results: {err.strerror}", 2)
     m = outcome.result.metrics
+    if outcome.interrupted is not None:
+        typer.echo(
+            f"cocarry: play interrupted ({outcome.interrupted}) at {m['time_s']:.1f} s; the "
+            f"episode so far is kept in {out} (end_reason: interrupted)",
+            err=True,
+        )
+        raise typer.Exit(130)
     typer.echo(
         f"{name} · player: {'success' if m['success'] else 'no success'} "
         f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
@@ -352,6 +361,25 @@ def play(
         + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
         + f" → {out}"
     )
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Ctrl-C and SIGTERM wait until the block is done (then they act as before)."""
+    import signal
+
+    held: list[int] = []
+    previous = {
+        signum: signal.signal(signum, lambda n, frame: held.append(n))
+        for signum in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if held:
+            signal.raise_signal(held[0])
 
 
 def _with_sets(loaded, texts: list[str]):
@@ -370,14 +398,6 @@ def _with_sets(loaded, texts: list[str]):
         return with_overrides(loaded, pairs)
     except CocarryError as err:
         fail(str(err), 2)
-
-
-def _headless() -> bool:
-    """No display to open a window on: on Linux, neither X nor Wayland, and SDL not told
-    to use some other video driver (SDL's own fallback draws offscreen, unseen, forever)."""
-    if not sys.platform.startswith("linux") or os.environ.get("SDL_VIDEODRIVER"):
-        return False
-    return not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 @app.command()

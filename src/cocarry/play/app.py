@@ -10,42 +10,58 @@ from __future__ import annotations
 
 import json
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cocarry.errors import CocarryError
 from cocarry.experiments.episode import Episode, EpisodeResult
 from cocarry.files import staged, write_atomic
 from cocarry.humans.profiles import HumanProfile
+from cocarry.play.display import (
+    UNSEEN_DRIVERS,
+    PlayError,
+    no_display_message,
+    pygame_ce,
+    unseen_driver,
+)
 from cocarry.play.person import PlayedPerson, PlayInput
 from cocarry.play.script import ScriptEvent
 from cocarry.play.view import View
 from cocarry.scenarios.loader import LoadedScenario
 
-INSTALL_HINT = "cocarry play needs the play extra: pip install 'cocarry[play]'"
-
 _WALK_KEYS = {"w": (0, 1), "up": (0, 1), "s": (0, -1), "down": (0, -1),
               "a": (-1, 0), "left": (-1, 0), "d": (1, 0), "right": (1, 0)}  # fmt: skip
 
 
-class PlayError(CocarryError):
-    """The game cannot start (no pygame-ce, no display)."""
+class _StopSignals:
+    """Ctrl-C and SIGTERM, noted instead of raised while a game runs.
 
+    A person's playing is never cut in the middle of a tick: the loop sees the signal at
+    its next frame and ends the episode there, marked ``interrupted``, so the episode so
+    far is written like any other (a signal raised inside a tick could leave nothing).
+    Outside the main thread (where no handler can be set) signals act as before.
+    """
 
-def _pygame():
-    try:
-        import os
+    def __init__(self) -> None:
+        self.received: str | None = None
+        self._previous: dict[int, Any] = {}
 
-        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-        import pygame
-    except ImportError:
-        raise PlayError(INSTALL_HINT) from None
-    if not getattr(pygame, "IS_CE", False):
-        raise PlayError(f"{INSTALL_HINT} (the installed pygame is not pygame-ce)")
-    return pygame
+    def __enter__(self) -> _StopSignals:
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._previous[signum] = signal.signal(signum, self._note)
+        return self
+
+    def _note(self, signum: int, frame: Any) -> None:
+        self.received = signal.Signals(signum).name
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
 
 
 class _BufferedRecorder:
@@ -75,6 +91,9 @@ class PlayOutcome:
     result: EpisodeResult
     elements: list[dict[str, Any]] = field(default_factory=list)
     restarts: int = 0
+    #: why the game ended before the episode did, if not by the player's own quit:
+    #: ``"SIGINT"``, ``"SIGTERM"`` or ``"window lost: …"`` (the episode is ``interrupted``)
+    interrupted: str | None = None
 
 
 class Game:
@@ -90,7 +109,7 @@ class Game:
         realtime: bool | None = None,
         buffered: bool = False,
     ) -> None:
-        self.pg = _pygame()
+        self.pg = pygame_ce()
         self.loaded = loaded
         self.profile = profile
         self.seed = seed
@@ -224,62 +243,81 @@ class Game:
         try:
             pg.display.init()
             pg.font.init()
+            driver = pg.display.get_driver()
+            if self.script is None and driver in UNSEEN_DRIVERS:
+                raise PlayError(no_display_message(unseen_driver(driver)))
             screen = pg.display.set_mode(self.size, pg.RESIZABLE)
         except pg.error as err:
-            raise PlayError(
-                f"cannot open a window ({err}); without a display, run a --script with "
-                "SDL_VIDEODRIVER=dummy"
-            ) from None
+            pg.display.quit()
+            raise PlayError(no_display_message(str(err))) from None
+        except PlayError:
+            pg.display.quit()
+            raise
         pg.display.set_caption(f"cocarry play · {self.loaded.scenario.name}")
         pg.joystick.init()
         view = View(pg, self.loaded, screen.get_size())
+        interrupted: str | None = None
+        try:
+            with _StopSignals() as stop:
+                try:
+                    self._loop(screen, view, on_tick, stop)
+                except pg.error as err:  # the display went away under the game
+                    interrupted = f"window lost: {err}"
+                interrupted = interrupted or stop.received
+            if interrupted is None:
+                self._last_frame(screen, view, screenshot)
+        finally:
+            pg.display.quit()
+        ended_by = "quit" if interrupted is None else "interrupted"
+        result = self.episode.finish(None if self.episode.done else ended_by)
+        return PlayOutcome(result, list(view.elements), self.restarts, interrupted)
+
+    def _loop(self, screen: Any, view: View, on_tick, stop: _StopSignals) -> None:
+        """Frames until the player quits, the script's episode ends or a signal comes."""
+        pg = self.pg
         dt = self.loaded.sim_params.dt
         wall0 = time.perf_counter()
         frames = 0
-        try:
-            while not self.quit:
-                if self.script is None:
-                    self._live_events(view)
-                else:
-                    pg.event.pump()
-                    self._apply_script()
-                if self.quit:
-                    break
-                if self.realtime:
-                    due = max(
-                        1, min(10, round((time.perf_counter() - wall0) / dt - self.clock_s / dt))
-                    )
-                else:
-                    due = 1
-                for _ in range(due):
-                    self.clock_s += dt
-                    if not self.paused and not self.episode.done:
-                        self.episode.step()
-                        if on_tick is not None:
-                            on_tick(self.episode.state.t, self.loaded.scenario.time_limit_s)
-                if self.episode.done and self.script is not None:
-                    break
-                frames += 1
-                if self.realtime or frames % 25 == 0:
-                    view.draw(screen, self)
-                    pg.display.flip()
-                if self.realtime:
-                    time.sleep(max(0.0, wall0 + self.clock_s - time.perf_counter()))
-                if self.script is not None and not self.script and self.episode.done:
-                    break
-            view.draw(screen, self)
-            pg.display.flip()
-            if screenshot is not None:
-                with staged(screenshot, suffix=screenshot.suffix or ".png") as tmp:
-                    pg.image.save(screen, str(tmp))
-                write_atomic(
-                    screenshot.with_suffix(".elements.json"),
-                    json.dumps(view.elements, indent=1).encode("utf-8"),
-                )
-        finally:
-            pg.display.quit()
-        result = self.episode.finish(None if self.episode.done else "quit")
-        return PlayOutcome(result, list(view.elements), self.restarts)
+        while not self.quit and stop.received is None:
+            if self.script is None:
+                self._live_events(view)
+            else:
+                pg.event.pump()
+                self._apply_script()
+            if self.quit:
+                break
+            if self.realtime:
+                due = max(1, min(10, round((time.perf_counter() - wall0) / dt - self.clock_s / dt)))
+            else:
+                due = 1
+            for _ in range(due):
+                self.clock_s += dt
+                if not self.paused and not self.episode.done:
+                    self.episode.step()
+                    if on_tick is not None:
+                        on_tick(self.episode.state.t, self.loaded.scenario.time_limit_s)
+            if self.episode.done and self.script is not None:
+                break
+            frames += 1
+            if self.realtime or frames % 25 == 0:
+                view.draw(screen, self)
+                pg.display.flip()
+            if self.realtime:
+                time.sleep(max(0.0, wall0 + self.clock_s - time.perf_counter()))
+            if self.script is not None and not self.script and self.episode.done:
+                break
+
+    def _last_frame(self, screen: Any, view: View, screenshot: Path | None) -> None:
+        pg = self.pg
+        view.draw(screen, self)
+        pg.display.flip()
+        if screenshot is not None:
+            with staged(screenshot, suffix=screenshot.suffix or ".png") as tmp:
+                pg.image.save(screen, str(tmp))
+            write_atomic(
+                screenshot.with_suffix(".elements.json"),
+                json.dumps(view.elements, indent=1).encode("utf-8"),
+            )
 
 
 def run_play(
