@@ -197,6 +197,7 @@ def test_ones_own_scenario_is_shown_resolved_checked_and_previewed(tmp_path):
     side, inline = [line for line in checked.stdout.splitlines() if "route" in line]
     assert "in line" in inline
     assert "side by side" in side and float(side.split(": ")[1].split()[0]) >= 4.0
+    assert "arrives side by side" in checked.stdout
     assert png.read_bytes()[:4] == b"\x89PNG"
     path.write_text("name: lab\narena: {width: 6, height: 4}\nstart: {robot: [9, 2, 0]}\n")
     bad = CliRunner().invoke(app, ["scenarios", "--check", str(path)])
@@ -216,3 +217,25 @@ def test_nan_is_refused_in_nested_numbers():
         parse_scenario(
             _replace(GOOD, "robot: [0.6, 0.6, 0.0]", "robot: [0.6, 0.6, .inf]"), "x.yaml"
         )
+
+
+def test_a_goal_only_the_in_line_pair_fits_is_accepted_and_check_says_so(tmp_path):
+    path = tmp_path / "office.yaml"
+    walls = "  - {type: rectangle, center: [8, 2.25], size: [4, 0.3]}\n"
+    walls += "  - {type: rectangle, center: [8, 3.75], size: [4, 0.3]}\n"
+    path.write_text(
+        "name: office\narena: {width: 10, height: 6}\nobstacles:\n" + walls
+        + "start: {robot: [1.5, 3, 0]}\ngoal: [9, 3]\n"
+    )  # fmt: skip
+    checked = CliRunner().invoke(app, ["scenarios", "--check", str(path)])
+    assert checked.exit_code == 0, checked.output
+    assert (
+        "arrives in line: the goal has 0.57 m of clearance, the side-by-side pair needs "
+        "1.10 m, the pair in line 0.45 m" in checked.stdout
+    )
+    # closer than the in-line pair's clearance: refused, naming both
+    path.write_text(path.read_text().replace("goal: [9, 3]", "goal: [9.8, 3]"))
+    bad = CliRunner().invoke(app, ["scenarios", "--check", str(path)])
+    assert bad.exit_code == 2
+    assert "goal (9.80, 3.00) is 0.17 m from the nearest obstacle or wall" in bad.stderr
+    assert "needs 0.45 m of clearance in line (1.10 m side by side)" in bad.stderr

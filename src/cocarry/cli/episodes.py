@@ -100,6 +100,7 @@ def _check_scenario(source: str, preview: Path | None) -> None:
         f"{len(loaded.passages)} passages; mode {s.robot_mode}, "
         f"buttons {'on' if s.buttons_enabled else 'off'}, time limit {s.time_limit_s:g} s",
         f"  start ({x:g}, {y:g}) {s.start.formation}, goal ({s.goal[0]:g}, {s.goal[1]:g})",
+        "  " + _arrival_line(loaded),
     ]
     planner = GridPlanner(loaded.grid, loaded.cycle_params.planner)
     for name, inflation in (
@@ -119,6 +120,22 @@ def _check_scenario(source: str, preview: Path | None) -> None:
         with staged(preview, suffix=".png") as tmp:
             layout_figure(loaded, tmp)
         typer.echo(f"  layout → {preview}")
+
+
+def _arrival_line(loaded) -> str:
+    """How the pair arrives at the goal, and why, as ``--check`` says it."""
+    from cocarry.types import Formation
+
+    g = loaded.cycle_params.geometry
+    row, col = loaded.grid.cell_of(*loaded.scenario.goal)
+    room = float(loaded.grid.clearance_m[row, col])
+    if loaded.arrival is Formation.SIDE_BY_SIDE:
+        return f"arrives side by side ({room:.2f} m of clearance at the goal)"
+    return (
+        f"arrives in line: the goal has {room:.2f} m of clearance, the side-by-side pair "
+        f"needs {g.side_by_side_inflation_m:.2f} m, the pair in line "
+        f"{g.in_line_inflation_m:.2f} m"
+    )
 
 
 @app.command()

@@ -110,6 +110,7 @@ class ExplicitIntentions:
         if expired or done:  # otherwise the same intentions: keep the tuple
             events.extend(event(EventKind.COMPLETED, "narrow_passage") for _ in done)
             self.active = tuple(i for i in kept if i not in done)
+            self.switch_at = None  # planned afresh from here: no earlier switch survives
 
     def _at_goal(self, intention: ActiveIntention) -> bool:
         """Whether a narrow passage's sub-goal is the task's goal (then it is never done:
@@ -149,6 +150,11 @@ class ExplicitIntentions:
             if belief is not None:
                 text += f" (belief {belief:.2f})"
         self.active = (*others, candidate)
+        if kind is not IntentionKind.TAKE_CONTROL:
+            # a new environment: its route is planned afresh, and a switch the robot had
+            # planned on the old one goes (a narrow passage's sub-goal replaces it; the
+            # switch was behind the pair once the passage was done, and the robot drove back)
+            self.switch_at = None
         events.append(event(EventKind.INFERRED if inferred else EventKind.ACCEPTED, text))
         return True
 

@@ -11,13 +11,16 @@ line of sight (:func:`~cocarry.planning.route.pick_waypoint`).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
+from cocarry.errors import GoalBlockedError, PlanningError
 from cocarry.events import REPLANNED, ROUTE_SWITCHED, Event
 from cocarry.model.explicit import ActiveIntention, Environment, apply_intentions
 from cocarry.params import CycleParams
 from cocarry.planning import shared
+from cocarry.planning.formations import arrival_formation, goal_clearance_message
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.route import Route, pick_waypoint
 from cocarry.planning.search import CostField, GridPlanner
@@ -41,8 +44,18 @@ class Navigator:
         self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._sight: tuple[CostField | None, np.ndarray] = (None, np.zeros(grid.shape, bool))
         self._lead_sight: tuple[CostField | None, np.ndarray] = (None, self._sight[1])
-        self.field_for(apply_intentions((), goal))  # fails early on a bad goal
+        arrival = arrival_formation(grid, goal, params.geometry)
+        if arrival is None:
+            raise GoalBlockedError(goal_clearance_message(grid, goal, params.geometry))
+        #: the formation the pair arrives in: in line where only that footprint fits there
+        self.arrival = arrival
+        self.field_for(self.arrival_environment)  # fails early on a bad goal
         self.reset()
+
+    @property
+    def arrival_environment(self) -> Environment:
+        """The task's environment with no intention, in the formation that arrives."""
+        return replace(apply_intentions((), self.goal), formation=self.arrival)
 
     def reset(self) -> None:
         """Forget the episode's route (the fields stay cached)."""
@@ -139,7 +152,7 @@ class Navigator:
     def warm_up(self) -> None:
         """Plan from the goal once, so that the route's compiled look-ups are ready; the
         route from the goal is not one to build on, so its chains are forgotten."""
-        field_ = self.field_for(apply_intentions((), self.goal))
+        field_ = self.field_for(self.arrival_environment)
         gx, gy = float(self.goal[0]), float(self.goal[1])  # of the types the tick has
         route = field_.route(gx, gy)
         self.waypoint_of(route, field_, gx, gy, self.sight_mask(field_))
@@ -175,20 +188,37 @@ class Navigator:
             or not (intentions is self.env_from or intentions == self.env_from)
         ):
             env = apply_intentions(intentions, self.goal if goal is None else goal)
-        self.env_goal = goal
-        if not (self.env is env or self.env == env) or own != self.env_own:
-            self.cost_field = self.field_for(env, own)
-            self.env_own = own
-            if self.env is not None:
-                self.replans += 1
-                events.append(REPLANNED)
-            self.env = env
-            self.next_update = -math.inf
-        self.env_from = intentions
-        if t >= self.next_update or events:
-            led = lead is not None and self.env.formation is Formation.IN_LINE
-            self._update_route(t, c, events, lead if led else None)
+        try:
+            self.env_goal = goal
+            if not (self.env is env or self.env == env) or own != self.env_own:
+                self.cost_field = self.field_for(env, own)
+                self.env_own = own
+                if self.env is not None:
+                    self.replans += 1
+                    events.append(REPLANNED)
+                self.env = env
+                self.next_update = -math.inf
+            self.env_from = intentions
+            if t >= self.next_update or events:
+                led = lead is not None and self.env.formation is Formation.IN_LINE
+                self._update_route(t, c, events, lead if led else None)
+        except PlanningError as err:
+            if env.goal == self.goal:
+                raise
+            raise type(err)(self._towards_task_goal(c, env)) from None
         return self.env
+
+    def _towards_task_goal(self, c: tuple[float, float], env: Environment) -> str:
+        """Why there is no route, said of the task's goal: the point the route was planned
+        to for now (a formation switch, a passage's sub-goal) is the robot's, not the
+        user's, and is named as what it is."""
+        (cx, cy), (gx, gy), (ix, iy) = c, self.goal, env.goal
+        need = self.params.geometry.inflation_m(env.formation)
+        return (
+            f"no collision-free route from ({cx:.2f}, {cy:.2f}) to goal ({gx:.2f}, {gy:.2f}) "
+            f"for a pair needing {need:.2f} m of clearance (planned by way of "
+            f"({ix:.2f}, {iy:.2f}), where the robot meant to change formation)"
+        )
 
     def _update_route(
         self,

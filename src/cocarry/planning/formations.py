@@ -59,6 +59,43 @@ class Leg(NamedTuple):
     points: NDArray[np.float64]
 
 
+def arrival_formation(
+    grid: OccupancyGrid, goal: tuple[float, float], geometry: PairGeometry
+) -> Formation | None:
+    """The formation the pair can stand at ``goal`` in: side by side where the goal has
+    that footprint's clearance, in line where it has only the in-line pair's (an office
+    behind a door, a corridor's end), None where neither fits or the goal is off the map.
+    The planner blocks a cell by the same rule (:meth:`GridPlanner.blocked_mask`)."""
+    gx, gy = goal
+    rows, cols = grid.shape
+    res = grid.resolution_m
+    if not (grid.x0 <= gx <= grid.x0 + cols * res and grid.y0 <= gy <= grid.y0 + rows * res):
+        return None  # (outside, or not finite)
+    row, col = grid.cell_of(gx, gy)
+    if grid.occupied[row, col]:
+        return None
+    clearance = float(grid.clearance_m[row, col])
+    for formation in _LAYERS:
+        if clearance >= geometry.inflation_m(formation):
+            return formation
+    return None
+
+
+def goal_clearance_message(
+    grid: OccupancyGrid, goal: tuple[float, float], geometry: PairGeometry
+) -> str:
+    """Why no formation stands at ``goal``: the clearance it has and the ones it needs."""
+    gx, gy = goal
+    row, col = grid.cell_of(gx, gy)
+    if grid.occupied[row, col]:
+        return f"goal ({gx:.2f}, {gy:.2f}) is inside an obstacle"
+    return (
+        f"goal ({gx:.2f}, {gy:.2f}) is {float(grid.clearance_m[row, col]):.2f} m from the "
+        f"nearest obstacle or wall, but the pair needs {geometry.in_line_inflation_m:.2f} m "
+        f"of clearance in line ({geometry.side_by_side_inflation_m:.2f} m side by side)"
+    )
+
+
 def plan_over_formations(
     planner: GridPlanner,
     geometry: PairGeometry,

@@ -10,6 +10,7 @@ from typing import Any
 
 from cocarry.errors import InvalidInputError, PlanningError
 from cocarry.params import CycleParams
+from cocarry.planning.formations import arrival_formation, goal_clearance_message
 from cocarry.planning.grid import OccupancyGrid, rasterise
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.planning.search import GridPlanner
@@ -109,8 +110,11 @@ def check_geometry(
     except InvalidInputError as err:
         raise loc.error(("arena",), str(err)) from None
     planner = GridPlanner(grid, params.planner)
+    arrival = arrival_formation(grid, s.goal, g)  # side by side where it fits, else in line
+    if arrival is None:
+        raise loc.error(("goal",), goal_clearance_message(grid, s.goal, g))
     try:
-        planner.plan(s.goal, g.side_by_side_inflation_m)
+        planner.plan(s.goal, g.inflation_m(arrival))
     except PlanningError as err:
         raise loc.error(("goal",), str(err)) from None
     try:

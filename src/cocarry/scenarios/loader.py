@@ -24,6 +24,7 @@ from pydantic import ValidationError
 
 from cocarry.humans.knowledge import Passage, Sign
 from cocarry.params import CycleParams
+from cocarry.planning.formations import arrival_formation
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap
 from cocarry.scenarios.catalogue import BUILTIN, HELDOUT, builtin_text
@@ -65,6 +66,14 @@ class LoadedScenario:
     @property
     def formation(self) -> Formation:
         return Formation(self.scenario.start.formation)
+
+    @property
+    def arrival(self) -> Formation:
+        """The formation the pair arrives at the goal in: side by side where that fits
+        there, else in line (a goal with less room than that is refused at load)."""
+        arrival = arrival_formation(self.grid, self.scenario.goal, self.cycle_params.geometry)
+        assert arrival is not None, "checked at load"
+        return arrival
 
     def resolved(self) -> dict[str, Any]:
         """The scenario with every default filled in, plus the resolved parameters."""
