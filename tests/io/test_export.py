@@ -102,6 +102,20 @@ def test_a_horizon_shifts_the_target(runs, tmp_path):
         assert z["human_fx_ahead"][first] == pytest.approx(float(rows[50]["human_fx"]))
 
 
+@pytest.mark.parametrize("horizon", ["1e308", "inf", "0", "-1", "90000"])
+def test_a_horizon_out_of_range_is_refused_in_one_line(runs, tmp_path, horizon):
+    from typer.testing import CliRunner
+
+    from cocarry.cli import app
+
+    out = tmp_path / "x.csv"
+    args = ["export", str(runs), "--format", "csv", "--out", str(out), "--horizon", horizon]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2, result.output
+    assert "--horizon must be more than 0 and at most 86400 seconds" in result.stderr
+    assert not out.exists()
+
+
 def test_a_broken_episode_is_skipped_with_its_name_and_none_is_an_error(runs, tmp_path):
     broken = tmp_path / "runs"
     (broken / "bad").mkdir(parents=True)

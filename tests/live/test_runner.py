@@ -157,3 +157,14 @@ def test_leaving_the_loop_brakes_to_rest_within_the_limits(paper1):
     assert before.v > 0.2
     for a, b in itertools.pairwise(speeds):
         assert 0.0 <= a - b <= limits.accel_max_mps2 * 0.01 + 1e-9
+
+
+@pytest.mark.parametrize("uri", ["nope", "http://:11311", "http://host:port", "ftp://h:1"])
+def test_a_malformed_master_uri_from_the_environment_is_named_before_rospy_sees_it(
+    uri, monkeypatch
+):
+    from cocarry.live.ros1 import RosUnavailableError, init_node
+
+    monkeypatch.setenv("ROS_MASTER_URI", uri)
+    with pytest.raises(RosUnavailableError, match=r"ROS_MASTER_URI: .* is not a URI like http://"):
+        init_node("cocarry_test", None, timeout_s=0.1)

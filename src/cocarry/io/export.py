@@ -179,6 +179,9 @@ def read_episode(
     return out
 
 
+MAX_HORIZON_S = 86_400.0  # a day ahead: more than any episode; a row count beyond overflows
+
+
 def export_runs(
     root: Path,
     fmt: str,
@@ -196,8 +199,10 @@ def export_runs(
     """
     if fmt not in FORMATS:
         raise ExportError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    if not (math.isfinite(horizon_s) and horizon_s > 0):
-        raise ExportError(f"--horizon must be > 0 seconds, got {horizon_s}")
+    if not (math.isfinite(horizon_s) and 0 < horizon_s <= MAX_HORIZON_S):
+        raise ExportError(
+            f"--horizon must be more than 0 and at most {MAX_HORIZON_S:g} seconds, got {horizon_s}"
+        )
     if not root.is_dir():
         raise ExportError(f"{root}: not a folder")
     out = out or root / f"dataset.{fmt}"

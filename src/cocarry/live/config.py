@@ -28,7 +28,7 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from cocarry import yamlfiles
 from cocarry.errors import CocarryError
@@ -71,6 +71,29 @@ class LiveConfig(_Strict):
     frames: LiveFrames = LiveFrames()
     use_map_topic: bool = False
 
+    @field_validator("master_uri")
+    @classmethod
+    def _uri(cls, value: str | None) -> str | None:
+        problem = None if value is None else master_uri_problem(value)
+        if problem:
+            raise ValueError(problem)
+        return value
+
+
+def master_uri_problem(uri: str) -> str | None:
+    """What is wrong with a ROS 1 master URI (``http://HOST:PORT``), or None."""
+    from urllib.parse import urlsplit
+
+    example = "a URI like http://127.0.0.1:11311"
+    try:
+        parts = urlsplit(uri)
+        port = parts.port
+    except ValueError:
+        return f"{uri!r} is not {example} (its port is not a number from 0 to 65535)"
+    if parts.scheme not in ("http", "https") or not parts.hostname or port is None:
+        return f"{uri!r} is not {example}"
+    return None
+
 
 def load_live_config(path: Path) -> LiveConfig:
     """Read and check a live configuration file; errors name the file and the key."""
@@ -80,11 +103,13 @@ def load_live_config(path: Path) -> LiveConfig:
     if not isinstance(data, dict):
         raise LiveConfigError(f"{path}: the configuration must be a mapping")
     try:
-        return LiveConfig(**data)
+        return LiveConfig.model_validate(data)
     except ValidationError as err:
         first = err.errors()[0]
         where = ".".join(str(p) for p in first["loc"])
-        message = first["msg"]
+        message = first["msg"].removeprefix("Value error, ")
+        if message == "Keys should be strings":  # YAML's `1: 2`: a number as a key
+            message = f"the key {first['loc'][-1]!r} is a number: keys are names (scenario, …)"
         if first["type"] == "extra_forbidden":
             message = "unknown key"
             if len(first["loc"]) == 1:  # a top-level key: name the closest

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from cocarry.errors import CocarryError
-from cocarry.live.config import LiveTopics
+from cocarry.live.config import LiveTopics, master_uri_problem
 from cocarry.live.runner import InputBuffer
 from cocarry.types import Command, Formation
 
@@ -88,6 +88,9 @@ def init_node(
     if master_uri:
         os.environ["ROS_MASTER_URI"] = master_uri
     os.environ.setdefault("ROS_MASTER_URI", "http://127.0.0.1:11311")
+    problem = master_uri_problem(os.environ["ROS_MASTER_URI"])
+    if problem:  # (from $ROS_MASTER_URI: the configuration's own is checked at load)
+        raise RosUnavailableError(f"ROS_MASTER_URI: {problem}")
     os.environ.setdefault("ROS_HOME", str(Path(tempfile.gettempdir()) / "cocarry-ros"))
     m = ros1(host)
     rospy = m["rospy"]
