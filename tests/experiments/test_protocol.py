@@ -152,6 +152,14 @@ def test_bad_arguments_exit_2_with_a_clear_message(args, message, tmp_path):
     assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
+def test_set_reads_numbers_as_the_scenario_files_do():
+    from cocarry.experiments.sweep import parse_set
+
+    assert parse_set("force.f_max_N=6e1,1.5E+1,7") == ("force.f_max_N", [60.0, 15.0, 7])
+    path, (tiny,) = parse_set("planner.resolution_m=1e-300")
+    assert isinstance(tiny, float) and tiny == 1e-300
+
+
 def test_run_records_one_bag_per_episode(tmp_path):
     pytest.importorskip("rosbags")
     from cocarry.io.replay import replay

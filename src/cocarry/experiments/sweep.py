@@ -16,12 +16,14 @@ import yaml
 
 from cocarry.experiments.protocol import EpisodeSpec, Progress, ProtocolError, run_specs
 from cocarry.files import claim_folder, write_atomic
+from cocarry.yamlfiles import StrictLoader
 
 PLOTTED = ("success", "time_s", "mean_human_force_N", "human_effort_Ns")
 
 
 def parse_set(text: str) -> tuple[str, list[Any]]:
-    """``PATH=V1,V2,...`` to ``(path, values)``; values are read as YAML scalars."""
+    """``PATH=V1,V2,...`` to ``(path, values)``; values are read as YAML scalars, as the
+    scenario files read them (``6e1`` is a number there too)."""
     if "=" not in text:
         raise ProtocolError(f"--set {text!r}: expected PATH=V1,V2,..., e.g. awareness.w_h=0.5,1,2")
     path, _, values = text.partition("=")
@@ -31,7 +33,7 @@ def parse_set(text: str) -> tuple[str, list[Any]]:
     parsed = []
     for raw in values.split(","):
         try:
-            value = yaml.safe_load(raw.strip())
+            value = yaml.load(raw.strip(), Loader=StrictLoader)  # 6e1 a number, as in files
         except yaml.YAMLError:
             raise ProtocolError(f"--set {path}: cannot read the value {raw!r}") from None
         if isinstance(value, float) and not math.isfinite(value):

@@ -259,9 +259,10 @@ def _check_limits(
     res = params.planner.resolution_m
     cells = ((x1 - x0) / res) * ((y1 - y0) / res)
     if cells > MAX_CELLS:
+        count = f"{cells:,.0f}" if cells < 1e15 else f"more than 10^{min(math.log10(cells), 308):.0f}"
         raise loc.error(
             ("arena",),
-            f"{metres}{cells:,.0f} planner cells of {res:g} m is too many (at most "
+            f"{metres}{count} planner cells of {res:g} m is too many (at most "
             f"{MAX_CELLS:,}); use a coarser planner.resolution_m or a smaller arena",
         )
     if len(s.obstacles) > MAX_OBSTACLES:
