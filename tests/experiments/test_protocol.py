@@ -156,7 +156,7 @@ def test_set_reads_numbers_as_the_scenario_files_do():
     from cocarry.experiments.sweep import parse_set
 
     assert parse_set("force.f_max_N=6e1,1.5E+1,7") == ("force.f_max_N", [60.0, 15.0, 7])
-    path, (tiny,) = parse_set("planner.resolution_m=1e-300")
+    _, (tiny,) = parse_set("planner.resolution_m=1e-300")
     assert isinstance(tiny, float) and tiny == 1e-300
 
 

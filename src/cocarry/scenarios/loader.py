@@ -259,7 +259,8 @@ def _check_limits(
     res = params.planner.resolution_m
     cells = ((x1 - x0) / res) * ((y1 - y0) / res)
     if cells > MAX_CELLS:
-        count = f"{cells:,.0f}" if cells < 1e15 else f"more than 10^{min(math.log10(cells), 308):.0f}"
+        power = min(math.log10(cells), 308)
+        count = f"{cells:,.0f}" if cells < 1e15 else f"more than 10^{power:.0f}"
         raise loc.error(
             ("arena",),
             f"{metres}{count} planner cells of {res:g} m is too many (at most "
