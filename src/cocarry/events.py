@@ -27,6 +27,7 @@ class EventKind(StrEnum):
     FORMATION_SWITCH = "formation_switch"
     SWITCH_AHEAD = "formation_switch_ahead"
     RECOVERY = "recovery"
+    GAVE_WAY = "gave_way"
     BUTTON_UNASSIGNED = "button_unassigned"
     BUTTON_IGNORED = "button_ignored"
     GOAL_REACHED = "goal_reached"
@@ -57,6 +58,7 @@ _TEMPLATES = {
     EventKind.FORMATION_SWITCH: "formation switch: {}",
     EventKind.SWITCH_AHEAD: "formation switch: in line ahead, at {}",
     EventKind.RECOVERY: "recovery: {}",
+    EventKind.GAVE_WAY: "gave way: {}",
     EventKind.BUTTON_UNASSIGNED: "button {} is unassigned: ignored",
     EventKind.BUTTON_IGNORED: "button {} ({}) ignored in mode {}",
     EventKind.GOAL_REACHED: "goal reached",

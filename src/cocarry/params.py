@@ -472,12 +472,14 @@ class CycleParams:
     safety_force_N: float = 140.0
     # give up, not wait: after this long with no route, or the bar's midpoint within
     # stuck_radius_m away from the goal. Stalled recovery_after_s, the robot tries its
-    # recoveries (cocarry.cycle.recovery; 0: off) and gives up after recovery_give_up_s
+    # recoveries (cocarry.cycle.recovery; 0: off) and gives up after recovery_give_up_s;
+    # opposed give_way_after_s, it gives way (cocarry.cycle.negotiation; 0: never)
     no_route_give_up_s: float = 10.0
     stuck_give_up_s: float = 20.0
     stuck_radius_m: float = 0.3
     recovery_after_s: float = 4.0
     recovery_give_up_s: float = 9.0
+    give_way_after_s: float = 20.0
     slow_zone_m: float = 0.08
     stop_zone_m: float = 0.02
 
@@ -486,12 +488,9 @@ class CycleParams:
             self, "stale_timeout_s", "safety_force_N", "no_route_give_up_s", "stuck_give_up_s",
             "stuck_radius_m", "recovery_give_up_s",
         )  # fmt: skip
+        _positive(self, "recovery_after_s", "give_way_after_s", zero_ok=True)  # (0: off)
         if not isinstance(self.mode, Mode):
             raise ParameterError(f"CycleParams.mode must be a Mode, got {self.mode!r}")
-        r = self.recovery_after_s
-        if not (isinstance(r, int | float) and math.isfinite(r) and r >= 0):
-            msg = "must be 0 (off) or a finite number > 0"
-            raise ParameterError(f"CycleParams.recovery_after_s {msg}, got {r!r}")
 
     def on_base_clock(self, period_s: float) -> CycleParams:
         """These parameters for a base whose control period is ``period_s`` (see

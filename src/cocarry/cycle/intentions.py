@@ -136,11 +136,11 @@ class ExplicitIntentions:
         """
         candidate, others, text = self.candidate(kind, t, cx, cy)
         if candidate is not None and kind is IntentionKind.ROUTE_NOT_ALLOWED:
-            env = apply_intentions((*others, candidate), self.navigator.goal)
-            try:  # the pair must still have a way to the goal
-                self.navigator.field_for(env).route_from(cx, cy)
-            except PlanningError as err:
-                candidate, text = None, f"route_not_allowed: {err}"
+            way = self._way_left((*others, candidate), cx, cy)
+            if isinstance(way, PlanningError):
+                candidate, text = None, f"route_not_allowed: {way}"
+            elif way is Formation.IN_LINE:
+                text += " (the way left is one for the pair in line)"
         if candidate is None:
             if not inferred:
                 events.append(event(EventKind.REJECTED, text))
@@ -157,6 +157,26 @@ class ExplicitIntentions:
             self.switch_at = None
         events.append(event(EventKind.INFERRED if inferred else EventKind.ACCEPTED, text))
         return True
+
+    def _way_left(
+        self, intentions: tuple[ActiveIntention, ...], cx: float, cy: float
+    ) -> Formation | PlanningError:
+        """The formation that still has a way from ``(cx, cy)`` to the goal among
+        ``intentions`` (side by side first: the planning switches into line where only
+        that is left), or why neither has."""
+        env = apply_intentions(intentions, self.navigator.goal)
+        try:
+            self.navigator.field_for(env).route_from(cx, cy)
+            return Formation.SIDE_BY_SIDE
+        except PlanningError as err:
+            if self.params.planner.formation_policy == "never":
+                return err
+        try:
+            in_line = replace(env, formation=Formation.IN_LINE)
+            self.navigator.field_for(in_line, own=True).route_from(cx, cy)
+        except PlanningError as err:
+            return err
+        return Formation.IN_LINE
 
     def candidate(self, kind: IntentionKind, t: float, cx: float, cy: float) -> Candidate:
         """The intention a press of ``kind`` would make now, the intentions it would join,
@@ -180,6 +200,32 @@ class ExplicitIntentions:
         vx, vy = route.point_at(s_ahead)
         candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
         return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
+
+    def give_way(
+        self,
+        t: float,
+        cx: float,
+        cy: float,
+        disc: tuple[float, float, float],
+        events: list[Event],
+    ) -> bool:
+        """The robot's own "route not allowed" (:mod:`cocarry.cycle.negotiation`): a virtual
+        obstacle ``disc`` where the person's opposition says the route is refused, lasting
+        as a pressed one does; made only when a way to the goal is left (in either
+        formation). True when made."""
+        kind = IntentionKind.ROUTE_NOT_ALLOWED
+        candidate = ActiveIntention(kind, t, t + self.params.intention.validity(kind), disc=disc)
+        way = self._way_left((*self.active, candidate), cx, cy)
+        if isinstance(way, PlanningError):
+            return False
+        self.active = (*self.active, candidate)
+        self.switch_at = None  # planned afresh, as after a press
+        x, y, r = disc
+        text = f"the person refuses this route: virtual obstacle at ({x:.2f}, {y:.2f}), r {r:.2f} m"
+        if way is Formation.IN_LINE:
+            text += " (the way left is one for the pair in line)"
+        events.append(event(EventKind.GAVE_WAY, text))
+        return True
 
     def go_in_line(
         self, t: float, cx: float, cy: float, events: list[Event], here: bool = False

@@ -39,7 +39,8 @@ class Navigator:
         self.grid = grid
         self.goal = goal
         self.params = params
-        self.planner = GridPlanner(grid, params.planner)
+        margin = params.geometry.side_by_side_inflation_m  # a refused way: in any formation
+        self.planner = GridPlanner(grid, params.planner, disc_margin_m=margin)
         self._fields: dict[tuple[object, ...], CostField] = {}
         self._hypothesis_fields: dict[tuple[object, ...], CostField] = {}
         self._sight: tuple[CostField | None, np.ndarray] = (None, np.zeros(grid.shape, bool))

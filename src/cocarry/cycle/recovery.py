@@ -46,6 +46,7 @@ import numpy as np
 
 from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
+from cocarry.cycle.negotiation import Negotiation
 from cocarry.events import Event, EventKind, event
 from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
@@ -82,6 +83,7 @@ class Recovery:
         self.navigator = navigator
         self.intentions = intentions
         self.goal = navigator.goal
+        self.negotiation = Negotiation(params, navigator, intentions)
         # stalled this long: a behaviour (a slave goes where it is led: never)
         self._after = 0.0 if params.mode is Mode.SLAVE else params.recovery_after_s
         self.reset()
@@ -101,6 +103,16 @@ class Recovery:
         self.going_since: float | None = None
         self.gave_up = False
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
+        self.negotiation.reset()
+
+    def negotiate(self, dt: float, c: XY, roles: int, t: float, events: list[Event]) -> None:
+        """Each running tick, before planning: the person's opposition counted, and the
+        robot giving way once it has lasted (:mod:`cocarry.cycle.negotiation`). The new
+        plan is the person's: a back-off on ends, and a stall of it starts from the first
+        behaviour."""
+        if self.negotiation.update(dt, c, roles, t, events):
+            self.waypoint, self.tried, self.going_since = None, 0, None
+            self._restart(c, t)
 
     def weights(self, weights: XY, roles: int) -> XY:
         """Eq 14's ``(w_E, w_h)`` this tick: without the person's term while the robot

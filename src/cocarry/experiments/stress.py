@@ -28,6 +28,7 @@ import numpy as np
 
 from cocarry.errors import CocarryError
 from cocarry.files import claim_folder, write_atomic
+from cocarry.types import Formation
 
 KINDS = ("boxes", "corridor", "door", "lturn", "deadend", "clutter")
 STRESS_FILES = ("stress.json", "causes.csv", "failures.html", "metrics.csv")
@@ -120,9 +121,11 @@ def generate(count: int, seed: int, folder: Path) -> list[Path]:
         for _ in range(_TRIES):
             text = _draw(kind, name, rng)
             try:
-                parse_scenario(text, name)
+                loaded = parse_scenario(text, name)
             except CocarryError:
                 continue
+            if loaded.arrival is not Formation.SIDE_BY_SIDE:
+                continue  # these kinds' goals are the side-by-side pair's (offices: in line)
             break
         else:
             continue  # no valid draw of this kind this time: the count is short by one

@@ -200,7 +200,7 @@ def _window(
         last = next((i for i, p in enumerate(toward) if not inside(p)), len(toward)) - 1
         goal = (float(toward[last][0]), float(toward[last][1]))
     sub = OccupancyGrid(x0, y0, res, grid.occupied[r0:r1, c0:c1], grid.clearance_m[r0:r1, c0:c1])
-    return GridPlanner(sub, planner.params, engine=planner.engine), goal
+    return GridPlanner(sub, planner.params, planner.engine, planner.disc_margin_m), goal
 
 
 def _start_node(grid, blocked: list[NDArray[np.bool_]], formation: Formation, at) -> int:

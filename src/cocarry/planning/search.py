@@ -308,10 +308,19 @@ class GridPlanner:
     (:func:`~cocarry.planning.explicit.distances`: scipy's, or the same in plain Python
     for a short command's first small maps), ``"auto"`` (default) the first available.
     They give identical fields (see ``kernels``).
+
+    ``disc_margin_m``: a virtual obstacle (a disc) blocks at least this far beyond its
+    radius, whatever the inflation. The cycle gives the side-by-side pair's inflation: a
+    way the person refused stays refused when the pair goes in line (grown by the in-line
+    inflation only, a disc in a 3 m corridor left the in-line pair a way past it).
     """
 
     def __init__(
-        self, grid: OccupancyGrid, params: PlannerParams | None = None, engine: str = "auto"
+        self,
+        grid: OccupancyGrid,
+        params: PlannerParams | None = None,
+        engine: str = "auto",
+        disc_margin_m: float = 0.0,
     ) -> None:
         from cocarry.planning import kernels
 
@@ -321,6 +330,7 @@ class GridPlanner:
             raise ImportError("the numba engine needs the fast extra: pip install 'cocarry[fast]'")
         self.grid = grid
         self.params = params or PlannerParams()
+        self.disc_margin_m = float(disc_margin_m)
         self.engine = "numba" if engine == "auto" and kernels.in_use() else engine
         if self.engine == "auto":
             self.engine = "scipy"
@@ -354,7 +364,7 @@ class GridPlanner:
         blocked = self.grid.clearance_m < inflation_m
         blocked |= self.grid.occupied
         for x, y, r in discs:
-            self._mark_disc(blocked, x, y, r + inflation_m)
+            self._mark_disc(blocked, x, y, r + max(inflation_m, self.disc_margin_m))
         return blocked
 
     def _mark_disc(self, mask: NDArray[np.bool_], x: float, y: float, radius: float) -> None:
@@ -428,7 +438,7 @@ class GridPlanner:
         if discs:
             blocked = blocked_base.copy()
             for x, y, r in discs:
-                self._mark_disc(blocked, x, y, r + inflation_m)
+                self._mark_disc(blocked, x, y, r + max(inflation_m, self.disc_margin_m))
             changed = np.flatnonzero(blocked.ravel() != blocked_base.ravel())
             if changed.size and weights is not None:
                 weights = weights.copy()

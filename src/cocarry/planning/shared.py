@@ -61,6 +61,7 @@ def field(
         grid.fingerprint,
         planner.engine,
         planner.params,
+        planner.disc_margin_m,
         (float(goal[0]), float(goal[1])),
         float(inflation_m),
         tuple(tuple(float(v) for v in d) for d in discs),

@@ -1,0 +1,102 @@
+"""The robot gives way: a person who keeps steering against the route refuses it.
+
+In the paper's map 3 the person, who alone has read the sign, drags the pair away from
+the robot's route until the robot replans round the other way (Fig. 5's extra force). In
+a room that replan comes by itself: dragged far enough, the other way becomes the
+shorter. In a building it may never come: the only other way is one the robot's
+side-by-side plan does not take (a side corridor only the pair in line fits), or it lies
+behind the pair, and the person fights the robot until its recovery gives up.
+
+So the robot keeps count of the person's opposition: every tick the roles read them
+adversarial (:attr:`~cocarry.model.roles.RolePair.OPPOSED`, the paper's situation D)
+adds its time, every other tick takes back half of its time, and a replan or a route
+switch starts the count afresh (the person got what they wanted). Once the count reaches
+``CycleParams.give_way_after_s`` (20 s: longer than any of the paper's map-3 episodes
+takes to replan on its own, 10–16 s), the robot takes the opposition for what it is, a
+"route not allowed" the person cannot press: a virtual obstacle (eq 12) across the
+narrowest place of its route ahead, where a way is closed with the least (a corridor's
+mouth, a door), as wide as the way is there. It is announced (``gave way``), lasts as a
+pressed one does, and is made only when a way to the goal is left, in either formation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cocarry.cycle.intentions import ExplicitIntentions
+from cocarry.cycle.navigator import Navigator
+from cocarry.events import Event
+from cocarry.model.roles import RolePair
+from cocarry.params import CycleParams
+from cocarry.types import Mode
+
+_AHEAD_FROM_M = 1.0  # the narrowest place is looked for from this far ahead of the pair
+_LEAK = 0.5  # a tick the person is not opposed takes back this share of its time
+
+
+class Negotiation:
+    """One episode's count of the person's opposition, and the robot giving way."""
+
+    def __init__(
+        self, params: CycleParams, navigator: Navigator, intentions: ExplicitIntentions
+    ) -> None:
+        self.params = params
+        self.navigator = navigator
+        self.intentions = intentions
+        self._after = params.give_way_after_s if params.mode is Mode.PIA else 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        """No opposition counted, no way given."""
+        self.opposed_s = 0.0
+        self.given = 0  # times the robot gave way this episode
+        self._plans = (0, 0)  # the navigator's replans and route switches, when last counted
+
+    def update(
+        self, dt: float, c: tuple[float, float], roles: int, t: float, events: list[Event]
+    ) -> bool:
+        """Count this tick's opposition (``roles``: the last tick's
+        :class:`~cocarry.model.roles.RolePair` number) and give way once it has lasted;
+        True when the robot gave way."""
+        if self._after <= 0.0:
+            return False
+        nav = self.navigator
+        plans = (nav.replans, nav.route_switches)
+        if plans != self._plans:
+            self._plans, self.opposed_s = plans, 0.0
+        if roles == RolePair.OPPOSED:
+            self.opposed_s += dt
+        elif self.opposed_s > 0.0:
+            self.opposed_s = max(0.0, self.opposed_s - _LEAK * dt)
+            return False
+        if self.opposed_s < self._after - 1e-9:  # (a sum of ticks: 2000 of 0.01 s is 20 s)
+            return False
+        self.opposed_s = 0.0
+        where = self.narrowest_ahead(c)
+        if where is None or not self.intentions.give_way(t, c[0], c[1], where, events):
+            return False
+        self.given += 1
+        return True
+
+    def narrowest_ahead(self, c: tuple[float, float]) -> tuple[float, float, float] | None:
+        """The narrowest place of the route within ``passage_search_m`` ahead of ``c``, as
+        a disc ``(x, y, r)`` reaching its walls (at least the virtual obstacle's radius),
+        of those whose disc, as the planner grows it, leaves the pair where it stands
+        free (a disc over the pair closes nothing ahead and traps it)."""
+        route, grid = self.navigator.route, self.navigator.grid
+        if route is None:
+            return None
+        ip = self.params.intention
+        s0 = route.progress(c[0], c[1]) + _AHEAD_FROM_M
+        s1 = min(route.length_m, s0 + ip.passage_search_m)
+        if s1 <= s0:
+            return None
+        along = np.arange(s0, s1, grid.resolution_m)
+        points = np.array([route.point_at(float(s)) for s in along])
+        radius = np.maximum(grid.clearance_along(points), ip.virtual_obstacle_radius_m)
+        grown = radius + self.navigator.planner.disc_margin_m
+        clear = np.hypot(points[:, 0] - c[0], points[:, 1] - c[1]) > grown
+        if not clear.any():
+            return None
+        k = int(np.argmin(np.where(clear, radius, np.inf)))
+        return float(points[k, 0]), float(points[k, 1]), float(radius[k])

@@ -1,0 +1,110 @@
+"""The robot gives way to a person who keeps steering against its route."""
+
+import pytest
+import shapely
+
+from cocarry import PIACycle
+from cocarry.events import EventKind
+from cocarry.experiments.episode import run_episode
+from cocarry.experiments.stress import draw_buildings
+from cocarry.humans import get_profile
+from cocarry.model.roles import RolePair
+from cocarry.planning import ObstacleMap, box
+from cocarry.scenarios import load_scenario
+from cocarry.types import IntentionKind
+
+# a wall across with two gaps of 2.6 m: y 2.0-4.6, on the way, and y 5.4-8, above it
+GAP = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 5.0, 0.2, 0.8)])
+
+
+def _cycle_with_a_route() -> PIACycle:
+    cycle = PIACycle(GAP, goal=(10.0, 2.5))
+    cycle.navigator.follow((), 0.0, (2.0, 2.5), [])
+    return cycle
+
+
+def _count(cycle, roles, ticks, t0=0.0):
+    events = []
+    for k in range(ticks):
+        cycle.recovery.negotiation.update(0.01, (2.0, 2.5), roles, t0 + k * 0.01, events)
+    return events
+
+
+def test_twenty_seconds_of_opposition_make_the_robot_give_way_at_the_routes_narrowest():
+    cycle = _cycle_with_a_route()
+    assert _count(cycle, RolePair.OPPOSED, 1999) == []  # 19.99 s
+    events = _count(cycle, RolePair.OPPOSED, 1, t0=19.99)  # the 2000th tick: 20 s
+    assert [e.kind for e in events] == [EventKind.GAVE_WAY]
+    (refusal,) = cycle.intentions.active
+    assert refusal.kind is IntentionKind.ROUTE_NOT_ALLOWED
+    x, y, r = refusal.disc
+    # the route's narrowest place within 6 m: the lower gap at x = 6 (1.3 m to each jamb
+    # from its middle, less where the route passes off it)
+    assert x == pytest.approx(6.0, abs=0.15) and 2.0 < y < 4.6
+    assert 1.1 <= r <= 1.31
+    assert refusal.t_end == pytest.approx(19.99 + 60.0)  # as long as a pressed one
+    assert cycle.recovery.negotiation.opposed_s == 0.0 and cycle.recovery.negotiation.given == 1
+
+
+def test_a_tick_not_opposed_takes_back_half_its_time_and_a_replan_starts_afresh():
+    cycle = _cycle_with_a_route()
+    _count(cycle, RolePair.OPPOSED, 1000)  # 10 s
+    _count(cycle, RolePair.TOGETHER, 400)  # takes back 2 s
+    assert cycle.recovery.negotiation.opposed_s == pytest.approx(8.0)
+    assert _count(cycle, RolePair.OPPOSED, 1199) == []  # 19.99 s
+    assert len(_count(cycle, RolePair.OPPOSED, 1)) == 1
+    cycle.recovery.negotiation.reset()
+    _count(cycle, RolePair.OPPOSED, 1500)
+    cycle.navigator.route_switches += 1  # the person got their way: the count starts again
+    _count(cycle, RolePair.OPPOSED, 1)
+    assert cycle.recovery.negotiation.opposed_s == pytest.approx(0.01)
+
+
+def test_no_way_given_where_none_would_be_left_or_the_robot_is_no_partner():
+    walled = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 6.3, 0.2, 3.4)])
+    cycle = PIACycle(walled, goal=(10.0, 2.5))  # the lower gap is the only way
+    cycle.navigator.follow((), 0.0, (2.0, 2.5), [])
+    assert _count(cycle, RolePair.OPPOSED, 2000) == []
+    assert cycle.intentions.active == ()
+    from cocarry import CycleParams, Mode
+
+    teacher = PIACycle(GAP, goal=(10.0, 2.5), params=CycleParams(mode=Mode.TEACHER))
+    teacher.navigator.follow((), 0.0, (2.0, 2.5), [])
+    assert _count(teacher, RolePair.OPPOSED, 3000) == []
+
+
+@pytest.fixture(scope="module")
+def signed(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("buildings")
+    (path,) = [p for p in draw_buildings(folder) if p.stem == "building-signed"]
+    return path
+
+
+@pytest.mark.parametrize("buttons", [False, True])
+def test_in_the_signed_building_the_person_gets_the_pair_round_in_line(signed, buttons):
+    # the sign closes the wide corridor; the only way round is a 1.1 m side way, in line
+    text = signed.read_text()
+    if buttons:
+        text += "buttons_enabled: true\n"
+    path = signed.with_name(f"signed-{buttons}.yaml")
+    path.write_text(text)
+    loaded = load_scenario(path)
+    result = run_episode(loaded, get_profile("volunteer1"), 0)
+    m = result.metrics
+    assert m["success"], m["failure"]
+    robot = [e for e in result.events if e["source"] == "robot"]
+    if buttons:
+        accepted = [e["text"] for e in robot if e["kind"] == EventKind.ACCEPTED]
+        assert any("the way left is one for the pair in line" in text for text in accepted)
+    else:
+        assert [e["kind"] for e in robot].count(EventKind.GAVE_WAY) == 1
+    assert any(row["formation"] == "in_line" for row in result.trace)  # the side way
+    # the person knows the corridor is closed: after the sign the bar never enters it
+    forbidden = loaded.signs[0].forbidden
+    seen = next(e["t"] for e in result.events if e["kind"] == EventKind.SAW_SIGN)
+    inside = [
+        row["t"]
+        for row in result.trace
+        if row["t"] >= seen and forbidden.contains(shapely.Point(row["c_x"], row["c_y"]))
+    ]
+    assert inside == []
