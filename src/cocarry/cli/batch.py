@@ -140,14 +140,17 @@ def stress(
     layouts: int = typer.Option(200, "--layouts", help="Generated layouts (× 3 volunteers)."),
     seed: int = typer.Option(0, "--seed", help="The generator's seed."),
     jobs: int = jobs_option(),
+    infer: bool = typer.Option(
+        False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
+    ),
 ) -> None:
     """Run the pair beyond the paper's rooms: seeded generated layouts (boxes, corridors,
-    doors, L-turns, dead ends, clutter) and building-like maps, with every volunteer;
-    write stress.json, metrics.csv, causes.csv and failures.html."""
+    doors, L-turns, dead ends, clutter), building-like maps and buildings with signs, with
+    every volunteer; write stress.json, metrics.csv, causes.csv and failures.html."""
     import os
 
     from cocarry import files
-    from cocarry.experiments.stress import run_stress
+    from cocarry.experiments.stress import run_stress, signed_lines
 
     out = out or files.fresh(Path("cocarry-stress"))
     if layouts < 1:
@@ -165,7 +168,9 @@ def stress(
             bar.update(task, completed=done, total=total, last=last)
 
         try:
-            summary = run_stress(out, layouts=layouts, seed=seed, jobs=jobs, progress=progress)
+            summary = run_stress(
+                out, layouts=layouts, seed=seed, jobs=jobs, progress=progress, infer=infer
+            )
         except KeyboardInterrupt:
             bar.stop()
             typer.echo(f"cocarry: interrupted; finished episodes are kept in {out}", err=True)
@@ -180,6 +185,8 @@ def stress(
     )
     for why, count in summary["causes"].items():
         typer.echo(f"  {count:4d}  {why}")
+    for line in signed_lines(summary["signed"]):
+        typer.echo(line)
 
 
 @app.command()

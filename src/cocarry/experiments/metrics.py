@@ -89,7 +89,7 @@ def _stops(faults: Sequence[str]) -> int:
 
 NUMBERS = (
     "t", "human_force_N", "robot_x", "robot_y", "human_fx", "human_fy", "handle_vx",
-    "handle_vy", "bar_angle", "clearance_m", "v", "omega",
+    "handle_vy", "bar_angle", "clearance_m", "v", "omega", "c_x", "c_y",
 )  # fmt: skip
 """The number columns the metrics read (an episode's trace keeps them as doubles too)."""
 _TEXTS = ("role_human", "role_robot", "buttons", "events", "fault", "monitor")
@@ -144,8 +144,12 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         until = replan_after if replan_after is not None else math.inf
         window = (t >= seen) & (t < until)
         effort_to_replan = effort(force[window], dt)
+        after = t >= seen
+        closed = forbidden_ticks(loaded.signs, col("c_x")[after], col("c_y")[after])
+        before_replan = role_fractions([r for r, w in zip(human_roles, window, strict=True) if w])
+        later = [r for r, ti in zip(human_roles, t, strict=True) if ti >= until]
     else:
-        effort_to_replan = None
+        effort_to_replan, closed, before_replan, later = None, None, None, []
     return {
         "scenario": result.scenario,
         "human": result.human,
@@ -196,6 +200,10 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "sign_seen_s": sign_seen[0] if sign_seen else None,
         "sign_to_replan_s": None if replan_after is None else round(replan_after - seen, 6),
         "effort_sign_to_replan_Ns": effort_to_replan,
+        # the person knows: where they have seen the sign, the bar's midpoint stays out
+        "time_in_forbidden_after_sign_s": None if closed is None else round(closed * dt, 6),
+        "roles_sign_to_replan": before_replan,
+        "roles_after_replan": role_fractions(later) if later else None,
         "inference": bool(loaded.cycle_params.inference.enabled),
         "intentions_inferred": sum(
             1 for e in result.events if e["source"] == "robot" and e["kind"] == EventKind.INFERRED
@@ -204,6 +212,16 @@ def episode_metrics(result: EpisodeResult, loaded: LoadedScenario, dt: float) ->
         "buttons_enabled": loaded.scenario.buttons_enabled,
         "cocarry_version": __version__,
     }
+
+
+def forbidden_ticks(signs: Sequence[Any], x: np.ndarray, y: np.ndarray) -> int:
+    """How many of the points ``(x, y)`` lie inside a region a sign closes."""
+    import shapely
+
+    inside = np.zeros(len(x), bool)
+    for sign in signs:
+        inside |= shapely.contains_xy(sign.forbidden, x, y)
+    return int(np.count_nonzero(inside))
 
 
 def failure(result, reached: bool, collisions: int, last: dict[str, Any]) -> str:

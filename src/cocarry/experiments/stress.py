@@ -20,31 +20,19 @@ import json
 import math
 import re
 from collections import Counter
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cocarry.errors import CocarryError
+from cocarry.experiments.buildings import box_line, draw_buildings, generate_buildings, wall_line
 from cocarry.files import claim_folder, write_atomic
 from cocarry.types import Formation
 
 KINDS = ("boxes", "corridor", "door", "lturn", "deadend", "clutter")
 STRESS_FILES = ("stress.json", "causes.csv", "failures.html", "metrics.csv")
 _TRIES = 40  # attempts per layout before the generator gives up on a kind's draw
-
-
-def _box(cx: float, cy: float, w: float, h: float, yaw: float = 0.0) -> str:
-    return (
-        f"  - {{type: rectangle, center: [{cx:.3f}, {cy:.3f}], size: [{w:.3f}, {h:.3f}], "
-        f"yaw: {yaw:.3f}}}"
-    )
-
-
-def _wall(x0: float, y0: float, x1: float, y1: float) -> str:
-    """A wall filling the axis-aligned box from (x0, y0) to (x1, y1)."""
-    return _box((x0 + x1) / 2, (y0 + y1) / 2, abs(x1 - x0), abs(y1 - y0))
 
 
 def _scenario(name: str, kind: str, w: float, h: float, start, goal, boxes: list[str]) -> str:
@@ -71,7 +59,7 @@ def _draw(kind: str, name: str, rng: np.random.Generator) -> str:
         count = int(rng.integers(2, 9)) if kind == "boxes" else int(rng.integers(10, 26))
         big = (0.3, 1.5) if kind == "boxes" else (0.2, 0.6)
         boxes = [
-            _box(u(2.0, w - 2.0), u(1.0, h - 1.0), u(*big), u(*big), u(-math.pi, math.pi))
+            box_line(u(2.0, w - 2.0), u(1.0, h - 1.0), u(*big), u(*big), u(-math.pi, math.pi))
             for _ in range(count)
         ]
         return _ends(name, kind, w, h, rng, boxes)
@@ -79,29 +67,32 @@ def _draw(kind: str, name: str, rng: np.random.Generator) -> str:
         w, h, c = u(10, 16), u(6, 9), u(1.2, 3.0)
         y = u(c / 2 + 1.0, h - c / 2 - 1.0)
         x0, x1 = u(2.5, 3.5), w - u(2.5, 3.5)
-        boxes = [_wall(x0, 0, x1, y - c / 2), _wall(x0, y + c / 2, x1, h)]
+        boxes = [wall_line(x0, 0, x1, y - c / 2), wall_line(x0, y + c / 2, x1, h)]
         return _ends(name, kind, w, h, rng, boxes)
     if kind == "door":  # two rooms, one door in the wall between
         w, h, d = u(8, 13), u(5, 9), u(0.9, 1.2)
         x, y = u(w * 0.4, w * 0.6), u(d / 2 + 0.6, h - d / 2 - 0.6)
-        boxes = [_wall(x - 0.1, 0, x + 0.1, y - d / 2), _wall(x - 0.1, y + d / 2, x + 0.1, h)]
+        boxes = [
+            wall_line(x - 0.1, 0, x + 0.1, y - d / 2),
+            wall_line(x - 0.1, y + d / 2, x + 0.1, h),
+        ]
         return _ends(name, kind, w, h, rng, boxes)
     if kind == "lturn":  # a room, a corridor along the bottom, up the right side, a room
         w, h, c = u(10, 14), u(8, 12), u(1.2, 3.0)
         boxes = [
-            _wall(3.5, c + 0.4, w - c - 0.4, h),  # solid inside the L
-            _wall(3.5, 0, w - 3.5, 0.4),  # the corridor's lower wall, below it
-            _wall(w - 0.4, 0, w, h - 3.5),  # the right-hand wall of the way up
+            wall_line(3.5, c + 0.4, w - c - 0.4, h),  # solid inside the L
+            wall_line(3.5, 0, w - 3.5, 0.4),  # the corridor's lower wall, below it
+            wall_line(w - 0.4, 0, w, h - 3.5),  # the right-hand wall of the way up
         ]
         return _scenario(name, kind, w, h, (1.5, u(1.0, h - 2.0), 0.0), (w - 2.0, h - 1.5), boxes)
     if kind == "deadend":  # a corridor with a branch that ends in a wall
         w, h, c = u(10, 15), u(8, 11), u(1.4, 3.0)
         y = h / 2
         boxes = [
-            _wall(2.5, 0, w - 2.5, y - c / 2),  # below the corridor
-            _wall(2.5, y + c / 2, w * 0.5 - c / 2, h),  # above it, left of the branch
-            _wall(w * 0.5 + c / 2, y + c / 2, w - 2.5, h),  # above it, right of the branch
-            _wall(w * 0.5 - c / 2, h - 1.0, w * 0.5 + c / 2, h),  # the branch's end
+            wall_line(2.5, 0, w - 2.5, y - c / 2),  # below the corridor
+            wall_line(2.5, y + c / 2, w * 0.5 - c / 2, h),  # above it, left of the branch
+            wall_line(w * 0.5 + c / 2, y + c / 2, w - 2.5, h),  # above it, right of the branch
+            wall_line(w * 0.5 - c / 2, h - 1.0, w * 0.5 + c / 2, h),  # the branch's end
         ]
         return _scenario(name, kind, w, h, (1.0, y, 0.0), (w - 1.2, u(1.0, h - 1.0)), boxes)
     raise ValueError(f"unknown layout kind {kind!r}")
@@ -135,98 +126,6 @@ def generate(count: int, seed: int, folder: Path) -> list[Path]:
     return paths
 
 
-# --- building-like maps, drawn as map_server PGM ------------------------------------------
-
-_RES = 0.05  # m per pixel
-
-
-def _pgm(path: Path, free: np.ndarray) -> None:
-    """``free`` (rows from the bottom) as a map_server PGM: 254 free, 0 occupied."""
-    img = np.where(free[::-1], 254, 0).astype(np.uint8)
-    rows, cols = img.shape
-    write_atomic(path, f"P5\n{cols} {rows}\n255\n".encode() + img.tobytes())
-
-
-class _Floor:
-    """A floor plan in metres on a pixel grid: everything starts solid; rooms are carved."""
-
-    def __init__(self, w: float, h: float) -> None:
-        self.free = np.zeros((round(h / _RES), round(w / _RES)), bool)
-
-    def carve(self, x0: float, y0: float, x1: float, y1: float, free: bool = True) -> None:
-        r0, r1 = round(y0 / _RES), round(y1 / _RES)
-        c0, c1 = round(x0 / _RES), round(x1 / _RES)
-        self.free[r0:r1, c0:c1] = free
-
-
-def _offices() -> _Floor:
-    f = _Floor(24, 14)
-    f.carve(0.2, 5.5, 23.8, 8.5)  # the corridor, 3 m wide
-    for k in range(4):  # four offices below, four above, each with a 1.0-1.4 m door
-        x0 = 0.2 + k * 5.9
-        f.carve(x0, 0.2, x0 + 5.7, 5.3)
-        f.carve(x0, 8.7, x0 + 5.7, 13.8)
-        door = 1.0 + 0.13 * k
-        f.carve(x0 + 2.0, 5.2, x0 + 2.0 + door, 5.6)
-        f.carve(x0 + 3.0, 8.4, x0 + 3.0 + door, 8.8)
-        f.carve(x0 + 1.0, 1.0, x0 + 2.2, 1.8, free=False)  # a desk in each lower office
-    return f
-
-
-def _hall() -> _Floor:
-    f = _Floor(20, 12)
-    f.carve(0.2, 0.2, 19.8, 11.8)
-    for k in range(5):  # rows of shelves with aisles of 2.6 m and cross gaps
-        x = 3.0 + k * 3.2
-        f.carve(x, 1.5, x + 0.6, 5.0, free=False)
-        f.carve(x, 7.0, x + 0.6, 10.5, free=False)
-    return f
-
-
-def _signed_floor() -> _Floor:
-    """Two halls joined by a wide corridor (closed: a sign says so) and a 1.1 m side way."""
-    f = _Floor(18, 10)
-    f.carve(0.2, 0.2, 6.0, 9.8)
-    f.carve(12.0, 0.2, 17.8, 9.8)
-    f.carve(5.9, 4.0, 12.1, 7.0)  # the wide corridor: signed closed
-    f.carve(5.9, 0.6, 12.1, 1.7)  # the side way: in line only
-    return f
-
-
-BUILDINGS: dict[str, tuple[Callable[[], _Floor], str]] = {
-    "offices": (
-        _offices,
-        "start: {robot: [2.0, 6.3, 0.0]}\ngoal: [21.0, 3.0]\ntime_limit_s: 150\n",
-    ),
-    "hall": (_hall, "start: {robot: [1.5, 6.0, 0.0]}\ngoal: [18.5, 3.0]\ntime_limit_s: 150\n"),
-    "signed": (
-        _signed_floor,
-        "start: {robot: [2.0, 5.5, 0.0]}\ngoal: [15.5, 5.5]\ntime_limit_s: 150\n"
-        "signs:\n  - position: [5.0, 5.5]\n    sight_range: 3.0\n"
-        "    forbidden: {type: rectangle, center: [9.0, 5.5], size: [5.0, 3.0]}\n",
-    ),
-}
-
-
-def draw_buildings(folder: Path) -> list[Path]:
-    """The building-like maps (PGM and map YAML) and a scenario for each, into ``folder``."""
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, (plan, task) in BUILDINGS.items():
-        _pgm(folder / f"{name}.pgm", plan().free)
-        write_atomic(
-            folder / f"{name}-map.yaml",
-            f"image: {name}.pgm\nresolution: {_RES}\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
-            "occupied_thresh: 0.65\nfree_thresh: 0.196\n".encode(),
-        )
-        text = f"name: building-{name}\ndescription: building-like map (cocarry stress)\n"
-        text += f"map: {name}-map.yaml\n{task}"
-        path = folder / f"building-{name}.yaml"
-        write_atomic(path, text.encode())
-        paths.append(path)
-    return paths
-
-
 # --- the run -------------------------------------------------------------------------------
 
 
@@ -248,9 +147,11 @@ def run_stress(
     jobs: int = 1,
     progress: Any = None,
     buildings: bool = True,
+    infer: bool = False,
 ) -> dict[str, Any]:
-    """Generate the layouts (and the buildings), run them with every volunteer into
-    ``out``, and write ``stress.json``, ``metrics.csv``, ``causes.csv`` and
+    """Generate the layouts (and the buildings: ``layouts // 10`` of each generated kind),
+    run them with every volunteer into ``out`` (``infer``: with the inference of unpressed
+    intentions on), and write ``stress.json``, ``metrics.csv``, ``causes.csv`` and
     ``failures.html``. Returns the summary."""
     from cocarry.experiments.protocol import VOLUNTEERS, EpisodeSpec, run_specs
     from cocarry.experiments.summary import metrics_csv
@@ -259,8 +160,9 @@ def run_stress(
     paths = generate(layouts, seed, out / "layouts")
     if buildings:
         paths += draw_buildings(out / "buildings")
+        paths += generate_buildings(max(1, layouts // 10), seed, out / "buildings")
     specs = [
-        EpisodeSpec(str(p), human, 0, label=f"episodes/{p.stem}/{human}")
+        EpisodeSpec(str(p), human, 0, label=f"episodes/{p.stem}/{human}", infer=infer)
         for p in paths
         for human in VOLUNTEERS
     ]
@@ -287,6 +189,7 @@ def run_stress(
             }
             for k in sorted({r["kind"] for r in rows})
         },
+        "signed": signed_effect(rows),
         "causes": dict(causes.most_common()),
         "failures": [
             {key: r.get(key) for key in ("layout", "human", "cause", "end_reason", "folder")}
@@ -302,6 +205,80 @@ def run_stress(
     write_atomic(out / "causes.csv", table.getvalue().encode())
     write_atomic(out / "failures.html", _gallery(summary, failed).encode())
     return summary
+
+
+def _mean(values: list[Any]) -> float | None:
+    known = [float(v) for v in values if v is not None]
+    return sum(known) / len(known) if known else None
+
+
+def _share(rows: list[dict[str, Any]], key: str, roles: tuple[str, ...]) -> float | None:
+    """The mean share of ``roles`` in each row's role fractions ``key``."""
+    return _mean([sum(r[key][k] for k in roles) if r.get(key) else None for r in rows])
+
+
+def signed_effect(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The paper's effect (Figs. 4 and 5) on each signed kind, without buttons and with:
+    success, the time and effort from the sign to the replan, the time the bar's midpoint
+    spent in the closed region after the sign, the person's roles before the replan and
+    after it; and the paper's two claims on them: the buttons cut the effort, and without
+    them the person reads adversarial until the replan, collaborative after."""
+    effect: dict[str, Any] = {}
+    for kind in sorted({r["kind"].removesuffix("+buttons") for r in rows if r["kind"]}):
+        groups = {}
+        for label, name in (("without buttons", kind), ("with buttons", f"{kind}+buttons")):
+            group = [r for r in rows if r["kind"] == name]
+            seen = [r for r in group if r.get("sign_seen_s") is not None]
+            if not seen:
+                continue
+            groups[label] = {
+                "episodes": len(group),
+                "succeeded": sum(not r["cause"] for r in group),
+                "sign_to_replan_s": _mean([r.get("sign_to_replan_s") for r in seen]),
+                "effort_sign_to_replan_Ns": _mean([r["effort_sign_to_replan_Ns"] for r in seen]),
+                "time_in_forbidden_after_sign_s": sum(
+                    r["time_in_forbidden_after_sign_s"] for r in seen
+                ),
+                "adversarial_to_replan": _share(seen, "roles_sign_to_replan", ("adversarial",)),
+                "collaborative_after_replan": _share(
+                    seen, "roles_after_replan", ("collaborative", "master")
+                ),
+            }
+        if not groups:
+            continue
+        claims = {}
+        plain, pressed = groups.get("without buttons"), groups.get("with buttons")
+        if plain and pressed:
+            claims["buttons cut the effort"] = (
+                pressed["effort_sign_to_replan_Ns"] < plain["effort_sign_to_replan_Ns"]
+            )
+        if plain and plain["adversarial_to_replan"] is not None:
+            after = plain["collaborative_after_replan"]
+            claims["adversarial until the replan, collaborative after"] = (
+                plain["adversarial_to_replan"] > 0.5 and after is not None and after > 0.5
+            )
+        effect[kind] = {**groups, "claims": claims}
+    return effect
+
+
+def signed_lines(effect: dict[str, Any]) -> list[str]:
+    """The signed kinds' effect (:func:`signed_effect`) as the terminal shows it."""
+    lines = ["the person knows what the robot does not (signed kinds):"] if effect else []
+    for kind, groups in effect.items():
+        for label in ("without buttons", "with buttons"):
+            g = groups.get(label)
+            if g is None:
+                continue
+            to_replan = g["sign_to_replan_s"]
+            when = "never replanned" if to_replan is None else f"replan {to_replan:.1f} s"
+            lines.append(
+                f"  {kind:14s} {label:15s} {g['succeeded']}/{g['episodes']} arrived; sign → "
+                f"{when}, {g['effort_sign_to_replan_Ns']:.0f} N·s; in the closed region "
+                f"{g['time_in_forbidden_after_sign_s']:.1f} s"
+            )
+        for claim, holds in groups["claims"].items():
+            lines.append(f"  {kind:14s} [{'agrees' if holds else 'does not hold'}] {claim}")
+    return lines
 
 
 def _gallery(summary: dict[str, Any], failed: list[dict[str, Any]]) -> str:
