@@ -9,14 +9,20 @@ behind the pair, and the person fights the robot until its recovery gives up.
 
 So the robot keeps count of the person's opposition: every tick the roles read them
 adversarial (:attr:`~cocarry.model.roles.RolePair.OPPOSED`, the paper's situation D)
-adds its time, every other tick takes back half of its time, and a replan or a route
-switch starts the count afresh (the person got what they wanted). Once the count reaches
+adds its time, every other tick takes back half of its time, and a route switch (the
+route now goes another way: what the person wanted) starts the count afresh. Once the count reaches
 ``CycleParams.give_way_after_s`` (20 s: longer than any of the paper's map-3 episodes
 takes to replan on its own, 10–16 s), the robot takes the opposition for what it is, a
 "route not allowed" the person cannot press: a virtual obstacle (eq 12) across the
 narrowest place of its route ahead, where a way is closed with the least (a corridor's
 mouth, a door), as wide as the way is there. It is announced (``gave way``), lasts as a
 pressed one does, and is made only when a way to the goal is left, in either formation.
+
+A stall with the person against the route, where the pair is held by walls or obstacles
+(a corridor's mouth the person will not enter), is the same refusal, plain: there the
+robot gives way at once, before any recovery behaviour
+(:meth:`~cocarry.cycle.recovery.Recovery.steer`). In the open the recovery stays patient,
+as in map 3, where dragging the pair round brings the replan by itself.
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ class Negotiation:
         """No opposition counted, no way given."""
         self.opposed_s = 0.0
         self.given = 0  # times the robot gave way this episode
-        self._plans = (0, 0)  # the navigator's replans and route switches, when last counted
+        self._switches = 0  # the navigator's route switches, when last counted
 
     def update(
         self, dt: float, c: tuple[float, float], roles: int, t: float, events: list[Event]
@@ -60,10 +66,9 @@ class Negotiation:
         True when the robot gave way."""
         if self._after <= 0.0:
             return False
-        nav = self.navigator
-        plans = (nav.replans, nav.route_switches)
-        if plans != self._plans:
-            self._plans, self.opposed_s = plans, 0.0
+        switches = self.navigator.route_switches
+        if switches != self._switches:  # the route went another way: what they wanted?
+            self._switches, self.opposed_s = switches, 0.0
         if roles == RolePair.OPPOSED:
             self.opposed_s += dt
         elif self.opposed_s > 0.0:
@@ -71,6 +76,11 @@ class Negotiation:
             return False
         if self.opposed_s < self._after - 1e-9:  # (a sum of ticks: 2000 of 0.01 s is 20 s)
             return False
+        return self.give_way(c, t, events)
+
+    def give_way(self, c: tuple[float, float], t: float, events: list[Event]) -> bool:
+        """Give way now (the count starts afresh): the robot's own "route not allowed"
+        across the narrowest place ahead, where a way is left. True when it gave way."""
         self.opposed_s = 0.0
         where = self.narrowest_ahead(c)
         if where is None or not self.intentions.give_way(t, c[0], c[1], where, events):

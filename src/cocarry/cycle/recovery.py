@@ -154,6 +154,12 @@ class Recovery:
         behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
             return self.give_up_reason()
+        opposed = behaviour in BEHAVIOURS and roles == RolePair.OPPOSED and not self.patient
+        if opposed and self.negotiation.give_way(c, t, events):
+            # held against walls by a person who will not go this way: given way, not tried
+            self.waypoint, self.tried, self.count = None, 0, self.count - 1
+            self._restart(c, t)
+            return self.target
         if behaviour in ("back off", "back off further"):
             if not self.back_off(t, c, base, behaviour == "back off further", events):
                 events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
