@@ -31,6 +31,7 @@ from cocarry.types import Formation, IntentionKind, Mode, Perception
 
 Candidate = tuple[ActiveIntention | None, tuple[ActiveIntention, ...], str]
 IN_LINE_LENGTH_M = 2.0  # the in-line pair from the robot's front to the person's back, about
+_REFUSED_FROM_M = 1.0  # a refused way's narrowest place is looked for from this far ahead
 
 
 class ExplicitIntentions:
@@ -91,6 +92,7 @@ class ExplicitIntentions:
             watch = self._watch = (self.active, min(ends, default=math.inf), subgoals)
         if t >= watch[1]:  # one has run out
             kept, expired = split_expired(self.active, t)
+            kept, expired = self._in_the_narrows(kept, expired, t, cx, cy)
         else:
             kept, expired = self.active, ()
         for gone in expired:
@@ -111,6 +113,24 @@ class ExplicitIntentions:
             events.extend(event(EventKind.COMPLETED, "narrow_passage") for _ in done)
             self.active = tuple(i for i in kept if i not in done)
             self.switch_at = None  # planned afresh from here: no earlier switch survives
+
+    def _in_the_narrows(
+        self,
+        kept: tuple[ActiveIntention, ...],
+        expired: tuple[ActiveIntention, ...],
+        t: float,
+        cx: float,
+        cy: float,
+    ) -> tuple[tuple[ActiveIntention, ...], tuple[ActiveIntention, ...]]:
+        """A narrow passage that runs out where the bar has no room to turn lasts another
+        second, and so on until there is room: running out mid-way would swing the bar
+        there (a side way of 8 m took longer than the press's validity)."""
+        grid = self.navigator.grid
+        if float(grid.clearance_m[grid.cell_of(cx, cy)]) >= self.params.geometry.turn_room_m:
+            return kept, expired
+        narrow = IntentionKind.NARROW_PASSAGE
+        longer = tuple(replace(i, t_end=t + 1.0) for i in expired if i.kind is narrow)
+        return (*kept, *longer), tuple(i for i in expired if i.kind is not narrow)
 
     def _at_goal(self, intention: ActiveIntention) -> bool:
         """Whether a narrow passage's sub-goal is the task's goal (then it is never done:
@@ -136,6 +156,16 @@ class ExplicitIntentions:
         """
         candidate, others, text = self.candidate(kind, t, cx, cy)
         if candidate is not None and kind is IntentionKind.ROUTE_NOT_ALLOWED:
+            closing = self._closing(candidate, others, cx, cy)
+            if closing is not candidate:
+                candidate, (x, y, r) = closing, closing.disc
+                text = (
+                    f"route_not_allowed: virtual obstacle at ({x:.2f}, {y:.2f}), r {r:.2f} m, "
+                    "across the narrowest place ahead"
+                )
+            others, dropped = self._outside(candidate.disc, others)
+            if dropped:  # a narrow passage through the refused way goes with it
+                text += f" (ending {dropped} through it)"
             way = self._way_left((*others, candidate), cx, cy)
             if isinstance(way, PlanningError):
                 candidate, text = None, f"route_not_allowed: {way}"
@@ -157,6 +187,46 @@ class ExplicitIntentions:
             self.switch_at = None
         events.append(event(EventKind.INFERRED if inferred else EventKind.ACCEPTED, text))
         return True
+
+    def _outside(
+        self, disc: tuple[float, float, float], intentions: tuple[ActiveIntention, ...]
+    ) -> tuple[tuple[ActiveIntention, ...], str]:
+        """``intentions`` without the narrow passages whose sub-goal a refused way's
+        ``disc`` covers (as the planner grows it), and what went (``""``: none)."""
+        x, y, r = disc
+        reach = r + self.navigator.planner.disc_margin_m
+        narrow = IntentionKind.NARROW_PASSAGE
+
+        def inside(i: ActiveIntention) -> bool:
+            sub = i.subgoal
+            return i.kind is narrow and sub is not None and math.dist(sub, (x, y)) <= reach
+
+        kept = tuple(i for i in intentions if not inside(i))
+        return kept, ("the narrow passage" if len(kept) < len(intentions) else "")
+
+    def _closing(
+        self,
+        candidate: ActiveIntention,
+        others: tuple[ActiveIntention, ...],
+        cx: float,
+        cy: float,
+    ) -> ActiveIntention:
+        """A "route not allowed" that closes the way: the press's own disc (eq 12, the
+        paper's, on the route ahead), or, where the route round that disc still passes the
+        narrowest place of the route ahead (the disc stood in a hall before the corridor
+        the person refuses, and the pair went on into it), one across that place."""
+        place = self.narrowest_ahead(cx, cy)
+        if place is None:
+            return candidate
+        env = apply_intentions((*others, candidate), self.navigator.goal)
+        try:
+            new = self.navigator.field_for(env).route(cx, cy)
+        except PlanningError:
+            return candidate  # no way side by side: closed enough (the way left decides)
+        px, py, r = place
+        if new.distance_to(px, py) > r:
+            return candidate
+        return replace(candidate, disc=place)
 
     def _way_left(
         self, intentions: tuple[ActiveIntention, ...], cx: float, cy: float
@@ -200,6 +270,30 @@ class ExplicitIntentions:
         vx, vy = route.point_at(s_ahead)
         candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
         return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
+
+    def narrowest_ahead(self, cx: float, cy: float) -> tuple[float, float, float] | None:
+        """The narrowest place of the route within ``passage_search_m`` ahead of the pair,
+        as a disc ``(x, y, r)`` reaching its walls (at least the virtual obstacle's radius),
+        of those whose disc, as the planner grows it, leaves the pair where it stands free
+        (a disc over the pair closes nothing ahead and traps it). Where a way is closed
+        with the least: a corridor's mouth, a door."""
+        route, grid = self.navigator.route, self.navigator.grid
+        if route is None:
+            return None
+        ip = self.params.intention
+        s0 = route.progress(cx, cy) + _REFUSED_FROM_M
+        s1 = min(route.length_m, s0 + ip.passage_search_m)
+        if s1 <= s0:
+            return None
+        along = np.arange(s0, s1, grid.resolution_m)
+        points = np.array([route.point_at(float(s)) for s in along])
+        radius = np.maximum(grid.clearance_along(points), ip.virtual_obstacle_radius_m)
+        grown = radius + self.navigator.planner.disc_margin_m
+        clear = np.hypot(points[:, 0] - cx, points[:, 1] - cy) > grown
+        if not clear.any():
+            return None
+        k = int(np.argmin(np.where(clear, radius, np.inf)))
+        return float(points[k, 0]), float(points[k, 1]), float(radius[k])
 
     def give_way(
         self,

@@ -27,8 +27,6 @@ as in map 3, where dragging the pair round brings the replan by itself.
 
 from __future__ import annotations
 
-import numpy as np
-
 from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
 from cocarry.events import Event
@@ -36,7 +34,6 @@ from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
 from cocarry.types import Mode
 
-_AHEAD_FROM_M = 1.0  # the narrowest place is looked for from this far ahead of the pair
 _LEAK = 0.5  # a tick the person is not opposed takes back this share of its time
 
 
@@ -82,31 +79,8 @@ class Negotiation:
         """Give way now (the count starts afresh): the robot's own "route not allowed"
         across the narrowest place ahead, where a way is left. True when it gave way."""
         self.opposed_s = 0.0
-        where = self.narrowest_ahead(c)
+        where = self.intentions.narrowest_ahead(c[0], c[1])
         if where is None or not self.intentions.give_way(t, c[0], c[1], where, events):
             return False
         self.given += 1
         return True
-
-    def narrowest_ahead(self, c: tuple[float, float]) -> tuple[float, float, float] | None:
-        """The narrowest place of the route within ``passage_search_m`` ahead of ``c``, as
-        a disc ``(x, y, r)`` reaching its walls (at least the virtual obstacle's radius),
-        of those whose disc, as the planner grows it, leaves the pair where it stands
-        free (a disc over the pair closes nothing ahead and traps it)."""
-        route, grid = self.navigator.route, self.navigator.grid
-        if route is None:
-            return None
-        ip = self.params.intention
-        s0 = route.progress(c[0], c[1]) + _AHEAD_FROM_M
-        s1 = min(route.length_m, s0 + ip.passage_search_m)
-        if s1 <= s0:
-            return None
-        along = np.arange(s0, s1, grid.resolution_m)
-        points = np.array([route.point_at(float(s)) for s in along])
-        radius = np.maximum(grid.clearance_along(points), ip.virtual_obstacle_radius_m)
-        grown = radius + self.navigator.planner.disc_margin_m
-        clear = np.hypot(points[:, 0] - c[0], points[:, 1] - c[1]) > grown
-        if not clear.any():
-            return None
-        k = int(np.argmin(np.where(clear, radius, np.inf)))
-        return float(points[k, 0]), float(points[k, 1]), float(radius[k])

@@ -295,7 +295,9 @@ class SimulatedPerson:
                 and t - self._holding.get(route_index, t) > 2 * p.patience_s
             ):
                 self._schedule(t, "take_control", max_presses=1, gap_s=0.0)
-        if self._way_in_line and not bar_in_line:  # they ask to go behind the robot
+        # they ask to go behind the robot; having read a sign, only once the robot goes
+        # their way (first "route not allowed": the robot's in-line way could be the closed one)
+        if self._way_in_line and not bar_in_line and (agree or not self._seen):
             self._schedule(t, "narrow_passage", max_presses=2, gap_s=5.0)
         if not self.task.passages:
             return
