@@ -6,7 +6,7 @@ kinds are the paper's story in buildings: the person alone reads a sign that clo
 robot's way, and the pair must end on a way round that it fits.
 
 - ``signed_narrow``: two halls joined by a corridor of 2.6–3.4 m that a sign closes, and a
-  side way of 0.95–1.15 m that only the pair in line fits;
+  side way of 1.0–1.15 m that only the pair in line fits;
 - ``signed_wide``: the same, with a side way of 2.5–3 m, side by side;
 - ``racks``: a hall of racks, the pair in an aisle whose way ahead a sign closes: the way
   is back out of the aisle and round;
@@ -168,7 +168,7 @@ def _two_halls(name: str, kind: str, rng: np.random.Generator) -> str:
     w, h = u(16, 22), u(9, 12)
     xa, xb = u(5, 7), w - u(5, 7)
     c, yc = u(2.6, 3.4), u(0.5 * h, 0.65 * h)
-    side = u(0.95, 1.15) if kind == "signed_narrow" else u(2.5, 3.0)
+    side = u(1.0, 1.15) if kind == "signed_narrow" else u(2.5, 3.0)
     ys = u(0.5, 1.0)
     walls = [
         wall_line(xa, 0, xb, ys),  # below the side way
@@ -231,6 +231,32 @@ _DRAW: dict[str, Callable[[str, str, np.random.Generator], str]] = {
 }
 
 
+_WAY_ROUND = {
+    "signed_narrow": Formation.IN_LINE,
+    "signed_wide": Formation.SIDE_BY_SIDE,
+    "racks": Formation.SIDE_BY_SIDE,
+}
+
+
+def _way_round(loaded) -> Formation | None:
+    """The formation whose pair has a way from the start to the goal round what the signs
+    close (side by side first), or None: what the person knows, as a planner sees it."""
+    from cocarry.errors import PlanningError
+    from cocarry.planning import shared
+
+    m, g = loaded.obstacles, loaded.cycle_params.geometry
+    polygons = [*m.polygons, *(sign.forbidden for sign in loaded.signs)]
+    planner = shared.planner_for(m.bounds, polygons, m.reach_m, loaded.cycle_params.planner)
+    x, y, _ = loaded.scenario.start.robot
+    for formation in (Formation.SIDE_BY_SIDE, Formation.IN_LINE):
+        try:
+            planner.plan(loaded.scenario.goal, g.inflation_m(formation)).route_from(x, y)
+        except PlanningError:
+            continue
+        return formation
+    return None
+
+
 def generate_buildings(count: int, seed: int, folder: Path) -> list[Path]:
     """``count`` buildings of each generated kind that the loader accepts, drawn from the
     kind's own generator, into ``folder`` as ``buildingNNN-KIND.yaml`` (a signed kind's
@@ -252,6 +278,8 @@ def generate_buildings(count: int, seed: int, folder: Path) -> list[Path]:
                     continue
                 if kind == "office" and loaded.arrival is not Formation.IN_LINE:
                     continue
+                if kind in SIGNED_KINDS and _way_round(loaded) != _WAY_ROUND[kind]:
+                    continue  # the way round the closed region is not the kind's
                 break
             else:
                 continue
