@@ -76,3 +76,91 @@ def test_a_goal_only_the_in_line_pair_reaches_is_accepted_and_reached_in_line(go
     assert result.metrics["success"], result.metrics["failure"]
     assert result.trace[-1]["formation"] == "in_line"
     assert result.metrics["collisions"] == 0
+
+
+# two halls joined by a 3 m corridor (x 8-14, y 4-7), and a wide way round below (y 0-2)
+HALLS = ObstacleMap(
+    (0, 0, 22, 10), [box(11.0, 3.0, 6.0, 2.0), box(11.0, 8.5, 6.0, 3.0)]
+)  # fmt: skip
+
+
+def _halls_cycle():
+    from cocarry import PIACycle
+
+    cycle = PIACycle(HALLS, goal=(20.0, 5.5))
+    cycle.navigator.follow((), 0.0, (3.0, 5.5), [])
+    return cycle
+
+
+def test_a_press_before_a_refused_corridor_closes_it_at_its_narrowest_not_in_the_hall():
+    from cocarry.events import EventKind
+    from cocarry.types import IntentionKind
+
+    cycle = _halls_cycle()
+    events = []
+    assert cycle.intentions.press(IntentionKind.ROUTE_NOT_ALLOWED, 1.0, 3.0, 5.5, events)
+    (refusal,) = cycle.intentions.active
+    x, y, r = refusal.disc
+    # 2 m ahead (the paper's place) is in the hall at x = 5: a route round that disc went
+    # on into the corridor; the disc goes to its mouth, as wide as the corridor there
+    assert 7.9 <= x <= 9.5 and 4.0 < y < 7.0 and r == pytest.approx(1.5, abs=0.06)
+    (accepted,) = [e for e in events if e.kind is EventKind.ACCEPTED]
+    assert "across the narrowest place ahead" in accepted.text
+    # the way left is the 2 m one below, in line
+    assert "(the way left is one for the pair in line)" in accepted.text
+    from dataclasses import replace
+
+    from cocarry.model.explicit import apply_intentions
+    from cocarry.types import Formation
+
+    env = apply_intentions(cycle.intentions.active, cycle.navigator.goal)
+    in_line = replace(env, formation=Formation.IN_LINE)
+    route = cycle.navigator.field_for(in_line, own=True).route(3.0, 5.5)
+    assert route.points[:, 1].min() < 2.0
+
+
+def test_a_press_whose_disc_closes_the_way_keeps_the_papers_place():
+    from cocarry import PIACycle
+    from cocarry.types import IntentionKind
+
+    # paper4's room: a box with a way on either side; the disc 2 m ahead closes the lower
+    two_routes = ObstacleMap((0, 0, 7.8, 5.7), [box(3.9, 2.85, 1.6, 1.0)])
+    cycle = PIACycle(two_routes, goal=(6.6, 2.85))
+    cycle.navigator.follow((), 0.0, (0.9, 2.1), [])
+    route = cycle.navigator.route
+    events = []
+    assert cycle.intentions.press(IntentionKind.ROUTE_NOT_ALLOWED, 1.0, 0.9, 2.1, events)
+    (refusal,) = cycle.intentions.active
+    expected = route.point_at(route.progress(0.9, 2.1) + 2.0)
+    assert refusal.disc == pytest.approx((*expected, 0.3))
+
+
+def test_a_narrow_passage_running_out_where_the_bar_cannot_turn_lasts_on():
+    from cocarry.model.explicit import ActiveIntention
+    from cocarry.types import IntentionKind
+
+    cycle = _halls_cycle()
+    mine = cycle.intentions
+    passage = ActiveIntention(IntentionKind.NARROW_PASSAGE, 0.0, 5.0, subgoal=(15.0, 5.5))
+    mine.active = (passage,)
+    events = []
+    mine._expire(5.0, 11.0, 5.5, events)  # in the corridor: 1.5 m of room, 1.59 m to turn
+    (kept,) = mine.active
+    assert kept.t_end == pytest.approx(6.0) and events == []
+    mine._expire(6.0, 3.0, 5.5, events)  # in the hall: room to turn, it runs out
+    assert mine.active == () and [e.text for e in events] == ["expired narrow_passage"]
+
+
+def test_refusing_the_way_a_narrow_passage_goes_ends_the_passage():
+    from cocarry.model.explicit import ActiveIntention
+    from cocarry.types import IntentionKind
+
+    cycle = _halls_cycle()
+    mine = cycle.intentions
+    through = ActiveIntention(IntentionKind.NARROW_PASSAGE, 0.0, 25.0, subgoal=(8.5, 5.5))
+    mine.active = (through,)
+    cycle.navigator.follow(mine.active, 0.0, (3.0, 5.5), [])
+    events = []
+    assert mine.press(IntentionKind.ROUTE_NOT_ALLOWED, 1.0, 3.0, 5.5, events)
+    assert [i.kind for i in mine.active] == [IntentionKind.ROUTE_NOT_ALLOWED]
+    assert "(ending the narrow passage through it)" in events[-1].text

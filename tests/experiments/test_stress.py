@@ -624,8 +624,7 @@ def test_in_the_signed_building_the_bar_never_enters_the_closed_corridor(tmp_pat
     """The building whose wide corridor a sign closes, with a way round only the in-line
     pair fits: the person who has read the sign pulls towards that way (and, with buttons,
     presses "route not allowed" and "narrow passage"). No tick has the bar's midpoint
-    inside the forbidden region, with buttons or without. (The pair does not arrive yet:
-    docs/stress.md, "Not done yet".)"""
+    inside the forbidden region, with buttons or without, and the pair arrives."""
     import shapely
 
     path = next(p for p in draw_buildings(tmp_path) if p.stem == "building-signed")
@@ -638,3 +637,5 @@ def test_in_the_signed_building_the_bar_never_enters_the_closed_corridor(tmp_pat
     assert (r.metrics["button_presses"] > 0) is buttons
     inside = [row["t"] for row in r.trace if region.contains(shapely.Point(row["c_x"], row["c_y"]))]
     assert inside == []
+    assert r.metrics["time_in_forbidden_after_sign_s"] == 0.0
+    assert r.metrics["success"], r.metrics["failure"]

@@ -90,9 +90,10 @@ class ExplicitIntentions:
             )
             ends = [i.t_end for i in self.active]
             watch = self._watch = (self.active, min(ends, default=math.inf), subgoals)
+        lasted = False
         if t >= watch[1]:  # one has run out
             kept, expired = split_expired(self.active, t)
-            kept, expired = self._in_the_narrows(kept, expired, t, cx, cy)
+            kept, expired, lasted = self._in_the_narrows(kept, expired, t, cx, cy)
         else:
             kept, expired = self.active, ()
         for gone in expired:
@@ -109,7 +110,7 @@ class ExplicitIntentions:
                 and not self._at_goal(i)
                 and math.hypot(i.subgoal[0] - cx, i.subgoal[1] - cy) < near
             )
-        if expired or done:  # otherwise the same intentions: keep the tuple
+        if expired or done or lasted:  # otherwise the same intentions: keep the tuple
             events.extend(event(EventKind.COMPLETED, "narrow_passage") for _ in done)
             self.active = tuple(i for i in kept if i not in done)
             self.switch_at = None  # planned afresh from here: no earlier switch survives
@@ -121,16 +122,18 @@ class ExplicitIntentions:
         t: float,
         cx: float,
         cy: float,
-    ) -> tuple[tuple[ActiveIntention, ...], tuple[ActiveIntention, ...]]:
+    ) -> tuple[tuple[ActiveIntention, ...], tuple[ActiveIntention, ...], bool]:
         """A narrow passage that runs out where the bar has no room to turn lasts another
         second, and so on until there is room: running out mid-way would swing the bar
-        there (a side way of 8 m took longer than the press's validity)."""
+        there (a side way of 8 m took longer than the press's validity). The intentions
+        kept and expired, and whether one lasted on."""
         grid = self.navigator.grid
         if float(grid.clearance_m[grid.cell_of(cx, cy)]) >= self.params.geometry.turn_room_m:
-            return kept, expired
+            return kept, expired, False
         narrow = IntentionKind.NARROW_PASSAGE
         longer = tuple(replace(i, t_end=t + 1.0) for i in expired if i.kind is narrow)
-        return (*kept, *longer), tuple(i for i in expired if i.kind is not narrow)
+        gone = tuple(i for i in expired if i.kind is not narrow)
+        return (*kept, *longer), gone, bool(longer)
 
     def _at_goal(self, intention: ActiveIntention) -> bool:
         """Whether a narrow passage's sub-goal is the task's goal (then it is never done:
