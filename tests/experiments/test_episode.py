@@ -101,3 +101,34 @@ def test_gif_animates_the_episode(tmp_path):
 def test_archetypes_show_their_character(paper4, human, role):
     m = run_episode(paper4, get_profile(human), seed=0).metrics
     assert max(m["roles"], key=m["roles"].get) == role
+
+
+def test_an_interrupted_simulate_says_what_was_kept(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pytest.importorskip("rosbags")
+    scenario = tmp_path / "wait.yaml"  # the robot as slave of a person who never pushes
+    scenario.write_text(
+        "name: wait\narena: {width: 8, height: 6}\nstart: {robot: [2, 2, 0]}\n"
+        "goal: [6, 2]\nrobot_mode: slave\ntime_limit_s: 3000\n"
+    )
+    out, bag = tmp_path / "out", tmp_path / "run.mcap"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cocarry", "simulate", str(scenario), "--human", "follower",
+         "--out", str(out), "--record", str(bag)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ),
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".run.mcap.*")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the bag is being built: the episode runs
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert f"nothing was written to {out}" in stderr
+    assert f"the bag so far is kept as {tmp_path / 'run.partial.mcap'}" in stderr
+    assert (tmp_path / "run.partial.mcap").exists() and not out.exists()

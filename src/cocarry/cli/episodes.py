@@ -232,6 +232,10 @@ def simulate(
                     result = go(recorder)
             except CocarryError as err:
                 fail(str(err), 2)
+            except KeyboardInterrupt:
+                bar.stop()
+                _say_interrupted(out, record)
+                raise typer.Exit(130) from None
         if gif:
             typer.echo("cocarry: drawing the animation, episode.gif (about a minute)…", err=True)
         try:
@@ -247,6 +251,20 @@ def simulate(
             + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
             + f" → {out}"
         )
+
+
+def _say_interrupted(out: Path, record: Path | None) -> None:
+    """What an interrupted ``simulate`` kept: the episode's files are written at its end,
+    so none; a bag being recorded is kept under a name that says so."""
+    kept = ""
+    if record is not None:
+        partial = record.with_name(f"{record.stem}.partial{record.suffix}")
+        kept = f"; the bag so far is kept as {partial}" if partial.exists() else ""
+    typer.echo(
+        f"cocarry: interrupted; the episode was not finished, so nothing was written to {out} "
+        f"(run it again: the same seed gives the same episode){kept}",
+        err=True,
+    )
 
 
 def _episode_bar():
@@ -273,6 +291,9 @@ class _NoBar(contextlib.nullcontext):
         return 0
 
     def update(self, *args, **kwargs) -> None:
+        pass
+
+    def stop(self) -> None:
         pass
 
 
