@@ -239,3 +239,16 @@ def test_a_goal_only_the_in_line_pair_fits_is_accepted_and_check_says_so(tmp_pat
     assert bad.exit_code == 2
     assert "goal (9.80, 3.00) is 0.17 m from the nearest obstacle or wall" in bad.stderr
     assert "needs 0.45 m of clearance in line (1.10 m side by side)" in bad.stderr
+
+
+def test_too_many_obstacles_are_refused_by_the_first_look_naming_the_line():
+    head = "name: big\narena: {width: 60, height: 60}\nstart: {robot: [1, 1, 0]}\ngoal: [55, 55]\n"
+    item = "  - {type: rectangle, center: [%.1f, %.1f], size: [0.1, 0.1]}\n"
+    many = "".join(item % (5 + (i % 100) * 0.4, 5 + (i // 100) * 0.4) for i in range(5001))
+    with pytest.raises(ScenarioError, match=r"obstacles \(line 5\): more than 5000 obstacles"):
+        parse_scenario(head + "obstacles:\n" + many, "big.yaml")
+    # a scalar "obstacles" that is a value, and a nested list of that name, count for nothing
+    nested = head + "description: obstacles\nsim:\n  obstacles:\n" + many.replace("  -", "    -")
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(nested, "nested.yaml")
+    assert "more than 5000" not in str(err.value)

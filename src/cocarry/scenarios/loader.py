@@ -281,6 +281,9 @@ MAX_BYTES = 2_000_000  # a scenario is a page of YAML; this is generous
 MAX_DEPTH = 20
 
 
+_ITEM_STARTS = (yaml.ScalarEvent, yaml.CollectionStartEvent)  # what begins a list's item
+
+
 def _check_yaml_shape(text: str, origin: str) -> None:
     """Refuse what no scenario needs and what could blow up a loader: huge files, deep
     nesting, and anchors/aliases (which let a few lines expand to gigabytes)."""
@@ -290,15 +293,32 @@ def _check_yaml_shape(text: str, origin: str) -> None:
             f"(at most {MAX_BYTES:,})"
         )
     depth = 0
+    last_key, key_line = None, 0  # the last scalar of the top mapping, and its line
+    obstacles, counted = None, 0  # the obstacles' list (its line), and its items so far
+    # libyaml's parser where there is one: a large file is refused in well under a second
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     try:
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        for event in yaml.parse(text, Loader=loader):
             if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
                 line = event.start_mark.line + 1
                 raise ScenarioError(
                     f"{origin}: line {line}: YAML anchors and aliases are not "
                     "allowed in scenario files"
                 )
+            if obstacles is not None and depth == 2 and isinstance(event, _ITEM_STARTS):
+                counted += 1
+                if counted > MAX_OBSTACLES:  # before the whole file is read
+                    raise ScenarioError(
+                        f"{origin}: obstacles (line {obstacles}): more than {MAX_OBSTACLES} "
+                        f"obstacles is too many (at most {MAX_OBSTACLES})"
+                    )
             if isinstance(event, yaml.CollectionStartEvent):
+                if (
+                    depth == 1
+                    and last_key == "obstacles"
+                    and isinstance(event, yaml.SequenceStartEvent)
+                ):
+                    obstacles = key_line
                 depth += 1
                 if depth > MAX_DEPTH:
                     line = event.start_mark.line + 1
@@ -307,6 +327,11 @@ def _check_yaml_shape(text: str, origin: str) -> None:
                     )
             elif isinstance(event, yaml.CollectionEndEvent):
                 depth -= 1
+                if depth == 1:
+                    obstacles = None
+            if depth == 1:
+                last_key = event.value if isinstance(event, yaml.ScalarEvent) else None
+                key_line = event.start_mark.line + 1
     except yaml.YAMLError:
         return  # parse_scenario reports it with its line
 
