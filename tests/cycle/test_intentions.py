@@ -164,3 +164,23 @@ def test_refusing_the_way_a_narrow_passage_goes_ends_the_passage():
     assert mine.press(IntentionKind.ROUTE_NOT_ALLOWED, 1.0, 3.0, 5.5, events)
     assert [i.kind for i in mine.active] == [IntentionKind.ROUTE_NOT_ALLOWED]
     assert "(ending the narrow passage through it)" in events[-1].text
+
+
+def test_in_line_the_waypoint_moves_so_that_robot_and_person_straddle_the_route():
+    import math
+
+    from cocarry import PIACycle
+
+    nav = PIACycle(HALLS, goal=(20.0, 5.5)).navigator
+    # the robot heading +y at (9.15, 3.35): the midpoint 0.35 m behind and 0.15 m to its
+    # left, (9.0, 3.0); the waypoint moves 0.075 m to the robot's left (-x)
+    theta = math.pi / 2
+    c = (9.0, 3.0)
+    lead = (c[0] + 0.35 * math.cos(theta) + 0.15 * math.sin(theta),
+            c[1] + 0.35 * math.sin(theta) - 0.15 * math.cos(theta))  # fmt: skip
+    assert lead == pytest.approx((9.15, 3.35))
+    assert nav.between_the_bodies((9.0, 5.0), c, lead) == pytest.approx((8.925, 5.0))
+    # heading +x from (3.35, 1.85): to its left is +y
+    assert nav.between_the_bodies((6.0, 2.0), (3.0, 2.0), (3.35, 1.85)) == pytest.approx(
+        (6.0, 2.075)
+    )

@@ -150,6 +150,21 @@ class Navigator:
         )
         return wx, wy
 
+    def between_the_bodies(
+        self, waypoint: tuple[float, float], c: tuple[float, float], lead: tuple[float, float]
+    ) -> tuple[float, float]:
+        """``waypoint`` moved for the pair in line led by the robot at ``lead``: the robot's
+        body rides ``grasp_y_m`` to the right of the bar's line, the person's on it, so the
+        waypoint of the bar's midpoint ``c`` moves half that to the left, and the two
+        bodies straddle the route's centre line. (In a 1.0 m door the robot rode 3 cm off
+        a jamb, and the collision monitor held it there.) The robot's heading follows from
+        where it stands: ``lead - c`` is its ``(bar/2 - grasp_x, -grasp_y)``."""
+        g = self.params.geometry
+        along, aside = 0.5 * g.bar_length_m - g.grasp_x_m, g.grasp_y_m
+        heading = math.atan2(lead[1] - c[1], lead[0] - c[0]) + math.atan2(aside, along)
+        k = 0.5 * aside
+        return waypoint[0] - k * math.sin(heading), waypoint[1] + k * math.cos(heading)
+
     def warm_up(self) -> None:
         """Plan from the goal once, so that the route's compiled look-ups are ready; the
         route from the goal is not one to build on, so its chains are forgotten."""
@@ -246,5 +261,6 @@ class Navigator:
             self.waypoint = self.waypoint_of(new, field_, cx, cy, self.sight_mask(field_))
         else:
             sight = self.lead_sight_mask(field_)
-            self.waypoint = self.waypoint_of(new, field_, lead[0], lead[1], sight)
+            waypoint = self.waypoint_of(new, field_, lead[0], lead[1], sight)
+            self.waypoint = self.between_the_bodies(waypoint, c, lead)
         self.next_update = t + self.params.planner.update_period_s
