@@ -404,8 +404,9 @@ def test_paper5_volunteer3_seed6_gets_through_the_gap_without_a_jam():
 def test_an_in_line_pair_picks_its_waypoint_from_the_robot_at_the_front():
     """In line, the bar's midpoint trails the robot by half the bar: a waypoint 1.5 m
     ahead of it would be 0.7 m ahead of the robot (at a door, beside it). In the open, the
-    waypoint is 1.5 m (waypoint_max_ahead_m) ahead of the robot; side by side, of the
-    midpoint, as before."""
+    waypoint is 1.5 m (waypoint_max_ahead_m) ahead of the robot, and half the grasp's
+    0.15 m to its left (the robot's body and the person's straddle the route); side by
+    side, of the midpoint, as before."""
     import math as m
 
     from cocarry.cycle.navigator import Navigator
@@ -416,13 +417,14 @@ def test_an_in_line_pair_picks_its_waypoint_from_the_robot_at_the_front():
 
     params = CycleParams()
     grid = rasterise(ObstacleMap((0.0, 0.0, 12.0, 4.0), []), 0.05)
-    c, robot = (2.0, 2.0), (2.8, 2.0)
+    # heading +x in line: the robot 0.35 m ahead of the midpoint and 0.15 m to its right
+    c, robot = (2.0, 2.0), (2.35, 1.85)
     in_line = (ActiveIntention(IntentionKind.NARROW_PASSAGE, 0.0, m.inf, subgoal=(9.0, 2.0)),)
-    for intentions, ahead_of in ((in_line, robot), ((), c)):
+    for intentions, ahead_of, aside in ((in_line, robot, 0.075), ((), c, 0.0)):
         nav = Navigator(grid, (9.0, 2.0), params)
         nav.follow(intentions, 0.0, c, [], None, robot)
         wx, wy = nav.waypoint
-        assert wy == pytest.approx(2.0, abs=0.06)
+        assert wy == pytest.approx(2.0 + aside, abs=0.03)
         assert wx - ahead_of[0] == pytest.approx(params.planner.waypoint_max_ahead_m, abs=0.06)
 
 

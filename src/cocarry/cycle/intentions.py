@@ -31,7 +31,6 @@ from cocarry.types import Formation, IntentionKind, Mode, Perception
 
 Candidate = tuple[ActiveIntention | None, tuple[ActiveIntention, ...], str]
 IN_LINE_LENGTH_M = 2.0  # the in-line pair from the robot's front to the person's back, about
-_REFUSED_FROM_M = 1.0  # a refused way's narrowest place is looked for from this far ahead
 
 
 class ExplicitIntentions:
@@ -218,7 +217,7 @@ class ExplicitIntentions:
         paper's, on the route ahead), or, where the route round that disc still passes the
         narrowest place of the route ahead (the disc stood in a hall before the corridor
         the person refuses, and the pair went on into it), one across that place."""
-        place = self.narrowest_ahead(cx, cy)
+        place = self.navigator.narrowest_ahead(cx, cy)
         if place is None:
             return candidate
         env = apply_intentions((*others, candidate), self.navigator.goal)
@@ -273,30 +272,6 @@ class ExplicitIntentions:
         vx, vy = route.point_at(s_ahead)
         candidate = ActiveIntention(kind, t, t_end, disc=(vx, vy, ip.virtual_obstacle_radius_m))
         return candidate, others, f"route_not_allowed: virtual obstacle at ({vx:.2f}, {vy:.2f})"
-
-    def narrowest_ahead(self, cx: float, cy: float) -> tuple[float, float, float] | None:
-        """The narrowest place of the route within ``passage_search_m`` ahead of the pair,
-        as a disc ``(x, y, r)`` reaching its walls (at least the virtual obstacle's radius),
-        of those whose disc, as the planner grows it, leaves the pair where it stands free
-        (a disc over the pair closes nothing ahead and traps it). Where a way is closed
-        with the least: a corridor's mouth, a door."""
-        route, grid = self.navigator.route, self.navigator.grid
-        if route is None:
-            return None
-        ip = self.params.intention
-        s0 = route.progress(cx, cy) + _REFUSED_FROM_M
-        s1 = min(route.length_m, s0 + ip.passage_search_m)
-        if s1 <= s0:
-            return None
-        along = np.arange(s0, s1, grid.resolution_m)
-        points = np.array([route.point_at(float(s)) for s in along])
-        radius = np.maximum(grid.clearance_along(points), ip.virtual_obstacle_radius_m)
-        grown = radius + self.navigator.planner.disc_margin_m
-        clear = np.hypot(points[:, 0] - cx, points[:, 1] - cy) > grown
-        if not clear.any():
-            return None
-        k = int(np.argmin(np.where(clear, radius, np.inf)))
-        return float(points[k, 0]), float(points[k, 1]), float(radius[k])
 
     def give_way(
         self,

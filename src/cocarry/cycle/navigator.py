@@ -29,6 +29,7 @@ from cocarry.types import Formation
 _MAX_FIELDS = 16  # the robot's own cost fields kept (one per environment seen)
 ON_ROUTE_M = 0.15  # this close to its route, the pair looks ahead from the route itself
 LEAD_MARGIN_M = 0.05  # the robot leading in line sees past what is this near its body
+_REFUSED_FROM_M = 1.0  # a refused way's narrowest place is looked for from this far ahead
 _MAX_HYPOTHESIS_FIELDS = 4
 
 
@@ -164,6 +165,30 @@ class Navigator:
         heading = math.atan2(lead[1] - c[1], lead[0] - c[0]) + math.atan2(aside, along)
         k = 0.5 * aside
         return waypoint[0] - k * math.sin(heading), waypoint[1] + k * math.cos(heading)
+
+    def narrowest_ahead(self, cx: float, cy: float) -> tuple[float, float, float] | None:
+        """The narrowest place of the route within ``passage_search_m`` ahead of the pair,
+        as a disc ``(x, y, r)`` reaching its walls (at least the virtual obstacle's radius),
+        of those whose disc, as the planner grows it, leaves the pair where it stands free
+        (a disc over the pair closes nothing ahead and traps it). Where a way is closed
+        with the least: a corridor's mouth, a door."""
+        route, grid = self.route, self.grid
+        if route is None:
+            return None
+        ip = self.params.intention
+        s0 = route.progress(cx, cy) + _REFUSED_FROM_M
+        s1 = min(route.length_m, s0 + ip.passage_search_m)
+        if s1 <= s0:
+            return None
+        along = np.arange(s0, s1, grid.resolution_m)
+        points = np.array([route.point_at(float(s)) for s in along])
+        radius = np.maximum(grid.clearance_along(points), ip.virtual_obstacle_radius_m)
+        grown = radius + self.planner.disc_margin_m
+        clear = np.hypot(points[:, 0] - cx, points[:, 1] - cy) > grown
+        if not clear.any():
+            return None
+        k = int(np.argmin(np.where(clear, radius, np.inf)))
+        return float(points[k, 0]), float(points[k, 1]), float(radius[k])
 
     def warm_up(self) -> None:
         """Plan from the goal once, so that the route's compiled look-ups are ready; the

@@ -79,7 +79,7 @@ class Negotiation:
         """Give way now (the count starts afresh): the robot's own "route not allowed"
         across the narrowest place ahead, where a way is left. True when it gave way."""
         self.opposed_s = 0.0
-        where = self.intentions.narrowest_ahead(c[0], c[1])
+        where = self.navigator.narrowest_ahead(c[0], c[1])
         if where is None or not self.intentions.give_way(t, c[0], c[1], where, events):
             return False
         self.given += 1
