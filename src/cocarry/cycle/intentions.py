@@ -287,13 +287,16 @@ class ExplicitIntentions:
         formation). True when made."""
         kind = IntentionKind.ROUTE_NOT_ALLOWED
         candidate = ActiveIntention(kind, t, t + self.params.intention.validity(kind), disc=disc)
-        way = self._way_left((*self.active, candidate), cx, cy)
+        others, dropped = self._outside(disc, self.active)  # as a press does
+        way = self._way_left((*others, candidate), cx, cy)
         if isinstance(way, PlanningError):
             return False
-        self.active = (*self.active, candidate)
+        self.active = (*others, candidate)
         self.switch_at = None  # planned afresh, as after a press
         x, y, r = disc
         text = f"the person refuses this route: virtual obstacle at ({x:.2f}, {y:.2f}), r {r:.2f} m"
+        if dropped:
+            text += f" (ending {dropped} through it)"
         if way is Formation.IN_LINE:
             text += " (the way left is one for the pair in line)"
         events.append(event(EventKind.GAVE_WAY, text))

@@ -107,12 +107,15 @@ class Recovery:
 
     def negotiate(self, dt: float, c: XY, roles: int, t: float, events: list[Event]) -> None:
         """Each running tick, before planning: the person's opposition counted, and the
-        robot giving way once it has lasted (:mod:`cocarry.cycle.negotiation`). The new
-        plan is the person's: a back-off on ends, and a stall of it starts from the first
-        behaviour."""
+        robot giving way once it has lasted (:mod:`cocarry.cycle.negotiation`)."""
         if self.negotiation.update(dt, c, roles, t, events):
-            self.waypoint, self.tried, self.going_since = None, 0, None
-            self._restart(c, t)
+            self._plan_afresh(c, t)
+
+    def _plan_afresh(self, c: XY, t: float) -> None:
+        """The robot gave way: a back-off on ends, and a stall of the new plan starts from
+        the first behaviour."""
+        self.waypoint, self.tried, self.going_since = None, 0, None
+        self._restart(c, t)
 
     def weights(self, weights: XY, roles: int) -> XY:
         """Eq 14's ``(w_E, w_h)`` this tick: without the person's term while the robot
@@ -157,8 +160,8 @@ class Recovery:
         opposed = behaviour in BEHAVIOURS and roles == RolePair.OPPOSED and not self.patient
         if opposed and self.negotiation.give_way(c, t, events):
             # held against walls by a person who will not go this way: given way, not tried
-            self.waypoint, self.tried, self.count = None, 0, self.count - 1
-            self._restart(c, t)
+            self.count -= 1
+            self._plan_afresh(c, t)
             return self.target
         if behaviour in ("back off", "back off further"):
             if not self.back_off(t, c, base, behaviour == "back off further", events):
