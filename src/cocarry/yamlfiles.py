@@ -8,6 +8,8 @@ bounded, safe, strict, and every error one line naming the file.
 - A key given twice is an error (PyYAML would keep the last one silently).
 - Numbers written ``6e1`` or ``1E-3`` are numbers (YAML 1.1 asks for a dot; people don't).
 - A syntax error is one line: the file, the line and column, and the problem.
+- Angles are radians: one beyond a full turn is refused with the radians it would be in
+  degrees (:func:`beyond_a_turn`).
 """
 
 from __future__ import annotations
@@ -125,3 +127,15 @@ def loads(text: str, origin: object, what: str, error: type[Exception] = Invalid
         raise error(f"{origin}: not valid YAML for a {what}: {one_line(err)}") from None
     except RecursionError:
         raise error(f"{origin}: nested too deeply to be a {what}") from None
+
+
+def beyond_a_turn(what: str, value: float, kind: str = "angles") -> str | None:
+    """Why an angle ``value`` (rad) named ``what`` looks like degrees: more than a full turn,
+    with the radians it would be as degrees; None for an angle within a turn. ``kind``:
+    what such angles are called in the message."""
+    import math
+
+    if abs(value) <= math.tau + 1e-9:
+        return None
+    as_radians = f" ({value:g}° would be {math.radians(value):.4f})" if abs(value) < 1e6 else ""
+    return f"{what} {value:g} is more than a full turn: {kind} are in radians{as_radians}"

@@ -252,3 +252,16 @@ def test_too_many_obstacles_are_refused_by_the_first_look_naming_the_line():
     with pytest.raises(ScenarioError) as err:
         parse_scenario(nested, "nested.yaml")
     assert "more than 5000" not in str(err.value)
+
+
+def test_an_angle_beyond_a_full_turn_is_named_with_its_radians():
+    from cocarry.yamlfiles import beyond_a_turn
+
+    assert beyond_a_turn("the yaw", 6.2831) is None and beyond_a_turn("the yaw", -3.0) is None
+    assert beyond_a_turn("the yaw", 45) == (
+        "the yaw 45 is more than a full turn: angles are in radians (45° would be 0.7854)"
+    )
+    assert beyond_a_turn("the heading", -7, "headings").endswith(
+        "headings are in radians (-7° would be -0.1222)"
+    )
+    assert "would be" not in beyond_a_turn("the yaw", 1e308)  # no degrees to speak of

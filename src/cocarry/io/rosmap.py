@@ -133,6 +133,9 @@ def load_ros_map(path: Path) -> RosMap:
         and all(isinstance(v, int | float) and math.isfinite(v) for v in origin)
     ):
         raise MapError(f"{path}: origin: must be [x, y, yaw], got {origin!r}")
+    why = yamlfiles.beyond_a_turn("the yaw", origin[2])
+    if why:
+        raise MapError(f"{path}: origin: {why}")
     occupied = meta.get("occupied_thresh", 0.65)
     free = meta.get("free_thresh", 0.196)
     for key, value in (("occupied_thresh", occupied), ("free_thresh", free)):

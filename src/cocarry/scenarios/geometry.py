@@ -18,6 +18,7 @@ from cocarry.scenarios.schema import Scenario, polygon_is_valid
 from cocarry.scenarios.strict import _Locator
 from cocarry.sim.state import standing_slot
 from cocarry.types import Formation
+from cocarry.yamlfiles import beyond_a_turn
 
 LARGE_M = 100.0  # an arena side beyond which a grid too large suggests centimetres
 
@@ -52,6 +53,10 @@ def check_geometry(
     for i, sign in enumerate(s.signs):
         if not polygon_is_valid(sign.forbidden.polygon()):
             raise loc.error(("signs", i, "forbidden"), "the region is not a valid polygon")
+    for i, obstacle in enumerate(s.obstacles):
+        why = beyond_a_turn("the yaw", getattr(obstacle, "yaw", 0.0))
+        if why:
+            raise loc.error(("obstacles", i, "yaw"), why)
     named = [(_obstacle_name(i), poly) for i, poly in enumerate(polygons)]
     named += [("an occupied cell of the map", poly) for poly in extra]
     polygons = [poly for _, poly in named]
@@ -70,12 +75,9 @@ def check_geometry(
             raise loc.error(("goal",), f"goal ({gx}, {gy}) is inside {name}")
     g = params.geometry
     x, y, th = s.start.robot
-    if abs(th) > math.tau + 1e-9:
-        raise loc.error(
-            ("start", "robot"),
-            f"the heading {th:g} is more than a full turn: headings are in radians "
-            f"({th:g}° would be {math.radians(th):.4f})",
-        )
+    why = beyond_a_turn("the heading", th, "headings")
+    if why:
+        raise loc.error(("start", "robot"), why)
     diagonal = math.hypot(x1 - x0, y1 - y0)
     for i, sign in enumerate(s.signs):
         if sign.sight_range > 2 * diagonal:
