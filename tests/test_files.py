@@ -240,12 +240,12 @@ def test_export_out_never_replaces_what_is_there(tmp_path):
     exported = ok.read_bytes()
     again = CliRunner().invoke(app, ["export", str(runs), "--format", "csv", "--out", str(ok)])
     refused(again, "an earlier run's result")
+    assert "--resume" not in again.stderr  # (export has no --resume to offer)
     assert ok.read_bytes() == exported
     episode = (runs / "a" / "episode.json").read_bytes()
-    refused(
-        CliRunner().invoke(app, ["simulate", "paper1", "--seed", "1", "--out", str(runs / "a")]),
-        "an earlier run's result",
-    )
+    twice = CliRunner().invoke(app, ["simulate", "paper1", "--seed", "1", "--out", str(runs / "a")])
+    refused(twice, "an earlier run's result")
+    assert "(write it elsewhere)" in twice.stderr and "--resume" not in twice.stderr
     assert (runs / "a" / "episode.json").read_bytes() == episode
 
 
@@ -260,7 +260,10 @@ def test_the_default_folders_never_write_over_an_earlier_run(tmp_path, monkeypat
     assert (first / "run.json").exists() and (second / "run.json").exists()
     # an explicit --out that holds an earlier run's report is refused before any work
     write_atomic(tmp_path / "old" / "summary.json", b"an earlier run")
-    refused(CliRunner().invoke(app, ["run", "--out", "old"]), "an earlier run's result")
+    refused(
+        CliRunner().invoke(app, ["run", "--out", "old"]),
+        "an earlier run's result; cocarry never replaces one (choose another --out, or --resume",
+    )
     assert sorted(p.name for p in (tmp_path / "old").iterdir()) == [files.LEDGER, "summary.json"]
 
 

@@ -184,15 +184,18 @@ def _check_parent(path: Path) -> None:
         raise OutputRefused(f"{path}: no permission to write in {parent}")
 
 
-def claim_file(path: Path) -> Path:
-    """Check that cocarry may write the file ``path``: it is new, or cocarry's own."""
+RESUME_HINT = "choose another --out, or --resume to finish that run"  # (cocarry run's)
+
+
+def claim_file(path: Path, hint: str = "write it elsewhere") -> Path:
+    """Check that cocarry may write the file ``path``: it is new, or cocarry's own.
+    ``hint``: what to do about an earlier run's result there (the command's options)."""
     path = Path(path)
     _check_parent(path)
     if (path.is_symlink() or path.exists()) and not is_own(path):
         if _entry(path) is not None:
             raise OutputRefused(
-                f"{path}: an earlier run's result; cocarry never replaces one "
-                "(choose another --out, or --resume to finish that run)"
+                f"{path}: an earlier run's result; cocarry never replaces one ({hint})"
             )
         raise OutputRefused(
             f"{path}: {_describe(path)} already there that cocarry did not write; "
@@ -201,11 +204,12 @@ def claim_file(path: Path) -> Path:
     return path
 
 
-def claim_folder(path: Path, names: Iterable[str] = ()) -> Path:
+def claim_folder(path: Path, names: Iterable[str] = (), hint: str = "write it elsewhere") -> Path:
     """Check that cocarry may write ``names`` into the folder ``path``.
 
     The folder may exist with other things in it (they are left alone); it must be a
-    folder, and each of ``names`` that is already there must be cocarry's own.
+    folder, and each of ``names`` that is already there must be cocarry's own
+    (:func:`claim_file`, with ``hint``).
     """
     path = Path(path)
     _check_parent(path)
@@ -215,7 +219,7 @@ def claim_folder(path: Path, names: Iterable[str] = ()) -> Path:
         raise OutputRefused(f"{path}: {_describe(path)}, not a folder")
     if path.is_dir():
         for name in names:
-            claim_file(path / name)
+            claim_file(path / name, hint)
     return path
 
 

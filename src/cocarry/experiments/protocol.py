@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 from cocarry import __version__, files, jit
 from cocarry.errors import CocarryError
-from cocarry.files import claim_file, claim_folder
+from cocarry.files import RESUME_HINT, claim_file, claim_folder
 from cocarry.scenarios.loader import BUILTIN
 
 if TYPE_CHECKING:
@@ -150,9 +150,9 @@ def claim_outputs(specs: Sequence[EpisodeSpec], out: Path, record: Path | None) 
     if record is not None:
         claim_folder(record)
     for spec in specs:
-        claim_folder(out / spec.folder, EPISODE_FILES)
+        claim_folder(out / spec.folder, EPISODE_FILES, RESUME_HINT)
         if record is not None:
-            claim_file(bag_path(spec, record))
+            claim_file(bag_path(spec, record), RESUME_HINT)
 
 
 def finished(spec: EpisodeSpec, out: Path) -> dict[str, Any] | None:
@@ -283,7 +283,7 @@ def run_protocol(
 
     if resume:
         files.adopt(out)
-    claim_folder(out, SUMMARY_FILES)
+    claim_folder(out, SUMMARY_FILES, RESUME_HINT)
     specs = paper_specs(seeds)
     extra = []
     if infer:
