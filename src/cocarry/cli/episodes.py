@@ -346,7 +346,7 @@ def play(
         fail(no_display_message(why), 2)
     if headless():
         os.environ["SDL_VIDEODRIVER"] = "dummy"  # a script plays without a window
-    from cocarry.play.app import run_play
+    from cocarry.play.app import NotedSignals, run_play
 
     try:
         loaded = load_scenario(scenario)
@@ -379,7 +379,7 @@ def play(
             )
     except CocarryError as err:
         fail(str(err), 2)
-    with _signals_held():  # a second Ctrl-C must not cut the played run's writing short
+    with NotedSignals() as noted:  # a second Ctrl-C must not cut the writing short
         try:
             write_episode(outcome.result, loaded, out)
         except OSError as err:
@@ -399,25 +399,7 @@ def play(
         + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
         + f" → {out}"
     )
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """Ctrl-C and SIGTERM wait until the block is done (then they act as before)."""
-    import signal
-
-    held: list[int] = []
-    previous = {
-        signum: signal.signal(signum, lambda n, frame: held.append(n))
-        for signum in (signal.SIGINT, signal.SIGTERM)
-    }
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-        if held:
-            signal.raise_signal(held[0])
+    noted.raise_received()  # (a signal during the writing ends the command as it would have)
 
 
 def _with_sets(loaded, texts: list[str]):

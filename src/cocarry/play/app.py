@@ -37,31 +37,40 @@ _WALK_KEYS = {"w": (0, 1), "up": (0, 1), "s": (0, -1), "down": (0, -1),
               "a": (-1, 0), "left": (-1, 0), "d": (1, 0), "right": (1, 0)}  # fmt: skip
 
 
-class _StopSignals:
-    """Ctrl-C and SIGTERM, noted instead of raised while a game runs.
+class NotedSignals:
+    """Ctrl-C and SIGTERM, noted instead of raised while the block runs (the first one
+    noted is :attr:`received`, by name).
 
-    A person's playing is never cut in the middle of a tick: the loop sees the signal at
-    its next frame and ends the episode there, marked ``interrupted``, so the episode so
-    far is written like any other (a signal raised inside a tick could leave nothing).
-    Outside the main thread (where no handler can be set) signals act as before.
+    A person's playing is never cut in the middle of a tick: the game's loop sees the
+    signal at its next frame and ends the episode there, marked ``interrupted``; and the
+    writing of a played run is never cut short (:meth:`raise_received` after it acts on
+    the signal as it would have). Outside the main thread (where no handler can be set)
+    signals act as before.
     """
 
     def __init__(self) -> None:
         self.received: str | None = None
         self._previous: dict[int, Any] = {}
 
-    def __enter__(self) -> _StopSignals:
+    def __enter__(self) -> NotedSignals:
         if threading.current_thread() is threading.main_thread():
             for signum in (signal.SIGINT, signal.SIGTERM):
                 self._previous[signum] = signal.signal(signum, self._note)
         return self
 
     def _note(self, signum: int, frame: Any) -> None:
-        self.received = signal.Signals(signum).name
+        if self.received is None:
+            self.received = signal.Signals(signum).name
 
     def __exit__(self, *exc: object) -> None:
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
+        self._previous = {}
+
+    def raise_received(self) -> None:
+        """Once the block is done: the noted signal, as if it came now."""
+        if self.received is not None:
+            signal.raise_signal(signal.Signals[self.received])
 
 
 class _BufferedRecorder:
@@ -258,7 +267,7 @@ class Game:
         view = View(pg, self.loaded, screen.get_size())
         interrupted: str | None = None
         try:
-            with _StopSignals() as stop:
+            with NotedSignals() as stop:
                 try:
                     self._loop(screen, view, on_tick, stop)
                 except pg.error as err:  # the display went away under the game
@@ -272,7 +281,7 @@ class Game:
         result = self.episode.finish(None if self.episode.done else ended_by)
         return PlayOutcome(result, list(view.elements), self.restarts, interrupted)
 
-    def _loop(self, screen: Any, view: View, on_tick, stop: _StopSignals) -> None:
+    def _loop(self, screen: Any, view: View, on_tick, stop: NotedSignals) -> None:
         """Frames until the player quits, the script's episode ends or a signal comes."""
         pg = self.pg
         dt = self.loaded.sim_params.dt
