@@ -161,3 +161,68 @@ def test_cli_export_and_bad_input(runs, tmp_path):
         env=env,
     )
     assert r.returncode == 2 and "not a folder" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    "change, needle",
+    [
+        ({"seed": "abc"}, "seed is 'abc', not an integer"),
+        ({"seed": 1e400}, "seed is inf, not an integer"),
+        ({"seed": True}, "seed is True, not an integer"),
+        ({"seed": None}, "seed is missing"),
+        ({"scenario": 3}, "scenario is 3, not a name"),
+    ],
+)
+def test_an_episode_without_an_integer_seed_or_a_name_is_skipped_by_name(
+    runs, tmp_path, change, needle
+):
+    import shutil
+
+    root = tmp_path / "runs"
+    shutil.copytree(runs / "episodes", root)
+    bad = root / "paper4" / "episode.json"
+    metrics = json.loads(bad.read_text())
+    for key, value in change.items():
+        if value is None:
+            metrics.pop(key)
+        else:
+            metrics[key] = value
+    bad.write_text(json.dumps(metrics).replace("Infinity", "1e400"))
+    warnings, said = [], []
+    out, episodes, rows = export_runs(root, "csv", warn=warnings.append, say=said.append)
+    assert episodes == 1 and rows == len(_trace(runs, "paper1"))
+    assert len(warnings) == 1 and needle in warnings[0] and "paper4/episode.json" in warnings[0]
+    assert "exported 1 of 2 episodes; 1 skipped" in said[-1]
+    with out.open() as f:
+        assert {r["episode"] for r in csv.DictReader(f)} == {"paper1"}
+
+
+def test_a_table_that_is_not_an_episodes_trace_is_skipped_by_name(runs, tmp_path):
+    import shutil
+
+    root = tmp_path / "runs"
+    shutil.copytree(runs / "episodes", root)
+    (root / "paper4" / "trace.csv").write_text("t,robot_x,colour\n0.0,1.0,red\n")
+    warnings = []
+    _, episodes, _ = export_runs(root, "csv", warn=warnings.append)
+    assert episodes == 1
+    assert "not an episode's trace: no robot_y, robot_theta, human_fx, human_fy" in warnings[0]
+
+
+def test_cli_export_counts_what_it_skipped(runs, tmp_path):
+    import shutil
+
+    root = tmp_path / "runs"
+    shutil.copytree(runs / "episodes", root)
+    (root / "junk").mkdir()
+    (root / "junk" / "episode.json").write_text('{"scenario": "x", "human": "y", "seed": "abc"}')
+    (root / "junk" / "trace.csv").write_text("t\n0\n")
+    r = subprocess.run(
+        [sys.executable, "-m", "cocarry", "export", str(root), "--format", "csv"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "warning: skipped:" in r.stderr and "junk/episode.json: seed is 'abc'" in r.stderr
+    assert "exported 2 of 3 episodes; 1 skipped" in r.stderr
+    assert "2 episodes" in r.stdout

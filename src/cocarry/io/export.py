@@ -101,6 +101,29 @@ def _float(value: str) -> float:
     return float(value)
 
 
+# what every episode's trace holds (simulated, played and replayed alike): a trace
+# without one of them is some other table, not an episode's, and is not exported
+CORE_COLUMNS = ("t", "robot_x", "robot_y", "robot_theta", "human_fx", "human_fy")
+
+
+def _seed(metrics: dict, where: Path) -> int:
+    """The episode's seed, an integer; anything else is a broken episode."""
+    seed = metrics.get("seed")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        shown = "missing" if seed is None else f"{seed!r}"
+        raise ExportError(f"{where}: seed is {shown}, not an integer")
+    return seed
+
+
+def _identity(metrics: dict, where: Path) -> None:
+    """Refuse an episode.json that does not say which scenario and person it ran."""
+    for key in ("scenario", "human"):
+        value = metrics.get(key)
+        if not isinstance(value, str) or not value:
+            shown = "missing" if value is None else f"{value!r}"
+            raise ExportError(f"{where}: {key} is {shown}, not a name")
+
+
 def find_episodes(root: Path) -> list[Path]:
     """Episode folders under ``root`` (each with an ``episode.json`` and a ``trace.csv``)."""
     return sorted(
@@ -119,6 +142,8 @@ def read_episode(
         raise ExportError(f"{folder / 'episode.json'}: unreadable: {err}") from None
     if not isinstance(metrics, dict):
         raise ExportError(f"{folder / 'episode.json'}: not an episode (a JSON object)")
+    _identity(metrics, folder / "episode.json")
+    seed = _seed(metrics, folder / "episode.json")
     try:
         with (folder / "trace.csv").open(newline="", encoding="utf-8") as f:
             reader = csv.DictReader(f)
@@ -134,6 +159,9 @@ def read_episode(
         raise ExportError(
             f"{folder / 'trace.csv'}: rows of the wrong length ({len(names_read)} columns)"
         )
+    lacking = [name for name in CORE_COLUMNS if name not in names_read]
+    if lacking:
+        raise ExportError(f"{folder / 'trace.csv'}: not an episode's trace: no {', '.join(lacking)}")
     if not rows:
         raise ExportError(f"{folder / 'trace.csv'}: no ticks")
     names = [c[0] for c in COLUMNS]
@@ -156,8 +184,7 @@ def read_episode(
             elif name in ("scenario", "human"):
                 value = str(metrics.get(name, ""))
             elif name == "seed":
-                seed = metrics.get("seed", -1)
-                value = seed if isinstance(seed, int) and not isinstance(seed, bool) else -1
+                value = seed
             elif name == "tick":
                 value = k
             elif name == "inference":
@@ -191,10 +218,12 @@ def export_runs(
     say: Callable[[str], None] | None = None,
 ) -> tuple[Path, int, int]:
     """Export every episode under ``root`` to ``out``; return (file, episodes, rows).
-    ``say`` hears what is being done (the number of episodes found).
+    ``say`` hears what is being done (the number of episodes found, and how many were
+    skipped).
 
-    An episode that cannot be read is skipped with a warning naming it; when none can
-    be, :class:`ExportError`. Nothing is written until the table is complete, and the
+    An episode that cannot be read (or is not an episode's: no integer seed, no
+    scenario, a trace without the robot's pose or the person's force) is skipped with a
+    warning naming it; when none can be, :class:`ExportError`. Nothing is written until the table is complete, and the
     file appears whole or not at all.
     """
     if fmt not in FORMATS:
@@ -227,6 +256,8 @@ def export_runs(
         done += 1
     if done == 0:
         raise ExportError(f"{root}: none of the {len(folders)} episodes could be read")
+    if done < len(folders) and say is not None:
+        say(f"exported {done} of {len(folders)} episodes; {len(folders) - done} skipped (above)")
     columns = [{"name": n, "unit": u, "description": d} for n, u, d, _ in COLUMNS]
     arrays = {n: _array(table[n], kind) for n, _, _, kind in COLUMNS}
     if fmt == "csv":
