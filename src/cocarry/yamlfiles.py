@@ -5,7 +5,8 @@ bounded, safe, strict, and every error one line naming the file.
   bound, and only as UTF-8 text.
 - Safe loading only, and no anchors or aliases (a few lines of them can expand into
   gigabytes).
-- A key given twice is an error (PyYAML would keep the last one silently).
+- A key given twice is an error (PyYAML would keep the last one silently). Merge keys
+  (``<<: {...}``) work as YAML says: the mapping's own keys win over merged ones.
 - Numbers written ``6e1`` or ``1E-3`` are numbers (YAML 1.1 asks for a dot; people don't).
 - A syntax error is one line: the file, the line and column, and the problem.
 - Angles are radians: one beyond a full turn is refused with the radians it would be in
@@ -30,9 +31,14 @@ class StrictLoader(yaml.SafeLoader):
     """Safe loading, with duplicate keys and aliases refused (see the module doc)."""
 
 
+MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
 def _mapping(loader: StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
     seen: dict[Any, yaml.Node] = {}
     for key_node, _ in node.value:
+        if key_node.tag == MERGE_TAG:
+            continue  # merged keys may be overridden; the mapping's own may not repeat
         key = loader.construct_object(key_node, deep=deep)
         try:
             hash(key)
@@ -45,6 +51,7 @@ def _mapping(loader: StrictLoader, node: yaml.MappingNode, deep: bool = False) -
                 None, None, f"the key {key!r} is given twice", key_node.start_mark
             )
         seen[key] = key_node
+    loader.flatten_mapping(node)  # the merge keys' mappings, before the own keys
     return loader.construct_mapping(node, deep=deep)
 
 

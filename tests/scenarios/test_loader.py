@@ -265,3 +265,34 @@ def test_an_angle_beyond_a_full_turn_is_named_with_its_radians():
         "headings are in radians (-7° would be -0.1222)"
     )
     assert "would be" not in beyond_a_turn("the yaw", 1e308)  # no degrees to speak of
+
+
+def test_merge_keys_work_as_yaml_says_and_the_own_key_wins():
+    text = (
+        "name: merged\narena: {width: 5.0, height: 4.0}\nobstacles:\n"
+        "  - <<: {type: rectangle, size: [0.4, 0.6]}\n    center: [2.5, 2.0]\n"
+        "start: {robot: [0.6, 0.6, 0.0]}\ngoal: [3.8, 2.8]\n"
+        "params:\n  force:\n    <<: [{f_max_N: 50.0}, {d_max_m: 1.5}]\n    f_max_N: 40.0\n"
+    )
+    loaded = parse_scenario(text, "merged.yaml")
+    assert loaded.cycle_params.force.f_max_N == 40.0  # the own key over the merged one
+    assert loaded.cycle_params.force.d_max_m == 1.5
+    assert loaded.scenario.obstacles[0].size == (0.4, 0.6)
+
+
+def test_an_unknown_key_inside_a_merge_is_named_at_its_own_line():
+    text = (
+        GOOD
+        + "params:\n  force:\n    d_max_m: 1.2\n    <<:\n      f_max_N: 50.0\n      f_maks_N: 3\n"
+    )
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(text, "merged.yaml")
+    assert "params.force.f_maks_N (line 12): unknown parameter 'f_maks_N'" in str(err.value)
+
+
+def test_an_own_key_given_twice_beside_a_merge_is_still_refused():
+    text = (
+        GOOD + "params:\n  force:\n    <<: {f_max_N: 50.0}\n    f_max_N: 40.0\n    f_max_N: 30.0\n"
+    )
+    with pytest.raises(ScenarioError, match="'f_max_N' is given twice"):
+        parse_scenario(text, "merged.yaml")

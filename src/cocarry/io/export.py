@@ -161,7 +161,9 @@ def read_episode(
         )
     lacking = [name for name in CORE_COLUMNS if name not in names_read]
     if lacking:
-        raise ExportError(f"{folder / 'trace.csv'}: not an episode's trace: no {', '.join(lacking)}")
+        raise ExportError(
+            f"{folder / 'trace.csv'}: not an episode's trace: no {', '.join(lacking)}"
+        )
     if not rows:
         raise ExportError(f"{folder / 'trace.csv'}: no ticks")
     names = [c[0] for c in COLUMNS]

@@ -17,6 +17,7 @@ from pydantic import BaseModel
 
 from cocarry.errors import CocarryError, ParameterError
 from cocarry.types import IntentionKind
+from cocarry.yamlfiles import MERGE_TAG
 
 
 class ScenarioError(CocarryError, ValueError):
@@ -29,9 +30,14 @@ def _lines(node: yaml.Node | None, path: tuple[Any, ...] = (), out: dict | None 
         return out
     out.setdefault(path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
-        for key, value in node.value:
-            out[(*path, key.value)] = key.start_mark.line + 1
-            _lines(value, (*path, key.value), out)
+        merged = [v for k, v in node.value if k.tag == MERGE_TAG]
+        for value in merged:  # a merge key's mappings: their keys belong to this one
+            for part in value.value if isinstance(value, yaml.SequenceNode) else [value]:
+                _lines(part, path, out)
+        for key, value in node.value:  # the own keys (they win over merged ones)
+            if key.tag != MERGE_TAG:
+                out[(*path, key.value)] = key.start_mark.line + 1
+                _lines(value, (*path, key.value), out)
     elif isinstance(node, yaml.SequenceNode):
         for i, value in enumerate(node.value):
             _lines(value, (*path, i), out)
