@@ -225,8 +225,8 @@ def export_runs(
 
     An episode that cannot be read (or is not an episode's: no integer seed, no
     scenario, a trace without the robot's pose or the person's force) is skipped with a
-    warning naming it; when none can be, :class:`ExportError`. Nothing is written until the table is complete, and the
-    file appears whole or not at all.
+    warning naming it; when none can be, :class:`ExportError`. Nothing is written until
+    the table is complete, and the file appears whole or not at all.
     """
     if fmt not in FORMATS:
         raise ExportError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")
