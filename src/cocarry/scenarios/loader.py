@@ -207,8 +207,16 @@ def _check_stiffness(params: CycleParams, sim: SimParams, loc: _Locator) -> None
             ("sim", "bar_mass_kg"),
             f"{sim.bar_mass_kg:g} kg is beyond the limit of {MAX_BAR_MASS_KG:g} kg",
         )
+    g = params.geometry
+    if g.bar_length_m < g.robot_radius_m + g.human_radius_m:
+        raise loc.error(
+            ("params", "geometry", "bar_length_m"),
+            f"a bar of {g.bar_length_m:g} m is too short to carry: the person at its end would "
+            f"stand inside the robot (at least robot_radius_m + human_radius_m = "
+            f"{g.robot_radius_m + g.human_radius_m:g} m)",
+        )
     h = sim.dt / sim.substeps
-    inertia = sim.bar_mass_kg * params.geometry.bar_length_m**2 / 3
+    inertia = sim.bar_mass_kg * g.bar_length_m**2 / 3
     springs = (
         ("grip_stiffness_N_per_m", sim.grip_stiffness_N_per_m, sim.bar_mass_kg,
          sim.grip_damping_ratio),
@@ -220,7 +228,8 @@ def _check_stiffness(params: CycleParams, sim: SimParams, loc: _Locator) -> None
         if not step <= MAX_STEP_STIFFNESS:
             raise loc.error(
                 ("sim", name),
-                f"{k:g} with a bar of {sim.bar_mass_kg:g} kg is too stiff to simulate in "
+                f"{k:g} with a bar of {sim.bar_mass_kg:g} kg and {g.bar_length_m:g} m is too "
+                "stiff to simulate in "
                 f"steps of {h * 1e3:g} ms (ω·h = {step:.3g}, at most {MAX_STEP_STIFFNESS}); "
                 "lower it, or raise sim.substeps or the bar's mass",
             )

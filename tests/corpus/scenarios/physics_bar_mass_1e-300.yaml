@@ -1,4 +1,4 @@
-# expect: 1e-300 kg is too stiff
+# expect: 1e-300 kg and 1.2 m is too stiff
 name: corpus
 arena: {width: 5.0, height: 4.0}
 obstacles:
