@@ -21,6 +21,37 @@ from cocarry.types import Formation
 from cocarry.yamlfiles import beyond_a_turn
 
 LARGE_M = 100.0  # an arena side beyond which a grid too large suggests centimetres
+MAX_EXTENT_M = 10_000.0  # a shape's number beyond this is beyond any arena (sides ≤ 1000 m)
+
+
+def _beyond_any_arena(
+    shape: Any, origin: tuple[float, float]
+) -> tuple[tuple[Any, ...], str] | None:
+    """The field of a shape (obstacle, region) holding a number no arena reaches, and why;
+    None when every number is within reach: a size or radius, or a place (from the arena's
+    ``origin``), beyond :data:`MAX_EXTENT_M`. Such a number overflows the shape's area and
+    would read as "no area" or be drawn as nothing."""
+    fields: list[tuple[tuple[Any, ...], float]] = []
+    for name in ("center", "size", "points", "radius"):
+        value = getattr(shape, name, None)
+        if isinstance(value, int | float):
+            fields.append(((name,), value))
+        elif name == "size" and value is not None:
+            fields.extend(((name, i), v) for i, v in enumerate(value))
+        elif value is not None:
+            places = [value] if name == "center" else value
+            for i, place in enumerate(places):
+                at = (name,) if name == "center" else (name, i)
+                fields.extend(
+                    ((*at, j), v - o) for j, (v, o) in enumerate(zip(place, origin, strict=True))
+                )
+    for path, value in fields:
+        if not abs(value) <= MAX_EXTENT_M:
+            return path, (
+                f"{value:g} m is beyond any arena (a side is at most 1000 m, a shape within "
+                f"{MAX_EXTENT_M:g} m of its origin): is it in metres?"
+            )
+    return None
 
 
 def _obstacle_name(i: int) -> str:
@@ -38,6 +69,14 @@ def check_geometry(
 ) -> tuple[ObstacleMap, OccupancyGrid]:
     import shapely
 
+    shapes = [(("obstacles", i), o) for i, o in enumerate(s.obstacles)]
+    shapes += [(("passages", i, "region"), p.region) for i, p in enumerate(s.passages)]
+    shapes += [(("signs", i, "forbidden"), sign.forbidden) for i, sign in enumerate(s.signs)]
+    origin = s.arena.origin if s.arena is not None else (0.0, 0.0)
+    for where, shape in shapes:
+        problem = _beyond_any_arena(shape, origin)
+        if problem is not None:
+            raise loc.error((*where, *problem[0]), problem[1])
     polygons = s.obstacle_polygons()
     for i, poly in enumerate(polygons):
         if not polygon_is_valid(poly):

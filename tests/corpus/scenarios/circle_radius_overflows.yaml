@@ -1,0 +1,7 @@
+# expect: obstacles[0].radius (line 7): 1e+200 m is beyond any arena
+name: corpus
+arena: {width: 5.0, height: 4.0}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]
+obstacles:
+  - {type: circle, center: [2.5, 2.0], radius: 1e200}

@@ -1,0 +1,7 @@
+# expect: obstacles[0].points[1][0] (line 7): 1e+200 m is beyond any arena
+name: corpus
+arena: {width: 5.0, height: 4.0}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]
+obstacles:
+  - {type: polygon, points: [[2.0, 2.0], [1e200, 2.0], [2.5, 3.0]]}
