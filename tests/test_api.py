@@ -80,7 +80,38 @@ def test_params_lists_every_parameter_with_its_default():
     assert "  awareness.w_h = 1.0" in result.stdout
     assert f"  force.f_max_N = {CycleParams().force.f_max_N}" in result.stdout
     assert "  sim.control_hz = " in result.stdout
-    assert "  params.recovery_after_s = 4.0  (scenario file)" in result.stdout
+    assert "  params.recovery_after_s = 4.0\n" in result.stdout
+    assert '  params.mode = "pia"  (a scenario file\'s robot_mode)' in result.stdout
+
+
+@pytest.mark.parametrize(
+    "path, value, read",
+    [
+        ("params.stale_timeout_s", 0.2, lambda p: p.stale_timeout_s),
+        ("params.give_way_after_s", 0, lambda p: p.give_way_after_s),
+        ("params.mode", "slave", lambda p: p.mode.value),
+    ],
+)
+def test_every_listed_parameter_can_be_set_by_its_listed_path(path, value, read):
+    from cocarry.scenarios import load_scenario
+    from cocarry.scenarios.loader import with_overrides
+
+    loaded = with_overrides(load_scenario("paper3"), [(path, value)])
+    assert read(loaded.cycle_params) == value
+
+
+def test_a_cycle_number_set_wrong_names_its_path(tmp_path):
+    runner = CliRunner()
+    out = str(tmp_path / "o")
+    bad = runner.invoke(
+        app, ["simulate", "paper1", "--set", "params.stale_timeout_z=1", "--out", out]
+    )
+    assert bad.exit_code == 2 and "did you mean 'stale_timeout_s'?" in bad.stderr
+    bad = runner.invoke(app, ["simulate", "paper1", "--set", "params.mode=boss", "--out", out])
+    assert (
+        bad.exit_code == 2
+        and "params.mode must be one of ['pia', 'teacher', 'slave']" in bad.stderr
+    )
     only = CliRunner().invoke(app, ["params", "planner."])
     assert all("planner" in line for line in only.stdout.splitlines())
     assert CliRunner().invoke(app, ["params", "nonsense"]).exit_code == 2

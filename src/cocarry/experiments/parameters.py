@@ -15,7 +15,7 @@ class Parameter(NamedTuple):
     path: str
     default: Any
     group_doc: str
-    settable: bool  # by --set GROUP.NAME (the cycle's own numbers: in a scenario file only)
+    where: str = ""  # what a scenario file calls it, where that is not its path
 
 
 def _first_line(obj: object) -> str:
@@ -44,16 +44,15 @@ def parameters() -> list[Parameter]:
         if dataclasses.is_dataclass(group):
             doc = _first_line(group)
             for g in dataclasses.fields(group):
-                found.append(
-                    Parameter(f"{f.name}.{g.name}", _shown(getattr(group, g.name)), doc, True)
-                )
+                found.append(Parameter(f"{f.name}.{g.name}", _shown(getattr(group, g.name)), doc))
         else:
-            own.append(Parameter(f"params.{f.name}", _shown(group), _first_line(cycle), False))
+            where = "robot_mode" if f.name == "mode" else ""  # a scenario's top-level key
+            own.append(Parameter(f"params.{f.name}", _shown(group), _first_line(cycle), where))
     sim_doc = _first_line(sim)
     for f in dataclasses.fields(sim):
         value = getattr(sim, f.name)
         if not dataclasses.is_dataclass(value):
-            found.append(Parameter(f"sim.{f.name}", _shown(value), sim_doc, True))
+            found.append(Parameter(f"sim.{f.name}", _shown(value), sim_doc))
     return found + own
 
 
@@ -68,5 +67,6 @@ def listing(prefix: str = "") -> list[str]:
             lines.append(f"{group}: {p.group_doc}" if p.group_doc else f"{group}:")
             last = group
         value = json.dumps(p.default)
-        lines.append(f"  {p.path} = {value}" + ("" if p.settable else "  (scenario file)"))
+        where = f"  (a scenario file's {p.where})" if p.where else ""
+        lines.append(f"  {p.path} = {value}{where}")
     return lines

@@ -409,7 +409,8 @@ def parse_scenario(
 
 
 def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]]) -> LoadedScenario:
-    """``loaded`` with parameters changed by dotted paths: ``awareness.w_h``, ``sim.substeps``.
+    """``loaded`` with parameters changed by dotted paths: ``awareness.w_h``, ``sim.substeps``,
+    and the cycle's own numbers as ``cocarry params`` lists them: ``params.stale_timeout_s``.
 
     Each path and value is validated like the same key in a scenario file; a bad one is a
     :class:`ScenarioError` such as ``--set: awareness.w_hh: unknown parameter 'w_hh'; did
@@ -433,12 +434,22 @@ def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]])
             _override(loaded.sim_params, {name: value}, ("sim",), loc)
             data["sim"][name] = value
             continue
+        if group == "params" and name == "mode":  # a scenario file's robot_mode
+            modes = [m.value for m in Mode]
+            if value not in modes:
+                raise ScenarioError(f"--set: {path} must be one of {modes}, got {value!r}")
+            data["robot_mode"] = value
+            continue
+        if group == "params" and name not in groups:  # the cycle's own: params.NAME
+            _override(loaded.cycle_params, {name: value}, ("params",), loc)
+            data["params"][name] = value
+            continue
         if group not in groups:
-            close = difflib.get_close_matches(group, [*groups, "sim"], n=1, cutoff=0.6)
+            close = difflib.get_close_matches(group, [*groups, "sim", "params"], n=1, cutoff=0.6)
             hint = (
                 f"; did you mean {close[0]!r}?"
                 if close
-                else f"; expected one of: {', '.join(groups)}, sim"
+                else f"; expected one of: {', '.join(groups)}, sim, params"
             )
             raise ScenarioError(f"--set: {path}: unknown parameter group {group!r}{hint}")
         _override(loaded.cycle_params, {group: {name: value}}, (), loc)
