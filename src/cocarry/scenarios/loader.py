@@ -157,14 +157,16 @@ def load_scenario(source: str | Path) -> LoadedScenario:
     return parse_scenario(text, name, base_dir=path.parent)
 
 
-def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenario, list[Any]]:
-    """The scenario's arena (when left out) and extra obstacles from its map_server map."""
+def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenario, list[Any], str]:
+    """The scenario's arena (when left out), extra obstacles from its map_server map, and
+    what the map is as a refusal of the geometry says it (its size in metres: a slip in
+    its resolution, 0.5 for 0.05, shows there), empty without a map."""
     from cocarry.io.rosmap import MapError, load_ros_map
 
     if scenario.map is None:
         if scenario.arena is None:
             raise loc.error(("arena",), "required unless a map gives it")
-        return scenario, []
+        return scenario, [], ""
     try:
         ros_map = load_ros_map(base_dir / scenario.map)
     except MapError as err:
@@ -179,7 +181,12 @@ def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenar
         box = shapely.box(a.origin[0], a.origin[1], a.origin[0] + a.width, a.origin[1] + a.height)
         outside = box.difference(ros_map.footprint())
         polygons += [g for g in getattr(outside, "geoms", [outside]) if g.area > 1e-9]
-    return scenario, polygons
+    (width, height), (rows, cols) = ros_map.size_m, ros_map.blocked.shape
+    note = (
+        f"the map {scenario.map} is {width:g} × {height:g} m ({cols} × {rows} cells of "
+        f"{ros_map.resolution_m:g} m)"
+    )
+    return scenario, polygons, note
 
 
 # What one episode may ask for, so that nothing grows without bound before it starts
@@ -385,11 +392,16 @@ def parse_scenario(
             f"{scenario.map!r}: a recording's scenario may not read local files; "
             "give the scenario with --scenario FILE",
         )
-    scenario, map_polygons = _with_map(scenario, base_dir or Path.cwd(), loc)
+    scenario, map_polygons, map_note = _with_map(scenario, base_dir or Path.cwd(), loc)
     params = _cycle_params(scenario, loc)
     sim = _sim_params(scenario, loc)
     _check_limits(scenario, params, sim, loc, len(map_polygons))
-    obstacles, grid = check_geometry(scenario, params, loc, map_polygons)
+    try:
+        obstacles, grid = check_geometry(scenario, params, loc, map_polygons)
+    except ScenarioError as err:
+        if not map_note:
+            raise
+        raise ScenarioError(f"{err}; {map_note}") from None
     signs = tuple(
         Sign(tuple(s.position), s.sight_range, s.forbidden.polygon()) for s in scenario.signs
     )
