@@ -338,3 +338,48 @@ def test_a_pose_stamped_far_away_is_refused_before_the_replay_starts(tmp_path):
     assert "future.mcap: /robot_pose: the poses span" in lines[0]
     assert "beyond the limit of 3600 s" in lines[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_a_bag_cut_inside_its_first_chunk_replays_the_messages_before_the_cut(recorded, tmp_path):
+    path, result = recorded
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: min(len(data) // 4, 500_000)])  # inside the first ~1 MiB chunk
+    again, _ = replay(cut)
+    assert 0 < len(again.trace) < len(result.trace)
+    (warning,) = [w for w in again.metrics["replay_warnings"] if "truncated" in w]
+    assert f"the file ends at byte {cut.stat().st_size:,}, inside a record of" in warning
+    assert "(a recording cut short)" in warning
+
+
+def test_a_huge_record_is_refused_before_it_is_read(recorded, tmp_path):
+    import struct
+    import time
+
+    path, _ = recorded
+    data = path.read_bytes()
+    (first,) = struct.unpack("<Q", data[9:17])  # the header record after the magic
+    sparse = tmp_path / "sparse.mcap"
+    with sparse.open("wb") as f:
+        f.write(data[: 8 + 9 + first] + bytes([5]) + struct.pack("<Q", 2**30))
+        f.truncate(8 + 9 + first + 9 + 2**30)  # a gigabyte of zeros, announced and sparse
+    began = time.perf_counter()
+    with pytest.raises(BagError) as err:
+        replay(sparse)
+    assert time.perf_counter() - began < 30  # not a timing budget: it must not read 1 GiB
+    assert "a record of 1,073,741,824 bytes at byte 43: more than a recording holds" in str(
+        err.value
+    )
+
+
+def test_a_message_on_an_undeclared_channel_is_named(recorded, tmp_path):
+    import struct
+
+    path, _ = recorded
+    data = path.read_bytes()
+    (first,) = struct.unpack("<Q", data[9:17])
+    message = struct.pack("<HIQQ", 77, 0, 0, 0) + b"\x00" * 8  # channel 77, sequence, times
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(data[: 8 + 9 + first] + bytes([5]) + struct.pack("<Q", len(message)) + message)
+    with pytest.raises(BagError, match="a message on channel 77, never declared"):
+        replay(bad)

@@ -55,8 +55,9 @@ class BagData:
 
 def _iter_mcap(path: Path) -> Iterator[tuple[str, int, Any, str]]:
     from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
     from mcap_ros2.decoder import DecoderFactory
+
+    from cocarry.io.mcapfile import DamagedMcap, mcap_records
 
     # read record by record, front to back, so a truncated file still gives what it holds
     factory = DecoderFactory()
@@ -64,13 +65,17 @@ def _iter_mcap(path: Path) -> Iterator[tuple[str, int, Any, str]]:
     channels: dict[int, Any] = {}
     decoders: dict[int, Any] = {}
     with path.open("rb") as f:
-        for record in StreamReader(f, skip_magic=False).records:
+        for record in mcap_records(f):
             if isinstance(record, Schema):
                 schemas[record.id] = record
             elif isinstance(record, Channel):
+                if record.schema_id not in schemas:
+                    raise DamagedMcap(f"channel {record.id} of an undeclared schema")
                 channels[record.id] = record
             elif isinstance(record, Message):
-                channel = channels[record.channel_id]
+                channel = channels.get(record.channel_id)
+                if channel is None:
+                    raise DamagedMcap(f"a message on channel {record.channel_id}, never declared")
                 if record.channel_id not in decoders:
                     decoders[record.channel_id] = factory.decoder_for(
                         channel.message_encoding, schemas[channel.schema_id]
@@ -89,6 +94,17 @@ def _iter_rosbag2(path: Path) -> Iterator[tuple[str, int, Any, str]]:
         for connection, timestamp, raw in reader.messages():
             message = store.deserialize_cdr(raw, connection.msgtype)
             yield connection.topic, timestamp, message, connection.msgtype
+
+
+def _why(err: Exception) -> str:
+    """What a reader's error says, in a line: the damage found, or the error and its text
+    (its kind alone when it has none)."""
+    from cocarry.io.mcapfile import DamagedMcap
+
+    if isinstance(err, DamagedMcap):
+        return str(err)
+    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    return f"{type(err).__name__}: {text}" if text else f"{type(err).__name__} (no detail given)"
 
 
 def read_bag(path: Path, topics: Topics) -> BagData:
@@ -122,13 +138,12 @@ def read_bag(path: Path, topics: Topics) -> BagData:
     except BagError:
         raise
     except Exception as err:
+        detail = _why(err)
         if count == 0:
-            raise BagError(
-                f"{path}: not a readable ROS 2 bag: {type(err).__name__}: {err}"
-            ) from None
+            raise BagError(f"{path}: not a readable ROS 2 bag: {detail}") from None
         data.warnings.append(
-            f"the bag is truncated or corrupt after {count} messages "
-            f"({type(err).__name__}: {err}); replaying what was read"
+            f"the bag is truncated or corrupt after {count} messages ({detail}); "
+            "replaying what was read"
         )
     for topic, items in data.messages.items():
         times = [t for t, _ in items]
