@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import stat
 import tempfile
@@ -45,6 +46,39 @@ def begin_run(run: str | None = None) -> str:
 def current_run() -> str:
     """The run this process belongs to (started on first use)."""
     return os.environ.get(_RUN) or begin_run()
+
+
+TEMPORARY = ".cocarry-tmp"  # in the name of every temporary file a writer makes
+_TEMPORARY = re.compile(r"^\..+\.[a-z0-9_]{8}" + re.escape(TEMPORARY) + r"(\.[A-Za-z0-9]+)?$")
+
+
+def temporary(folder: Path, name: str, suffix: str = "") -> tuple[int, str]:
+    """A new temporary file in ``folder`` for the output ``name`` (open descriptor, path):
+    hidden, and marked as cocarry's (:data:`TEMPORARY`), so that one a killed run left
+    behind is known for what it is and tidied (:func:`tidy`). ``suffix`` ends the name
+    (a drawing's format is read from it)."""
+    name = name.lstrip(".")
+    return tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=f"{TEMPORARY}{suffix}")
+
+
+def tidy(folder: Path) -> list[Path]:
+    """Remove the temporary files a killed run of cocarry left under ``folder`` (at any
+    depth): regular files named as :func:`temporary` names them, in folders that hold
+    cocarry's ledger. Call it only while holding the folder (:func:`hold`): then no
+    other cocarry writes there. Return what was removed."""
+    removed = []
+    for ledger in sorted(Path(folder).rglob(LEDGER)):
+        for path in ledger.parent.iterdir():
+            if not _TEMPORARY.match(path.name) or path.is_symlink():
+                continue
+            if path.is_file():
+                path.unlink()
+            elif path.is_dir():  # a bag being built (cocarry.io.record)
+                shutil.rmtree(path)
+            else:
+                continue
+            removed.append(path)
+    return removed
 
 
 def _umask_mode() -> int:
@@ -97,7 +131,7 @@ def _remember(path: Path) -> None:
 
 def _write_ledger(folder: Path, entries: dict[str, dict]) -> None:
     data = json.dumps({"written_by": "cocarry", "entries": entries}, indent=1) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{LEDGER}.")
+    fd, tmp = temporary(folder, LEDGER)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(data)
@@ -274,7 +308,7 @@ def write_atomic(path: Path, data: bytes) -> None:
     path = Path(path)
     claim_file(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    fd, tmp = temporary(path.parent, path.name)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -290,7 +324,7 @@ def staged(path: Path, suffix: str = ""):
     path = Path(path)
     claim_file(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    fd, tmp = temporary(path.parent, path.name, suffix)
     os.close(fd)
     try:
         yield Path(tmp)
@@ -318,7 +352,7 @@ def write_group(folder: Path, contents: Mapping[str, Content], last: str, stale=
     tmps: dict[str, Path] = {}
     try:
         for name, content in contents.items():
-            fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=Path(name).suffix)
+            fd, tmp = temporary(folder, name, Path(name).suffix)
             tmps[name] = Path(tmp)
             if isinstance(content, bytes):
                 with os.fdopen(fd, "wb") as f:
@@ -340,3 +374,119 @@ def write_group(folder: Path, contents: Mapping[str, Content], last: str, stale=
         for tmp in tmps.values():
             tmp.unlink(missing_ok=True)
     return [folder / n for n in names]
+
+
+# --- a folder in use ---------------------------------------------------------------------
+
+LOCK = ".cocarry-lock.json"  # in a folder a running command writes into
+
+
+class FolderInUse(OutputRefused):
+    """Another running command is writing into the folder."""
+
+
+def _started(pid: int) -> int | None:
+    """When the process ``pid`` started (clock ticks since boot, from ``/proc``): with the
+    pid, it names one process, even after the pid is reused; None where unknown."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return int(text.rsplit(")", 1)[1].split()[19])
+
+
+def _alive(holder: dict) -> bool:
+    """Whether the process a lock names still runs (on another host: assumed so)."""
+    import socket
+
+    if holder.get("host") != socket.gethostname():
+        return True
+    pid = holder.get("pid")
+    if not isinstance(pid, int) or pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass  # another user's process: it runs
+    started = _started(pid)
+    return started is None or holder.get("started") in (None, started)
+
+
+def _read_lock(lock: Path) -> dict | None:
+    """A lock's content if it is cocarry's, else None (a file cocarry did not write)."""
+    try:
+        data = json.loads(lock.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("written_by") == "cocarry" else None
+
+
+@contextlib.contextmanager
+def hold(folder: Path, command: str):
+    """Mark ``folder`` as in use by this process's ``command`` while the block runs.
+
+    Another command holding it is refused with :class:`FolderInUse` ("in use by process
+    N (cocarry run) since …"). A lock whose process has ended (killed, or the machine
+    restarted) is stale: it is cocarry's own marker, and is taken over. A file of that
+    name cocarry did not write is refused, as any output is. The lock goes when the block
+    ends, however it ends; within one process, holding again is a no-op.
+    """
+    folder = Path(folder)
+    claim_folder(folder)
+    made = not os.path.lexists(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lock, me = folder / LOCK, os.getpid()
+    with _locked(folder):  # the look and the taking as one step
+        holder = _read_lock(lock) if os.path.lexists(lock) else None
+        again = holder is not None and holder.get("pid") == me
+        if not again:
+            _take(lock, holder, command)
+            tidy(folder)  # what a killed run left half-written
+    if again:
+        yield
+        return
+    try:
+        yield
+    finally:
+        with _locked(folder):
+            held = _read_lock(lock)
+            if held is not None and held.get("pid") == me:
+                lock.unlink()
+        if made and not any(folder.iterdir()):
+            folder.rmdir()  # made for a command that wrote nothing (refused, say)
+
+
+def _take(lock: Path, holder: dict | None, command: str) -> None:
+    """Write this process's ``lock``, unless ``holder`` (what is there, if cocarry's)
+    still runs, or something not cocarry's is there."""
+    import socket
+
+    host = socket.gethostname()
+    if os.path.lexists(lock) and holder is None:
+        raise OutputRefused(
+            f"{lock}: a file cocarry did not write where it keeps its lock; "
+            "refusing to replace it (move it away or choose another --out)"
+        )
+    if holder is not None and _alive(holder):
+        since = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(holder.get("since", 0)))
+        where = "" if holder.get("host") == host else f" on {holder.get('host')}"
+        raise FolderInUse(
+            f"{lock.parent}: in use by process {holder.get('pid')}{where} "
+            f"({holder.get('command', 'cocarry')}) since {since}; wait for it to finish, or "
+            f"choose another --out (if that process is gone, remove {lock})"
+        )
+    me = os.getpid()
+    mine = {
+        "written_by": "cocarry",
+        "pid": me,
+        "started": _started(me),
+        "host": host,
+        "since": time.time(),
+        "command": command,
+    }
+    fd, tmp = temporary(lock.parent, LOCK)
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        json.dump(mine, f)
+    os.replace(tmp, lock)  # over a stale lock of cocarry's: its process has ended

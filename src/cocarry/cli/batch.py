@@ -83,17 +83,18 @@ def run(
             bar.update(task, completed=done, total=total, last=last)
 
         try:
-            summary = run_protocol(
-                out,
-                seeds=seeds,
-                jobs=jobs,
-                dask=dask,
-                resume=resume,
-                progress=progress,
-                record=record,
-                infer=infer,
-                pictures=pictures,
-            )
+            with files.hold(out, "cocarry run"):
+                summary = run_protocol(
+                    out,
+                    seeds=seeds,
+                    jobs=jobs,
+                    dask=dask,
+                    resume=resume,
+                    progress=progress,
+                    record=record,
+                    infer=infer,
+                    pictures=pictures,
+                )
         except KeyboardInterrupt:
             bar.stop()
             typer.echo(
@@ -168,9 +169,10 @@ def stress(
             bar.update(task, completed=done, total=total, last=last)
 
         try:
-            summary = run_stress(
-                out, layouts=layouts, seed=seed, jobs=jobs, progress=progress, infer=infer
-            )
+            with files.hold(out, "cocarry stress"):
+                summary = run_stress(
+                    out, layouts=layouts, seed=seed, jobs=jobs, progress=progress, infer=infer
+                )
         except KeyboardInterrupt:
             bar.stop()
             typer.echo(f"cocarry: interrupted; finished episodes are kept in {out}", err=True)
@@ -217,7 +219,7 @@ def sweep(
     try:
         sets = [parse_set(text) for text in set_]
         get_profile(human)
-        with progress_bar() as bar:
+        with progress_bar() as bar, files.hold(out, "cocarry sweep"):
             task = bar.add_task(f"sweep {scenario}", total=None, last="")
             rows = run_sweep(
                 scenario,

@@ -63,6 +63,20 @@ def claim_outputs(
 
 
 @contextlib.contextmanager
+def holding(folder: Path, command: str):
+    """``folder`` marked in use by ``command`` while the block runs
+    (:func:`cocarry.files.hold`); one already in use is refused (exit 2, one line)."""
+    from cocarry.files import hold
+
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(hold(folder, command))
+        except CocarryError as err:
+            fail(str(err), 2)
+        yield
+
+
+@contextlib.contextmanager
 def recorders(record: Path | None, foxglove: Path | None, live: bool, host: str, port: int):
     """What listens to an episode: a bag, a Foxglove MCAP, a live Foxglove server."""
     with contextlib.ExitStack() as stack:

@@ -16,6 +16,7 @@ from cocarry.cli.common import (
     check_numbers,
     claim_outputs,
     fail,
+    holding,
     recorders,
 )
 from cocarry.errors import CocarryError
@@ -213,44 +214,47 @@ def simulate(
         name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
         out = out or fresh(Path("cocarry-episodes") / f"{name}-{human}-s{seed}")
         claim_outputs(out, record, (foxglove,))
-        with _episode_bar() as bar:
-            task = bar.add_task(
-                f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s
-            )
-
-            def go(recorder=None):
-                return run_episode(
-                    loaded,
-                    profile,
-                    seed,
-                    recorder=recorder,
-                    progress=lambda t, total: bar.update(task, completed=t),
+        with holding(out, "cocarry simulate"):
+            with _episode_bar() as bar:
+                task = bar.add_task(
+                    f"{name} · {human} · seed {seed}", total=loaded.scenario.time_limit_s
                 )
 
+                def go(recorder=None):
+                    return run_episode(
+                        loaded,
+                        profile,
+                        seed,
+                        recorder=recorder,
+                        progress=lambda t, total: bar.update(task, completed=t),
+                    )
+
+                try:
+                    with recorders(record, foxglove, live, host, port) as recorder:
+                        result = go(recorder)
+                except CocarryError as err:
+                    fail(str(err), 2)
+                except KeyboardInterrupt:
+                    bar.stop()
+                    _say_interrupted(out, record)
+                    raise typer.Exit(130) from None
+            if gif:
+                typer.echo(
+                    "cocarry: drawing the animation, episode.gif (about a minute)…", err=True
+                )
             try:
-                with recorders(record, foxglove, live, host, port) as recorder:
-                    result = go(recorder)
-            except CocarryError as err:
-                fail(str(err), 2)
-            except KeyboardInterrupt:
-                bar.stop()
-                _say_interrupted(out, record)
-                raise typer.Exit(130) from None
-        if gif:
-            typer.echo("cocarry: drawing the animation, episode.gif (about a minute)…", err=True)
-        try:
-            write_episode(result, loaded, out, gif=gif)
-        except OSError as err:
-            fail(f"{out}: cannot write results: {err.strerror}", 2)
-        m = result.metrics
-        typer.echo(
-            f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
-            f"({m['failure'] or m['end_reason']}) in {m['time_s']:.1f} s, "
-            f"{m['collisions']} collisions, "
-            f"peak force {m['peak_human_force_N']:.0f} N, human "
-            + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
-            + f" → {out}"
-        )
+                write_episode(result, loaded, out, gif=gif)
+            except OSError as err:
+                fail(f"{out}: cannot write results: {err.strerror}", 2)
+            m = result.metrics
+            typer.echo(
+                f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
+                f"({m['failure'] or m['end_reason']}) in {m['time_s']:.1f} s, "
+                f"{m['collisions']} collisions, "
+                f"peak force {m['peak_human_force_N']:.0f} N, human "
+                + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+                + f" → {out}"
+            )
 
 
 def _say_interrupted(out: Path, record: Path | None) -> None:
@@ -365,41 +369,42 @@ def play(
     out = out or fresh(Path("cocarry-episodes") / f"{name}-player-s{seed}")
     elements = None if screenshot is None else screenshot.with_suffix(".elements.json")
     claim_outputs(out, record, (screenshot, elements))
-    try:
-        with recorders(record, None, False, "127.0.0.1", 0) as recorder:
-            outcome = run_play(
-                loaded,
-                profile,
-                seed,
-                script=events,
-                screenshot=screenshot,
-                size=(int(w), int(h)),
-                realtime=realtime,
-                recorder=recorder,
-            )
-    except CocarryError as err:
-        fail(str(err), 2)
-    with NotedSignals() as noted:  # a second Ctrl-C must not cut the writing short
+    with holding(out, "cocarry play"):
         try:
-            write_episode(outcome.result, loaded, out)
-        except OSError as err:
-            fail(f"{out}: cannot write results: {err.strerror}", 2)
-    m = outcome.result.metrics
-    if outcome.interrupted is not None:
+            with recorders(record, None, False, "127.0.0.1", 0) as recorder:
+                outcome = run_play(
+                    loaded,
+                    profile,
+                    seed,
+                    script=events,
+                    screenshot=screenshot,
+                    size=(int(w), int(h)),
+                    realtime=realtime,
+                    recorder=recorder,
+                )
+        except CocarryError as err:
+            fail(str(err), 2)
+        with NotedSignals() as noted:  # a second Ctrl-C must not cut the writing short
+            try:
+                write_episode(outcome.result, loaded, out)
+            except OSError as err:
+                fail(f"{out}: cannot write results: {err.strerror}", 2)
+        m = outcome.result.metrics
+        if outcome.interrupted is not None:
+            typer.echo(
+                f"cocarry: play interrupted ({outcome.interrupted}) at {m['time_s']:.1f} s; the "
+                f"episode so far is kept in {out} (end_reason: interrupted)",
+                err=True,
+            )
+            raise typer.Exit(130)
         typer.echo(
-            f"cocarry: play interrupted ({outcome.interrupted}) at {m['time_s']:.1f} s; the "
-            f"episode so far is kept in {out} (end_reason: interrupted)",
-            err=True,
+            f"{name} · player: {'success' if m['success'] else 'no success'} "
+            f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+            f"peak force {m['peak_human_force_N']:.0f} N, human "
+            + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+            + f" → {out}"
         )
-        raise typer.Exit(130)
-    typer.echo(
-        f"{name} · player: {'success' if m['success'] else 'no success'} "
-        f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
-        f"peak force {m['peak_human_force_N']:.0f} N, human "
-        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
-        + f" → {out}"
-    )
-    noted.raise_received()  # (a signal during the writing ends the command as it would have)
+        noted.raise_received()  # (a signal during the writing ends the command as it would have)
 
 
 def _with_sets(loaded, texts: list[str]):
@@ -446,21 +451,22 @@ def replay(
 
     out = out or fresh(Path("cocarry-episodes") / f"replay-{bag.stem}")
     claim_outputs(out)
-    try:
-        names = load_topics(topics) if topics is not None else Topics()
-        result, loaded = run_replay(bag, names, scenario, infer=infer)
-    except CocarryError as err:
-        fail(str(err), 2)
-    try:
-        write_episode(result, loaded, out)
-    except OSError as err:
-        fail(f"{out}: cannot write results: {err.strerror}", 2)
-    for warning in result.metrics.get("replay_warnings", []):
-        typer.echo(f"warning: {warning}", err=True)
-    m = result.metrics
-    typer.echo(
-        f"{bag}: {len(result.trace)} ticks replayed ({m['end_reason']}), "
-        f"{m['safety_stops']} safety stops, human "
-        + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
-        + f" → {out}"
-    )
+    with holding(out, "cocarry replay"):
+        try:
+            names = load_topics(topics) if topics is not None else Topics()
+            result, loaded = run_replay(bag, names, scenario, infer=infer)
+        except CocarryError as err:
+            fail(str(err), 2)
+        try:
+            write_episode(result, loaded, out)
+        except OSError as err:
+            fail(f"{out}: cannot write results: {err.strerror}", 2)
+        for warning in result.metrics.get("replay_warnings", []):
+            typer.echo(f"warning: {warning}", err=True)
+        m = result.metrics
+        typer.echo(
+            f"{bag}: {len(result.trace)} ticks replayed ({m['end_reason']}), "
+            f"{m['safety_stops']} safety stops, human "
+            + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
+            + f" → {out}"
+        )

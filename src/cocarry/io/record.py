@@ -20,7 +20,14 @@ import numpy as np
 
 from cocarry.errors import InvalidInputError
 from cocarry.events import EventKind, any_of
-from cocarry.files import OutputRefused, claim_file, claim_new_folder, commit, commit_folder
+from cocarry.files import (
+    TEMPORARY,
+    OutputRefused,
+    claim_file,
+    claim_new_folder,
+    commit,
+    commit_folder,
+)
 from cocarry.info import CycleInfo
 from cocarry.io.topics import MESSAGE_TYPES, Topics
 from cocarry.types import Command, Perception
@@ -146,7 +153,9 @@ class BagRecorder:
         claim_file(self.path) if self._single else claim_new_folder(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         # a folder of our own to build in; rosbags wants the bag's folder not to exist yet
-        self._tmp = Path(tempfile.mkdtemp(dir=self.path.parent, prefix=f".{self.path.name}."))
+        self._tmp = Path(
+            tempfile.mkdtemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=TEMPORARY)
+        )
         plugin = Storage.MCAP if self._single else Storage.SQLITE3
         self._folder = self._tmp / "bag"
         self._writer = Writer(self._folder, version=9, storage_plugin=plugin)
