@@ -283,8 +283,9 @@ def test_one_bad_episode_json_is_skipped_with_a_warning(two_episodes, tmp_path, 
     code, lines, _ = cocarry("export", "runs", "--format", "csv", "--out", "t.csv", cwd=tmp_path)
     assert code == 0, lines
     skipped = [line for line in lines if "skipped" in line and "episode.json" in line]
-    # a readable episode whose seed is no number is exported (seed -1); the others skipped
-    assert len(skipped) == (0 if bad == '{"seed": "x"}' else 1), lines
+    # each is skipped by name (a seed that is not an integer too: it was exported as -1)
+    assert len(skipped) == 1, lines
+    assert any("exported 1 of 2 episodes; 1 skipped" in line for line in lines), lines
     assert (tmp_path / "t.csv").exists()
 
 

@@ -123,3 +123,57 @@ def test_bad_maps_are_refused_and_simulate_exits_2(tmp_path, meta, message):
         load_scenario(tmp_path / "s.yaml")
     result = CliRunner().invoke(app, ["simulate", str(tmp_path / "s.yaml")])
     assert result.exit_code == 2 and message in result.stderr
+
+
+def test_a_map_too_large_is_refused_from_its_header_before_it_is_decoded(tmp_path, monkeypatch):
+    from cocarry.io import rosmap
+
+    path = write_map(tmp_path, np.full((40, 60), 254), resolution=0.05)
+    monkeypatch.setattr(rosmap, "MAX_PIXELS", 2000)
+    decoded = []
+    monkeypatch.setattr(rosmap.np, "asarray", lambda *a, **k: decoded.append(1))
+    with pytest.raises(MapError) as err:
+        load_ros_map(path)
+    assert "60 × 40 cells is more than the limit of 2,000 (3 × 2 m at 0.05 m a cell)" in str(
+        err.value
+    )
+    assert decoded == []  # refused from the header
+
+
+def test_a_side_beyond_the_limit_is_refused_before_the_image_is_decoded(tmp_path, monkeypatch):
+    from cocarry.io import rosmap
+
+    path = write_map(tmp_path, np.full((40, 60), 254), resolution=20.0)
+    monkeypatch.setattr(rosmap, "MAX_RESOLUTION_M", 100.0)
+    decoded = []
+    monkeypatch.setattr(rosmap.np, "asarray", lambda *a, **k: decoded.append(1))
+    with pytest.raises(MapError, match="60 × 40 cells of 20 m make a side of 1200 m"):
+        load_ros_map(path)
+    assert decoded == []
+
+
+def test_a_large_map_within_the_limits_loads_without_pillows_bomb_warning(tmp_path, monkeypatch):
+    import warnings
+
+    path = write_map(tmp_path, np.full((40, 40), 254))
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 1000)  # 1600 cells: Pillow would warn
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        loaded = load_ros_map(path)
+    assert loaded.blocked.shape == (40, 40)
+    assert not [w for w in caught if issubclass(w.category, Image.DecompressionBombWarning)]
+
+
+def test_a_librarys_warning_reaches_the_terminal_as_one_line_of_cocarrys(capsys):
+    import warnings
+
+    from cocarry.cli import _say_warning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = _say_warning
+        warnings.warn_explicit(
+            "Mean of empty slice.\n  more", RuntimeWarning, "/x/site-packages/numpy/_core/m.py", 3
+        )
+    err = capsys.readouterr().err
+    assert err == "cocarry: warning (numpy, RuntimeWarning): Mean of empty slice. more\n"

@@ -41,6 +41,20 @@ def root(
     begin_run()  # each command is a run of its own: it replaces only what it wrote itself
 
 
+def _say_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning (a library's, or Python's) as one line of cocarry's: what it says and
+    whose it is, never the raw ``file:line: Category`` block with its source line."""
+    from pathlib import PurePath
+
+    parts = PurePath(filename).parts
+    inside = [i for i, part in enumerate(parts) if part in ("site-packages", "dist-packages")]
+    whose = parts[inside[-1] + 1].split(".")[0] if inside and inside[-1] + 1 < len(parts) else ""
+    if not whose or whose == "cocarry" or "cocarry" in parts[-3:-1]:
+        whose = "cocarry"
+    text = " ".join(str(message).split())
+    typer.echo(f"cocarry: warning ({whose}, {category.__name__}): {text}", err=True)
+
+
 def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt  # SIGTERM ends a run like Ctrl-C: finished results stay
 
@@ -48,7 +62,9 @@ def _terminate(signum, frame) -> None:
 def main() -> None:
     import os
     import signal
+    import warnings
 
+    warnings.showwarning = _say_warning
     signal.signal(signal.SIGTERM, _terminate)
     # Ctrl-C (SIGINT) stops every command, even one started where SIGINT is ignored (a
     # background job of a script): the live bridge then brakes and stops, a run keeps

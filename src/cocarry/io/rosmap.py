@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import stat
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +31,7 @@ _MODES = ("trinary", "scale", "raw")
 MAX_IMAGE_BYTES = 200_000_000  # a 14 000 × 14 000 grey image: far beyond any building
 MAX_RESOLUTION_M = 10.0  # m per cell
 MAX_SIDE_M = 1000.0  # a side of the map (the scenarios' limit on an arena's side)
+MAX_PIXELS = 150_000_000  # 12 000 × 12 000 cells fit (below Pillow's own refusal, 179 M)
 
 
 class MapError(InvalidInputError):
@@ -96,6 +98,23 @@ class RosMap:
         return polygons
 
 
+def _check_size(path: Path, size: tuple[int, int], resolution: float) -> None:
+    """Refuse, before its image is decoded, a map with more cells than
+    :data:`MAX_PIXELS` or a side beyond :data:`MAX_SIDE_M`."""
+    cols, rows = size
+    if cols * rows > MAX_PIXELS:
+        raise MapError(
+            f"{path}: image: {cols} × {rows} cells is more than the limit of {MAX_PIXELS:,} "
+            f"({cols * resolution:g} × {rows * resolution:g} m at {resolution:g} m a cell)"
+        )
+    side = max(cols, rows) * resolution
+    if side > MAX_SIDE_M:
+        raise MapError(
+            f"{path}: resolution: {cols} × {rows} cells of {resolution:g} m "
+            f"make a side of {side:g} m, beyond the limit of {MAX_SIDE_M:g} m"
+        )
+
+
 def load_ros_map(path: Path) -> RosMap:
     """Read a map_server YAML and its image; every error names the file and the key."""
     from PIL import Image, UnidentifiedImageError
@@ -155,25 +174,29 @@ def load_ros_map(path: Path) -> RosMap:
             raise MapError(f"{path}: image: {image_path} is not a regular file")
         if image_path.stat().st_size > MAX_IMAGE_BYTES:
             raise MapError(f"{path}: image: {image_path} is larger than {MAX_IMAGE_BYTES:,} bytes")
-        with Image.open(image_path) as im:
+        with warnings.catch_warnings():
+            # the image's size is known before it is decoded: the bounds first (Pillow's
+            # own "decompression bomb" warning is then ours to give, in metres)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            im = Image.open(image_path)
+        with im:
+            _check_size(path, im.size, float(resolution))
             wide = im.mode in ("I;16", "I;16B", "I;16L", "I")  # 16-bit grey: 0..65535
-            pixels = np.asarray(
-                im.convert("RGBA") if im.mode in ("P", "RGBA", "LA") else im, dtype=float
-            )
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+                pixels = np.asarray(
+                    im.convert("RGBA") if im.mode in ("P", "RGBA", "LA") else im, dtype=float
+                )
             if wide:
                 pixels = pixels / 257.0  # as map_server reads 16 bits: onto 0..255
     except FileNotFoundError:
         raise MapError(f"{path}: image: no such file {image_path}") from None
-    except Image.DecompressionBombError as err:
-        raise MapError(f"{path}: image: {image_path} is too large: {err}") from None
+    except Image.DecompressionBombError:  # (Pillow refuses it as it opens)
+        raise MapError(
+            f"{path}: image: {image_path} has more cells than the limit of {MAX_PIXELS:,}"
+        ) from None
     except (UnidentifiedImageError, OSError, ValueError) as err:
         raise MapError(f"{path}: image: cannot read {image_path}: {err}") from None
-    side = max(pixels.shape[:2]) * float(resolution)
-    if side > MAX_SIDE_M:
-        raise MapError(
-            f"{path}: resolution: {pixels.shape[1]} × {pixels.shape[0]} cells of {resolution:g} m "
-            f"make a side of {side:g} m, beyond the limit of {MAX_SIDE_M:g} m"
-        )
     alpha = pixels[..., 3] if pixels.ndim == 3 and pixels.shape[2] == 4 else None
     if pixels.ndim == 3:
         pixels = pixels[..., :3].mean(axis=2)
