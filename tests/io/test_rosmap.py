@@ -177,3 +177,11 @@ def test_a_librarys_warning_reaches_the_terminal_as_one_line_of_cocarrys(capsys)
         )
     err = capsys.readouterr().err
     assert err == "cocarry: warning (numpy, RuntimeWarning): Mean of empty slice. more\n"
+
+
+def test_a_map_of_noise_is_refused_as_its_rectangles_are_counted(tmp_path):
+    checker = (np.indices((30, 30)).sum(axis=0) % 2) * 254  # every other cell blocked
+    loaded = load_ros_map(write_map(tmp_path, checker))
+    assert len(loaded.polygons()) == 450
+    with pytest.raises(MapError, match=r"more than 40 obstacle rectangles \(by row 3 of 30\)"):
+        loaded.polygons(limit=40)

@@ -71,9 +71,11 @@ class RosMap:
         rotated = shapely.affinity.rotate(geom, yaw, origin=(0.0, 0.0), use_radians=True)
         return shapely.affinity.translate(rotated, ox, oy)
 
-    def polygons(self) -> list[Polygon]:
+    def polygons(self, limit: int | None = None) -> list[Polygon]:
         """Blocked cells as polygons (runs of cells merged into rectangles), plus what of
-        the axis-aligned arena around a turned map lies outside the image."""
+        the axis-aligned arena around a turned map lies outside the image. More than
+        ``limit`` rectangles is :class:`MapError`, said as soon as they are counted (a
+        map of noise would make millions, and take minutes)."""
         r = self.resolution_m
         boxes = []
         rows = self.blocked.shape[0]
@@ -86,12 +88,17 @@ class RosMap:
                 runs = {(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)}
             for run in list(open_runs):
                 if run not in runs:
-                    boxes.append(
-                        shapely.box(run[0] * r, open_runs.pop(run) * r, run[1] * r, row * r)
-                    )
+                    boxes.append((run[0], open_runs.pop(run), run[1], row))
+            if limit is not None and len(boxes) + len(open_runs) > limit:
+                raise MapError(
+                    f"the map makes more than {limit:,} obstacle rectangles (by row {row} of "
+                    f"{rows}): too fine-grained a map to plan on (is it a map of noise?)"
+                )
             for run in runs:
                 open_runs.setdefault(run, row)
-        polygons = [self._to_map(b) for b in boxes]
+        corners = np.asarray(boxes, dtype=float).reshape(-1, 4) * r  # made at once
+        made = shapely.box(corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3])
+        polygons = [self._to_map(b) for b in made]
         if self.origin[2] % (math.pi / 2) != 0.0:
             outside = shapely.box(*self.bounds()).difference(self.footprint())
             polygons += [g for g in getattr(outside, "geoms", [outside]) if g.area > 1e-9]

@@ -169,9 +169,9 @@ def _with_map(scenario: Scenario, base_dir: Path, loc: _Locator) -> tuple[Scenar
         return scenario, [], ""
     try:
         ros_map = load_ros_map(base_dir / scenario.map)
+        polygons = ros_map.polygons(limit=MAX_MAP_POLYGONS)
     except MapError as err:
         raise loc.error(("map",), str(err)) from None
-    polygons = ros_map.polygons()
     if scenario.arena is None:
         x0, y0, x1, y1 = ros_map.bounds()
         arena = {"width": x1 - x0, "height": y1 - y0, "origin": (x0, y0)}
