@@ -77,6 +77,9 @@ def check_geometry(
         problem = _beyond_any_arena(shape, origin)
         if problem is not None:
             raise loc.error((*where, *problem[0]), problem[1])
+        why = beyond_a_turn("the yaw", getattr(shape, "yaw", 0.0))
+        if why:
+            raise loc.error((*where, "yaw"), why)
     polygons = s.obstacle_polygons()
     for i, poly in enumerate(polygons):
         if not polygon_is_valid(poly):
@@ -92,10 +95,6 @@ def check_geometry(
     for i, sign in enumerate(s.signs):
         if not polygon_is_valid(sign.forbidden.polygon()):
             raise loc.error(("signs", i, "forbidden"), "the region is not a valid polygon")
-    for i, obstacle in enumerate(s.obstacles):
-        why = beyond_a_turn("the yaw", getattr(obstacle, "yaw", 0.0))
-        if why:
-            raise loc.error(("obstacles", i, "yaw"), why)
     named = [(_obstacle_name(i), poly) for i, poly in enumerate(polygons)]
     named += [("an occupied cell of the map", poly) for poly in extra]
     polygons = [poly for _, poly in named]

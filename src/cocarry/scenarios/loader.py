@@ -106,6 +106,10 @@ def _cycle_params(s: Scenario, loc: _Locator) -> CycleParams:
         if key in groups:
             if not isinstance(value, dict):
                 raise loc.error(("params", key), f"a parameter group: a mapping, got {value!r}")
+        elif key == "mode":
+            raise loc.error(
+                ("params", key), "the robot's mode is a scenario's robot_mode, not params.mode"
+            )
         elif key not in numbers:
             known = groups + numbers
             close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)

@@ -1,0 +1,3 @@
+# expect: Input should be a finite number
+scenario: paper4
+rate_hz: .nan

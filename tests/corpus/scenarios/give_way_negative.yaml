@@ -1,0 +1,6 @@
+# expect: give_way_after_s
+name: corpus
+arena: {width: 5.0, height: 4.0}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]
+params: {give_way_after_s: -5}

@@ -1,0 +1,8 @@
+# expect: expected a mapping for merging
+name: corpus
+arena: {width: 5.0, height: 4.0}
+start: {robot: [0.6, 0.6, 0.0]}
+goal: [3.8, 2.8]
+params:
+  force:
+    <<: [{f_max_N: 50.0}, 3]

@@ -1,0 +1,2 @@
+# expect: wrench
+<<: {wrench: 3}
