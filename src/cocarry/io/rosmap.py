@@ -199,8 +199,9 @@ def load_ros_map(path: Path) -> RosMap:
     except FileNotFoundError:
         raise MapError(f"{path}: image: no such file {image_path}") from None
     except Image.DecompressionBombError:  # (Pillow refuses it as it opens)
+        bound = min(MAX_PIXELS, 2 * (Image.MAX_IMAGE_PIXELS or MAX_PIXELS))
         raise MapError(
-            f"{path}: image: {image_path} has more cells than the limit of {MAX_PIXELS:,}"
+            f"{path}: image: {image_path} is too large: more cells than the limit of {bound:,}"
         ) from None
     except (UnidentifiedImageError, OSError, ValueError) as err:
         raise MapError(f"{path}: image: cannot read {image_path}: {err}") from None
