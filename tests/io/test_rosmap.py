@@ -185,3 +185,15 @@ def test_a_map_of_noise_is_refused_as_its_rectangles_are_counted(tmp_path):
     assert len(loaded.polygons()) == 450
     with pytest.raises(MapError, match=r"more than 40 obstacle rectangles \(by row 3 of 30\)"):
         loaded.polygons(limit=40)
+
+
+@pytest.mark.parametrize("mode, negate", [("trinary", 0), ("trinary", 1), ("scale", 0), ("raw", 0)])
+def test_an_8_bit_map_read_through_its_256_values_blocks_what_each_pixel_would(
+    tmp_path, mode, negate
+):
+    from cocarry.io.rosmap import _blocked
+
+    pixels = np.random.default_rng(3).integers(0, 256, size=(37, 53))
+    loaded = load_ros_map(write_map(tmp_path, pixels, mode=mode, negate=negate))
+    each = _blocked(pixels.astype(float), None, mode, bool(negate), 0.65, 0.196)
+    assert np.array_equal(loaded.blocked, each[::-1])

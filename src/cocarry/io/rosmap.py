@@ -105,6 +105,26 @@ class RosMap:
         return polygons
 
 
+def _blocked(
+    pixels: NDArray[np.float64],
+    alpha: NDArray[np.float64] | None,
+    mode: str,
+    negate: bool,
+    occupied: float,
+    free: float,
+) -> NDArray[np.bool_]:
+    """Which grey values (0..255) map_server reads as blocked in ``mode``."""
+    if mode == "raw":
+        return (pixels > 100.0 * occupied) | (pixels > 100)
+    p = pixels / 255.0 if negate else (255.0 - pixels) / 255.0
+    if mode == "trinary":
+        return (p > occupied) | (p >= free)  # occupied, or unknown (between)
+    blocked = p > occupied  # scale: between the thresholds is a probability, not unknown
+    if alpha is not None:
+        blocked |= alpha == 0  # transparent pixels are unknown
+    return blocked
+
+
 def _check_size(path: Path, size: tuple[int, int], resolution: float) -> None:
     """Refuse, before its image is decoded, a map with more cells than
     :data:`MAX_PIXELS` or a side beyond :data:`MAX_SIDE_M`."""
@@ -189,10 +209,12 @@ def load_ros_map(path: Path) -> RosMap:
         with im:
             _check_size(path, im.size, float(resolution))
             wide = im.mode in ("I;16", "I;16B", "I;16L", "I")  # 16-bit grey: 0..65535
+            grey = im.mode == "L"  # 8 bits: the usual map_server image
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", Image.DecompressionBombWarning)
                 pixels = np.asarray(
-                    im.convert("RGBA") if im.mode in ("P", "RGBA", "LA") else im, dtype=float
+                    im.convert("RGBA") if im.mode in ("P", "RGBA", "LA") else im,
+                    dtype=np.uint8 if grey else float,
                 )
             if wide:
                 pixels = pixels / 257.0  # as map_server reads 16 bits: onto 0..255
@@ -205,19 +227,14 @@ def load_ros_map(path: Path) -> RosMap:
         ) from None
     except (UnidentifiedImageError, OSError, ValueError) as err:
         raise MapError(f"{path}: image: cannot read {image_path}: {err}") from None
-    alpha = pixels[..., 3] if pixels.ndim == 3 and pixels.shape[2] == 4 else None
-    if pixels.ndim == 3:
-        pixels = pixels[..., :3].mean(axis=2)
-    if mode == "raw":
-        blocked = (pixels > 100.0 * occupied) | (pixels > 100)
+    thresholds = (mode, bool(negate), occupied, free)
+    if pixels.dtype == np.uint8:  # each of the 256 values decided once, then looked up
+        blocked = _blocked(np.arange(256, dtype=float), None, *thresholds)[pixels]
     else:
-        p = pixels / 255.0 if negate else (255.0 - pixels) / 255.0
-        if mode == "trinary":
-            blocked = (p > occupied) | (p >= free)  # occupied, or unknown (between)
-        else:  # scale: between the thresholds is a probability, not unknown
-            blocked = p > occupied
-            if alpha is not None:
-                blocked |= alpha == 0  # transparent pixels are unknown
+        alpha = pixels[..., 3] if pixels.ndim == 3 and pixels.shape[2] == 4 else None
+        if pixels.ndim == 3:
+            pixels = pixels[..., :3].mean(axis=2)
+        blocked = _blocked(pixels, alpha, *thresholds)
     # image row 0 is the top of the map: flip so that row 0 is the bottom
     return RosMap(
         np.ascontiguousarray(blocked[::-1]),
