@@ -133,3 +133,13 @@ def test_the_version_is_said_once_and_installed_as_said():
     code = "import sys, cocarry; print(cocarry.__version__, 'importlib.metadata' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == [cocarry.__version__, "False"]  # no metadata look-up (60 ms)
+
+
+def test_a_refusal_of_a_set_value_names_no_line_of_a_text_the_user_never_saw(tmp_path):
+    out = str(tmp_path / "o")
+    bad = CliRunner().invoke(
+        app, ["simulate", "paper1", "--set", "geometry.bar_length_m=0.1", "--out", out]
+    )
+    assert bad.exit_code == 2
+    assert "paper1 with --set: params.geometry.bar_length_m: a bar of 0.1 m" in bad.stderr
+    assert "(line" not in bad.stderr

@@ -13,6 +13,7 @@ import dataclasses
 import difflib
 import enum
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -470,11 +471,14 @@ def with_overrides(loaded: LoadedScenario, overrides: Sequence[tuple[str, Any]])
             raise ScenarioError(f"--set: {path}: unknown parameter group {group!r}{hint}")
         _override(loaded.cycle_params, {group: {name: value}}, (), loc)
         data["params"].setdefault(group, {})[name] = value
-    return parse_scenario(
-        yaml.safe_dump(data, sort_keys=False),
-        f"{loaded.origin} with --set",
-        base_dir=loaded.base_dir,
-    )
+    try:
+        return parse_scenario(
+            yaml.safe_dump(data, sort_keys=False),
+            f"{loaded.origin} with --set",
+            base_dir=loaded.base_dir,
+        )
+    except ScenarioError as err:  # its lines are of a text the user never saw: left out
+        raise ScenarioError(re.sub(r" \(line \d+\)", "", str(err), count=1)) from None
 
 
 def with_inference(loaded: LoadedScenario, enabled: bool = True) -> LoadedScenario:
