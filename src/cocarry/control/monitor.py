@@ -47,6 +47,29 @@ def with_bar(points: Points, x: float, y: float, th: float, c: tuple[float, floa
     return out
 
 
+def moved_with(
+    points: Points,
+    c: tuple[float, float],
+    pose: tuple[float, float, float],
+    to: tuple[float, float, float],
+) -> tuple[Points, tuple[float, float]]:
+    """The body ``points`` and frame C's origin ``c`` carried along as the robot moves
+    from ``pose`` to ``to``: the pair as it stands, moved as one (the bar held as it is,
+    the person where they are beside it). Judging a command by where the bodies actually
+    are, not where the formation would put them, lets a tangled pair move out: a person
+    standing nearer an obstacle than the formation's slot read as "closing in" however
+    the robot moved."""
+    x, y, th = pose
+    dth = to[2] - th
+    cd, sd = math.cos(dth), math.sin(dth)
+    out = []
+    for px, py, rad in points:
+        dx, dy = px - x, py - y
+        out.append((to[0] + cd * dx - sd * dy, to[1] + sd * dx + cd * dy, rad))
+    dx, dy = c[0] - x, c[1] - y
+    return out, (to[0] + cd * dx - sd * dy, to[1] + sd * dx + cd * dy)
+
+
 def clear_on_grid(points: Points, within: float, grid: GridClearance) -> bool:
     """True when the clearance grid alone shows every body point more than ``within``
     from any obstacle or wall. The grid's clearance (from a cell's centre to the nearest
@@ -121,6 +144,8 @@ def monitor_scale(
     th1 = th + omega * tau
     c1, moved = body_points(x1, y1, th1, body)
     later = with_bar(moved, x1, y1, th1, c1, body)
+    carried, _ = moved_with(here, c, (x, y, th), (x1, y1, th1))
+    later[2] = carried[2]  # the person: where they stand, carried along (not the slot)
     if near <= _TOUCHING_M:  # something touches: the robot's own body, first in the list?
         base = clearance(obstacles, [here[0]], c, reach)
         if base <= _TOUCHING_M and clearance(obstacles, [later[0]], c1, reach) <= base:

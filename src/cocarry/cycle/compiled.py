@@ -106,10 +106,10 @@ class CompiledTick:
         f = env.formation
         build, p = self.build, self.params
         steering = Steering(build.control_offset(f), env.attraction and p.mode is not Mode.SLAVE)
+        force = p.force.as_tuple if env.repulsion else p.force.as_tuple._replace(w_rep=0.0)
         return TickConstants(
-            build.body(f), steering, p.force.as_tuple, self._roles, self._goal_test,
-            self._drive, self._grid,
-        )  # fmt: skip
+            build.body(f), steering, force, self._roles, self._goal_test, self._drive, self._grid
+        )
 
     def _functions(self) -> tuple[object, object]:
         """The compiled twins (or None) and the obstacles in the form they take."""

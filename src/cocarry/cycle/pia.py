@@ -167,7 +167,7 @@ class PIACycle:
             p.inference, self.intentions, self.navigator, self.projector
         )
         self.tick = CompiledTick(p, obstacles, self.grid, self.goal, build)
-        self.recovery = Recovery(p, self.grid, self.navigator, self.intentions)
+        self.recovery = Recovery(p, self.grid, self.navigator, self.intentions, (obstacles, build))
         self.reset()
         self.navigator.warm_up()
         self.tick.warm_up()
@@ -209,11 +209,11 @@ class PIACycle:
         env = self._environment(t, dt, c, (pose[0], pose[1]), events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
-        at = (c, pose[:2], s.role_numbers.current)
+        at = (c, pose, s.role_numbers.current, (p.human.x, p.human.y))
         waypoint = self.recovery.steer(t, at, s.goal_reached, events)  # a stall's way out
         if isinstance(waypoint, str):  # every behaviour tried: why it stops
             return self._stop(p, dt, waypoint, events)
-        weights = self.recovery.weights(weights, s.role_numbers.current)  # while backing off
+        env, weights = self.recovery.shaped(env, weights, s.role_numbers.current)  # backing off
         # 4-6. perception (eqs 2-10), awareness (11-15, roles) and action: the tick
         now, memory = s.for_tick(p, dt, pose, c, waypoint, weights)
         r = self.tick.run(env, now, memory)

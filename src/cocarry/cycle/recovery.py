@@ -19,7 +19,14 @@ robot tries, in turn, each announced as a ``recovery`` event:
    takes no term of the person's force (``w_h = 0``), since a person still pushing the
    way that got stuck held the pair in the corner (the stress suite). A back-off that has
    not moved the midpoint :data:`_PROBE_M` in :data:`_PROBE_S` ends early. Then it
-   replans the route from where the pair has got to;
+   replans the route from where the pair has got to. A pair pressed against obstacles
+   (a body within :data:`_OPEN_M`) is tangled, and a turn on the way to a roomier place
+   sweeps the bar into what holds it: it first works the bar out, by moves of the whole
+   pair that the collision monitor lets be made (:mod:`cocarry.cycle.maneuver`: straight
+   back or ahead, turns where they fit, until it is on its route facing along it or has
+   room to turn), with the repulsion and the person's term left out of the tick while
+   it does (the moves are what keeps it clear); where no such moves are found, as
+   above;
 2. **other formation**: in line if side by side (where an in-line route exists), side by
    side if in line (where side by side has no route, the cycle's planning turns the pair
    into line afresh, from where it is);
@@ -41,13 +48,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
+from cocarry.control.action import Zones
+from cocarry.cycle.build import PairBuild
 from cocarry.cycle.intentions import ExplicitIntentions
+from cocarry.cycle.maneuver import Maneuver, MonitorRule, held_as, said_of, way_out
 from cocarry.cycle.navigator import Navigator
 from cocarry.cycle.negotiation import Negotiation
 from cocarry.events import Event, EventKind, event
+from cocarry.model.explicit import Environment
+from cocarry.model.pair import PairAt, points_at
 from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
@@ -65,6 +78,7 @@ _SWITCH_SHOWS_S = 2.0  # so has a formation switch (the person walks to the new 
 _PROBE_S, _PROBE_M = 1.0, 0.05  # a back-off that has not moved the bar this far this soon ends
 _OPEN_M = 0.3  # every body this far from obstacles: the pair is in the open
 _PATIENT = 1.5  # a person pushing against the robot: each behaviour this many times later
+_MOVE_S = 2.0  # working the bar out: each move's share of the back-off's time
 BEHAVIOURS = ("back off", "other formation", "back off further")
 
 
@@ -77,8 +91,12 @@ class Recovery:
         grid: OccupancyGrid,
         navigator: Navigator,
         intentions: ExplicitIntentions,
+        pair: tuple[object, PairBuild] | None = None,
     ) -> None:
+        """``pair``: the obstacles and the pair's build, for working the bar out of a
+        tangle by moves the collision monitor lets be made (without: no such moves)."""
         self.params = params
+        self.pair = pair
         self.grid = grid
         self.navigator = navigator
         self.intentions = intentions
@@ -98,8 +116,17 @@ class Recovery:
         self.tried = 0  # behaviours tried since the pair last got going
         self.count = 0  # recoveries this episode
         self.waypoint: XY | None = None  # a back-off's, while it lasts
+        self.maneuver: Maneuver | None = None  # a back-off's moves, when it works the bar out
+        self._moving: tuple[Environment | None, Environment | None] = (None, None)
+        self._pose: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+        self._human: XY = (math.nan, math.nan)  # the person, as sensed (this tick)
         self.until = -math.inf
-        self._begun: tuple[float, XY] = (-math.inf, (math.inf, math.inf))  # a back-off's start
+        # a back-off's start: when, the bar's midpoint, the robot's pose
+        self._begun: tuple[float, XY, tuple[float, float, float]] = (
+            -math.inf,
+            (math.inf, math.inf),
+            (math.nan, math.nan, math.nan),
+        )
         self.going_since: float | None = None
         self.gave_up = False
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
@@ -116,6 +143,17 @@ class Recovery:
         the first behaviour."""
         self.waypoint, self.tried, self.going_since = None, 0, None
         self._restart(c, t)
+
+    def shaped(self, env: Environment, weights: XY, roles: int) -> tuple[Environment, XY]:
+        """The tick's environment and eq 14's ``(w_E, w_h)``: while the robot works the bar
+        out of a tangle, its moves alone (no repulsion, whose push in a tangle outweighs the
+        moves' pull, and no term of the person's force: the collision monitor keeps the
+        bodies clear); else :meth:`weights`."""
+        if self.maneuver is None:
+            return env, self.weights(weights, roles)
+        if self._moving[0] is not env:
+            self._moving = (env, replace(env, repulsion=False))
+        return self._moving[1], (weights[0], 0.0)
 
     def weights(self, weights: XY, roles: int) -> XY:
         """Eq 14's ``(w_E, w_h)`` this tick: without the person's term while the robot
@@ -139,12 +177,21 @@ class Recovery:
         """The waypoint the tick steers for: a back-off's, or the route's."""
         return self.navigator.waypoint if self.waypoint is None else self.waypoint
 
-    def steer(self, t: float, at: tuple[XY, XY, int], goal_reached: bool, events: list[Event]):
+    def steer(
+        self,
+        t: float,
+        at: tuple[XY, tuple[float, float, float], int],
+        goal_reached: bool,
+        events: list[Event],
+    ):
         """The tick's waypoint (:attr:`target`), with the behaviour a stall starts now
         (announced in ``events``); why the robot stops, once it has given up. ``at`` is
         the bar's midpoint ``c``, the robot's position and the roles (a
-        :class:`~cocarry.model.roles.RolePair` number) of the last tick."""
-        c, base, roles = at
+        :class:`~cocarry.model.roles.RolePair` number) of the last tick and the person's
+        place as sensed."""
+        c, pose, roles, self._human = at
+        base = (pose[0], pose[1])
+        self._pose = pose
         if self.waypoint is None and self.going_since is None and not goal_reached:
             dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]  # the usual tick: within
             if dx * dx + dy * dy <= _STALL_R2 and t - self.since < self._after:  # the circle,
@@ -164,7 +211,8 @@ class Recovery:
             self._plan_afresh(c, t)
             return self.target
         if behaviour in ("back off", "back off further"):
-            if not self.back_off(t, c, base, behaviour == "back off further", events):
+            further = behaviour == "back off further"
+            if not self.back_off(t, c, base, further, events, heading=pose[2]):
                 events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
         elif behaviour == "replan":  # a back-off has ended
             self.navigator.next_update = -math.inf  # the route from where the pair is
@@ -236,15 +284,20 @@ class Recovery:
             self.anchor, self.since = c, t  # (as the episode's own watch counts it)
             if self.going_since is None:
                 self.going_since = t
-        there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
-        begun_t, begun_c = self._begun
-        if t - begun_t >= _PROBE_S and math.dist(c, begun_c) < _PROBE_M:
+        if self.maneuver is not None:  # the moves' next waypoint, from the pose now
+            moving = self.maneuver.waypoint(self._pose)
+            there = moving is None
+            self.waypoint = self.waypoint if moving is None else moving
+        else:
+            there = math.dist(c, self.waypoint) < self.params.planner.goal_tolerance_m
+        begun_t, begun_c, begun_pose = self._begun
+        if t - begun_t >= _PROBE_S and self._not_moved(c, begun_c, begun_pose):
             there = True  # it does not get the pair anywhere: on to the next
         if self._out_of_time(t):
-            self.waypoint, self.gave_up = None, True
+            self.waypoint, self.maneuver, self.gave_up = None, None, True
             return "give up"
         if t >= self.until or there:
-            self.waypoint = None
+            self.waypoint, self.maneuver = None, None
             if self.patient:  # as a stall of its own
                 self._restart(c, t)
             else:
@@ -268,10 +321,78 @@ class Recovery:
         where = f"({self.anchor[0]:.2f}, {self.anchor[1]:.2f})"
         return f"stuck at {where}: tried " + (", ".join(BEHAVIOURS[: self.tried]) or "nothing")
 
-    def back_off(self, t: float, c: XY, base: XY, further: bool, events: list[Event]) -> bool:
-        """Start backing off from ``c`` to the roomiest place within reach (twice as far
-        ``further``) on the side away from what the pair is pressed against (``base`` is
-        the robot's position); False when no place there has more room than here."""
+    def back_off(
+        self,
+        t: float,
+        c: XY,
+        base: XY,
+        further: bool,
+        events: list[Event],
+        heading: float | None = None,
+    ) -> bool:
+        """Start backing off from ``c`` (``base`` is the robot's position) within reach
+        (twice as far ``further``): given the robot's ``heading`` and a tangled pair, by
+        moves of the whole pair (:meth:`_work_out`); else to the roomiest place on the side
+        away from what the pair is pressed against. False when no place there has more
+        room than here."""
+        if heading is not None and self._work_out(t, c, (*base, heading), further, events):
+            return True
+        return self._roomiest(t, c, base, further, events)
+
+    def _work_out(
+        self, t: float, c: XY, pose: tuple[float, float, float], further: bool, events: list[Event]
+    ) -> bool:
+        """Back off by moves of the whole pair (:mod:`cocarry.cycle.maneuver`) where the
+        bodies are pressed against obstacles and such moves get it out; False otherwise."""
+        if self.pair is None or self._tightest(c, (pose[0], pose[1]))[0] >= _OPEN_M:
+            return False  # nothing holds the pair: no tangle to work out of
+        obstacles, build = self.pair
+        formation = held_as(build, pose, c)
+        steering = build.control_offset(formation)
+        p, body = self.params, build.body(formation)
+        rule = MonitorRule(
+            Zones(p.stop_zone_m, p.slow_zone_m), p.limits.accel_max_mps2, steering[1]
+        )
+        start = (pose, c, points_at(PairAt(pose, c, self._human), body))
+        moves = way_out(
+            obstacles, self.grid, body, rule, start, self.navigator.route, p.geometry.turn_room_m
+        )
+        if not moves:
+            return False
+        self.maneuver = Maneuver(moves, pose, steering)
+        self.waypoint = self.maneuver.waypoint(pose) or c
+        self.until = t + _BACK_OFF_S * (2.0 if further else 1.0) + _MOVE_S * len(moves)
+        self._begun = (t, c, pose)
+        said = ", ".join(said_of(m) for m in moves)
+        events.append(event(EventKind.RECOVERY, f"work the bar out: {said}, then replan"))
+        return True
+
+    def _not_moved(self, c: XY, begun: XY, pose: tuple[float, float, float]) -> bool:
+        """Whether a back-off on has not moved the pair since it began (the bar's midpoint
+        at ``begun``, the robot at ``pose``): the midpoint, or, working the bar out (a turn
+        moves the midpoint little), the robot's place and heading either."""
+        if math.dist(c, begun) >= _PROBE_M:
+            return False
+        if self.maneuver is None:
+            return True
+        now = self._pose
+        turned = abs(math.remainder(now[2] - pose[2], math.tau))
+        return math.dist(now[:2], pose[:2]) < _PROBE_M and turned < math.radians(3.0)
+
+    def _back_off_to(
+        self, t: float, c: XY, to: XY, further: bool, events: list[Event], how: str = ""
+    ) -> bool:
+        self.waypoint, self.until = to, t + _BACK_OFF_S * (2.0 if further else 1.0)
+        self._begun = (t, c, self._pose)
+        x, y = to
+        events.append(
+            event(EventKind.RECOVERY, f"back off {how}to ({x:.2f}, {y:.2f}), then replan")
+        )
+        return True
+
+    def _roomiest(self, t: float, c: XY, base: XY, further: bool, events: list[Event]) -> bool:
+        """Back off to the roomiest place within reach on the side away from what the pair
+        is pressed against; False when none has more room than here."""
         g = self.grid
         reach = _BACK_OFF_M * (2.0 if further else 1.0)
         row0, col0 = g.cell_of(c[0], c[1])
@@ -285,11 +406,9 @@ class Recovery:
         best = np.unravel_index(int(np.argmax(room)), room.shape)
         if not room[best] > g.clearance_m[row0, col0]:
             return False  # nowhere roomier within reach
-        x, y = g.centre_of(r0 + int(best[0]), c0 + int(best[1]))
-        self.waypoint, self.until = (x, y), t + _BACK_OFF_S * (2.0 if further else 1.0)
-        self._begun = (t, c)
-        events.append(event(EventKind.RECOVERY, f"back off to ({x:.2f}, {y:.2f}), then replan"))
-        return True
+        return self._back_off_to(
+            t, c, g.centre_of(r0 + int(best[0]), c0 + int(best[1])), further, events
+        )
 
     def _away(self, c: XY, base: XY) -> XY:
         """The direction ``(x, y)`` the clearance rises in at whichever of the base, the

@@ -39,6 +39,7 @@ class Environment:
     discs: tuple[Disc, ...]
     attraction: bool
     kinds: frozenset[IntentionKind]
+    repulsion: bool = True  # False while the robot works the bar out of a tangle
 
 
 def rising_edges(previous: Sequence[bool], now: Sequence[bool]) -> list[int]:
