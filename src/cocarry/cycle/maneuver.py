@@ -132,11 +132,12 @@ class MonitorRule(NamedTuple):
     pivot_y: float
 
 
-def _on_route(pose: Pose, mid: XY, route: Route) -> bool:
-    """Whether the bar's midpoint is on ``route`` and the robot faces along it."""
+def _on_route(pose: Pose, mid: XY, route: Route, from_s: float = -math.inf) -> bool:
+    """Whether the bar's midpoint is on ``route``, at least as far along as ``from_s``,
+    and the robot faces along it."""
     s = route.progress(*mid)
     x, y = route.point_at(s)
-    if math.dist((x, y), mid) > _ON_ROUTE_M or s >= route.length_m - 0.05:
+    if math.dist((x, y), mid) > _ON_ROUTE_M or s >= route.length_m - 0.05 or s < from_s:
         return False
     ax, ay = route.point_at(s + 0.5)
     along = math.atan2(ay - y, ax - x)
@@ -159,22 +160,26 @@ def way_out(
     start: tuple[Pose, XY, list],
     route: Route | None,
     turn_room: float,
+    through_m: float = 0.0,
 ) -> list[Move]:
     """The cheapest moves from the pair as it stands (``start``: the robot's pose, frame
     C's origin and the body points as sensed) that bring it onto ``route`` facing along
     it, or to ``turn_room`` of clearance about its midpoint, each move one the collision
     monitor lets start (see the module); joined into runs (three steps back: one move of
     0.3 m back). Empty when none is found within the search's reach. ``body`` is the
-    pair's build in its formation."""
+    pair's build in its formation. ``through_m``: in a passage, out is only on the route
+    that much further along it (room to turn is not what a passage offers)."""
     monitor = _Monitor(obstacles, grid, body, rule)
     pose, c0, points0 = start
 
     def mid_of(p: Pose) -> XY:
         return body_points(p[0], p[1], p[2], body)[0]
 
+    from_s = -math.inf if route is None or not through_m else route.progress(*c0) + through_m
+
     def out(p: Pose) -> bool:
-        on = route is not None and _on_route(p, mid_of(p), route)
-        return on or monitor.free_turn(p, turn_room)
+        on = route is not None and _on_route(p, mid_of(p), route, from_s)
+        return on or (not through_m and monitor.free_turn(p, turn_room))
 
     def key(p: Pose) -> tuple[int, int, int]:
         mid = mid_of(p)

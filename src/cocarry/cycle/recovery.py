@@ -5,8 +5,11 @@ A pair is stalled while its bar's midpoint stays within :data:`_STALL_RADIUS_M` 
 place for ``CycleParams.recovery_after_s``, away from the goal, with the cycle running
 (not in a safe stop), in any mode but ``slave`` (a slave goes where it is led), and not in
 line through a narrow passage (there the pair creeps while the person works the bar
-through: in ``paper5`` backing off from the gap undid passages that took a while). The
-robot tries, in turn, each announced as a ``recovery`` event:
+through: in ``paper5`` backing off from the gap undid passages that took a while; held
+there :data:`_HELD_IN_PASSAGE_S` without moving, the bar jammed at a side way's mouth,
+the robot works the bar out once, by moves that take the pair :data:`_THROUGH_M` further
+along its route, as below). The robot tries, in turn, each announced as a ``recovery``
+event:
 
 1. **back off**: the waypoint moves, for a few seconds, to the roomiest place within
    :data:`_BACK_OFF_M` of the bar's midpoint on the side away from what it is stuck
@@ -79,6 +82,8 @@ _PROBE_S, _PROBE_M = 1.0, 0.05  # a back-off that has not moved the bar this far
 _OPEN_M = 0.3  # every body this far from obstacles: the pair is in the open
 _PATIENT = 1.5  # a person pushing against the robot: each behaviour this many times later
 _MOVE_S = 2.0  # working the bar out: each move's share of the back-off's time
+_HELD_IN_PASSAGE_S = 10.0  # held this long in a passage, the bar is worked out once ...
+_THROUGH_M = 0.6  # ... until it is this much further along its route
 BEHAVIOURS = ("back off", "other formation", "back off further")
 
 
@@ -129,6 +134,7 @@ class Recovery:
         )
         self.going_since: float | None = None
         self.gave_up = False
+        self._held_in_passage: float | None = None  # since when, in a passage (-inf: tried)
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
         self.negotiation.reset()
 
@@ -210,7 +216,9 @@ class Recovery:
             self.count -= 1
             self._plan_afresh(c, t)
             return self.target
-        if behaviour in ("back off", "back off further"):
+        if behaviour == "work the bar out":  # held in a passage: only moves that fit
+            self._work_out(t, c, pose, False, events, through_m=_THROUGH_M)
+        elif behaviour in ("back off", "back off further"):
             further = behaviour == "back off further"
             if not self.back_off(t, c, base, further, events, heading=pose[2]):
                 events.append(event(EventKind.RECOVERY, f"{behaviour}: no room nearby"))
@@ -247,6 +255,7 @@ class Recovery:
         dx, dy = c[0] - self.anchor[0], c[1] - self.anchor[1]
         if dx * dx + dy * dy > _STALL_R2:
             self._restart(c, t)
+            self._held_in_passage = None
             if self.tried and self.going_since is None:
                 self.going_since = t
             return ""
@@ -257,9 +266,17 @@ class Recovery:
         out_of_time = self._out_of_time(t)
         if not out_of_time and t < (self.since + after if self.due is None else self.due):
             return ""
-        if in_passage() or math.dist(c, self.goal) <= self.params.planner.settle_radius_m:
-            self._restart(c, t)  # creeping through, or resting at the goal
+        if math.dist(c, self.goal) <= self.params.planner.settle_radius_m:
+            self._restart(c, t)  # resting at the goal
             return ""
+        if in_passage():  # creeping through as the person works the bar; unless held
+            held = self.since if self._held_in_passage is None else self._held_in_passage
+            self._held_in_passage = held
+            self._restart(c, t)
+            if held == -math.inf or t - held < _HELD_IN_PASSAGE_S:
+                return ""
+            self._held_in_passage = -math.inf  # (once a stall)
+            return "work the bar out"
         if not out_of_time:
             self.patient = against()
             if self.patient and not self._shown and t - self.since < _PATIENT * after:
@@ -340,7 +357,13 @@ class Recovery:
         return self._roomiest(t, c, base, further, events)
 
     def _work_out(
-        self, t: float, c: XY, pose: tuple[float, float, float], further: bool, events: list[Event]
+        self,
+        t: float,
+        c: XY,
+        pose: tuple[float, float, float],
+        further: bool,
+        events: list[Event],
+        through_m: float = 0.0,
     ) -> bool:
         """Back off by moves of the whole pair (:mod:`cocarry.cycle.maneuver`) where the
         bodies are pressed against obstacles and such moves get it out; False otherwise."""
@@ -355,8 +378,9 @@ class Recovery:
         )
         start = (pose, c, points_at(PairAt(pose, c, self._human), body))
         moves = way_out(
-            obstacles, self.grid, body, rule, start, self.navigator.route, p.geometry.turn_room_m
-        )
+            obstacles, self.grid, body, rule, start, self.navigator.route,
+            p.geometry.turn_room_m, through_m,
+        )  # fmt: skip
         if not moves:
             return False
         self.maneuver = Maneuver(moves, pose, steering)
