@@ -353,8 +353,10 @@ def test_a_bag_cut_inside_its_first_chunk_replays_the_messages_before_the_cut(re
 
 
 def test_a_huge_record_is_refused_before_it_is_read(recorded, tmp_path):
+    import io
     import struct
-    import time
+
+    from cocarry.io.mcapfile import DamagedMcap, mcap_records
 
     path, _ = recorded
     data = path.read_bytes()
@@ -363,13 +365,23 @@ def test_a_huge_record_is_refused_before_it_is_read(recorded, tmp_path):
     with sparse.open("wb") as f:
         f.write(data[: 8 + 9 + first] + bytes([5]) + struct.pack("<Q", 2**30))
         f.truncate(8 + 9 + first + 9 + 2**30)  # a gigabyte of zeros, announced and sparse
-    began = time.perf_counter()
     with pytest.raises(BagError) as err:
         replay(sparse)
-    assert time.perf_counter() - began < 30  # not a timing budget: it must not read 1 GiB
     assert "a record of 1,073,741,824 bytes at byte 43: more than a recording holds" in str(
         err.value
     )
+
+    class Counted(io.FileIO):
+        read_bytes = 0
+
+        def read(self, size=-1):
+            chunk = super().read(size)
+            Counted.read_bytes += len(chunk)
+            return chunk
+
+    with Counted(sparse) as f, pytest.raises(DamagedMcap):
+        list(mcap_records(f))
+    assert Counted.read_bytes < 1_000_000  # the announced gigabyte is never read
 
 
 def test_a_message_on_an_undeclared_channel_is_named(recorded, tmp_path):
