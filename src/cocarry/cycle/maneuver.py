@@ -4,19 +4,18 @@ A pair wedged among boxes cannot simply drive to a place with more room: the tur
 way sweeps the bar or the person into what holds them (the stress suite's cluttered
 corners). People get a table out of a corner by moves of the whole table: straight back
 or ahead along it, and turns where it fits. :func:`way_out` searches those moves for the
-pair as it stands (the robot's pose, the bar as it is held), on a lattice of
-:data:`STEP_M` and :data:`TURN_RAD`, every body checked against the grid's clearance at
-every step, until the pair is on its route and facing along it, or has room to turn
-freely. The moves are those the cycle's controller makes of a waypoint: straight, with
-the waypoint on the robot's heading line, or a turn about the steering pivot (the point
-``pivot_y`` to the robot's left that pivot compensation turns about), with the waypoint
-square to the heading. :class:`Maneuver` plays them back, one waypoint a tick, from the
-pose the pair is actually at.
+pair as it stands (the robot's pose, the bodies where they are sensed), on a lattice of
+:data:`STEP_M` and :data:`TURN_RAD`, until the pair is on its route and facing along it,
+or has room to turn freely. The moves are those the cycle's controller makes of a
+waypoint: straight, with the waypoint on the robot's heading line, or a turn about the
+steering pivot (the point ``pivot_y`` to the robot's left that pivot compensation turns
+about), with the waypoint square to the heading. :class:`Maneuver` plays them back, one
+waypoint a tick, from the pose the pair is actually at.
 
-Each move keeps to the collision monitor's own rule (no body within its reach of an
-obstacle comes closer), reckoned as the monitor reckons it, so the monitor lets the moves
-be made; the search is bounded (:data:`MAX_STATES`, :data:`REACH_M`) and finds nothing
-when nothing within reach gets the pair out.
+Each move is one the collision monitor lets start (its own judgement,
+:func:`~cocarry.control.monitor.monitor_scale`, on the move's twist), and leaves the
+bodies and the whole bar clear; the search is bounded (:data:`MAX_STATES`,
+:data:`REACH_M`) and finds nothing when nothing within reach gets the pair out.
 """
 
 from __future__ import annotations
@@ -238,10 +237,7 @@ class Maneuver:
     def __init__(self, moves: list[Move], pose: Pose, steering: XY) -> None:
         self.moves = list(moves)
         self.steering = steering
-        self._start(pose)
-
-    def _start(self, pose: Pose) -> None:
-        self.from_pose = pose
+        self.from_pose = pose  # where the move on began
 
     @property
     def done(self) -> bool:
@@ -251,7 +247,7 @@ class Maneuver:
         """Where the steering point is pulled this tick; None once every move is made."""
         while self.moves and self._made(self.moves[0], pose):
             self.moves.pop(0)
-            self._start(pose)
+            self.from_pose = pose
         if not self.moves:
             return None
         move = self.moves[0]

@@ -186,14 +186,14 @@ class Recovery:
     def steer(
         self,
         t: float,
-        at: tuple[XY, tuple[float, float, float], int],
+        at: tuple[XY, tuple[float, float, float], int, XY],
         goal_reached: bool,
         events: list[Event],
     ):
         """The tick's waypoint (:attr:`target`), with the behaviour a stall starts now
         (announced in ``events``); why the robot stops, once it has given up. ``at`` is
-        the bar's midpoint ``c``, the robot's position and the roles (a
-        :class:`~cocarry.model.roles.RolePair` number) of the last tick and the person's
+        the bar's midpoint ``c``, the robot's pose ``(x, y, θ)``, the roles (a
+        :class:`~cocarry.model.roles.RolePair` number) of the last tick, and the person's
         place as sensed."""
         c, pose, roles, self._human = at
         base = (pose[0], pose[1])
