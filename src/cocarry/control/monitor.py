@@ -144,8 +144,8 @@ def monitor_scale(
     th1 = th + omega * tau
     c1, moved = body_points(x1, y1, th1, body)
     later = with_bar(moved, x1, y1, th1, c1, body)
-    carried, _ = moved_with(here, c, (x, y, th), (x1, y1, th1))
-    later[2] = carried[2]  # the person: where they stand, carried along (not the slot)
+    carried, _ = moved_with([here[2]], c, (x, y, th), (x1, y1, th1))
+    later[2] = carried[0]  # the person: where they stand, carried along (not the slot)
     if near <= _TOUCHING_M:  # something touches: the robot's own body, first in the list?
         base = clearance(obstacles, [here[0]], c, reach)
         if base <= _TOUCHING_M and clearance(obstacles, [later[0]], c1, reach) <= base:

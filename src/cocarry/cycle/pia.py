@@ -209,7 +209,7 @@ class PIACycle:
         env = self._environment(t, dt, c, (pose[0], pose[1]), events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
-        at = (c, pose, s.role_numbers.current, (p.human.x, p.human.y))
+        at = (c, pose, s.role_numbers.current, p.human)
         waypoint = self.recovery.steer(t, at, s.goal_reached, events)  # a stall's way out
         if isinstance(waypoint, str):  # every behaviour tried: why it stops
             return self._stop(p, dt, waypoint, events)

@@ -67,7 +67,7 @@ from cocarry.model.pair import PairAt, points_at
 from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
-from cocarry.types import IntentionKind, Mode
+from cocarry.types import IntentionKind, Mode, Pose2D
 
 XY = tuple[float, float]
 
@@ -124,7 +124,7 @@ class Recovery:
         self.maneuver: Maneuver | None = None  # a back-off's moves, when it works the bar out
         self._moving: tuple[Environment | None, Environment | None] = (None, None)
         self._pose: tuple[float, float, float] = (math.nan, math.nan, math.nan)
-        self._human: XY = (math.nan, math.nan)  # the person, as sensed (this tick)
+        self._human: Pose2D | None = None  # the person, as sensed (this tick)
         self.until = -math.inf
         # a back-off's start: when, the bar's midpoint, the robot's pose
         self._begun: tuple[float, XY, tuple[float, float, float]] = (
@@ -186,7 +186,7 @@ class Recovery:
     def steer(
         self,
         t: float,
-        at: tuple[XY, tuple[float, float, float], int, XY],
+        at: tuple[XY, tuple[float, float, float], int, Pose2D],
         goal_reached: bool,
         events: list[Event],
     ):
@@ -376,7 +376,8 @@ class Recovery:
         rule = MonitorRule(
             Zones(p.stop_zone_m, p.slow_zone_m), p.limits.accel_max_mps2, steering[1]
         )
-        start = (pose, c, points_at(PairAt(pose, c, self._human), body))
+        human = (self._human.x, self._human.y) if self._human is not None else c
+        start = (pose, c, points_at(PairAt(pose, c, human), body))
         moves = way_out(
             obstacles, self.grid, body, rule, start, self.navigator.route,
             p.geometry.turn_room_m, through_m,
