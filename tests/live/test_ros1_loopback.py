@@ -28,13 +28,11 @@ from cocarry.scenarios import load_scenario
 
 
 def _have_ros() -> bool:
-    try:
-        from cocarry.live.ros1 import ros1
-
-        ros1()
-    except Exception:
-        return False
-    return shutil.which("rosmaster") is not None
+    """rospy and the messages import (asked in a process of its own: this one may hold
+    ROS 2's messages of the same names), and rosmaster is there."""
+    probe = "from cocarry.live.ros1 import ros1; ros1()"
+    found = subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=60)
+    return found.returncode == 0 and shutil.which("rosmaster") is not None
 
 
 if not _have_ros():

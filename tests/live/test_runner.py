@@ -18,6 +18,7 @@ class FakeTransport:
         self.feed = feed
         self.commands = []
         self.states = []
+        self.health = []
         self.closed = False
         self.late_every = late_every
         self.late_s = late_s
@@ -38,8 +39,11 @@ class FakeTransport:
     def publish_command(self, command):
         self.commands.append((self.t, command))
 
-    def publish_state(self, command, info):
+    def publish_state(self, command, info, wrench_stamp):
         self.states.append((self.t, info))
+
+    def publish_health(self, health):
+        self.health.append((self.t, health))
 
     def ok(self):
         return True

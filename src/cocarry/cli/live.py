@@ -23,7 +23,8 @@ def live(
     ),
     infer: bool = typer.Option(False, "--infer", help="Infer unpressed intentions."),
 ) -> None:
-    """Run the PIA cycle as a ROS 1 node at a fixed rate (Ctrl-C stops it, braking)."""
+    """Run the PIA cycle as a ROS 2 (or ROS 1) node at a fixed rate (Ctrl-C stops it,
+    braking)."""
     from cocarry.live.runner import LiveRunner
     from cocarry.live.session import live_session
 
@@ -33,6 +34,8 @@ def live(
         session = live_session(config, infer=infer)
     except CocarryError as err:
         fail(str(err), 2)
+    for note in getattr(session.transport, "notes", ()):
+        typer.echo(f"live: {note}", err=True)
     runner = LiveRunner(
         session.loaded,
         session.transport,
@@ -41,7 +44,8 @@ def live(
         on_tick=session.record,
     )
     typer.echo(
-        f"live: {session.loaded.scenario.name} at {session.config.rate_hz:g} Hz"
+        f"live: {session.loaded.scenario.name} at {session.config.rate_hz:g} Hz, "
+        + _where(session.config)
         + (" (dry run: nothing on cmd_vel)" if dry_run else ""),
         err=True,
     )
@@ -50,6 +54,8 @@ def live(
     except KeyboardInterrupt:
         runner.stop()
         stats = runner.stats
+    except CocarryError as err:  # e.g. no /clock under use_sim_time
+        fail(str(err), 2)
     summary = stats.summary()
     if out is not None:
         session.write(out, summary, runner.buffer.counts)
@@ -58,6 +64,16 @@ def live(
         f"p99 {summary['jitter_p99_ms']:.2f} ms, {summary['overruns']} overruns, "
         f"{summary['safe_stop_ticks']} ticks in a safe stop"
     )
+
+
+def _where(config) -> str:
+    """Which ROS and how far it reaches, for the first line."""
+    if config.ros == 1:
+        return f"ROS 1 (master {config.master_uri or 'from $ROS_MASTER_URI'}, host {config.host})"
+    r = config.ros2
+    reach = "this machine only" if r.network == "localhost" else "every interface"
+    clock = ", /clock" if r.use_sim_time else ""
+    return f"ROS 2 (domain {r.domain_id}, {reach}{clock})"
 
 
 @app.command("live-rig")
@@ -76,18 +92,22 @@ def live_rig(
     from cocarry.files import fresh
     from cocarry.humans.profiles import get_profile
     from cocarry.live.config import load_live_config, scenario_source
-    from cocarry.live.rig import Rig
+    from cocarry.live.rig import Rig, rig_link
     from cocarry.scenarios.loader import load_scenario
 
     check_numbers(seed=seed)
     out = out or fresh(Path("cocarry-live-rig"))
-    claim_outputs(out, files=(out / "cmd_vel.csv",))
+    claim_outputs(out, files=(out / "cmd_vel.csv", out / "rig.json"))
     try:
         cfg = load_live_config(config)
         loaded = load_scenario(scenario_source(cfg, config))
-        rig = Rig(loaded, get_profile(human), seed, cfg, kill_wrench_at=kill_wrench_at)
+        profile = get_profile(human)
+        link = rig_link(cfg)
     except CocarryError as err:
         fail(str(err), 2)
+    for note in getattr(link, "notes", ()):
+        typer.echo(f"live-rig: {note}", err=True)
+    rig = Rig(loaded, profile, seed, cfg, link, kill_wrench_at=kill_wrench_at)
     try:
         result = rig.run()
         rig.write(result, out)
@@ -95,9 +115,10 @@ def live_rig(
         fail(str(err), 2)
     finally:
         rig.close()
-    m = result.metrics
+    m, latency = result.metrics, rig.latency()
     typer.echo(
         f"live-rig {loaded.scenario.name} · {human} · seed {seed}: "
         f"{'success' if m['success'] else 'no success'} ({m['end_reason']}) in "
-        f"{m['time_s']:.1f} s → {out}"
+        f"{m['time_s']:.1f} s; input to command: median {latency['median_ms']:.1f} ms, "
+        f"p99 {latency['p99_ms']:.1f} ms → {out}"
     )

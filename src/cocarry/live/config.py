@@ -2,9 +2,16 @@
 
 scenario: paper1              # map, goal and parameters: a built-in id or a scenario file
 rate_hz: 100                  # the control loop's rate
+ros: 2                        # 2: a ROS 2 node (rclpy, the ros2 extra); 1 (the default): ROS 1
+ros2:                         # ROS 2 only
+  domain_id: 0                # the DDS domain: this one, whatever $ROS_DOMAIN_ID says
+  network: localhost          # localhost: DDS on 127.0.0.1 and shared memory only;
+                              # lan: every interface (the robot's network, trusted only)
+  use_sim_time: false         # true: the node's clock is /clock (a simulator, a bag)
+  cmd_vel_stamped: false      # true: cmd_vel as geometry_msgs/TwistStamped
 master_uri: http://127.0.0.1:11311   # ROS 1 master (default: $ROS_MASTER_URI or this)
-host: 127.0.0.1               # the node's address: its servers listen on loopback only, whatever
-                              # ROS_HOSTNAME / ROS_IP say; another address makes rospy
+host: 127.0.0.1               # ROS 1: the node's address: its servers listen on loopback only,
+                              # whatever ROS_HOSTNAME / ROS_IP say; another address makes rospy
                               # listen on every interface (only say so on a trusted network)
 topics:                       # every key optional; these are the defaults
   wrench: /wrist_ft           # geometry_msgs/WrenchStamped, in the sensor frame
@@ -19,6 +26,7 @@ topics:                       # every key optional; these are the defaults
   formation: /cocarry/formation   # std_msgs/String: side_by_side | in_line, published
   state: /cocarry/state       # std_msgs/String (JSON: roles, intentions, i_im, fault)
   markers: /cocarry/markers   # visualization_msgs/MarkerArray: F_E, f_h, F_Des arrows
+  diagnostics: /diagnostics   # diagnostic_msgs/DiagnosticArray at 1 Hz (ROS 2)
 frames: {map: map, base: base_link}
 use_map_topic: false          # true: obstacles from the first /map message
 """
@@ -27,6 +35,7 @@ from __future__ import annotations
 
 import difflib
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
@@ -55,6 +64,14 @@ class LiveTopics(_Strict):
     formation: str = "/cocarry/formation"
     state: str = "/cocarry/state"
     markers: str = "/cocarry/markers"
+    diagnostics: str = "/diagnostics"
+
+
+class Ros2Settings(_Strict):
+    domain_id: int = Field(0, ge=0, le=232)
+    network: Literal["localhost", "lan"] = "localhost"
+    use_sim_time: bool = False
+    cmd_vel_stamped: bool = False
 
 
 class LiveFrames(_Strict):
@@ -65,6 +82,8 @@ class LiveFrames(_Strict):
 class LiveConfig(_Strict):
     scenario: str = "paper1"
     rate_hz: float = Field(100.0, gt=0, le=1000)
+    ros: Literal[1, 2] = 1
+    ros2: Ros2Settings = Ros2Settings()
     master_uri: str | None = None
     host: str = Field("127.0.0.1", min_length=1, pattern=r"^[A-Za-z0-9.\-:]+$")
     topics: LiveTopics = LiveTopics()

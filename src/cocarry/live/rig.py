@@ -2,13 +2,19 @@
 
 It stands where a robot would: each control period it lets the simulated person act,
 publishes what the robot's sensors read (wrench, poses, odometry, the arm's yaw, the
-handle's buttons) stamped with the ROS clock, and moves the world under the last
+handle's buttons) stamped with the middleware's clock, and moves the world under the last
 ``cmd_vel`` (and grasp) the bridge sent — nothing if none has come. The bridge's state
 messages carry its cycle's per-tick record; the rig joins them to its own physical
 record, so the episode it writes (``episode.json``, ``trace.csv``, ``trajectory.png``)
-has the same fields as ``cocarry simulate``'s, and ``cmd_vel.csv`` holds every command
-as received. ``kill_wrench_at`` stops the wrench publisher at that simulated time, as
-if its driver died.
+has the same fields as ``cocarry simulate``'s, ``cmd_vel.csv`` holds every command as
+received, and ``rig.json`` the loop's input-to-command latency: from the rig publishing a
+wrench to the first state of the bridge that used it (published right after its command).
+``kill_wrench_at`` stops the wrench publisher at that simulated time, as if its driver died.
+
+The middleware is a :class:`RigLink`: ``cocarry.live.ros1.Ros1RigLink`` or
+``cocarry.live.ros2.Ros2RigLink``. With ROS 2's ``use_sim_time`` the rig's clock is
+``/clock``: the seconds since the rig began while it waits for the bridge, then that wait
+plus the episode's simulated time.
 """
 
 from __future__ import annotations
@@ -16,19 +22,21 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
+
+import numpy as np
 
 from cocarry.events import parse
 from cocarry.experiments.episode import Episode, EpisodeResult
 from cocarry.experiments.outputs import write_episode
 from cocarry.files import write_atomic
 from cocarry.humans.profiles import HumanProfile
+from cocarry.live import messages
 from cocarry.live.config import LiveConfig
-from cocarry.live.ros1 import init_node
 from cocarry.scenarios.loader import LoadedScenario
 from cocarry.types import Command, Formation
 
@@ -47,12 +55,31 @@ class _BridgeRow:
         return dict(self._row)
 
 
-def _quaternion(yaw: float) -> tuple[float, float, float, float]:
-    return 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)
+MessageMaker = Callable[[dict, Any], Any]  # (message classes, stamp) → message
+
+
+class RigLink(Protocol):
+    """What a middleware gives the rig."""
+
+    def start(self, rig: Rig) -> None:
+        """Deliver the bridge's messages to ``rig.on_command``, ``on_formation``, ``on_state``."""
+
+    def publish_map(self, grid: Any) -> None:
+        """Serve the scenario's map (latched / transient-local)."""
+
+    def publish_inputs(self, inputs: dict[str, MessageMaker], clock_s: float) -> float:
+        """Publish the sensors' messages, stamped now (``clock_s`` under simulated time);
+        the stamp in seconds, as the bridge will read it."""
+
+    def stop_wrench(self) -> None:
+        """The wrench publisher goes away, as a dead driver's does."""
+
+    def close(self) -> None:
+        """Leave the middleware."""
 
 
 class Rig:
-    """One episode of the simulated world, served over ROS 1 (module doc)."""
+    """One episode of the simulated world, served over a :class:`RigLink` (module doc)."""
 
     def __init__(
         self,
@@ -60,144 +87,120 @@ class Rig:
         profile: HumanProfile,
         seed: int,
         config: LiveConfig,
+        link: RigLink,
         kill_wrench_at: float | None = None,
     ) -> None:
         self.loaded = loaded
         self.config = config
+        self.link = link
         self.kill_wrench_at = kill_wrench_at
         self.episode = Episode(loaded, profile, seed)
-        self.m = init_node("cocarry_rig", config.master_uri, host=config.host)
-        rospy = self.m["rospy"]
-        self.rospy = rospy
-        t = config.topics
-        m = self.m
-        self._pubs = {
-            "wrench": rospy.Publisher(t.wrench, m["WrenchStamped"], queue_size=10),
-            "robot_pose": rospy.Publisher(t.robot_pose, m["PoseStamped"], queue_size=10),
-            "odom": rospy.Publisher(t.odom, m["Odometry"], queue_size=10),
-            "human_pose": rospy.Publisher(t.human_pose, m["PoseStamped"], queue_size=10),
-            "handle_pose": rospy.Publisher(t.handle_pose, m["PoseStamped"], queue_size=10),
-            "arm_yaw": rospy.Publisher(t.arm_yaw, m["Float64"], queue_size=10),
-            "joy": rospy.Publisher(t.joy, m["Joy"], queue_size=10),
-        }
-        self._map = rospy.Publisher(t.map, m["OccupancyGrid"], queue_size=1, latch=True)
         self._lock = threading.Lock()
         self._command = Command(0.0, 0.0, loaded.formation)
         self._formation = loaded.formation
         self._bridge_row: dict[str, Any] | None = None
         self._bridge_events: list[str] = []
         self.received: list[tuple[float, float, float, float]] = []  # wall, sim t, v, omega
-        self._subs = [
-            rospy.Subscriber(t.cmd_vel, m["Twist"], self._on_cmd, queue_size=50),
-            rospy.Subscriber(t.formation, m["String"], self._on_formation, queue_size=10),
-            rospy.Subscriber(t.state, m["String"], self._on_state, queue_size=50),
-        ]
+        self._sent: dict[float, float] = {}  # wrench stamp (s) → when published (monotonic)
+        self.latency_ms: list[float] = []
+        self._began = time.monotonic()
+        self._waited: float | None = None  # s waited for the bridge (the clock's offset)
+        link.start(self)
 
-    # --- from the bridge ------------------------------------------------------------------
+    # --- from the bridge (the link's threads) ---------------------------------------------
 
-    def _on_cmd(self, msg) -> None:
+    def on_command(self, v: float, omega: float) -> None:
         with self._lock:
-            self._command = Command(msg.linear.x, msg.angular.z, self._formation)
-            self.received.append((time.time(), self.episode.state.t, msg.linear.x, msg.angular.z))
+            self._command = Command(v, omega, self._formation)
+            self.received.append((time.time(), self.episode.state.t, v, omega))
 
-    def _on_formation(self, msg) -> None:
+    def on_formation(self, text: str) -> None:
         try:
-            formation = Formation(msg.data)
+            formation = Formation(text)
         except ValueError:
             return
         with self._lock:
             self._formation = formation
             self._command = Command(self._command.v, self._command.omega, formation)
 
-    def _on_state(self, msg) -> None:
+    def on_state(self, text: str) -> None:
         try:
-            data = json.loads(msg.data)
+            data = json.loads(text)
         except ValueError:
             return
+        arrived = time.monotonic()
         row = data.get("row")
         with self._lock:
             if isinstance(row, dict):
                 self._bridge_row = row
             self._bridge_events.extend(data.get("events", []))
+            stamp = data.get("wrench_stamp")
+            sent = self._sent.pop(stamp, None)
+            if sent is not None:  # the first state from this wrench: the loop's latency
+                self.latency_ms.append((arrived - sent) * 1e3)
+                for older in [s for s in self._sent if s < stamp]:  # never to be used
+                    del self._sent[older]
 
     # --- to the bridge --------------------------------------------------------------------
 
-    def _header(self, msg, stamp, frame: str) -> None:
-        msg.header.stamp = stamp
-        msg.header.frame_id = frame
-
     def _publish_inputs(self, p, state) -> None:
-        m, rospy = self.m, self.rospy
-        stamp = rospy.Time.now()
         frames = self.config.frames
-        if self.kill_wrench_at is None or state.t < self.kill_wrench_at:
-            w = m["WrenchStamped"]()
-            self._header(w, stamp, "wrist_ft_link")
-            w.wrench.force.x, w.wrench.force.y, w.wrench.torque.z = (
-                p.wrench.fx,
-                p.wrench.fy,
-                p.wrench.tz,
-            )
-            self._pubs["wrench"].publish(w)
-        elif "wrench" in self._pubs:
-            self._pubs.pop("wrench").unregister()  # the wrench driver dies
-        for name, (x, y, yaw) in (
-            ("robot_pose", (p.robot.x, p.robot.y, p.robot.theta)),
-            ("human_pose", (p.human.x, p.human.y, 0.0)),
-            ("handle_pose", (state.handle[0], state.handle[1], 0.0)),
-        ):
-            pose = m["PoseStamped"]()
-            self._header(pose, stamp, frames.map)
-            pose.pose.position.x, pose.pose.position.y = x, y
-            q = _quaternion(yaw)
-            o = pose.pose.orientation
-            o.x, o.y, o.z, o.w = q
-            self._pubs[name].publish(pose)
-        odom = m["Odometry"]()
-        self._header(odom, stamp, frames.map)
-        odom.child_frame_id = frames.base
-        odom.twist.twist.linear.x = p.robot_twist.v
-        odom.twist.twist.angular.z = p.robot_twist.omega
-        self._pubs["odom"].publish(odom)
-        self._pubs["arm_yaw"].publish(m["Float64"](data=p.sensor_yaw))
-        joy = m["Joy"]()
-        self._header(joy, stamp, frames.base)
-        joy.buttons = [1 if b else 0 for b in p.buttons]
-        self._pubs["joy"].publish(joy)
+        inputs: dict[str, MessageMaker] = {
+            "robot_pose": lambda m, st: messages.pose(
+                m, st, frames.map, p.robot.x, p.robot.y, p.robot.theta
+            ),
+            "human_pose": lambda m, st: messages.pose(m, st, frames.map, p.human.x, p.human.y),
+            "handle_pose": lambda m, st: messages.pose(
+                m, st, frames.map, state.handle[0], state.handle[1]
+            ),
+            "odom": lambda m, st: messages.odometry(m, st, frames.map, frames.base, p.robot_twist),
+            "arm_yaw": lambda m, st: m["Float64"](data=float(p.sensor_yaw)),
+            "joy": lambda m, st: messages.joy(m, st, frames.base, p.buttons),
+        }
+        alive = self.kill_wrench_at is None or state.t < self.kill_wrench_at
+        if alive:
+            inputs["wrench"] = lambda m, st: messages.wrench(m, st, "wrist_ft_link", p.wrench)
+        else:
+            self.link.stop_wrench()
+        stamp_s = self.link.publish_inputs(inputs, self._clock(state.t))
+        if alive:
+            with self._lock:
+                self._sent[stamp_s] = time.monotonic()
 
-    def _publish_map(self) -> None:
-        grid = self.loaded.grid
-        msg = self.m["OccupancyGrid"]()
-        self._header(msg, self.rospy.Time.now(), self.config.frames.map)
-        rows, cols = grid.shape
-        msg.info.resolution = grid.resolution_m
-        msg.info.width, msg.info.height = cols, rows
-        msg.info.origin.position.x, msg.info.origin.position.y = grid.x0, grid.y0
-        msg.info.origin.orientation.w = 1.0
-        msg.data = [100 if v else 0 for v in grid.occupied.ravel().tolist()]
-        self._map.publish(msg)
+    def _clock(self, sim_t: float) -> float:
+        """The rig's clock (s): while it waits for the bridge, the time since it began;
+        then that wait plus the simulated time (module doc)."""
+        if self._waited is None:
+            return time.monotonic() - self._began
+        return self._waited + sim_t
 
     # --- the episode ----------------------------------------------------------------------
 
-    def wait_for_bridge(self, timeout_s: float = 20.0) -> None:
+    def wait_for_bridge(self, timeout_s: float = 30.0) -> None:
         """Publish inputs until the bridge answers with a state (it needs them to start)."""
         ep = self.episode
         deadline = time.monotonic() + timeout_s
         p = self._first = ep.perceive()  # the world holds still until the bridge is there
         while self._bridge_row is None or self._bridge_row.get("fault"):
             if time.monotonic() > deadline:
-                raise TimeoutError("the bridge did not answer within the time allowed")
+                raise TimeoutError(
+                    f"the bridge did not answer within {timeout_s:.0f} s (is `cocarry live` "
+                    "running with the same configuration?)"
+                )
             self._publish_inputs(p, ep.state)
             time.sleep(0.01)
         with self._lock:
             self._bridge_events.clear()
+            self._sent.clear()
+            self.latency_ms.clear()
+        self._waited = time.monotonic() - self._began
 
     def run(self, progress=None) -> EpisodeResult:
         """The episode in real time, the bridge deciding; the result as ``simulate``'s."""
         ep = self.episode
         s = self.loaded.scenario
         dt = self.loaded.sim_params.dt
-        self._publish_map()
+        self.link.publish_map(self.loaded.grid)
         self.wait_for_bridge()
         start = time.monotonic()
         while True:
@@ -220,6 +223,16 @@ class Rig:
         result.metrics["live"] = True
         return result
 
+    def latency(self) -> dict[str, float | int]:
+        """The input-to-command latency (ms): median, p99, max and how many were measured."""
+        a = np.asarray(self.latency_ms) if self.latency_ms else np.zeros(1)
+        return {
+            "median_ms": float(np.median(a)),
+            "p99_ms": float(np.percentile(a, 99)),
+            "max_ms": float(a.max()),
+            "measured": len(self.latency_ms),
+        }
+
     def write(self, result: EpisodeResult, out: Path) -> None:
         write_episode(result, self.loaded, out)
         buffer = io.StringIO()
@@ -227,8 +240,19 @@ class Rig:
         writer.writerow(["wall_s", "t", "v", "omega"])
         writer.writerows(self.received)
         write_atomic(out / "cmd_vel.csv", buffer.getvalue().encode())
+        data = {"ros": self.config.ros, "input_to_command": self.latency()}
+        write_atomic(out / "rig.json", (json.dumps(data, indent=2) + "\n").encode())
 
     def close(self) -> None:
-        for sub in self._subs:
-            sub.unregister()
-        self.rospy.signal_shutdown("rig done")
+        self.link.close()
+
+
+def rig_link(config: LiveConfig) -> RigLink:
+    """The rig's side of the configuration's ROS (1 or 2)."""
+    if config.ros == 2:
+        from cocarry.live.ros2 import Ros2RigLink
+
+        return Ros2RigLink(config)
+    from cocarry.live.ros1 import Ros1RigLink
+
+    return Ros1RigLink(config)

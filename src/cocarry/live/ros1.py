@@ -8,11 +8,17 @@ importable otherwise (so the environment's own packages still win). The node's s
 listen on the configuration's ``host``, 127.0.0.1 unless it says otherwise: rospy reads
 ``ROS_HOSTNAME`` before ``ROS_IP``, so both are set for the node, whatever the environment
 held.
+
+ROS 2's wheels (the ``ros2`` extra) install message packages of the same names
+(``std_msgs``, ``geometry_msgs``, ``rosgraph_msgs``, …) into the environment; a process that
+uses ROS 1 takes those from Debian's folder instead (:class:`_DebianMessages`). One process
+holds one ROS: the bridge and the rig are separate processes.
 """
 
 from __future__ import annotations
 
-import json
+import importlib.abc
+import importlib.machinery
 import math
 import os
 import sys
@@ -22,9 +28,22 @@ from pathlib import Path
 from typing import Any
 
 from cocarry.errors import CocarryError
+from cocarry.live import messages
 from cocarry.live.config import LiveTopics, master_uri_problem
+from cocarry.live.messages import twist_of, yaw_of
 from cocarry.live.runner import InputBuffer
 from cocarry.types import Command, Formation
+
+# what the rig publishes, by the configuration's topic name: the message type
+RIG_INPUTS = {
+    "wrench": "WrenchStamped",
+    "robot_pose": "PoseStamped",
+    "human_pose": "PoseStamped",
+    "handle_pose": "PoseStamped",
+    "odom": "Odometry",
+    "arm_yaw": "Float64",
+    "joy": "Joy",
+}
 
 DIST_PACKAGES = "/usr/lib/python3/dist-packages"
 INSTALL = (
@@ -37,6 +56,33 @@ class RosUnavailableError(CocarryError):
     """rospy or the message packages cannot be imported, or the master cannot be reached."""
 
 
+class _DebianMessages(importlib.abc.MetaPathFinder):
+    """Finds a message package (``*_msgs``, ``*_srvs``) in Debian's folder first, where
+    ROS 1 keeps its own, before a ROS 2 package of the same name in the environment."""
+
+    def find_spec(self, fullname, path, target=None):
+        if "." in fullname or not fullname.endswith(("_msgs", "_srvs")):
+            return None
+        if not Path(DIST_PACKAGES, fullname).is_dir():
+            return None
+        return importlib.machinery.PathFinder.find_spec(fullname, [DIST_PACKAGES])
+
+
+def _debian_messages_first() -> None:
+    """Put :class:`_DebianMessages` first on the import path (once); refuse if a ROS 2
+    message package is already loaded in this process."""
+    if not any(isinstance(f, _DebianMessages) for f in sys.meta_path):
+        sys.meta_path.insert(0, _DebianMessages())
+    for name, module in list(sys.modules.items()):
+        where = getattr(module, "__file__", None) or DIST_PACKAGES
+        shared = name.endswith(("_msgs", "_srvs")) and Path(DIST_PACKAGES, name).is_dir()
+        if shared and "." not in name and not where.startswith(DIST_PACKAGES):
+            raise RosUnavailableError(
+                f"ROS 2's {name} is already loaded in this process ({where}): "
+                "ROS 1 runs in a process of its own"
+            )
+
+
 def ros1(host: str = "127.0.0.1") -> dict[str, Any]:
     """rospy and the message classes the bridge uses (``RosUnavailableError`` if absent);
     the node's servers will listen on ``host``."""
@@ -44,6 +90,8 @@ def ros1(host: str = "127.0.0.1") -> dict[str, Any]:
     # loopback, anything else every interface. Neither may come from the environment.
     os.environ["ROS_HOSTNAME"] = host
     os.environ["ROS_IP"] = host
+    if Path(DIST_PACKAGES).is_dir():
+        _debian_messages_first()
     try:
         import rospy
     except ImportError:
@@ -51,7 +99,7 @@ def ros1(host: str = "127.0.0.1") -> dict[str, Any]:
             sys.path.append(DIST_PACKAGES)
     try:
         import rospy
-        from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
+        from geometry_msgs.msg import Point, PoseStamped, Twist, WrenchStamped
         from nav_msgs.msg import OccupancyGrid, Odometry
         from sensor_msgs.msg import Joy
         from std_msgs.msg import Float64, String
@@ -60,6 +108,7 @@ def ros1(host: str = "127.0.0.1") -> dict[str, Any]:
         raise RosUnavailableError(f"ROS 1 is not installed ({err}): {INSTALL}") from None
     return {
         "rospy": rospy,
+        "Point": Point,
         "PoseStamped": PoseStamped,
         "Twist": Twist,
         "WrenchStamped": WrenchStamped,
@@ -71,10 +120,6 @@ def ros1(host: str = "127.0.0.1") -> dict[str, Any]:
         "Marker": Marker,
         "MarkerArray": MarkerArray,
     }
-
-
-def yaw_of(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def init_node(
@@ -145,24 +190,26 @@ class Ros1Transport:
                 msg.header.stamp.to_sec(), p.position.x, p.position.y, yaw_of(p.orientation)
             )
 
-        def odom(msg):
-            tw = msg.twist.twist
-            buffer.set_twist(tw.linear.x, tw.angular.z)
-
         def human(msg):
             p = msg.pose.position
             buffer.set_human_pose(msg.header.stamp.to_sec(), p.x, p.y)
 
-        def handle(msg):
-            p = msg.pose.position
-            buffer.set_handle(p.x, p.y)
-
         self._subs = [
             rospy.Subscriber(t.wrench, m["WrenchStamped"], wrench, queue_size=10),
             rospy.Subscriber(t.robot_pose, m["PoseStamped"], robot, queue_size=10),
-            rospy.Subscriber(t.odom, m["Odometry"], odom, queue_size=10),
+            rospy.Subscriber(
+                t.odom,
+                m["Odometry"],
+                lambda msg: buffer.set_twist(*twist_of(msg.twist)),
+                queue_size=10,
+            ),
             rospy.Subscriber(t.human_pose, m["PoseStamped"], human, queue_size=10),
-            rospy.Subscriber(t.handle_pose, m["PoseStamped"], handle, queue_size=10),
+            rospy.Subscriber(
+                t.handle_pose,
+                m["PoseStamped"],
+                lambda msg: buffer.set_handle(msg.pose.position.x, msg.pose.position.y),
+                queue_size=10,
+            ),
             rospy.Subscriber(t.arm_yaw, m["Float64"], lambda msg: buffer.set_arm_yaw(msg.data)),
             rospy.Subscriber(
                 t.joy, m["Joy"], lambda msg: buffer.set_buttons(tuple(b != 0 for b in msg.buttons))
@@ -176,60 +223,21 @@ class Ros1Transport:
         return not self.rospy.is_shutdown()
 
     def publish_command(self, command: Command) -> None:
-        msg = self.m["Twist"]()
-        msg.linear.x = command.v
-        msg.angular.z = command.omega
-        self._cmd.publish(msg)
+        self._cmd.publish(messages.velocity(self.m, command, False, None, self.frames.base))
         if command.formation is not self._last_formation:
             self._formation.publish(self.m["String"](data=command.formation.value))
             self._last_formation = command.formation
 
-    def publish_state(self, command: Command, info) -> None:
+    def publish_state(self, command: Command, info, wrench_stamp: float) -> None:
         self._tick += 1
-        state = {
-            "row": info.row(),
-            "t": info.t,
-            "role_human": info.roles.human.value,
-            "role_robot": info.roles.robot.value,
-            "i_im": info.i_im,
-            "intentions": [i.kind.value for i in info.intentions],
-            "inferred": [i.kind.value for i in info.intentions if i.inferred],
-            "fault": info.fault,
-            "reason": command.reason,
-            "events": [e.text for e in info.events],
-            "v": command.v,
-            "omega": command.omega,
-        }
-        self._state.publish(self.m["String"](data=json.dumps(state)))
+        text = messages.state_text(command, info, _finite_or_none(wrench_stamp))
+        self._state.publish(self.m["String"](data=text))
         if self._tick % 10 == 0:  # the arrows at 10 Hz are plenty for a viewer
-            self._markers.publish(self._arrows(info))
+            stamp = self.rospy.Time.now()
+            self._markers.publish(messages.force_arrows(self.m, stamp, self.frames.base, info))
 
-    def _arrows(self, info) -> Any:
-        """F_E, f_h and F_Des as arrows in the base frame (1 m = 60 N), at waist height."""
-        from geometry_msgs.msg import Point
-
-        Marker = self.m["Marker"]
-        out = self.m["MarkerArray"]()
-        stamp = self.rospy.Time.now()
-        for k, (f, rgb) in enumerate(
-            (
-                (info.f_env, (0.12, 0.47, 0.71)),
-                (info.f_h, (0.89, 0.1, 0.11)),
-                (info.f_des, (0.2, 0.63, 0.17)),
-            )
-        ):
-            marker = Marker()
-            marker.header.frame_id = self.frames.base
-            marker.header.stamp = stamp
-            marker.ns = "cocarry_forces"
-            marker.id = k
-            marker.type = Marker.ARROW
-            marker.action = Marker.ADD
-            marker.scale.x, marker.scale.y, marker.scale.z = 0.03, 0.06, 0.08
-            marker.color.r, marker.color.g, marker.color.b, marker.color.a = (*rgb, 1.0)
-            marker.points = [Point(x=0.0, y=0.0, z=0.9), Point(x=f[0] / 60.0, y=f[1] / 60.0, z=0.9)]
-            out.markers.append(marker)
-        return out
+    def publish_health(self, health) -> None:
+        """ROS 1: the loop's health goes to ``live.json`` only (no ``/diagnostics``)."""
 
     def wait_map(self, timeout_s: float = 10.0) -> Any:
         """The first OccupancyGrid on the map topic (for ``use_map_topic``)."""
@@ -246,3 +254,59 @@ class Ros1Transport:
         for sub in self._subs:
             sub.unregister()
         self._subs = []
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+class Ros1RigLink:
+    """The loop-back rig's side of ROS 1: the robot's sensors out, the bridge's commands in."""
+
+    def __init__(self, config: Any) -> None:
+        self.config = config
+        self.m = init_node("cocarry_rig", config.master_uri, host=config.host)
+        rospy, m, t = self.m["rospy"], self.m, config.topics
+        self.rospy = rospy
+        self._pubs = {
+            name: rospy.Publisher(getattr(t, name), m[kind], queue_size=10)
+            for name, kind in RIG_INPUTS.items()
+        }
+        self._map = rospy.Publisher(t.map, m["OccupancyGrid"], queue_size=1, latch=True)
+        self._subs: list[Any] = []
+
+    def start(self, rig: Any) -> None:
+        """Deliver the bridge's commands, grasp and state to ``rig``."""
+        rospy, m, t = self.rospy, self.m, self.config.topics
+        self._subs = [
+            rospy.Subscriber(
+                t.cmd_vel, m["Twist"], lambda msg: rig.on_command(*twist_of(msg)), queue_size=50
+            ),
+            rospy.Subscriber(
+                t.formation, m["String"], lambda msg: rig.on_formation(msg.data), queue_size=10
+            ),
+            rospy.Subscriber(
+                t.state, m["String"], lambda msg: rig.on_state(msg.data), queue_size=50
+            ),
+        ]
+
+    def publish_map(self, grid: Any) -> None:
+        stamp = self.rospy.Time.now()
+        self._map.publish(messages.occupancy_grid(self.m, stamp, self.config.frames.map, grid))
+
+    def publish_inputs(self, inputs: dict[str, Any], sim_t: float) -> float:
+        """Publish each of ``inputs`` (name → message maker of a stamp); the stamp's seconds."""
+        stamp = self.rospy.Time.now()
+        for name, make in inputs.items():
+            if name in self._pubs:
+                self._pubs[name].publish(make(self.m, stamp))
+        return stamp.to_sec()
+
+    def stop_wrench(self) -> None:
+        if "wrench" in self._pubs:
+            self._pubs.pop("wrench").unregister()  # the wrench driver dies
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.unregister()
+        self.rospy.signal_shutdown("rig done")

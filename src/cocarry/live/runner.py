@@ -5,7 +5,10 @@ time stamps (an input never received is missing: the cycle stops the robot), ste
 :class:`PIACycle` — whose watchdog stops the robot within its limits when the wrench or
 the poses go stale, and whose limits bound every command exactly as in simulation — and
 publishes the command (not with ``dry_run``) and its state. It measures its own loop:
-``jitter`` is how late each tick starts against its schedule.
+``jitter`` is how late each tick starts against its schedule, ``period`` the time from one
+tick's start to the next; once a second it hands the transport a :class:`LoopHealth`
+(ROS 2 publishes it as ``/diagnostics``). A clock that does not advance (``/clock`` of a
+paused simulator) is not ticked on: the tick waits for time to move.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from cocarry.scenarios.loader import LoadedScenario
 from cocarry.types import Command, Perception, Pose2D, Twist2D, Wrench2D
 
 _NAN = math.nan
+INPUTS = ("wrench", "robot_pose", "human_pose", "odom", "arm_yaw", "handle_pose", "joy")
 
 
 class InputBuffer:
@@ -43,9 +47,19 @@ class InputBuffer:
         self.arm_yaw = _NAN
         self.buttons: tuple[bool, ...] = ()
         self.counts: dict[str, int] = {}
+        self.arrived: dict[str, float] = {}  # input → when its last message came (monotonic)
 
     def _count(self, name: str) -> None:
         self.counts[name] = self.counts.get(name, 0) + 1
+        self.arrived[name] = time.monotonic()
+
+    def ages(self) -> dict[str, float | None]:
+        """Seconds since each input's last message arrived (None: never)."""
+        now = time.monotonic()
+        with self._lock:
+            return {
+                name: now - self.arrived[name] if name in self.arrived else None for name in INPUTS
+            }
 
     def set_wrench(self, stamp: float, fx: float, fy: float, tz: float) -> None:
         with self._lock:
@@ -70,10 +84,12 @@ class InputBuffer:
     def set_handle(self, x: float, y: float) -> None:
         with self._lock:
             self.handle = (x, y)
+            self._count("handle_pose")
 
     def set_arm_yaw(self, yaw: float) -> None:
         with self._lock:
             self.arm_yaw = yaw
+            self._count("arm_yaw")
 
     def set_buttons(self, buttons: tuple[bool, ...]) -> None:
         with self._lock:
@@ -111,8 +127,12 @@ class Transport(Protocol):
     def publish_command(self, command: Command) -> None:
         """Send the base command (and the grasp the arm should hold)."""
 
-    def publish_state(self, command: Command, info: CycleInfo) -> None:
-        """Send roles, intentions and forces for people and tools to see."""
+    def publish_state(self, command: Command, info: CycleInfo, wrench_stamp: float) -> None:
+        """Send roles, intentions and forces for people and tools to see (and the stamp of
+        the wrench the tick used)."""
+
+    def publish_health(self, health: LoopHealth) -> None:
+        """Send how the loop keeps up and how old each input is (once a second)."""
 
     def ok(self) -> bool:
         """False once the middleware is shutting down."""
@@ -121,30 +141,59 @@ class Transport(Protocol):
         """Stop delivering and publishing."""
 
 
+def _percentiles(values: list[float]) -> tuple[float, float]:
+    """Median and 99th percentile (0 of nothing)."""
+    a = np.asarray(values) if values else np.zeros(1)
+    return float(np.median(a)), float(np.percentile(a, 99))
+
+
 @dataclass
 class LoopStats:
-    """How the loop kept its rate: per tick lateness (ms), overruns, safe stops."""
+    """How the loop kept its rate: per tick lateness, period and step (ms), overruns (ticks
+    more than a period behind), safe stops, and ticks waited for a clock that stood still."""
 
     rate_hz: float
     lateness_ms: list[float] = field(default_factory=list)
     step_ms: list[float] = field(default_factory=list)
+    period_ms: list[float] = field(default_factory=list)
     overruns: int = 0
     safe_stop_ticks: int = 0
+    clock_waits: int = 0
 
     def summary(self) -> dict[str, float | int]:
-        late = np.asarray(self.lateness_ms) if self.lateness_ms else np.zeros(1)
-        step = np.asarray(self.step_ms) if self.step_ms else np.zeros(1)
+        late_median, late_p99 = _percentiles(self.lateness_ms)
+        step_median, step_p99 = _percentiles(self.step_ms)
+        period_median, period_p99 = _percentiles(self.period_ms)
         return {
             "rate_hz": self.rate_hz,
             "ticks": len(self.lateness_ms),
-            "jitter_median_ms": float(np.median(late)),
-            "jitter_p99_ms": float(np.percentile(late, 99)),
-            "jitter_max_ms": float(late.max()),
-            "step_median_ms": float(np.median(step)),
-            "step_p99_ms": float(np.percentile(step, 99)),
+            "jitter_median_ms": late_median,
+            "jitter_p99_ms": late_p99,
+            "jitter_max_ms": max(self.lateness_ms, default=0.0),
+            "period_median_ms": period_median,
+            "period_p99_ms": period_p99,
+            "step_median_ms": step_median,
+            "step_p99_ms": step_p99,
             "overruns": self.overruns,
             "safe_stop_ticks": self.safe_stop_ticks,
+            "clock_waits": self.clock_waits,
         }
+
+
+@dataclass(frozen=True)
+class LoopHealth:
+    """The loop over the last second, for a lab's diagnostics: what it achieved, how late,
+    how old each input is, and why it stops the robot (``fault``, empty when it does not)."""
+
+    rate_hz: float  # the configured rate
+    achieved_hz: float  # ticks in the last second
+    late_ticks: int  # of those, more than a period behind their schedule
+    jitter_p99_ms: float
+    step_p99_ms: float
+    input_age_s: dict[str, float | None]  # since each input's last message (None: never)
+    fault: str
+    safe_stop_ticks: int  # since the start
+    ticks: int  # since the start
 
 
 class LiveRunner:
@@ -172,16 +221,36 @@ class LiveRunner:
         self.buffer = InputBuffer()
         self.stats = LoopStats(rate_hz)
         self._stop = threading.Event()
+        self._fault = "no tick yet"
+        self._second: list[float] = []  # the lateness (ms) of this second's ticks
+
+    def health(self) -> LoopHealth:
+        """The loop over the last second (see :class:`LoopHealth`)."""
+        s, second = self.stats, self._second
+        period_ms = 1e3 / self.rate_hz
+        return LoopHealth(
+            rate_hz=self.rate_hz,
+            achieved_hz=float(len(second)),
+            late_ticks=sum(1 for late_ms in second if late_ms > period_ms),
+            jitter_p99_ms=_percentiles(second)[1],
+            step_p99_ms=_percentiles(s.step_ms[-len(second) :] if second else [])[1],
+            input_age_s=self.buffer.ages(),
+            fault=self._fault,
+            safe_stop_ticks=s.safe_stop_ticks,
+            ticks=len(s.lateness_ms),
+        )
 
     def stop(self) -> None:
         self._stop.set()
 
     def tick(self, now: float) -> tuple[Command, CycleInfo]:
         """One tick at ``now``: perceive, decide, publish."""
-        command, info = self.cycle.step(self.buffer.perception(now))
+        perception = self.buffer.perception(now)
+        command, info = self.cycle.step(perception)
         if not self.dry_run:
             self.transport.publish_command(command)
-        self.transport.publish_state(command, info)
+        self.transport.publish_state(command, info, perception.wrench_stamp)
+        self._fault = info.fault
         if info.fault:
             self.stats.safe_stop_ticks += 1
         if self.on_tick is not None:
@@ -194,16 +263,28 @@ class LiveRunner:
         t = self.transport
         t.start(self.buffer)
         start = t.now()
-        deadline = start
+        deadline, last, next_health = start, -math.inf, start + 1.0
         try:
             while not self._stop.is_set() and t.ok():
                 now = t.now()
                 if duration_s is not None and now - start >= duration_s:
                     break
-                self.stats.lateness_ms.append(max(0.0, now - deadline) * 1e3)
+                if now <= last:  # the clock stands still (a paused /clock): wait for it
+                    self.stats.clock_waits += 1
+                    self.sleep(period)
+                    continue
+                lateness_ms = max(0.0, now - deadline) * 1e3
+                self.stats.lateness_ms.append(lateness_ms)
+                self._second.append(lateness_ms)
+                if last > -math.inf:
+                    self.stats.period_ms.append((now - last) * 1e3)
+                last = now
                 begin = time.perf_counter()
                 self.tick(now)
                 self.stats.step_ms.append((time.perf_counter() - begin) * 1e3)
+                if now >= next_health:  # once a second of the transport's clock
+                    t.publish_health(self.health())
+                    self._second, next_health = [], now + 1.0
                 deadline += period
                 after = t.now()
                 if after > deadline + period:  # fell more than a tick behind: skip, realign

@@ -68,17 +68,33 @@ class LiveSession:
         writer.writerow(["t", "v", "omega", "fault", "reason"])
         writer.writerows(self.rows)
         write_atomic(out / "live_trace.csv", buffer.getvalue().encode())
-        data = {"stats": stats, "messages": counts, "scenario": self.loaded.origin}
+        data = {
+            "ros": self.config.ros,
+            "stats": stats,
+            "messages": counts,
+            "scenario": self.loaded.origin,
+        }
         write_atomic(out / "live.json", (json.dumps(data, indent=2) + "\n").encode())
 
 
-def live_session(config_path: Path, infer: bool = False) -> LiveSession:
-    """Read the configuration, load the scenario, connect to the ROS 1 master."""
+def transport_for(config: LiveConfig) -> Any:
+    """The bridge's transport for the configuration's ROS: a ROS 2 node, or a ROS 1 node
+    talking to its master."""
+    if config.ros == 2:
+        from cocarry.live.ros2 import Ros2Transport
+
+        return Ros2Transport(config)
     from cocarry.live.ros1 import Ros1Transport
 
+    return Ros1Transport(config.topics, config.frames, config.master_uri, config.host)
+
+
+def live_session(config_path: Path, infer: bool = False) -> LiveSession:
+    """Read the configuration, load the scenario, start the node (ROS 2, or ROS 1 through
+    its master)."""
     config = load_live_config(config_path)
     loaded = load_scenario(scenario_source(config, config_path))
-    transport = Ros1Transport(config.topics, config.frames, config.master_uri, config.host)
+    transport = transport_for(config)
     if config.use_map_topic:
         loaded = scenario_with_grid(loaded, transport.wait_map())
     if infer:
