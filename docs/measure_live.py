@@ -123,7 +123,10 @@ def main() -> None:
                 print(f"round {k + 1}/{args.rounds}: {name} done", file=sys.stderr)
     finally:
         master.send_signal(signal.SIGINT)
-        master.wait(10)
+        try:
+            master.wait(10)
+        except subprocess.TimeoutExpired:
+            master.kill()
     print(
         f"| 100 Hz, paper1 × {args.rounds} | tick period median | p99 "
         "| input → command median | p99 |"

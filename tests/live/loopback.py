@@ -5,6 +5,12 @@ Tolerances against a direct ``cocarry simulate`` run of the same person and seed
 loop runs on two unsynchronised 100 Hz clocks, so commands arrive a tick or two later):
 same success, button presses and replans; time within 0.5 s; effort and peak force
 within 10 %; each role's share within 0.05.
+
+``paper3`` is a negotiation at a tie, and is held to wider bounds: the route switches once
+the person has pushed the pair across the watershed between the two ways round, and a tick
+of transport moves that moment from about 11.8 s to 14.4 s in about one run in six
+(measured: 2 of 11 loop-backs); then the time is within 3 s, the effort within 30 % and
+each role's share within 0.08 of ``simulate``'s.
 """
 
 import csv
@@ -94,17 +100,21 @@ def direct(scenario: str) -> dict:
     return run_episode(load_scenario(scenario), get_profile("volunteer1"), 0).metrics
 
 
-def assert_close(live: dict, simulated: dict) -> None:
+CLOSE = {"time_s": 0.5, "effort": 0.10, "role": 0.05}
+AT_A_TIE = {"time_s": 3.0, "effort": 0.30, "role": 0.08}  # paper3 (the module doc)
+
+
+def assert_close(live: dict, simulated: dict, bounds: dict = CLOSE) -> None:
     """The loop-back episode against ``simulate``'s (the module doc's tolerances)."""
     assert live["success"] == simulated["success"]
     assert live["button_presses"] == simulated["button_presses"]
     assert live["replans"] == simulated["replans"]
     assert live["collisions"] == simulated["collisions"] == 0
-    assert abs(live["time_s"] - simulated["time_s"]) <= 0.5
+    assert abs(live["time_s"] - simulated["time_s"]) <= bounds["time_s"]
     for key in ("human_effort_Ns", "peak_human_force_N"):
-        assert live[key] == pytest.approx(simulated[key], rel=0.10), key
+        assert live[key] == pytest.approx(simulated[key], rel=bounds["effort"]), key
     for role, share in simulated["roles"].items():
-        assert abs(live["roles"][role] - share) <= 0.05, role
+        assert abs(live["roles"][role] - share) <= bounds["role"], role
 
 
 def assert_brakes_within_the_limits(folder: Path, kill_at: float) -> None:

@@ -109,7 +109,8 @@ def test_a_half_installed_ros2_gets_one_line_that_says_what_to_install(tmp_path)
 def test_the_paper_rooms_over_ros2_match_simulate(tmp_path, scenario):
     config = _config(tmp_path, scenario)
     episode, live, measured, out = loopback.loop(tmp_path, config, dict(os.environ))
-    loopback.assert_close(episode, loopback.direct(scenario))
+    bounds = loopback.AT_A_TIE if scenario == "paper3" else loopback.CLOSE
+    loopback.assert_close(episode, loopback.direct(scenario), bounds)
     assert live["ros"] == 2 and measured["ros"] == 2
     stats = live["stats"]
     assert stats["ticks"] > 1000 and stats["period_p99_ms"] > 0.0  # measured, not judged
