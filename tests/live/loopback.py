@@ -157,6 +157,11 @@ def assert_brakes_within_the_limits(folder: Path, kill_at: float) -> None:
     v0 = slowing[0][1]
     duration = slowing[-1][0] - slowing[0][0]
     assert duration >= v0 / a_max - 0.05
+    # the bridge's first stale tick: within the watchdog's 0.1 s and one tick of the last
+    # wrench (on the clock that stamped it), give or take 5 ms of scheduling
+    last = json.loads((folder / "rig" / "rig.json").read_text())["last_wrench_stamp"]
+    first_stale = sent[stale[0]][0]
+    assert 0.1 < first_stale - last <= 0.1 + 0.01 + 0.005, first_stale - last
 
 
 def listening(pid: int) -> dict[str, set[str]]:

@@ -172,3 +172,36 @@ def test_a_malformed_master_uri_from_the_environment_is_named_before_rospy_sees_
     monkeypatch.setenv("ROS_MASTER_URI", uri)
     with pytest.raises(RosUnavailableError, match=r"ROS_MASTER_URI: .* is not a URI like http://"):
         init_node("cocarry_test", None, timeout_s=0.1)
+
+
+def _at_rest_then(paper1, goal, moving=False):
+    """A runner that ticked (at rest, or leading for 2 s), then got ``goal`` on the goal
+    topic and ticked once more: the cycle's goal and what it said."""
+    said = []
+    transport = FakeTransport(_fresh(paper1))
+    runner = _runner(paper1, transport, say=said.append)
+    runner.run(duration_s=2.0 if moving else 0.0)
+    runner.buffer.set_goal(*goal)
+    runner.tick(transport.t)
+    return runner.cycle.goal, said
+
+
+def test_a_goal_from_the_goal_topic_is_taken_at_rest(paper1):
+    goal, said = _at_rest_then(paper1, (2.0, 2.9, "map"))
+    assert goal == (2.0, 2.9) and said == ["new goal (2.00, 2.90)"]
+
+
+@pytest.mark.parametrize(
+    ("goal", "moving", "why"),
+    [
+        ((2.0, 2.9, "map"), True, "ignored: the robot is moving"),
+        ((2.0, 2.9, "odom"), False, "in frame 'odom' ignored: goals are in 'map'"),
+        ((50.0, 3.0, "map"), False, "ignored: outside the map (x 0 to 7.8 m, y 0 to 5.7 m)"),
+        ((math.nan, 3.0, ""), False, "ignored: outside the map"),
+        ((0.05, 0.05, "map"), False, "refused, the goal stays (6.6, 4.1): goal (0.05, 0.05) is"),
+    ],
+)
+def test_a_goal_the_robot_cannot_take_now_is_named_and_the_old_one_kept(paper1, goal, moving, why):
+    kept, said = _at_rest_then(paper1, goal, moving)
+    assert kept == (6.6, 4.1)
+    assert len(said) == 1 and why in said[0]

@@ -42,6 +42,8 @@ def live(
         rate_hz=session.config.rate_hz,
         dry_run=dry_run,
         on_tick=session.record,
+        say=lambda text: typer.echo(f"live: {text}", err=True),
+        map_frame=session.config.frames.map,
     )
     typer.echo(
         f"live: {session.loaded.scenario.name} at {session.config.rate_hz:g} Hz, "

@@ -21,6 +21,8 @@ topics:                       # every key optional; these are the defaults
   handle_pose: /handle_pose   # geometry_msgs/PoseStamped: the bar's end in the hand (optional)
   arm_yaw: /arm_yaw           # std_msgs/Float64: the sensor frame's yaw to base_link (rad)
   joy: /joy                   # sensor_msgs/Joy: the handle's buttons
+  goal: /goal_pose            # geometry_msgs/PoseStamped, map frame: a new task goal (RViz's
+                              # "2D Goal Pose"), taken while the robot is at rest
   map: /map                   # nav_msgs/OccupancyGrid (used with use_map_topic)
   cmd_vel: /cmd_vel           # geometry_msgs/Twist, published
   formation: /cocarry/formation   # std_msgs/String: side_by_side | in_line, published
@@ -59,6 +61,7 @@ class LiveTopics(_Strict):
     handle_pose: str = "/handle_pose"
     arm_yaw: str = "/arm_yaw"
     joy: str = "/joy"
+    goal: str = "/goal_pose"
     map: str = "/map"
     cmd_vel: str = "/cmd_vel"
     formation: str = "/cocarry/formation"

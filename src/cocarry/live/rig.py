@@ -103,6 +103,7 @@ class Rig:
         self.received: list[tuple[float, float, float, float]] = []  # wall, sim t, v, omega
         self._sent: dict[float, float] = {}  # wrench stamp (s) → when published (monotonic)
         self.latency_ms: list[float] = []
+        self.last_wrench_stamp: float | None = None  # s, the middleware's clock
         self._began = time.monotonic()
         self._waited: float | None = None  # s waited for the bridge (the clock's offset)
         link.start(self)
@@ -164,6 +165,7 @@ class Rig:
             self.link.stop_wrench()
         stamp_s = self.link.publish_inputs(inputs, self._clock(state.t))
         if alive:
+            self.last_wrench_stamp = stamp_s
             with self._lock:
                 self._sent[stamp_s] = time.monotonic()
 
@@ -240,7 +242,11 @@ class Rig:
         writer.writerow(["wall_s", "t", "v", "omega"])
         writer.writerows(self.received)
         write_atomic(out / "cmd_vel.csv", buffer.getvalue().encode())
-        data = {"ros": self.config.ros, "input_to_command": self.latency()}
+        data = {
+            "ros": self.config.ros,
+            "input_to_command": self.latency(),
+            "last_wrench_stamp": self.last_wrench_stamp,
+        }
         write_atomic(out / "rig.json", (json.dumps(data, indent=2) + "\n").encode())
 
     def close(self) -> None:

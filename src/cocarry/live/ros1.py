@@ -205,6 +205,12 @@ class Ros1Transport:
             "odom": ("Odometry", lambda msg: buffer.set_twist(*twist_of(msg.twist))),
             "arm_yaw": ("Float64", lambda msg: buffer.set_arm_yaw(msg.data)),
             "joy": ("Joy", lambda msg: buffer.set_buttons(tuple(b != 0 for b in msg.buttons))),
+            "goal": (
+                "PoseStamped",
+                lambda msg: buffer.set_goal(
+                    msg.pose.position.x, msg.pose.position.y, msg.header.frame_id
+                ),
+            ),
         }
         self._subs = [
             _subscriber(rospy, getattr(t, name), m[kind], callback, 10)

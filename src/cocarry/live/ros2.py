@@ -55,6 +55,7 @@ TOPIC_QOS = {
     "odom": "sensor",
     "arm_yaw": "sensor",
     "joy": "reliable",
+    "goal": "reliable",
     "map": "latched",
     "cmd_vel": "reliable",
     "formation": "latched",
@@ -277,6 +278,12 @@ class Ros2Transport:
             "odom": ("Odometry", lambda msg: buffer.set_twist(*twist_of(msg.twist))),
             "arm_yaw": ("Float64", lambda msg: buffer.set_arm_yaw(msg.data)),
             "joy": ("Joy", lambda msg: buffer.set_buttons(tuple(b != 0 for b in msg.buttons))),
+            "goal": (
+                "PoseStamped",
+                lambda msg: buffer.set_goal(
+                    msg.pose.position.x, msg.pose.position.y, msg.header.frame_id
+                ),
+            ),
         }
         for name, (kind, callback) in callbacks.items():
             node.create_subscription(m[kind], getattr(t, name), callback, qos(name))

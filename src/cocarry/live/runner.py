@@ -23,12 +23,13 @@ from typing import Protocol
 import numpy as np
 
 from cocarry.cycle import PIACycle
+from cocarry.errors import CocarryError
 from cocarry.info import CycleInfo
 from cocarry.scenarios.loader import LoadedScenario
 from cocarry.types import Command, Perception, Pose2D, Twist2D, Wrench2D
 
 _NAN = math.nan
-INPUTS = ("wrench", "robot_pose", "human_pose", "odom", "arm_yaw", "handle_pose", "joy")
+INPUTS = ("wrench", "robot_pose", "human_pose", "odom", "arm_yaw", "handle_pose", "joy", "goal")
 
 
 class InputBuffer:
@@ -46,6 +47,7 @@ class InputBuffer:
         self.handle: tuple[float, float] | None = None
         self.arm_yaw = _NAN
         self.buttons: tuple[bool, ...] = ()
+        self.goal: tuple[float, float, str] | None = None  # a new goal (x, y, frame), untaken
         self.counts: dict[str, int] = {}
         self.arrived: dict[str, float] = {}  # input → when its last message came (monotonic)
 
@@ -95,6 +97,17 @@ class InputBuffer:
         with self._lock:
             self.buttons = tuple(bool(b) for b in buttons)
             self._count("joy")
+
+    def set_goal(self, x: float, y: float, frame: str) -> None:
+        with self._lock:
+            self.goal = (x, y, frame)
+            self._count("goal")
+
+    def take_goal(self) -> tuple[float, float, str] | None:
+        """The goal that came since the last call, once (None: none came)."""
+        with self._lock:
+            goal, self.goal = self.goal, None
+            return goal
 
     def perception(self, now: float) -> Perception:
         """What the robot knows at ``now``; stamps say how old each part is."""
@@ -207,6 +220,8 @@ class LiveRunner:
         dry_run: bool = False,
         sleep: Callable[[float], None] = time.sleep,
         on_tick: Callable[[Command, CycleInfo], None] | None = None,
+        say: Callable[[str], None] = lambda text: None,
+        map_frame: str = "map",
     ) -> None:
         self.loaded = loaded
         self.transport = transport
@@ -214,9 +229,11 @@ class LiveRunner:
         self.dry_run = dry_run
         self.sleep = sleep
         self.on_tick = on_tick
-        params = loaded.cycle_params.on_base_clock(1.0 / rate_hz)  # unless the limits say
+        self.say = say
+        self.map_frame = map_frame
+        self.params = loaded.cycle_params.on_base_clock(1.0 / rate_hz)  # unless limits say
         self.cycle = PIACycle(
-            loaded.obstacles, tuple(loaded.scenario.goal), params, grid=loaded.grid
+            loaded.obstacles, tuple(loaded.scenario.goal), self.params, grid=loaded.grid
         )
         self.buffer = InputBuffer()
         self.stats = LoopStats(rate_hz)
@@ -243,8 +260,38 @@ class LiveRunner:
     def stop(self) -> None:
         self._stop.set()
 
+    def retarget(self) -> None:
+        """Take a new task goal from the goal topic, if one came: a fresh cycle for it,
+        only while the robot is at rest (a cycle starts from rest; stop the robot first),
+        and only a goal in the map's frame that the pair can stand on (else it is refused
+        and the old one kept). Either way :attr:`say` tells why."""
+        taken = self.buffer.take_goal()
+        if taken is None:
+            return
+        goal, frame = taken[:2], taken[2]
+        where = f"({goal[0]:.2f}, {goal[1]:.2f})"
+        if frame not in ("", self.map_frame):
+            self.say(f"goal {where} in frame {frame!r} ignored: goals are in {self.map_frame!r}")
+            return
+        x0, y0, x1, y1 = self.loaded.obstacles.bounds
+        if not (x0 <= goal[0] <= x1 and y0 <= goal[1] <= y1):  # NaN too
+            extent = f"x {x0:g} to {x1:g} m, y {y0:g} to {y1:g} m"
+            self.say(f"goal {where} ignored: outside the map ({extent})")
+            return
+        if self.cycle.last_command != (0.0, 0.0):
+            self.say(f"goal {where} ignored: the robot is moving (stop it, then send it again)")
+            return
+        try:
+            cycle = PIACycle(self.loaded.obstacles, goal, self.params, grid=self.loaded.grid)
+        except CocarryError as err:
+            self.say(f"goal {where} refused, the goal stays {self.cycle.goal}: {err}")
+            return
+        self.cycle = cycle
+        self.say(f"new goal {where}")
+
     def tick(self, now: float) -> tuple[Command, CycleInfo]:
-        """One tick at ``now``: perceive, decide, publish."""
+        """One tick at ``now``: a new goal if one came, perceive, decide, publish."""
+        self.retarget()
         perception = self.buffer.perception(now)
         command, info = self.cycle.step(perception)
         if not self.dry_run:
