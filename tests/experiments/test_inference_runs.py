@@ -47,6 +47,23 @@ def test_inference_adopts_route_not_allowed_in_map3_and_saves_effort(map3):
         assert sum(beliefs) == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize(
+    ("scenario", "person", "seed"),
+    [("heldout/fine-route", "adversary", 0), ("paper5", "volunteer2", 2)],
+)
+def test_no_narrow_passage_is_inferred_from_the_bar_turning_or_one_already_in_force(
+    scenario, person, seed
+):
+    # the narrow-passage hypothesis goes where its route goes: its rollout turns the bar in
+    # line first, and frame C swinging behind the robot read as "the person pulls back"
+    # (fine-route: inferred at 1.8 s); nor is one inferred while one is in force (paper5:
+    # pressed at 1.0 s, "inferred" again at 9.0 s)
+    loaded = with_inference(load_scenario(scenario))
+    run = run_episode(loaded, get_profile(person), seed)
+    inferred = [e["text"] for e in run.events if e["text"].startswith("inferred narrow_passage")]
+    assert inferred == []
+
+
 def test_inference_is_off_by_default_and_leaves_the_trace_columns_empty(map3):
     off, _ = map3
     assert off.metrics["inference"] is False and off.metrics["intentions_inferred"] == 0

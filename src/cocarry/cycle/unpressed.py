@@ -100,7 +100,10 @@ class UnpressedIntentions:
         nav = self.navigator
         cx, cy = c
         options: dict[str, tuple[Environment, XY]] = {"none": (env, nav.waypoint)}
+        passage = any(i.kind is IntentionKind.NARROW_PASSAGE for i in self.intentions.active)
         for kind in (IntentionKind.ROUTE_NOT_ALLOWED, IntentionKind.NARROW_PASSAGE):
+            if kind is IntentionKind.NARROW_PASSAGE and passage:
+                continue  # in force already: the hypothesis is "no change"
             candidate, others, _ = self.intentions.candidate(kind, t, cx, cy)
             if candidate is None:
                 continue
@@ -123,7 +126,10 @@ class UnpressedIntentions:
             projections.append(proj)
             end = proj.end
             d = (end[0] - cx, end[1] - cy) if end is not None else (0.0, 0.0)
-            if math.hypot(*d) < 0.05:  # the rollout hardly moves: the way to its waypoint
+            if name == IntentionKind.NARROW_PASSAGE.value or math.hypot(*d) < 0.05:
+                # the way to its waypoint: a narrow passage's rollout turns the bar in line
+                # first, and frame C swings behind the robot as it does, whatever the way
+                # ahead (nor does a rollout that hardly moves say where it goes)
                 d = (target[0] - cx, target[1] - cy)
             directions.append(d)
         return directions, tuple(projections)
