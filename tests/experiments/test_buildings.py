@@ -91,6 +91,10 @@ def test_the_signed_effect_and_its_claims_from_hand_made_rows():
         [_row("racks", 10.0, 5.0, 0.2, 0.8), _row("racks+buttons", 50.0, 1, 0, 1)]
     )
     assert set(worse["racks"]["claims"].values()) == {False}
+    # with the inference on, the robot adopts the refusal before the person must fight:
+    # only the collaboration after the replan is the claim
+    inferred = signed_effect([_row("racks", 100.0, 4.0, 0.1, 0.9)], inferred=True)
+    assert inferred["racks"]["claims"] == {"collaborative after the replan (inferred)": True}
     lines = signed_lines(effect)
     assert any("racks" in line and "1/2 arrived" in line and "700 N·s" in line for line in lines)
     assert any("[agrees] buttons cut the effort" in line for line in lines)

@@ -41,19 +41,10 @@ def short_scenario(folder: Path, seconds: int) -> str:
     return path.name
 
 
-def start_bridge(config: Path, out: Path, env: dict, *args: str) -> subprocess.Popen:
+def start(verb: str, config: Path, out: Path, env: dict, *args: str) -> subprocess.Popen:
+    """``cocarry live`` (the bridge) or ``cocarry live-rig`` in a process of its own."""
     return subprocess.Popen(
-        [*COCARRY, "live", "--config", str(config), "--out", str(out), *args],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def start_rig(config: Path, out: Path, env: dict, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [*COCARRY, "live-rig", "--config", str(config), "--out", str(out), *args],
+        [*COCARRY, verb, "--config", str(config), "--out", str(out), *args],
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -78,11 +69,11 @@ def loop(folder: Path, config: Path, env: dict, rig_args=(), bridge_args=(), rig
     terminal output."""
     rig = None
     if rig_first_s is not None:
-        rig = start_rig(config, folder / "rig", env, *rig_args)
+        rig = start("live-rig", config, folder / "rig", env, *rig_args)
         time.sleep(rig_first_s)
-    bridge = start_bridge(config, folder / "bridge", env, *bridge_args)
+    bridge = start("live", config, folder / "bridge", env, *bridge_args)
     try:
-        rig = rig or start_rig(config, folder / "rig", env, *rig_args)
+        rig = rig or start("live-rig", config, folder / "rig", env, *rig_args)
         _, rig_err = rig.communicate(timeout=240)
     finally:
         if rig is not None and rig.poll() is None:

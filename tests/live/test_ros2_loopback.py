@@ -183,8 +183,8 @@ def test_diagnostics_say_why_the_robot_stopped_and_how_old_each_input_is(tmp_pat
         [sys.executable, "-c", _LISTEN, str(domain), "8"], stdout=subprocess.PIPE, text=True
     )
     time.sleep(1.0)
-    bridge = loopback.start_bridge(
-        config, tmp_path / "bridge", dict(os.environ), "--dry-run", "--duration", "6"
+    bridge = loopback.start(
+        "live", config, tmp_path / "bridge", dict(os.environ), "--dry-run", "--duration", "6"
     )
     out, _ = listener.communicate(timeout=60)
     loopback.stop(bridge)
@@ -200,7 +200,7 @@ def test_diagnostics_say_why_the_robot_stopped_and_how_old_each_input_is(tmp_pat
 
 
 def _addresses(config, env):
-    bridge = loopback.start_bridge(config, config.parent / "bridge", env, "--dry-run")
+    bridge = loopback.start("live", config, config.parent / "bridge", env, "--dry-run")
     try:
         time.sleep(6.0)  # discovery and the first ticks: every socket is open by then
         assert bridge.poll() is None, loopback.stop(bridge)

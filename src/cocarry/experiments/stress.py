@@ -189,7 +189,7 @@ def run_stress(
             }
             for k in sorted({r["kind"] for r in rows})
         },
-        "signed": signed_effect(rows),
+        "signed": signed_effect(rows, inferred=infer),
         "causes": dict(causes.most_common()),
         "failures": [
             {key: r.get(key) for key in ("layout", "human", "cause", "end_reason", "folder")}
@@ -217,12 +217,14 @@ def _share(rows: list[dict[str, Any]], key: str, roles: tuple[str, ...]) -> floa
     return _mean([sum(r[key][k] for k in roles) if r.get(key) else None for r in rows])
 
 
-def signed_effect(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def signed_effect(rows: list[dict[str, Any]], inferred: bool = False) -> dict[str, Any]:
     """The paper's effect (Figs. 4 and 5) on each signed kind, without buttons and with:
     success, the time and effort from the sign to the replan, the time the bar's midpoint
     spent in the closed region after the sign, the person's roles before the replan and
     after it; and the paper's two claims on them: the buttons cut the effort, and without
-    them the person reads adversarial until the replan, collaborative after."""
+    them the person reads adversarial until the replan, collaborative after. ``inferred``
+    (the rows ran with the inference on): the robot adopts the refusal before the person
+    has to fight, so only "collaborative after the replan" is judged of the second."""
     effect: dict[str, Any] = {}
     for kind in sorted({r["kind"].removesuffix("+buttons") for r in rows if r["kind"]}):
         groups = {}
@@ -254,9 +256,13 @@ def signed_effect(rows: list[dict[str, Any]]) -> dict[str, Any]:
             )
         if plain and plain["adversarial_to_replan"] is not None:
             after = plain["collaborative_after_replan"]
-            claims["adversarial until the replan, collaborative after"] = (
-                plain["adversarial_to_replan"] > 0.5 and after is not None and after > 0.5
-            )
+            collaborative = after is not None and after > 0.5
+            if inferred:
+                claims["collaborative after the replan (inferred)"] = collaborative
+            else:
+                claims["adversarial until the replan, collaborative after"] = (
+                    plain["adversarial_to_replan"] > 0.5 and collaborative
+                )
         effect[kind] = {**groups, "claims": claims}
     return effect
 

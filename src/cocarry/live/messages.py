@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from typing import Any
 
 from cocarry.info import CycleInfo
@@ -92,6 +93,42 @@ def twist_of(msg: Any) -> tuple[float, float]:
     """``(v, ω)`` of a ``Twist`` or a ``TwistStamped``."""
     twist = getattr(msg, "twist", msg)
     return float(twist.linear.x), float(twist.angular.z)
+
+
+def input_callbacks(buffer: Any, seconds: Callable[[Any], float]) -> dict[str, tuple[str, Any]]:
+    """Per input of the configuration's ``topics``: its message type's name and the callback
+    that puts a message into the runner's ``buffer``; ``seconds`` reads a header's stamp."""
+
+    def wrench(msg):
+        w = msg.wrench
+        buffer.set_wrench(seconds(msg.header.stamp), w.force.x, w.force.y, w.torque.z)
+
+    def robot(msg):
+        p = msg.pose
+        buffer.set_robot_pose(
+            seconds(msg.header.stamp), p.position.x, p.position.y, yaw_of(p.orientation)
+        )
+
+    def human(msg):
+        p = msg.pose.position
+        buffer.set_human_pose(seconds(msg.header.stamp), p.x, p.y)
+
+    def goal(msg):
+        buffer.set_goal(msg.pose.position.x, msg.pose.position.y, msg.header.frame_id)
+
+    return {
+        "wrench": ("WrenchStamped", wrench),
+        "robot_pose": ("PoseStamped", robot),
+        "human_pose": ("PoseStamped", human),
+        "handle_pose": (
+            "PoseStamped",
+            lambda msg: buffer.set_handle(msg.pose.position.x, msg.pose.position.y),
+        ),
+        "odom": ("Odometry", lambda msg: buffer.set_twist(*twist_of(msg.twist))),
+        "arm_yaw": ("Float64", lambda msg: buffer.set_arm_yaw(msg.data)),
+        "joy": ("Joy", lambda msg: buffer.set_buttons(tuple(b != 0 for b in msg.buttons))),
+        "goal": ("PoseStamped", goal),
+    }
 
 
 def state_text(command: Command, info: CycleInfo, wrench_stamp: float | None) -> str:

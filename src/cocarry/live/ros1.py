@@ -30,7 +30,7 @@ from typing import Any
 from cocarry.errors import CocarryError
 from cocarry.live import messages
 from cocarry.live.config import LiveTopics, master_uri_problem
-from cocarry.live.messages import twist_of, yaw_of
+from cocarry.live.messages import twist_of
 from cocarry.live.runner import InputBuffer
 from cocarry.types import Command, Formation
 
@@ -180,38 +180,7 @@ class Ros1Transport:
     def start(self, buffer: InputBuffer) -> None:
         m, rospy, t = self.m, self.rospy, self.topics
 
-        def wrench(msg):
-            w = msg.wrench
-            buffer.set_wrench(msg.header.stamp.to_sec(), w.force.x, w.force.y, w.torque.z)
-
-        def robot(msg):
-            p = msg.pose
-            buffer.set_robot_pose(
-                msg.header.stamp.to_sec(), p.position.x, p.position.y, yaw_of(p.orientation)
-            )
-
-        def human(msg):
-            p = msg.pose.position
-            buffer.set_human_pose(msg.header.stamp.to_sec(), p.x, p.y)
-
-        callbacks = {
-            "wrench": ("WrenchStamped", wrench),
-            "robot_pose": ("PoseStamped", robot),
-            "human_pose": ("PoseStamped", human),
-            "handle_pose": (
-                "PoseStamped",
-                lambda msg: buffer.set_handle(msg.pose.position.x, msg.pose.position.y),
-            ),
-            "odom": ("Odometry", lambda msg: buffer.set_twist(*twist_of(msg.twist))),
-            "arm_yaw": ("Float64", lambda msg: buffer.set_arm_yaw(msg.data)),
-            "joy": ("Joy", lambda msg: buffer.set_buttons(tuple(b != 0 for b in msg.buttons))),
-            "goal": (
-                "PoseStamped",
-                lambda msg: buffer.set_goal(
-                    msg.pose.position.x, msg.pose.position.y, msg.header.frame_id
-                ),
-            ),
-        }
+        callbacks = messages.input_callbacks(buffer, lambda stamp: stamp.to_sec())
         self._subs = [
             _subscriber(rospy, getattr(t, name), m[kind], callback, 10)
             for name, (kind, callback) in callbacks.items()

@@ -36,7 +36,7 @@ from typing import Any
 
 from cocarry.live import messages
 from cocarry.live.config import LiveConfig, Ros2Settings
-from cocarry.live.messages import twist_of, yaw_of
+from cocarry.live.messages import twist_of
 from cocarry.live.ros1 import RIG_INPUTS, RosUnavailableError
 from cocarry.live.runner import InputBuffer, LoopHealth
 from cocarry.types import Command, Formation
@@ -253,38 +253,7 @@ class Ros2Transport:
     def start(self, buffer: InputBuffer) -> None:
         m, node, t, qos = self.m, self.ros.node, self.topics, self.ros.qos
 
-        def wrench(msg):
-            w = msg.wrench
-            buffer.set_wrench(seconds(msg.header.stamp), w.force.x, w.force.y, w.torque.z)
-
-        def robot(msg):
-            p = msg.pose
-            buffer.set_robot_pose(
-                seconds(msg.header.stamp), p.position.x, p.position.y, yaw_of(p.orientation)
-            )
-
-        def human(msg):
-            p = msg.pose.position
-            buffer.set_human_pose(seconds(msg.header.stamp), p.x, p.y)
-
-        callbacks = {
-            "wrench": ("WrenchStamped", wrench),
-            "robot_pose": ("PoseStamped", robot),
-            "human_pose": ("PoseStamped", human),
-            "handle_pose": (
-                "PoseStamped",
-                lambda msg: buffer.set_handle(msg.pose.position.x, msg.pose.position.y),
-            ),
-            "odom": ("Odometry", lambda msg: buffer.set_twist(*twist_of(msg.twist))),
-            "arm_yaw": ("Float64", lambda msg: buffer.set_arm_yaw(msg.data)),
-            "joy": ("Joy", lambda msg: buffer.set_buttons(tuple(b != 0 for b in msg.buttons))),
-            "goal": (
-                "PoseStamped",
-                lambda msg: buffer.set_goal(
-                    msg.pose.position.x, msg.pose.position.y, msg.header.frame_id
-                ),
-            ),
-        }
+        callbacks = messages.input_callbacks(buffer, seconds)
         for name, (kind, callback) in callbacks.items():
             node.create_subscription(m[kind], getattr(t, name), callback, qos(name))
         self.ros.spin()
