@@ -131,9 +131,10 @@ def input_callbacks(buffer: Any, seconds: Callable[[Any], float]) -> dict[str, t
     }
 
 
-def state_text(command: Command, info: CycleInfo, wrench_stamp: float | None) -> str:
+def state_text(command: Command, info: CycleInfo, wrench_stamp: float) -> str:
     """The state message's JSON: the cycle's per-tick record, the roles and intentions, the
-    fault and the events, and the stamp of the wrench the tick used (for latency)."""
+    fault and the events, and the stamp of the wrench the tick used (for latency; null when
+    none came)."""
     state = {
         "row": info.row(),
         "t": info.t,
@@ -147,7 +148,7 @@ def state_text(command: Command, info: CycleInfo, wrench_stamp: float | None) ->
         "events": [e.text for e in info.events],
         "v": command.v,
         "omega": command.omega,
-        "wrench_stamp": wrench_stamp,
+        "wrench_stamp": wrench_stamp if math.isfinite(wrench_stamp) else None,
     }
     return json.dumps(state)
 

@@ -28,8 +28,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
-import numpy as np
-
 from cocarry.events import parse
 from cocarry.experiments.episode import Episode, EpisodeResult
 from cocarry.experiments.outputs import write_episode
@@ -37,6 +35,7 @@ from cocarry.files import write_atomic
 from cocarry.humans.profiles import HumanProfile
 from cocarry.live import messages
 from cocarry.live.config import LiveConfig
+from cocarry.live.runner import percentiles
 from cocarry.scenarios.loader import LoadedScenario
 from cocarry.types import Command, Formation
 
@@ -227,11 +226,11 @@ class Rig:
 
     def latency(self) -> dict[str, float | int]:
         """The input-to-command latency (ms): median, p99, max and how many were measured."""
-        a = np.asarray(self.latency_ms) if self.latency_ms else np.zeros(1)
+        median, p99 = percentiles(self.latency_ms)
         return {
-            "median_ms": float(np.median(a)),
-            "p99_ms": float(np.percentile(a, 99)),
-            "max_ms": float(a.max()),
+            "median_ms": median,
+            "p99_ms": p99,
+            "max_ms": max(self.latency_ms, default=0.0),
             "measured": len(self.latency_ms),
         }
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import importlib.abc
 import importlib.machinery
-import math
 import os
 import sys
 import tempfile
@@ -200,7 +199,7 @@ class Ros1Transport:
 
     def publish_state(self, command: Command, info, wrench_stamp: float) -> None:
         self._tick += 1
-        text = messages.state_text(command, info, _finite_or_none(wrench_stamp))
+        text = messages.state_text(command, info, wrench_stamp)
         self._state.publish(self.m["String"](data=text))
         if self._tick % 10 == 0:  # the arrows at 10 Hz are plenty for a viewer
             stamp = self.rospy.Time.now()
@@ -230,10 +229,6 @@ def _subscriber(rospy: Any, topic: str, kind: Any, callback: Any, queue: int = 5
     """A subscriber that asks for TCP_NODELAY: without it TCPROS lets Nagle's algorithm hold
     a small message back for up to 40 ms (measured: the loop's p99 latency 39 ms)."""
     return rospy.Subscriber(topic, kind, callback, queue_size=queue, tcp_nodelay=True)
-
-
-def _finite_or_none(value: float) -> float | None:
-    return value if math.isfinite(value) else None
 
 
 class Ros1RigLink:

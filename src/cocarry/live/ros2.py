@@ -289,8 +289,8 @@ class Ros2Transport:
 
     def publish_state(self, command: Command, info, wrench_stamp: float) -> None:
         self._tick += 1
-        stamp = wrench_stamp if wrench_stamp > -float("inf") else None
-        self._state.publish(self.m["String"](data=messages.state_text(command, info, stamp)))
+        text = messages.state_text(command, info, wrench_stamp)
+        self._state.publish(self.m["String"](data=text))
         if self._tick % 10 == 0:  # the arrows at 10 Hz are plenty for a viewer
             arrows = messages.force_arrows(self.m, self._stamp(), self.frames.base, info)
             self._markers.publish(arrows)

@@ -154,7 +154,7 @@ class Transport(Protocol):
         """Stop delivering and publishing."""
 
 
-def _percentiles(values: list[float]) -> tuple[float, float]:
+def percentiles(values: list[float]) -> tuple[float, float]:
     """Median and 99th percentile (0 of nothing)."""
     a = np.asarray(values) if values else np.zeros(1)
     return float(np.median(a)), float(np.percentile(a, 99))
@@ -174,9 +174,9 @@ class LoopStats:
     clock_waits: int = 0
 
     def summary(self) -> dict[str, float | int]:
-        late_median, late_p99 = _percentiles(self.lateness_ms)
-        step_median, step_p99 = _percentiles(self.step_ms)
-        period_median, period_p99 = _percentiles(self.period_ms)
+        late_median, late_p99 = percentiles(self.lateness_ms)
+        step_median, step_p99 = percentiles(self.step_ms)
+        period_median, period_p99 = percentiles(self.period_ms)
         return {
             "rate_hz": self.rate_hz,
             "ticks": len(self.lateness_ms),
@@ -249,8 +249,8 @@ class LiveRunner:
             rate_hz=self.rate_hz,
             achieved_hz=float(len(second)),
             late_ticks=sum(1 for late_ms in second if late_ms > period_ms),
-            jitter_p99_ms=_percentiles(second)[1],
-            step_p99_ms=_percentiles(s.step_ms[-len(second) :] if second else [])[1],
+            jitter_p99_ms=percentiles(second)[1],
+            step_p99_ms=percentiles(s.step_ms[-len(second) :] if second else [])[1],
             input_age_s=self.buffer.ages(),
             fault=self._fault,
             safe_stop_ticks=s.safe_stop_ticks,
