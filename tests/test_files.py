@@ -301,3 +301,27 @@ def test_piped_progress_is_a_line_now_and_then_with_the_time_left(capsys):
         "cocarry run: 10/40, 12 s, about 36 s left; paper1 · volunteer1 · seed 0: ok",
         "cocarry run: 40/40, 48 s; paper1 · volunteer1 · seed 0: ok",
     ]
+
+
+def test_a_full_disk_is_one_line_naming_the_file_not_an_internal_error(
+    tmp_path, monkeypatch, capsys
+):
+    import errno
+    import sys
+
+    import cocarry.experiments.stress as stress
+    from cocarry.cli import main
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "x.json"))
+
+    monkeypatch.setattr(stress, "run_stress", full)
+    monkeypatch.setattr(
+        sys, "argv", ["cocarry", "stress", "--layouts", "1", "--out", str(tmp_path / "s")]
+    )
+    with pytest.raises(SystemExit) as ended:
+        main()
+    err = capsys.readouterr().err
+    assert ended.value.code == 1
+    assert "the disk is full (No space left on device writing " in err and "x.json" in err
+    assert "internal error" not in err

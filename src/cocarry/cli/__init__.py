@@ -6,12 +6,15 @@ field, 1 on an internal error.
 
 from __future__ import annotations
 
+import errno
 import sys
 
 import typer
 
 from cocarry import __version__
 from cocarry.errors import CocarryError
+
+_DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
 
 app = typer.Typer(
     name="cocarry",
@@ -80,6 +83,17 @@ def main() -> None:
     except KeyboardInterrupt:
         typer.echo("cocarry: interrupted", err=True)
         sys.exit(130)
+    except OSError as err:
+        if err.errno not in _DISK_FULL:
+            typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
+            sys.exit(1)
+        where = f" writing {err.filename}" if err.filename else ""
+        typer.echo(
+            f"cocarry: the disk is full ({err.strerror}{where}): free some space and run "
+            "again; every file written before is kept whole",
+            err=True,
+        )
+        sys.exit(1)
     except Exception as err:
         typer.echo(f"cocarry: internal error: {type(err).__name__}: {err}", err=True)
         sys.exit(1)
