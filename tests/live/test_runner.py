@@ -136,9 +136,15 @@ def test_config_files_are_strict(tmp_path):
     config = load_live_config(good)
     assert config.rate_hz == 50 and config.topics.cmd_vel == "/base/cmd_vel"
     assert config.topics.wrench == "/wrist_ft"
+    assert config.ros == 1 and config.ros2.network == "localhost"  # ROS 1 as before; on loopback
     for text, message in (
         ("rate_hz: 0\n", "rate_hz"),
-        ("topics: {cmd_vell: /x}\n", "topics.cmd_vell"),
+        ("topics: {cmd_vell: /x}\n", "topics.cmd_vell: unknown key; did you mean 'cmd_vel'?"),
+        ("ros2: {domian_id: 3}\n", "ros2.domian_id: unknown key; did you mean 'domain_id'?"),
+        ("ros2: {network: wan}\n", "ros2.network: Input should be 'localhost' or 'lan'"),
+        ("ros2: {domain_id: 300}\n", "ros2.domain_id: Input should be less than or equal to 232"),
+        ("ros: 3\n", "ros: Input should be 1 or 2"),
+        ("rosy: 2\n", "rosy: unknown key; did you mean 'ros'?"),
         ("scenario: [1\n", "not valid YAML"),
         ("- 1\n", "must be a mapping"),
         ("rate_hz: .nan\n", "rate_hz"),

@@ -134,13 +134,25 @@ def load_live_config(path: Path) -> LiveConfig:
             message = f"the key {first['loc'][-1]!r} is a number: keys are names (scenario, …)"
         if first["type"] == "extra_forbidden":
             message = "unknown key"
-            if len(first["loc"]) == 1:  # a top-level key: name the closest
-                known = list(LiveConfig.model_fields)
-                close = difflib.get_close_matches(str(first["loc"][0]), known, n=1)
+            known = _keys_at(first["loc"][:-1])
+            if known:  # name the closest key at that level
+                close = difflib.get_close_matches(str(first["loc"][-1]), known, n=1)
                 message += (
                     f"; did you mean {close[0]!r}?" if close else f"; one of: {', '.join(known)}"
                 )
         raise LiveConfigError(f"{path}: {where}: {message}") from None
+
+
+def _keys_at(path: tuple) -> list[str]:
+    """The keys the configuration knows under ``path`` (``()``: the top level)."""
+    model: type[BaseModel] = LiveConfig
+    for name in path:
+        field = model.model_fields.get(str(name))
+        annotation = field.annotation if field is not None else None
+        if not (isinstance(annotation, type) and issubclass(annotation, BaseModel)):
+            return []
+        model = annotation
+    return list(model.model_fields)
 
 
 def scenario_source(config: LiveConfig, config_path: Path) -> str:
