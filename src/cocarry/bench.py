@@ -20,7 +20,9 @@ Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or secon
   first run of a scenario plans its cost fields, the later ones find them planned, as
   the episodes after the first in a process do, see ``cocarry.planning.shared``), and
   its ``tick_us``: the mean tick's time in ``person_and_sensor``, ``cycle`` and
-  ``record_and_world`` (recording the tick and the world's step);
+  ``record_and_world`` (recording the tick and the world's step); and the figures a
+  10 Hz simulator reports (:func:`peer_figures`): ``whole_tick_us``,
+  ``ticks_per_simulated_s`` and ``realtime_factor_at_10hz``;
 - ``run_s``: the wall time of the default ``cocarry run``, the median of three after one
   to warm up (with ``--full``; each in ``run_all_s``);
 - ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
@@ -207,6 +209,21 @@ def _time_episode(scenario: str) -> dict[str, Any]:
         "wall_s": wall,
         "realtime_factor": simulated / wall,
         "tick_us": {name: value / ticks * 1e6 for name, value in parts.items()},
+        **peer_figures(sum(parts.values()), ticks, simulated),
+    }
+
+
+def peer_figures(ticks_s: float, ticks: int, simulated_s: float) -> dict[str, float]:
+    """The figures other simulators report, from ``ticks`` ticks that took ``ticks_s`` of
+    wall time for ``simulated_s`` simulated: ``whole_tick_us`` (one tick, every part),
+    ``ticks_per_simulated_s`` (cocarry's control rate) and ``realtime_factor_at_10hz``
+    (what that per-tick cost would give at 10 ticks per simulated second, the rate of a
+    10 Hz simulator: set-up left out, so it compares ticks, not episodes)."""
+    whole_us = ticks_s / ticks * 1e6
+    return {
+        "whole_tick_us": whole_us,
+        "ticks_per_simulated_s": ticks / simulated_s if simulated_s > 0 else math.nan,
+        "realtime_factor_at_10hz": 1e6 / (10.0 * whole_us) if whole_us > 0 else math.nan,
     }
 
 

@@ -1,5 +1,7 @@
 """The budget table of ``cocarry bench`` (judging numbers, never timing anything)."""
 
+import pytest
+
 from cocarry.bench import BUDGETS, budgets
 
 
@@ -59,3 +61,14 @@ def test_simulation_rounds_take_the_scenarios_in_turn_and_keep_the_fastest(monke
     assert [r["realtime_factor"] for r in out] == [30.0, 40.0]
     assert out[0]["all_realtime_factors"] == [10.0, 30.0, 5.0]
     assert out[1]["all_realtime_factors"] == [20.0, 25.0, 40.0]
+
+
+def test_the_peers_figures_from_hand_numbers():
+    from cocarry import bench
+
+    # 1500 ticks took 0.105 s for 15 s simulated: 70 µs a tick, 100 Hz; at 10 Hz that
+    # tick would give 1 / (10 × 70 µs) = 1428.6× real time
+    got = bench.peer_figures(0.105, 1500, 15.0)
+    assert got["whole_tick_us"] == pytest.approx(70.0)
+    assert got["ticks_per_simulated_s"] == pytest.approx(100.0)
+    assert got["realtime_factor_at_10hz"] == pytest.approx(1e6 / 700.0)

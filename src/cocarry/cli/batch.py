@@ -328,12 +328,22 @@ def bench(
         )
     for m in result["simulation"]:
         tick = m["tick_us"]
+        runs = m["all_realtime_factors"]
         typer.echo(
             f"simulation {m['scenario']}: {m['realtime_factor']:5.1f}× real time "
             f"({m['simulated_s']:.1f} s in {m['wall_s']:.2f} s); a tick: person "
             f"{tick['person_and_sensor']:.0f} µs, cycle {tick['cycle']:.0f} µs, "
-            f"record and world {tick['record_and_world']:.0f} µs; of three runs, the "
-            f"fastest (all: {', '.join(f'{r:.0f}×' for r in m['all_realtime_factors'])})"
+            f"record and world {tick['record_and_world']:.0f} µs; of {len(runs)} runs, the "
+            f"fastest (all: {', '.join(f'{r:.0f}×' for r in runs)})"
+        )
+    typer.echo("as other simulators report it (per tick, and per simulated second):")
+    for m in result["simulation"]:
+        typer.echo(
+            f"  {m['scenario']}: a whole tick {m['whole_tick_us']:.0f} µs at "
+            f"{m['ticks_per_simulated_s']:.0f} ticks per simulated second: "
+            f"{m['realtime_factor']:.0f}× real time; at 10 ticks per simulated second "
+            f"(a 10 Hz simulator's rate) the same tick would give "
+            f"{m['realtime_factor_at_10hz']:.0f}×"
         )
     if "run_s" in result:
         each = ", ".join(f"{t:.1f}" for t in result["run_all_s"])
