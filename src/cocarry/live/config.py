@@ -49,6 +49,11 @@ class LiveConfigError(CocarryError, ValueError):
     """The live configuration file is unreadable or malformed."""
 
 
+class RosUnavailableError(CocarryError):
+    """ROS (1 or 2) or its message packages cannot be imported, or cannot start or reach
+    its peers (the ROS 1 master, the /clock, the map)."""
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 

@@ -16,6 +16,16 @@ from typing import Any
 from cocarry.info import CycleInfo
 from cocarry.types import Command, Twist2D, Wrench2D
 
+# what the rig publishes, by the configuration's topic name: the message type
+RIG_INPUTS = {
+    "wrench": "WrenchStamped",
+    "robot_pose": "PoseStamped",
+    "human_pose": "PoseStamped",
+    "handle_pose": "PoseStamped",
+    "odom": "Odometry",
+    "arm_yaw": "Float64",
+    "joy": "Joy",
+}
 ARROW_N_PER_M = 60.0  # the force arrows' scale: 1 m drawn for 60 N
 ARROW_HEIGHT_M = 0.9  # at waist height above the base
 

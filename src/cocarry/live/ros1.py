@@ -26,33 +26,17 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cocarry.errors import CocarryError
 from cocarry.live import messages
-from cocarry.live.config import LiveTopics, master_uri_problem
-from cocarry.live.messages import twist_of
+from cocarry.live.config import LiveTopics, RosUnavailableError, master_uri_problem
+from cocarry.live.messages import RIG_INPUTS, twist_of
 from cocarry.live.runner import InputBuffer
 from cocarry.types import Command, Formation
-
-# what the rig publishes, by the configuration's topic name: the message type
-RIG_INPUTS = {
-    "wrench": "WrenchStamped",
-    "robot_pose": "PoseStamped",
-    "human_pose": "PoseStamped",
-    "handle_pose": "PoseStamped",
-    "odom": "Odometry",
-    "arm_yaw": "Float64",
-    "joy": "Joy",
-}
 
 DIST_PACKAGES = "/usr/lib/python3/dist-packages"
 INSTALL = (
     "apt-get install python3-rospy python3-rosmaster python3-geometry-msgs "
     "python3-sensor-msgs python3-nav-msgs python3-std-msgs python3-visualization-msgs"
 )
-
-
-class RosUnavailableError(CocarryError):
-    """rospy or the message packages cannot be imported, or the master cannot be reached."""
 
 
 class _DebianMessages(importlib.abc.MetaPathFinder):

@@ -35,9 +35,8 @@ from pathlib import Path
 from typing import Any
 
 from cocarry.live import messages
-from cocarry.live.config import LiveConfig, Ros2Settings
-from cocarry.live.messages import twist_of
-from cocarry.live.ros1 import RIG_INPUTS, RosUnavailableError
+from cocarry.live.config import LiveConfig, Ros2Settings, RosUnavailableError
+from cocarry.live.messages import RIG_INPUTS, twist_of
 from cocarry.live.runner import InputBuffer, LoopHealth
 from cocarry.types import Command, Formation
 
