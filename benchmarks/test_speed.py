@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from cocarry import CycleParams, Perception, PIACycle, Pose2D, Twist2D, Wrench2D
-from cocarry.bench import _obstacles
+from cocarry.bench.timing import _obstacles
 from cocarry.params import AwarenessParams
 from cocarry.planning import GridPlanner, ObstacleMap, box, rasterise
 

@@ -348,10 +348,23 @@ def bench(
     if "run_s" in result:
         each = ", ".join(f"{t:.1f}" for t in result["run_all_s"])
         typer.echo(f"default cocarry run: {result['run_s']:.1f} s (median of {each})")
-    typer.echo("budgets:")
+    host = result["host"]
+    typer.echo(
+        f"this host against the reference host (a fixed workload, {host['reference_us']:.0f} µs "
+        "there, timed around each stage; > 1: slower):"
+    )
+    typer.echo(
+        "  " + ", ".join(f"{stage} {s['factor']:.2f}×" for stage, s in host["stages"].items())
+    )
+    typer.echo(
+        "budgets (limits on the reference host; judged on this host's figure over its factor):"
+    )
     for key, b in result["budgets"].items():
         mark = {True: "met", False: "NOT met", None: "not measured (--full)"}[b["met"]]
         value = "—" if b["value"] is None else f"{b['value']:.3g}"
-        typer.echo(f"  {key:32s} {value:>8} (limit {b['limit']:g}): {mark}")
+        judged = ""
+        if b["value"] is not None and b["host_factor"] is not None:
+            judged = f", {b['on_reference']:.3g} on the reference"
+        typer.echo(f"  {key:32s} {value:>8} here{judged} (limit {b['limit']:g}): {mark}")
     if plot is not None:
         typer.echo(f"scaling figure: {plot}")

@@ -1,44 +1,5 @@
-"""``cocarry bench``: how fast the cycle, the planner and the simulator are on this machine.
-
-Keys of ``--json`` (times in microseconds ``_us``, milliseconds ``_ms`` or seconds ``_s``):
-
-- ``cycle``: for 10, 100 and 1000 polygon obstacles, ``median_us`` and ``p99_us`` of
-  ``PIACycle.step`` without replanning or projections, in the quietest (lowest median)
-  of ten blocks of 1500 ticks (15 s of control, 150 route refreshes each) after 1500 to
-  warm up, and ``all_median_us`` and ``all_p99_us`` over all ten blocks;
-- ``planner``: for the arena (5 cm grid) and 1000 × 1000 cells (and 4000 × 4000 with
-  ``--full``): ``engine`` (numba or scipy), ``setup_s`` (rasterise, clearance, costs and
-  scipy's graph), ``query_ms`` (one global plan: the optimal route from a corner to the
-  goal in the far corner; numba's search stops once that route is exact, scipy's fills
-  every cell), ``field_ms`` (until every cell's cost-to-go is known, the query included),
-  ``peak_mib`` (peak resident memory of the process that planned, interpreter included)
-  and ``growth_mib`` (of it, what set-up and query added);
-- ``simulation``: for each built-in scenario, ``realtime_factor`` (simulated seconds per
-  wall second, one core, the compiled code loaded first; the episode's set-up and its
-  metrics included) of the fastest of five runs with ``volunteer1``, seed 0, taken in
-  five rounds over the scenarios (``all_realtime_factors``: each run's, in order; the
-  first run of a scenario plans its cost fields, the later ones find them planned, as
-  the episodes after the first in a process do, see ``cocarry.planning.shared``), and
-  its ``tick_us``: the mean tick's time in ``person_and_sensor``, ``cycle`` and
-  ``record_and_world`` (recording the tick and the world's step); and the figures a
-  10 Hz simulator reports (:func:`peer_figures`): ``whole_tick_us``,
-  ``ticks_per_simulated_s`` and ``realtime_factor_at_10hz``;
-- ``run_s``: the wall time of the default ``cocarry run``, the median of three after one
-  to warm up (with ``--full``; each in ``run_all_s``);
-- ``import_s``: the time to import ``cocarry`` in a fresh interpreter;
-- ``user``: what a user waits for, as whole processes: ``simulate_s`` (``cocarry simulate
-  paper3``, trajectory.png written: the median of three after one to warm up, each in
-  ``simulate_all_s``), ``simulate_peak_mib`` (its peak resident memory) and
-  ``scenarios_s`` (``cocarry scenarios``, the median of five);
-- ``budgets``: for each budget of the project (``cycle_median_us`` …), the ``limit``, the
-  measured ``value`` and whether it is ``met`` (``null`` when not measured in this run).
-
-``cocarry bench --plot PATH`` also measures the scaling series (cycle at 10 to 3000
-obstacles, planner from the arena to 2000 × 2000 cells) and draws them with the
-simulation's real-time factors in one figure.
-
-Benchmarks are measurements, not tests: nothing here asserts a budget.
-"""
+"""The measurements of ``cocarry bench``: the cycle, the planner, the simulation and whole
+processes, each as this host runs it (:mod:`cocarry.bench` says what the figures are)."""
 
 from __future__ import annotations
 
@@ -47,7 +8,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -149,7 +110,8 @@ def bench_planner(name: str, cols: int, rows: int) -> dict[str, Any]:
     which also counts the compiled kernel's arrays that tracemalloc cannot see)."""
     import json
 
-    code = f"import json, cocarry.bench as b; print(json.dumps(b._plan_once({cols}, {rows})))"
+    plan = f"b._plan_once({cols}, {rows})"
+    code = f"import json, cocarry.bench.timing as b; print(json.dumps({plan}))"
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     return {"grid": name, **json.loads(out.stdout.strip().splitlines()[-1])}
 
@@ -159,24 +121,67 @@ def bench_simulation(scenario: str, repeats: int = 3) -> dict[str, Any]:
     return bench_simulations([scenario], repeats)[0]
 
 
-def bench_simulations(scenarios: Sequence[str], rounds: int = 5) -> list[dict[str, Any]]:
+def bench_simulations(
+    scenarios: Sequence[str], rounds: int = 5, between: Callable[[], object] | None = None
+) -> list[dict[str, Any]]:
     """For each scenario, the fastest of ``rounds`` runs of :func:`_time_episode`, with
-    every run's factor in the order run. The rounds take the scenarios in turn, so the
-    runs of one scenario are spread over the whole measurement: a minute in which the
-    machine is busy with something else slows one run of each, not all of them."""
+    every run's factor in the order run, and the uncontended figures of them all
+    (:func:`uncontended`). The rounds take the scenarios in turn, so the runs of one
+    scenario are spread over the whole measurement: a minute in which the machine is
+    busy with something else slows one run of each, not all of them. ``between`` is
+    called before the first round and after each (the bench calibrates there)."""
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name in scenarios}
+    if between is not None:
+        between()
     for _ in range(rounds):
         for name in scenarios:
             runs[name].append(_time_episode(name))
+        if between is not None:
+            between()
     out = []
     for name in scenarios:
         best = max(runs[name], key=lambda r: r["realtime_factor"])
-        out.append({**best, "all_realtime_factors": [r["realtime_factor"] for r in runs[name]]})
+        out.append(
+            {
+                **{k: v for k, v in best.items() if k != "block_s"},
+                "all_realtime_factors": [r["realtime_factor"] for r in runs[name]],
+                **uncontended(runs[name]),
+            }
+        )
     return out
 
 
+BLOCK_TICKS = 100  # the ticks of one block of :func:`_time_episode`'s ``block_s``
+
+
+def uncontended(runs: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """What repeated runs of one deterministic episode take when nothing else takes the
+    core: each block of :data:`BLOCK_TICKS` ticks at its fastest over the runs (every run
+    does the same work block for block), and the set-up and metrics (the rest of the
+    wall time) at their fastest. Another process taking turns on the core lengthens
+    some blocks of some runs; the fastest of each is what the code costs.
+
+    ``uncontended_tick_us`` (the whole tick), ``uncontended_wall_s`` and
+    ``uncontended_realtime_factor``."""
+    if len({len(r["block_s"]) for r in runs}) > 1:  # not the same episode: no pairing
+        runs = [max(runs, key=lambda r: r["realtime_factor"])]
+    blocks = zip(*(r["block_s"] for r in runs), strict=True)
+    ticks_s = sum(min(times) for times in blocks)
+    ticks = runs[0]["block_ticks"]
+    rest = min(r["wall_s"] - sum(r["block_s"]) for r in runs)  # set-up and metrics
+    wall = ticks_s + max(rest, 0.0)
+    simulated = runs[0]["simulated_s"]
+    return {
+        "uncontended_tick_us": ticks_s / ticks * 1e6,
+        "uncontended_wall_s": wall,
+        "uncontended_realtime_factor": simulated / wall if wall > 0 else math.nan,
+    }
+
+
 def _time_episode(scenario: str) -> dict[str, Any]:
-    """One episode (volunteer1, seed 0) as ``run_episode`` runs it, timed part by part."""
+    """One episode (volunteer1, seed 0) as ``run_episode`` runs it, timed part by part,
+    and block by block (``block_s``: the ticks' time in each block of
+    :data:`BLOCK_TICKS`, the last one shorter)."""
     from cocarry.experiments.episode import Episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
@@ -184,6 +189,9 @@ def _time_episode(scenario: str) -> dict[str, Any]:
     loaded = load_scenario(scenario)
     clock = time.perf_counter
     person = cycle = record = 0.0  # the tick's parts (s), in locals: the timing's own cost
+    blocks: list[float] = []
+    block_start = 0.0
+    ticks = 0
     start = clock()
     episode = Episode(loaded, get_profile("volunteer1"), 0)
     perceive, decide, advance = episode.perceive, episode.decide, episode.advance
@@ -198,17 +206,23 @@ def _time_episode(scenario: str) -> dict[str, Any]:
         record += clock() - t2
         person += t1 - t0
         cycle += t2 - t1
+        ticks += 1
+        if ticks % BLOCK_TICKS == 0 or done:
+            blocks.append(person + cycle + record - block_start)
+            block_start = person + cycle + record
     result = episode.finish()
     wall = clock() - start
     parts = {"person_and_sensor": person, "cycle": cycle, "record_and_world": record}
     simulated = result.metrics["time_s"]
-    ticks = max(1, len(result.trace))
+    ticks = max(1, ticks)
     return {
         "scenario": scenario,
         "simulated_s": simulated,
         "wall_s": wall,
         "realtime_factor": simulated / wall,
         "tick_us": {name: value / ticks * 1e6 for name, value in parts.items()},
+        "block_s": blocks,
+        "block_ticks": ticks,
         **peer_figures(sum(parts.values()), ticks, simulated),
     }
 
@@ -247,10 +261,14 @@ def _warm_up() -> None:
     jit.settle()  # as the episode workers do after their first episode
 
 
-def bench_import() -> float:
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import cocarry"], check=True)
-    return time.perf_counter() - start
+def bench_import(runs: int = 3) -> float:
+    """The fastest of ``runs`` fresh interpreters importing cocarry (s)."""
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import cocarry"], check=True)
+        times.append(time.perf_counter() - start)
+    return min(times)
 
 
 def _whole_process(args: Sequence[str], cwd: str) -> tuple[float, float | None]:
@@ -278,8 +296,9 @@ def _whole_process(args: Sequence[str], cwd: str) -> tuple[float, float | None]:
 
 def bench_user(runs: int = 3) -> dict[str, Any]:
     """What a user waits for: whole ``cocarry simulate paper3`` processes (the median of
-    ``runs`` after one to warm up, trajectory.png written) and their peak memory, and
-    whole ``cocarry scenarios`` processes (the median of five)."""
+    ``runs`` after one to warm up, trajectory.png written, and the fastest) and their
+    peak memory, and whole ``cocarry scenarios`` processes (the median of five, and the
+    fastest)."""
     with tempfile.TemporaryDirectory() as tmp:
         _whole_process(["simulate", "paper3"], tmp)
         simulate = [_whole_process(["simulate", "paper3"], tmp) for _ in range(runs)]
@@ -287,9 +306,11 @@ def bench_user(runs: int = 3) -> dict[str, Any]:
     peaks = [m for _, m in simulate if m is not None]
     return {
         "simulate_s": float(np.median([w for w, _ in simulate])),
+        "simulate_fastest_s": min(w for w, _ in simulate),
         "simulate_all_s": [w for w, _ in simulate],
         "simulate_peak_mib": max(peaks) if peaks else None,
         "scenarios_s": float(np.median(scenarios)),
+        "scenarios_fastest_s": min(scenarios),
     }
 
 
@@ -307,147 +328,4 @@ def bench_run(runs: int = 3) -> dict[str, Any]:
             )
             if k > 0:
                 times.append(time.perf_counter() - start)
-    return {"run_s": float(np.median(times)), "run_all_s": times}
-
-
-# (key, limit, how the value is read from the results, "max" or "min")
-BUDGETS: tuple[tuple[str, float, str], ...] = (
-    ("cycle_median_us", 25.0, "max"),
-    ("cycle_p99_us", 150.0, "max"),
-    ("cycle_median_ratio_1000_to_10", 1.5, "max"),
-    ("planner_arena_ms", 5.0, "max"),
-    ("planner_1000x1000_ms", 100.0, "max"),
-    ("planner_4000x4000_ms", 1500.0, "max"),
-    ("planner_4000x4000_mib", 1024.0, "max"),
-    ("simulation_min_realtime_factor", 200.0, "min"),
-    ("run_s", 8.0, "max"),
-    ("import_s", 0.5, "max"),
-    ("simulate_s", 1.5, "max"),
-    ("simulate_peak_mib", 150.0, "max"),
-    ("scenarios_s", 0.5, "max"),
-)
-
-
-def budgets(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """Each budget with its limit, the measured value (or None) and whether it is met."""
-    cycle = {c["obstacles"]: c for c in result.get("cycle", [])}
-    planner = {p["grid"]: p for p in result.get("planner", [])}
-    values: dict[str, float | None] = {
-        "cycle_median_us": cycle[1000]["median_us"] if 1000 in cycle else None,
-        "cycle_p99_us": cycle[1000]["p99_us"] if 1000 in cycle else None,
-        "cycle_median_ratio_1000_to_10": (
-            cycle[1000]["median_us"] / cycle[10]["median_us"]
-            if 1000 in cycle and 10 in cycle
-            else None
-        ),
-        "simulation_min_realtime_factor": min(
-            (m["realtime_factor"] for m in result.get("simulation", [])), default=None
-        ),
-        "run_s": result.get("run_s"),
-        "import_s": result.get("import_s"),
-        **{k: result.get("user", {}).get(k) for k in ("simulate_s", "simulate_peak_mib")},
-        "scenarios_s": result.get("user", {}).get("scenarios_s"),
-    }
-    for name in ("arena", "1000x1000", "4000x4000"):
-        values[f"planner_{name}_ms"] = planner[name]["query_ms"] if name in planner else None
-    values["planner_4000x4000_mib"] = (
-        planner["4000x4000"]["peak_mib"] if "4000x4000" in planner else None
-    )
-    out = {}
-    for key, limit, sense in BUDGETS:
-        value = values[key]
-        met = None if value is None else (value <= limit if sense == "max" else value >= limit)
-        out[key] = {"limit": limit, "value": value, "met": met}
-    return out
-
-
-def run_bench(full: bool = False, progress=None, scaling: bool = False) -> dict[str, Any]:
-    """Every measurement; ``full`` adds the 4000 × 4000 plan and the default run,
-    ``scaling`` the series for the scaling figure."""
-    from cocarry.scenarios import BUILTIN
-
-    def say(text: str) -> None:
-        if progress is not None:
-            progress(text)
-
-    out: dict[str, Any] = {"import_s": bench_import()}
-    say("whole processes: cocarry simulate paper3, cocarry scenarios")
-    out["user"] = bench_user()
-    out["cycle"] = []
-    for n in (10, 100, 1000, 3000) if scaling else (10, 100, 1000):
-        say(f"cycle with {n} obstacles")
-        out["cycle"].append(bench_cycle(n))
-    grids = [("arena", 156, 114), ("1000x1000", 1000, 1000)]
-    if scaling:
-        grids[1:1] = [("250x250", 250, 250), ("500x500", 500, 500)]
-        grids.append(("2000x2000", 2000, 2000))
-    if full:
-        grids.append(("4000x4000", 4000, 4000))
-    out["planner"] = []
-    for name, cols, rows in grids:
-        say(f"planner on {name}")
-        out["planner"].append(bench_planner(name, cols, rows))
-    _warm_up()
-    say(f"simulation of {', '.join(BUILTIN)}, five rounds")
-    out["simulation"] = bench_simulations(BUILTIN)
-    if full:
-        say("the default cocarry run")
-        out.update(bench_run())
-    out["budgets"] = budgets(out)
-    return out
-
-
-def plot_scaling(result: dict[str, Any], path: Path) -> None:
-    """Cycle time against obstacles, plan time against cells, real-time factor per scenario."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    ax = axes[0]
-    n = [c["obstacles"] for c in result["cycle"]]
-    ax.plot(n, [c["median_us"] for c in result["cycle"]], "o-", label="median")
-    ax.plot(n, [c["p99_us"] for c in result["cycle"]], "s--", label="p99")
-    ax.axhline(25, color="tab:blue", lw=0.8, ls=":", label="budget: median 25 µs")
-    ax.axhline(150, color="tab:orange", lw=0.8, ls=":", label="budget: p99 150 µs")
-    ax.set(xscale="log", yscale="log", xlabel="polygon obstacles in the map", ylabel="µs")
-    ax.set_title("PIACycle.step (no replanning; quietest block)")
-    ax.legend(fontsize=7)
-    ax = axes[1]
-    cells = [p["cells"] for p in result["planner"]]
-    ax.plot(cells, [p["query_ms"] for p in result["planner"]], "o-", label="query (the route)")
-    ax.plot(
-        cells,
-        [p.get("field_ms", p["query_ms"]) for p in result["planner"]],
-        "^-.",
-        label="every cell's cost-to-go",
-    )
-    ax.plot(cells, [p["setup_s"] * 1e3 for p in result["planner"]], "s--", label="set-up")
-    for p in result["planner"]:
-        ax.annotate(
-            p["grid"],
-            (p["cells"], p["query_ms"]),
-            fontsize=7,
-            xytext=(3, -10),
-            textcoords="offset points",
-        )
-    ax.set(xscale="log", yscale="log", xlabel="grid cells (5 cm)", ylabel="ms")
-    ax.set_title("global plan (8-connected, from the goal)")
-    ax.legend(fontsize=7)
-    ax = axes[2]
-    sims = result["simulation"]
-    ax.bar([m["scenario"] for m in sims], [m["realtime_factor"] for m in sims], color="tab:green")
-    ax.axhline(200, color="black", lw=0.8, ls=":", label="budget: 200×")
-    ax.set(ylim=(0, 1.15 * max([200.0, *(m["realtime_factor"] for m in sims)])))
-    ax.set(ylabel="simulated s per wall s (one core)")
-    ax.set_title("simulation, volunteer1")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    from cocarry.files import staged
-
-    try:
-        with staged(path, suffix=path.suffix) as tmp:
-            fig.savefig(tmp, dpi=120)
-    finally:
-        plt.close(fig)
+    return {"run_s": float(np.median(times)), "run_fastest_s": min(times), "run_all_s": times}
