@@ -82,3 +82,17 @@ def test_the_metrics_say_how_long_the_collision_monitor_held_the_robot():
     assert m["time_monitor_slowed_s"] == pytest.approx(dt * sum(1 for x in monitor if x))
     assert 0 < m["time_monitor_stopped_s"] < m["time_monitor_slowed_s"]
     assert set(monitor) <= {"", "slow", "slide", "stop"}
+
+
+def test_an_arrival_with_a_contact_is_told_as_such():
+    from cocarry.experiments.metrics import count, outcome, touched
+
+    one = [{"t": 27.64, "body": "bar", "x": 11.2, "y": 4.0}]
+    assert touched(one) == "arrived, but the bar touched an obstacle at (11.20, 4.00) at 27.6 s"
+    three = one + [{"t": 30.0, "body": "robot", "x": 1.0, "y": 1.0}] * 2
+    assert touched(three).endswith("at 27.6 s (the first of 3 contacts)")
+    m = {"success": False, "end_reason": "goal reached", "failure": touched(one)}
+    assert outcome(m) == touched(one)  # never "no success (goal reached)"
+    assert outcome({"success": True, "end_reason": "goal reached"}) == "success (goal reached)"
+    assert outcome({"success": False, "end_reason": "stuck", "failure": ""}) == "no success (stuck)"
+    assert (count(1, "collision"), count(2, "collision")) == ("1 collision", "2 collisions")

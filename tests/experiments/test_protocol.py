@@ -132,8 +132,31 @@ def test_sweep_writes_a_table_and_a_plot(tmp_path):
     )
     assert result.exit_code == 0, result.output
     lines = (tmp_path / "sweep.csv").read_text().splitlines()
-    assert lines[0].startswith("awareness.w_h,seed,success") and len(lines) == 3
+    assert lines[0].startswith("awareness.w_h,seed,success,end_reason,failure") and len(lines) == 3
     assert (tmp_path / "sweep.png").stat().st_size > 0
+    assert "2/2 runs succeeded" in result.output and "failed:" not in result.output
+
+
+def test_a_sweep_names_its_failed_runs_on_the_terminal_and_in_its_table(tmp_path):
+    # at 2 cm/s the pair cannot get anywhere: the watch ends it "stuck" after 20 s
+    result = CliRunner().invoke(
+        app,
+        ["sweep", "paper2", "--set", "limits.v_max_mps=0.02,0.9", "--out", str(tmp_path),
+         "--jobs", "1"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert "1/2 runs succeeded" in result.output
+    folder = tmp_path / "runs" / "limits.v_max_mps=0.02" / "seed0"
+    assert "  failed: limits.v_max_mps=0.02 · seed 0: stuck for 20 s" in result.output
+    assert f"({folder})" in result.output and (folder / "episode.json").is_file()
+    import csv
+
+    with open(tmp_path / "sweep.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["success"], r["end_reason"]) for r in rows] == [
+        ("False", "stuck"), ("True", "goal reached")
+    ]  # fmt: skip
+    assert rows[0]["failure"].startswith("stuck for 20 s") and rows[1]["failure"] == ""
 
 
 @pytest.mark.parametrize(

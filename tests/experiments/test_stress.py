@@ -659,3 +659,31 @@ def test_a_pair_held_in_a_passage_is_worked_out_once_after_10_s():
     assert rec.watch(25.0, moved, in_passage=lambda: True) == ""
     again = [w for t in np.arange(25.5, 40.0, 0.5) if (w := rec.watch(t, moved, lambda: True))]
     assert again == ["work the bar out"]
+
+
+def test_the_stress_terminal_names_every_failed_episode(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from cocarry.cli import app
+    from cocarry.experiments import stress
+
+    failures = [
+        {"layout": "layout132-boxes", "human": h, "cause": "stuck: tried back off",
+         "end_reason": "stuck", "failure": f"stuck at (4.{k}0, 2.00): tried back off",
+         "folder": f"episodes/layout132-boxes/{h}"}
+        for k, h in enumerate(("volunteer1", "volunteer3"))
+    ]  # fmt: skip
+    summary = {
+        "episodes": 6, "succeeded": 4, "success_rate": 4 / 6, "collision_free_rate": 1.0,
+        "layouts": 2, "causes": {"stuck: tried back off": 2}, "failures": failures, "signed": {},
+    }  # fmt: skip
+    monkeypatch.setattr(stress, "run_stress", lambda out, **kw: summary)
+    out = tmp_path / "s"
+    result = CliRunner().invoke(app, ["stress", "--layouts", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for k, h in enumerate(("volunteer1", "volunteer3")):
+        line = (
+            f"  failed: layout132-boxes · {h}: stuck at (4.{k}0, 2.00): tried back off "
+            f"({out / 'episodes' / 'layout132-boxes' / h})"
+        )
+        assert line in result.output

@@ -54,6 +54,11 @@ def _check(columns, root):
         tail = columns["human_fx_ahead"][last]
         assert tail in ("", None) or math.isnan(float(tail))
         assert columns["role_human"][first] == rows[0]["role_human"]
+        # the episode's verdict on every one of its rows
+        meta = json.loads((root / "episodes" / scenario / "episode.json").read_text())
+        assert {int(columns["success"][i]) for i in idx} == {int(meta["success"])}
+        assert {columns["end_reason"][i] for i in idx} == {meta["end_reason"]}
+        assert {columns["failure"][i] or "" for i in idx} == {meta["failure"] or ""}
 
 
 def test_csv_round_trip_with_documented_columns(runs, tmp_path):
@@ -70,6 +75,29 @@ def test_csv_round_trip_with_documented_columns(runs, tmp_path):
     units = {c["name"]: c["unit"] for c in doc["columns"]}
     assert units["human_fx"] == "N" and units["t"] == "s" and units["robot_theta"] == "rad"
     assert doc["horizon_s"] == 1.0
+
+
+def test_a_failed_episode_carries_its_reason_on_every_row(runs, tmp_path):
+    import shutil
+
+    root = tmp_path / "r"
+    shutil.copytree(runs / "episodes" / "paper1", root / "episodes" / "paper1")
+    meta_path = root / "episodes" / "paper1" / "episode.json"
+    meta = json.loads(meta_path.read_text())
+    meta.update(success=False, end_reason="stuck", failure="stuck at (4.10, 2.00): tried back off")
+    meta_path.write_text(json.dumps(meta))
+    out = tmp_path / "d.csv"
+    export_runs(root, "csv", out)
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
+    assert {(r["success"], r["end_reason"], r["failure"]) for r in rows} == {
+        ("0", "stuck", "stuck at (4.10, 2.00): tried back off")
+    }
+    del meta["success"]  # an episode that does not say
+    meta_path.write_text(json.dumps(meta))
+    export_runs(root, "csv", tmp_path / "e.csv")
+    with (tmp_path / "e.csv").open() as f:
+        assert {r["success"] for r in csv.DictReader(f)} == {"-1"}
 
 
 def test_npz_round_trip_without_pickle(runs, tmp_path):

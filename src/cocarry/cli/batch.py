@@ -106,31 +106,11 @@ def run(
         except CocarryError as err:
             bar.stop()
             fail(str(err), 2)
-    episodes = summary["episodes"]
-    ok = sum(e["success"] for e in episodes)
-    typer.echo(f"{ok}/{len(episodes)} episodes of the paper's protocol succeeded")
-    say_failed([e for e in episodes if not e["success"]])
-    if "inference" in summary:
-        section = summary["inference"]
-        typer.echo(
-            f"{section['succeeded']}/{section['episodes']} episodes with the inference on "
-            "(the paper's maps and the held-out ones) succeeded"
-        )
-        say_failed(section["failed"])
+    from cocarry.experiments.verdicts import terminal_lines, verdicts
+
+    for line in terminal_lines(verdicts(summary)):
+        typer.echo(line)
     typer.echo(f"report → {out}/report.html")
-    for check in summary["paper_checks"]:
-        typer.echo(
-            f"  [{'agrees' if check['holds'] else 'does not agree'}] {check['claim']}: "
-            f"{check['measured']}"
-        )
-
-
-def say_failed(failed: list[dict], most: int = 10) -> None:
-    """Name the failed episodes and why (the first ``most``; metrics.csv has them all)."""
-    for e in failed[:most]:
-        typer.echo(f"  failed: {e['scenario']} · {e['human']} · seed {e['seed']}: {e['failure']}")
-    if len(failed) > most:
-        typer.echo(f"  … and {len(failed) - most} more (column failure of metrics.csv)")
 
 
 @app.command()
@@ -187,6 +167,8 @@ def stress(
     )
     for why, count in summary["causes"].items():
         typer.echo(f"  {count:4d}  {why}")
+    for f in summary["failures"]:
+        typer.echo(f"  failed: {f['layout']} · {f['human']}: {f['failure']} ({out / f['folder']})")
     for line in signed_lines(summary["signed"]):
         typer.echo(line)
 
@@ -232,7 +214,14 @@ def sweep(
             )
     except CocarryError as err:
         fail(str(err), 2)
-    typer.echo(f"{len(rows)} runs → {out}/sweep.csv, {out}/sweep.png")
+    failed = [r for r in rows if not r["success"]]
+    typer.echo(
+        f"{len(rows) - len(failed)}/{len(rows)} runs succeeded → {out}/sweep.csv, {out}/sweep.png"
+    )
+    paths = [path for path, _ in sets]
+    for r in failed:
+        values = ", ".join(f"{path}={r[path]}" for path in paths)
+        typer.echo(f"  failed: {values} · seed {r['seed']}: {r['failure']} ({out / r['folder']})")
 
 
 @app.command()

@@ -246,11 +246,12 @@ def simulate(
                 write_episode(result, loaded, out, gif=gif)
             except OSError as err:
                 fail(f"{out}: cannot write results: {err.strerror}", 2)
+            from cocarry.experiments.metrics import count, outcome
+
             m = result.metrics
             typer.echo(
-                f"{name} · {human} · seed {seed}: {'success' if m['success'] else 'no success'} "
-                f"({m['failure'] or m['end_reason']}) in {m['time_s']:.1f} s, "
-                f"{m['collisions']} collisions, "
+                f"{name} · {human} · seed {seed}: {outcome(m)} in {m['time_s']:.1f} s, "
+                f"{count(m['collisions'], 'collision')}, "
                 f"peak force {m['peak_human_force_N']:.0f} N, human "
                 + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
                 + f" → {out}"
@@ -397,9 +398,11 @@ def play(
                 err=True,
             )
             raise typer.Exit(130)
+        from cocarry.experiments.metrics import count, outcome
+
         typer.echo(
-            f"{name} · player: {'success' if m['success'] else 'no success'} "
-            f"({m['end_reason']}) in {m['time_s']:.1f} s, {m['collisions']} collisions, "
+            f"{name} · player: {outcome(m)} in {m['time_s']:.1f} s, "
+            f"{count(m['collisions'], 'collision')}, "
             f"peak force {m['peak_human_force_N']:.0f} N, human "
             + ", ".join(f"{k} {v:.0%}" for k, v in m["roles"].items() if v > 0)
             + f" → {out}"

@@ -117,10 +117,12 @@ def live_rig(
         fail(str(err), 2)
     finally:
         rig.close()
+    from cocarry.experiments.metrics import outcome
+
     m, latency = result.metrics, rig.latency()
     typer.echo(
         f"live-rig {loaded.scenario.name} · {human} · seed {seed}: "
-        f"{'success' if m['success'] else 'no success'} ({m['end_reason']}) in "
+        f"{outcome(m)} in "
         f"{m['time_s']:.1f} s; input to command: median {latency['median_ms']:.1f} ms, "
         f"p99 {latency['p99_ms']:.1f} ms → {out}"
     )

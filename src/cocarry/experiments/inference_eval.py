@@ -172,17 +172,23 @@ def evaluate(
         "checks": checks,
         "episodes": len(inferred),
         "succeeded": sum(bool(e["success"]) for e in inferred),
-        "failed": failed_episodes(inferred),
+        "failed": failed_episodes(inferred, [s.folder for s in specs] if specs else None),
     }
 
 
-def failed_episodes(episodes: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The episodes that did not succeed: what ran and why it failed."""
-    return [
-        {k: e[k] for k in ("scenario", "human", "seed", "failure")}
-        for e in episodes
-        if not e["success"]
-    ]
+def failed_episodes(
+    episodes: Sequence[dict[str, Any]], folders: Sequence[str] | None = None
+) -> list[dict[str, Any]]:
+    """The episodes that did not succeed: what ran, why it failed and (with ``folders``,
+    one for each episode) where its files are."""
+    out = []
+    for k, e in enumerate(episodes):
+        if not e["success"]:
+            entry = {key: e[key] for key in ("scenario", "human", "seed", "failure")}
+            if folders is not None:
+                entry["folder"] = folders[k]
+            out.append(entry)
+    return out
 
 
 def inference_figure(section: dict[str, Any], path: Path) -> None:

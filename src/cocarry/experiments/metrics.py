@@ -224,13 +224,39 @@ def forbidden_ticks(signs: Sequence[Any], x: np.ndarray, y: np.ndarray) -> int:
     return int(np.count_nonzero(inside))
 
 
+def touched(contacts: Sequence[dict[str, Any]]) -> str:
+    """An arrival with contacts, told as such: which body touched first, where and when
+    (``arrived, but the bar touched an obstacle at (11.20, 4.00) at 27.6 s``)."""
+    first = contacts[0]
+    text = (
+        f"arrived, but the {first['body']} touched an obstacle at "
+        f"({first['x']:.2f}, {first['y']:.2f}) at {first['t']:.1f} s"
+    )
+    if len(contacts) > 1:
+        text += f" (the first of {len(contacts)} contacts)"
+    return text
+
+
+def outcome(metrics: dict[str, Any]) -> str:
+    """How an episode ended, in a few words, as the terminal and the pictures say it:
+    ``success (goal reached)``, or why it failed."""
+    if metrics.get("success"):
+        return f"success ({metrics.get('end_reason', '')})"
+    return metrics.get("failure") or f"no success ({metrics.get('end_reason', '')})"
+
+
+def count(n: int, one: str, many: str | None = None) -> str:
+    """``1 collision``, ``2 collisions``."""
+    return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
 def failure(result, reached: bool, collisions: int, last: dict[str, Any]) -> str:
     """Why an episode did not succeed, in one line (``""`` when it did): how it ended, and
     what held the robot at the end (its safe stop's reason)."""
     if reached and collisions == 0:
         return ""
     if reached:
-        return f"{collisions} collision{'s' if collisions != 1 else ''}"
+        return touched(result.contacts)
     why = getattr(result, "end_detail", "") or str(last.get("fault", "") or "")
     if why.startswith(result.end_reason):
         return why

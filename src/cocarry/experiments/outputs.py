@@ -16,6 +16,18 @@ if TYPE_CHECKING:
     from cocarry.scenarios.loader import LoadedScenario
 
 
+def episode_folder(scenario: str, human: str, seed: int) -> str:
+    """Where an episode of the protocol goes under the output folder: plain names only,
+    so a scenario given as a path (``../lab/run.yaml``) cannot lead outside it."""
+    return f"episodes/{_safe_name(scenario)}/{_safe_name(human)}/seed{seed}"
+
+
+def _safe_name(text: str) -> str:
+    stem = Path(text).stem if text.endswith((".yaml", ".yml")) else Path(text).name
+    cleaned = "".join(c if c.isalnum() or c in "-_." else "_" for c in stem).strip(".")
+    return cleaned or "scenario"
+
+
 def trace_csv(result: EpisodeResult) -> bytes:
     buffer = io.StringIO()
     trace = result.trace

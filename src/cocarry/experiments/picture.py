@@ -170,7 +170,8 @@ def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path
     entries += [("X", CONTACT, "contact")] if result.contacts else []
     canvas.legend(entries)
     m = result.metrics
-    ended = f"{'success' if m.get('success') else 'no success'} ({m.get('end_reason', '')})"
+    # a failure's reason goes on its own line (an arrival with a contact is a failure)
+    ended = f"success ({m.get('end_reason', '')})" if m.get("success") else "failed"
     canvas.text((canvas.left, 6 * SUPERSAMPLE),
                 f"{_short(result.scenario)} · {result.human} · seed {result.seed}: {ended} in "
                 f"{m.get('time_s', 0):.1f} s", size=13)  # fmt: skip

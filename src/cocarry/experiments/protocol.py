@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 from cocarry import __version__, files, jit
 from cocarry.errors import CocarryError
+from cocarry.experiments.outputs import episode_folder
 from cocarry.files import RESUME_HINT, claim_file, claim_folder
 from cocarry.scenarios.loader import BUILTIN
 
@@ -53,15 +54,7 @@ class EpisodeSpec:
     def folder(self) -> str:
         """Where the episode goes under the output folder: plain names only, so a scenario
         given as a path (``../lab/run.yaml``) cannot lead outside it."""
-        if self.label:
-            return self.label
-        return f"episodes/{_safe_name(self.scenario)}/{_safe_name(self.human)}/seed{self.seed}"
-
-
-def _safe_name(text: str) -> str:
-    stem = Path(text).stem if text.endswith((".yaml", ".yml")) else Path(text).name
-    cleaned = "".join(c if c.isalnum() or c in "-_." else "_" for c in stem).strip(".")
-    return cleaned or "scenario"
+        return self.label or episode_folder(self.scenario, self.human, self.seed)
 
 
 def paper_specs(seeds: int) -> list[EpisodeSpec]:

@@ -7,6 +7,15 @@ import html
 from pathlib import Path
 from typing import Any
 
+from cocarry.experiments.verdicts import (
+    Verdicts,
+    failure_line,
+    failures_headline,
+    headline,
+    plural,
+    verdict_word,
+    verdicts,
+)
 from cocarry.files import write_atomic
 
 _INTRO = (
@@ -33,17 +42,17 @@ _MEANS = (
 )
 
 
-def _plural(n: int, one: str, many: str) -> str:
-    return f"{n} {one if n == 1 else many}"
+def _failure_lines(v: Verdicts) -> list[str]:
+    """The failures, each group under its own heading (Markdown)."""
+    lines = [failures_headline(v)]
+    for group, title in _GROUPS.items():
+        failed = [f for f in v.failures if f.group == group]
+        if failed:
+            lines += ["", f"{title}:", ""] + [f"- {failure_line(f)}" for f in failed]
+    return lines
 
 
-def _failed(summary: dict[str, Any]) -> list[str]:
-    """One line per failed episode: what ran and why it failed."""
-    return [
-        f"{e['scenario']} · {e['human']} · seed {e['seed']}: {e.get('failure') or 'no success'}"
-        for e in summary["episodes"]
-        if not e["success"]
-    ]
+_GROUPS = {"protocol": "The paper's protocol", "inference": "With the inference on"}
 
 
 def _inline_html(text: str) -> str:
@@ -142,7 +151,7 @@ def _inference_tables(
     return head, means, rows
 
 
-def _inference_markdown(section: dict[str, Any]) -> list[str]:
+def _inference_markdown(section: dict[str, Any], v: Verdicts) -> list[str]:
     head, means, rows = _inference_tables(section)
     lines = [
         "## Beyond the paper: inferring the intention the person does not press",
@@ -154,9 +163,9 @@ def _inference_markdown(section: dict[str, Any]) -> list[str]:
         "| claim | measured | verdict |",
         "|---|---|---|",
     ]
-    for check in section["checks"]:
-        verdict = "holds" if check["holds"] else "**does not hold**"
-        lines.append(f"| {check['claim']} | {check['measured']} | {verdict} |")
+    for c in (c for c in v.claims if c.group == "inference"):
+        verdict = verdict_word(c) if c.holds else f"**{verdict_word(c)}**"
+        lines.append(f"| {c.claim} | {c.measured} | {verdict} |")
     lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in means]
     lines += [
@@ -173,19 +182,16 @@ def _inference_markdown(section: dict[str, Any]) -> list[str]:
     return [*lines, ""]
 
 
-def _inference_html(section: dict[str, Any]) -> list[str]:
+def _inference_html(section: dict[str, Any], v: Verdicts) -> list[str]:
     e = html.escape
     head, means, rows = _inference_tables(section)
     parts = [
         "<h2>Beyond the paper: inferring the intention the person does not press</h2><table>",
         "<tr><th>claim</th><th>measured</th><th>verdict</th></tr>",
     ]
-    for check in section["checks"]:
-        verdict = "holds" if check["holds"] else "<span class='no'>does not hold</span>"
-        parts.append(
-            f"<tr><td>{e(check['claim'])}</td><td>{e(check['measured'])}</td>"
-            f"<td>{verdict}</td></tr>"
-        )
+    for c in (c for c in v.claims if c.group == "inference"):
+        verdict = verdict_word(c) if c.holds else f"<span class='no'>{verdict_word(c)}</span>"
+        parts.append(f"<tr><td>{e(c.claim)}</td><td>{e(c.measured)}</td><td>{verdict}</td></tr>")
     parts.append("</table><table><tr>" + "".join(f"<th>{e(h)}</th>" for h in head) + "</tr>")
     parts += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in means]
     parts.append(
@@ -203,32 +209,29 @@ def _inference_html(section: dict[str, Any]) -> list[str]:
 
 def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
     p = summary["protocol"]
+    v = verdicts(summary)
     lines = [
         "# cocarry: the paper's experiments in simulation",
         "",
         _INTRO,
         "",
         f"cocarry {summary['cocarry_version']} · {len(summary['episodes'])} episodes: "
-        f"{', '.join(p['scenarios'])} × {', '.join(p['volunteers'])} × {p['seeds']} seeds.",
+        f"{', '.join(p['scenarios'])} × {', '.join(p['volunteers'])} × "
+        f"{plural(p['seeds'], 'seed', 'seeds')}.",
+        "",
+        headline(v),
+        "",
+        failures_headline(v),
         "",
         "## The paper's claims and what was measured",
         "",
         "| claim (Section VII-B) | measured | verdict |",
         "|---|---|---|",
     ]
-    for check in summary["paper_checks"]:
-        verdict = "agrees" if check["holds"] else "**does not agree**"
-        lines.append(f"| {check['claim']} | {check['measured']} | {verdict} |")
-    disagree = [c for c in summary["paper_checks"] if not c["holds"]]
-    failed = _failed(summary)
+    for c in (c for c in v.claims if c.group == "paper"):
+        verdict = verdict_word(c) if c.holds else f"**{verdict_word(c)}**"
+        lines.append(f"| {c.claim} | {c.measured} | {verdict} |")
     lines += [
-        "",
-        (
-            "Every claim holds in this run."
-            if not disagree
-            else _plural(len(disagree), "claim does not hold", "claims do not hold")
-            + " in this run; see the table."
-        ),
         "",
         "## Per experiment (mean over volunteers and seeds)",
         "",
@@ -239,7 +242,7 @@ def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
     ]
     lines += ["| " + " | ".join(row) + " |" for row in _rows(summary)]
     lines += ["", "## Episodes that failed", ""]
-    lines += [f"- {line}" for line in failed] if failed else ["Every episode succeeded."]
+    lines += _failure_lines(v)
     lines += ["", "## Figures", ""]
     for name in figures:
         lines += [
@@ -249,7 +252,7 @@ def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
             "",
         ]
     if "inference" in summary:
-        lines += _inference_markdown(summary["inference"])
+        lines += _inference_markdown(summary["inference"], v)
     lines += ["## What differs from the paper", ""] + [f"- {c}" for c in _CAVEATS]
     lines += [
         "",
@@ -263,6 +266,7 @@ def _markdown(summary: dict[str, Any], figures: list[str]) -> str:
 def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
     e = html.escape
     p = summary["protocol"]
+    v = verdicts(summary)
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'>",
         "<title>cocarry: the paper's experiments in simulation</title><style>",
@@ -274,28 +278,16 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
         f"<p>{_inline_html(_INTRO)}</p>",
         f"<p>cocarry {e(summary['cocarry_version'])} · {len(summary['episodes'])} episodes: "
         f"{e(', '.join(p['scenarios']))} × {e(', '.join(p['volunteers']))} × "
-        f"{p['seeds']} seeds.</p>",
+        f"{plural(p['seeds'], 'seed', 'seeds')}.</p>",
+        f"<p><strong>{e(headline(v))}</strong> {e(failures_headline(v))}</p>",
         "<h2>The paper's claims and what was measured</h2><table>",
         "<tr><th>claim (Section VII-B)</th><th>measured</th><th>verdict</th></tr>",
     ]
-    for check in summary["paper_checks"]:
-        verdict = "agrees" if check["holds"] else "<span class='no'>does not agree</span>"
-        parts.append(
-            f"<tr><td>{e(check['claim'])}</td><td>{e(check['measured'])}</td>"
-            f"<td>{verdict}</td></tr>"
-        )
-    disagree = [c for c in summary["paper_checks"] if not c["holds"]]
-    parts.append(
-        "</table><p>"
-        + (
-            "Every claim holds in this run."
-            if not disagree
-            else _plural(len(disagree), "claim does not hold", "claims do not hold")
-            + " in this run; see the table."
-        )
-        + "</p>"
-    )
+    for c in (c for c in v.claims if c.group == "paper"):
+        verdict = verdict_word(c) if c.holds else f"<span class='no'>{verdict_word(c)}</span>"
+        parts.append(f"<tr><td>{e(c.claim)}</td><td>{e(c.measured)}</td><td>{verdict}</td></tr>")
     parts += [
+        "</table>",
         "<h2>Per experiment (mean over volunteers and seeds)</h2>",
         f"<p>{e(_MEANS)}</p><table><tr>",
         "".join(f"<th>{e(h)}</th>" for h in _HEAD),
@@ -303,12 +295,13 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
     ]
     for row in _rows(summary):
         parts.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>")
-    failed = _failed(summary)
-    parts.append("</table><h2>Episodes that failed</h2>")
-    if failed:
-        parts += ["<ul>", *(f"<li>{e(line)}</li>" for line in failed), "</ul>"]
-    else:
-        parts.append("<p>Every episode succeeded.</p>")
+    parts.append(f"</table><h2>Episodes that failed</h2><p>{e(failures_headline(v))}</p>")
+    for group, title in _GROUPS.items():
+        failed = [f for f in v.failures if f.group == group]
+        if failed:
+            parts.append(f"<p>{e(title)}:</p><ul>")
+            parts += [f"<li>{e(failure_line(f))}</li>" for f in failed]
+            parts.append("</ul>")
     parts.append("<h2>Figures</h2>")
     for name in figures:
         data = base64.b64encode((out / name).read_bytes()).decode("ascii")
@@ -318,7 +311,7 @@ def _html(summary: dict[str, Any], figures: list[str], out: Path) -> str:
             f"<figcaption>{caption}</figcaption></figure>"
         )
     if "inference" in summary:
-        parts += _inference_html(summary["inference"])
+        parts += _inference_html(summary["inference"], v)
     parts.append("<h2>What differs from the paper</h2><ul>")
     parts += [f"<li>{e(c)}</li>" for c in _CAVEATS]
     parts.append("</ul></body></html>\n")

@@ -192,7 +192,10 @@ def run_stress(
         "signed": signed_effect(rows, inferred=infer),
         "causes": dict(causes.most_common()),
         "failures": [
-            {key: r.get(key) for key in ("layout", "human", "cause", "end_reason", "folder")}
+            {
+                key: r.get(key)
+                for key in ("layout", "human", "cause", "end_reason", "failure", "folder")
+            }
             for r in failed
         ],
     }

@@ -89,6 +89,8 @@ def run_sweep(
                     k: m[k]
                     for k in (
                         "success",
+                        "end_reason",
+                        "failure",
                         "time_s",
                         "collisions",
                         "mean_human_force_N",
@@ -99,6 +101,7 @@ def run_sweep(
             }
         )
         row.update({f"role_{r}": v for r, v in m["roles"].items()})
+        row["folder"] = spec.folder
         rows.append(row)
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")

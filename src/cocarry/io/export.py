@@ -37,6 +37,9 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("human", "", "the simulated person's profile, or 'player'", "str"),
     ("seed", "", "the episode's random seed", "int"),
     ("inference", "", "1 when the inference of unpressed intentions was on (--infer)", "int"),
+    ("success", "", "1 when the episode succeeded, 0 when not, -1 where it does not say", "int"),
+    ("end_reason", "", "how the episode ended (goal reached, stuck, timeout, ...)", "str"),
+    ("failure", "", "why the episode failed, in a few words; empty when it succeeded", "str"),
     ("tick", "", "index of the control tick in the episode", "int"),
     ("t", "s", "time since the episode started", "float"),
     ("robot_x", "m", "robot base position", "float"),
@@ -191,6 +194,10 @@ def read_episode(
                 value = k
             elif name == "inference":
                 value = int(bool(metrics.get("inference", False)))
+            elif name == "success":
+                value = int(bool(metrics["success"])) if "success" in metrics else -1
+            elif name in ("end_reason", "failure"):
+                value = str(metrics.get(name) or "")
             elif name == "human_fx_ahead":
                 value = fx[k + ahead] if k + ahead < len(rows) else math.nan
             elif name == "human_fy_ahead":
