@@ -129,3 +129,19 @@ def test_a_late_tick_changes_the_command_no_more_than_one_base_period_allows():
     assert limit_twist(1.0, 0.0, 0.0, 0.0, 0.05, LimitParams())[0] == pytest.approx(0.04)
     assert not within_limits(0.04, 0.0, 0.0, 0.0, 0.05, limits)
     assert within_limits(0.008, 0.0, 0.0, 0.0, 0.05, limits)
+
+
+def test_in_line_a_turn_sharper_than_the_base_turns_slows_a_fast_drive():
+    from cocarry.control.action import keep_to_curve
+
+    # 0.9 m/s asked on a curve of 0.3 m (3 rad/s) at most 1 rad/s: clamping the turn
+    # alone would swing on 0.9 m; bounded by a widest curve of 0.6 m, the drive is
+    # 0.6 m/s (the asked curve, 0.3 m/s, is tighter than the bound)
+    assert keep_to_curve(0.9, 3.0, 1.0, 0.6) == pytest.approx(0.6)
+    # asked for 0.9 m/s on a curve of 0.75 m (1.2 rad/s): that curve, 0.75 m/s
+    assert keep_to_curve(0.9, -1.2, 1.0, 0.6) == pytest.approx(0.75)
+    # backwards the same, by its size
+    assert keep_to_curve(-0.9, 3.0, 1.0, 0.6) == pytest.approx(-0.6)
+    # a turn the base can make, or a slow drive, is left alone
+    assert keep_to_curve(0.9, 0.8, 1.0, 0.6) == 0.9
+    assert keep_to_curve(0.4, 3.0, 1.0, 0.6) == 0.4

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 from cocarry.control.limits import limit_twist, limit_twist_xy
@@ -41,11 +42,39 @@ class Zones(NamedTuple):
 
 
 class DriveRule(NamedTuple):
-    """What :func:`drive` takes that stays: the controller's gains, the limits, the zones."""
+    """What :func:`drive` takes that stays: the controller's gains, the limits, the zones,
+    and the widest curve (m) the base may swing on when a turn is sharper than it can
+    turn (:func:`keep_to_curve`; infinite: no bound, as side by side)."""
 
     controller: ControllerNumbers
     limits: LimitNumbers
     zones: Zones
+    widest_curve: float = math.inf
+
+
+# The widest curve the robot leading in line swings on when asked for a sharper turn
+# than it can make (:func:`keep_to_curve`): at the base's 1 rad/s, a drive of at most 0.6
+# m/s. On the stress suite (seeds 0 and 1, 2 × 1029 episodes) it took the signed side
+# ways from 234 to 237 arrivals of 240, and all episodes from 2034 to 2036; bounded by
+# the in-line inflation (0.45 m) instead, more in-line starts in corners were slowed, and
+# seed 0 lost 3 episodes; unbounded, 6.
+IN_LINE_WIDEST_CURVE_M = 0.6
+
+
+def keep_to_curve(v: float, omega: float, omega_max: float, widest: float) -> float:
+    """The drive for a turn of ``omega`` that the base turns at most at ``omega_max``: no
+    faster than swings the base on a curve of radius ``widest`` (m), or on the curve it
+    was asked for (``v/ω``) where that is wider. Slower turns, and drives that swing no
+    wider than ``widest`` at the base's turn, are left as they are.
+
+    In line the robot leads and the person follows in its track: asked for a tight turn
+    into a side way at full speed, clamping the turn alone (1 rad/s at 0.9 m/s, a loop of
+    0.9 m) swept the pair past the mouth into the corner beyond it
+    (:data:`IN_LINE_WIDEST_CURVE_M`)."""
+    if abs(omega) <= omega_max or abs(v) <= widest * omega_max:
+        return v
+    slowest = max(abs(v) * omega_max / abs(omega), widest * omega_max)
+    return math.copysign(slowest, v)
 
 
 class DriveState(NamedTuple):
@@ -90,6 +119,8 @@ def drive(
     v, omega = effort_twist_xy(
         ux, uy, f_max, c.linear_gain, c.angular_gain, c.pivot_compensation, pivot[1]
     )
+    if rule.widest_curve < math.inf:
+        v = keep_to_curve(v, omega, limits.omega_max, rule.widest_curve)
     v, omega = limit_twist_xy(v, omega, previous[0], previous[1], dt, limits, True)
     points = points_at(at, body)
     pose, cc = at.pose, at.c

@@ -16,7 +16,7 @@ import types
 import numpy as np
 
 from cocarry import jit
-from cocarry.control.action import DriveRule, Zones
+from cocarry.control.action import IN_LINE_WIDEST_CURVE_M, DriveRule, Zones
 from cocarry.cycle.build import PairBuild
 from cocarry.cycle.tick import (
     Explicit,
@@ -36,7 +36,7 @@ from cocarry.model.roles import ModeId, RolePair, RoleState, role_numbers
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
 from cocarry.planning.obstacles import ObstacleMap, border_vectors_packed
-from cocarry.types import IntentionKind, Mode
+from cocarry.types import Formation, IntentionKind, Mode
 
 NOMINAL_DT = 0.01  # s: the first tick's period, and the warm-up's
 _new = tuple.__new__  # a named tuple without its Python-level __new__ (per tick: cheaper)
@@ -107,8 +107,10 @@ class CompiledTick:
         build, p = self.build, self.params
         steering = Steering(build.control_offset(f), env.attraction and p.mode is not Mode.SLAVE)
         force = p.force.as_tuple if env.repulsion else p.force.as_tuple._replace(w_rep=0.0)
+        widest = IN_LINE_WIDEST_CURVE_M if f is Formation.IN_LINE else math.inf
+        drive = self._drive._replace(widest_curve=widest)
         return TickConstants(
-            build.body(f), steering, force, self._roles, self._goal_test, self._drive, self._grid
+            build.body(f), steering, force, self._roles, self._goal_test, drive, self._grid
         )
 
     def _functions(self) -> tuple[object, object]:
