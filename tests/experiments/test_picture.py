@@ -37,3 +37,29 @@ def test_the_picture_shows_the_roles_that_occur_and_no_other(tmp_path):
             assert colour_pixels(path, colour) == 0, role
     width, height = Image.open(path).size
     assert 900 <= width <= 1200 and 500 <= height <= 900
+
+
+def test_a_title_names_the_scenario_by_its_name():
+    from cocarry.experiments.picture import title_name
+
+    assert title_name("paper3", "paper3") == "paper3"
+    assert title_name("runs/lab-3.yaml", "corridor test") == "corridor test (lab-3.yaml)"
+    assert title_name("/maps/lab-3.yaml", "lab-3") == "lab-3"
+
+
+def test_simulate_names_its_folder_after_the_scenarios_name(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from cocarry.cli import app
+    from cocarry.scenarios.loader import builtin_text
+
+    monkeypatch.chdir(tmp_path)
+    text = builtin_text("paper1").replace("name: paper1", "name: corridor test", 1)
+    assert "name: corridor test" in text
+    (tmp_path / "lab-3.yaml").write_text(text)
+    result = CliRunner().invoke(app, ["simulate", "lab-3.yaml"])
+    assert result.exit_code == 0, result.output
+    assert (
+        tmp_path / "cocarry-episodes" / "corridor_test-volunteer1-s0" / "episode.json"
+    ).is_file()
+    assert result.output.startswith("corridor test · volunteer1 · seed 0:")

@@ -18,7 +18,7 @@ from cocarry.cli.common import (
 from cocarry.errors import CocarryError
 
 
-@app.command()
+@app.command(short_help="The paper's five experiments in simulation, and the report.")
 def run(
     out: Path = typer.Option(
         None,
@@ -113,7 +113,7 @@ def run(
     typer.echo(f"report → {out}/report.html")
 
 
-@app.command()
+@app.command(short_help="Generated rooms and buildings, every volunteer: what fails.")
 def stress(
     out: Path = typer.Option(
         None, "--out", help="Output folder [default: cocarry-stress, or cocarry-stress-2, …]."
@@ -173,7 +173,7 @@ def stress(
         typer.echo(line)
 
 
-@app.command()
+@app.command(short_help="One scenario over a grid of parameter values.")
 def sweep(
     scenario: str = typer.Argument(..., help="A built-in id or a scenario YAML file."),
     set_: list[str] = typer.Option(
@@ -224,7 +224,7 @@ def sweep(
         typer.echo(f"  failed: {values} · seed {r['seed']}: {r['failure']} ({out / r['folder']})")
 
 
-@app.command()
+@app.command(short_help="Every parameter and its default.")
 def params(
     prefix: str = typer.Argument("", help="Only the parameters whose path starts so."),
 ) -> None:
@@ -238,7 +238,7 @@ def params(
     typer.echo("\n".join(lines))
 
 
-@app.command()
+@app.command(short_help="Episodes as one tidy table (parquet, csv, npz).")
 def export(
     runs: Path = typer.Argument(
         ..., help="A folder of episodes (from simulate, run, play, replay)."
@@ -268,7 +268,7 @@ def export(
     typer.echo(f"{episodes} episodes, {rows} rows → {path} (columns: {path}.columns.json)")
 
 
-@app.command()
+@app.command(short_help="How fast the cycle, planner and simulator are here.")
 def bench(
     as_json: bool = typer.Option(
         False, "--json", help="Print one JSON object (keys: cocarry.bench)."

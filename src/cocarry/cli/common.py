@@ -115,6 +115,10 @@ def progress_bar():
     10 s instead, so a log shows that the work goes on."""
     if not sys.stderr.isatty():
         return LineProgress()
+    # the times before the last episode's line, which takes what width is left and is
+    # cut short with "…": a long layout name never pushes the time left off the line
+    import shutil
+
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -123,15 +127,20 @@ def progress_bar():
         TimeElapsedColumn,
         TimeRemainingColumn,
     )
+    from rich.table import Column
 
+    room = max(10, shutil.get_terminal_size().columns - 62)
     return Progress(
         TextColumn("[bold]{task.description}"),
-        BarColumn(),
+        BarColumn(bar_width=12),
         MofNCompleteColumn(),
-        TextColumn("{task.fields[last]}"),
         TimeElapsedColumn(),
         TextColumn("left"),
         TimeRemainingColumn(),
+        TextColumn(
+            "{task.fields[last]}",
+            table_column=Column(no_wrap=True, overflow="ellipsis", max_width=room),
+        ),
     )
 
 

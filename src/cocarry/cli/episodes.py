@@ -23,7 +23,7 @@ from cocarry.errors import CocarryError
 from cocarry.files import fresh
 
 
-@app.command()
+@app.command(short_help="The built-in scenarios; show or check one.")
 def scenarios(
     show: str = typer.Option(
         None,
@@ -139,7 +139,7 @@ def _arrival_line(loaded) -> str:
     )
 
 
-@app.command()
+@app.command(short_help="One episode: episode.json, trace.csv, trajectory.png.")
 def simulate(
     scenario: str = typer.Argument(
         ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
@@ -195,7 +195,7 @@ def simulate(
     # plain: numba is not even imported, nor scipy's graph search (performance.md)
     with jit.compiled_only(compiled), plain_search():
         from cocarry.experiments.episode import run_episode
-        from cocarry.experiments.outputs import write_episode
+        from cocarry.experiments.outputs import folder_name, write_episode
         from cocarry.humans.profiles import get_profile
         from cocarry.scenarios.loader import load_scenario
 
@@ -211,8 +211,8 @@ def simulate(
             from cocarry.scenarios.loader import with_inference
 
             loaded = with_inference(loaded)
-        name = loaded.scenario.name if scenario == loaded.scenario.name else Path(scenario).stem
-        out = out or fresh(Path("cocarry-episodes") / f"{name}-{human}-s{seed}")
+        name = loaded.scenario.name  # a file's own name: its name:, not the file's
+        out = out or fresh(Path("cocarry-episodes") / f"{folder_name(name)}-{human}-s{seed}")
         claim_outputs(out, record, (foxglove,))
         with holding(out, "cocarry simulate"):
             with _episode_bar() as bar:
@@ -302,7 +302,7 @@ class _NoBar(contextlib.nullcontext):
         pass
 
 
-@app.command()
+@app.command(short_help="Be the person at the bar's end, in a window.")
 def play(
     scenario: str = typer.Argument(
         ..., help="A built-in id (paper1 … paper5) or a scenario YAML file."
@@ -428,7 +428,7 @@ def _with_sets(loaded, texts: list[str]):
         fail(str(err), 2)
 
 
-@app.command()
+@app.command(short_help="Feed a ROS 2 bag through the PIA cycle offline.")
 def replay(
     bag: Path = typer.Argument(..., help="A ROS 2 bag: a *.mcap file or a bag folder."),
     out: Path = typer.Option(

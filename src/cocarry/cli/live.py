@@ -11,7 +11,7 @@ from cocarry.cli.common import HUMAN_HELP, check_numbers, claim_outputs, fail
 from cocarry.errors import CocarryError
 
 
-@app.command()
+@app.command(short_help="The PIA cycle as a ROS 2 (or ROS 1) node.")
 def live(
     config: Path = typer.Option(
         ..., "--config", help="The bridge's YAML (topics, scenario, rate)."
@@ -78,7 +78,7 @@ def _where(config) -> str:
     return f"ROS 2 (domain {r.domain_id}, {reach}{clock})"
 
 
-@app.command("live-rig")
+@app.command("live-rig", short_help="The simulated world over the bridge's topics.")
 def live_rig(
     config: Path = typer.Option(..., "--config", help="The same YAML as the bridge's."),
     human: str = typer.Option("volunteer1", "--human", help=HUMAN_HELP),

@@ -24,7 +24,13 @@ def episode_folder(scenario: str, human: str, seed: int) -> str:
 
 def _safe_name(text: str) -> str:
     stem = Path(text).stem if text.endswith((".yaml", ".yml")) else Path(text).name
-    cleaned = "".join(c if c.isalnum() or c in "-_." else "_" for c in stem).strip(".")
+    return folder_name(stem)
+
+
+def folder_name(text: str) -> str:
+    """``text`` as one plain folder name: letters, digits, ``-``, ``_`` and ``.``, the
+    rest (spaces, slashes) as ``_``; never empty, never ``..``."""
+    cleaned = "".join(c if c.isalnum() or c in "-_." else "_" for c in text).strip(".")
     return cleaned or "scenario"
 
 

@@ -56,6 +56,12 @@ def parameters() -> list[Parameter]:
     return found + own
 
 
+def plain_text(doc: str) -> str:
+    """A docstring's line as a terminal shows it: ``code`` and *emphasis* without their
+    reStructuredText marks."""
+    return doc.replace("``", "").replace("*", "") if doc else doc
+
+
 def listing(prefix: str = "") -> list[str]:
     """``cocarry params``'s lines: each group's purpose, then ``path = default``."""
     lines, last = [], None
@@ -64,7 +70,8 @@ def listing(prefix: str = "") -> list[str]:
             continue
         group = p.path.rsplit(".", 1)[0]
         if group != last:
-            lines.append(f"{group}: {p.group_doc}" if p.group_doc else f"{group}:")
+            doc = plain_text(p.group_doc)
+            lines.append(f"{group}: {doc}" if doc else f"{group}:")
             last = group
         value = json.dumps(p.default)
         where = f"  (a scenario file's {p.where})" if p.where else ""

@@ -173,7 +173,8 @@ def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path
     # a failure's reason goes on its own line (an arrival with a contact is a failure)
     ended = f"success ({m.get('end_reason', '')})" if m.get("success") else "failed"
     canvas.text((canvas.left, 6 * SUPERSAMPLE),
-                f"{_short(result.scenario)} · {result.human} · seed {result.seed}: {ended} in "
+                f"{title_name(result.scenario, loaded.scenario.name)} · {result.human} · seed "
+                f"{result.seed}: {ended} in "
                 f"{m.get('time_s', 0):.1f} s", size=13)  # fmt: skip
     if m.get("failure"):
         canvas.text((canvas.left, 24 * SUPERSAMPLE), f"why: {m['failure']}"[:140], "#b00000", 10)
@@ -186,6 +187,15 @@ _ANSWERS = (EventKind.ACCEPTED, EventKind.REJECTED)
 def _short(scenario: str) -> str:
     """A scenario as a title names it: a built-in's id, a file's name (not its folders)."""
     return Path(scenario).name if scenario.endswith((".yaml", ".yml")) else scenario
+
+
+def title_name(scenario: str, name: str) -> str:
+    """A scenario in a title: its ``name:``, with the file it came from when the file's
+    name is another (``corridor test (lab-3.yaml)``)."""
+    short = _short(scenario)
+    if not short.endswith((".yaml", ".yml")) or Path(short).stem == name:
+        return name if short.endswith((".yaml", ".yml")) else short
+    return f"{name} ({short})"
 
 
 def role_runs(roles: Sequence[str], running: Sequence[bool]) -> list[tuple[int, int]]:
