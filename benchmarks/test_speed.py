@@ -61,7 +61,7 @@ def test_planner_query(benchmark, cells):
 
 @pytest.mark.parametrize("scenario", ["paper1", "paper5"])
 def test_simulation_episode(benchmark, scenario):
-    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.episode.loop import run_episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
 

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from cocarry.experiments.figures import layout_figure
+from cocarry.experiments.reports.figures import layout_figure
 from cocarry.scenarios import BUILTIN, load_scenario
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cocarry.experiments.episode import run_episode
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.scenarios import load_scenario
 

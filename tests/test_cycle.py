@@ -731,7 +731,7 @@ def test_a_slave_robot_at_a_corner_slides_round_it_instead_of_waiting():
     """paper2 · volunteer3 · seeds 4 and 7 stopped at a box's corner for good: the
     monitor stopped the command, and the force kept pointing into the corner. The robot
     now turns alone where turning is clear, and goes on."""
-    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.episode.loop import run_episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
 

@@ -309,7 +309,7 @@ def test_a_full_disk_is_one_line_naming_the_file_not_an_internal_error(
     import errno
     import sys
 
-    import cocarry.experiments.stress as stress
+    import cocarry.experiments.batches.stress as stress
     from cocarry.cli import main
 
     def full(*args, **kwargs):

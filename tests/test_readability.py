@@ -10,7 +10,7 @@ import pytest
 SRC = Path(__file__).parent.parent / "src" / "cocarry"
 MODULES = sorted(p for p in SRC.rglob("*.py") if "__pycache__" not in p.parts)
 # row builders, paired with their column names (ROW_KEYS, TRACE_COLUMNS)
-ROW_BUILDERS = {("info.py", "row_values"), ("episode.py", "_world_values")}
+ROW_BUILDERS = {("info.py", "row_values"), ("loop.py", "_world_values")}
 
 
 def _tree(path: Path) -> ast.Module:
@@ -116,3 +116,69 @@ def test_no_event_is_matched_by_its_text(pattern):
 def test_the_pack_and_unpack_of_the_tick_are_gone():
     names = {node.name for path in MODULES for node in _functions(_tree(path))}
     assert not {"pack", "unpack"} & names
+
+
+def _imports(path: Path) -> set[str]:
+    """The cocarry modules ``path`` imports, anywhere in it (a function's own imports too):
+    ``from package import module`` imports the module, ``from module import name`` the
+    module."""
+    found = set()
+    for node in ast.walk(_tree(path)):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module.startswith("cocarry"):
+                for a in node.names:
+                    inner = f"{node.module}.{a.name}"
+                    found.add(inner if inner in _MODULE_NAMES else node.module)
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith("cocarry"))
+    return found
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(SRC.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+_MODULE_NAMES = {_module_name(p) for p in MODULES}
+
+
+def test_no_two_modules_import_each_other_round_a_circle():
+    names = {_module_name(p): p for p in MODULES}
+    graph = {
+        name: sorted(m for m in _imports(path) if m in names and m != name)
+        for name, path in names.items()
+    }
+    # a package's __init__ that exports its modules' names lazily imports nothing
+    circles, state = [], {}
+
+    def visit(name: str, path: list[str]) -> None:
+        state[name] = "open"
+        for nxt in graph[name]:
+            if state.get(nxt) == "open":
+                circles.append(" -> ".join([*path[path.index(nxt) :], nxt]))
+            elif nxt not in state:
+                visit(nxt, [*path, nxt])
+        state[name] = "done"
+
+    for name in sorted(graph):
+        if name not in state:
+            visit(name, [name])
+    assert circles == []
+
+
+def test_the_experiments_rooms_stay_small_and_go_one_way():
+    rooms = SRC / "experiments"
+    for folder in [rooms, *(p for p in rooms.iterdir() if p.is_dir() and p.name != "__pycache__")]:
+        modules = list(folder.glob("*.py"))
+        assert len(modules) <= 10, folder
+        for path in modules:
+            lines = path.read_text(encoding="utf-8").count("\n")
+            assert lines <= 350, f"{path.relative_to(SRC)}: {lines} lines"
+    episode = [p for p in (rooms / "episode").glob("*.py")]
+    for path in episode:  # the episode never imports a batch, a report or a figure
+        assert not any(
+            m.startswith(("cocarry.experiments.batches", "cocarry.experiments.reports"))
+            for m in _imports(path)
+        ), path
+    for path in (rooms / "reports").glob("*.py"):  # the reports run nothing
+        assert not any(m.startswith("cocarry.experiments.batches") for m in _imports(path)), path

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from cocarry.experiments.episode import EpisodeResult
+    from cocarry.experiments.episode.result import EpisodeResult
 
 
 def simulate(
@@ -33,7 +33,7 @@ def simulate(
     ``cocarry params``). Same seed, same result. Bad input raises a
     :class:`cocarry.errors.CocarryError` naming what is wrong."""
     from cocarry.errors import CocarryError
-    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.episode.loop import run_episode
     from cocarry.humans.profiles import get_profile
     from cocarry.scenarios.loader import load_scenario, with_inference, with_overrides
 
@@ -51,7 +51,7 @@ def write(result: EpisodeResult, out: str | Path, gif: bool = False) -> list[Pat
     """Write ``result`` (from :func:`simulate`) as ``cocarry simulate`` does into the
     folder ``out``; never over anything this run did not write. Returns the paths."""
     from cocarry.errors import CocarryError
-    from cocarry.experiments.outputs import write_episode
+    from cocarry.experiments.reports.outputs import write_episode
 
     if result.loaded is None:
         raise CocarryError("write() takes an episode from cocarry.simulate()")
@@ -61,6 +61,6 @@ def write(result: EpisodeResult, out: str | Path, gif: bool = False) -> list[Pat
 def run(out: str | Path, seeds: int = 3, jobs: int = 1, infer: bool = False) -> dict[str, Any]:
     """The paper's protocol (``cocarry run``) into ``out``; returns ``summary.json``'s
     content: every episode's metrics, the aggregates and the paper's checks."""
-    from cocarry.experiments.protocol import run_protocol
+    from cocarry.experiments.batches.protocol import run_protocol
 
     return run_protocol(Path(out), seeds=seeds, jobs=jobs, infer=infer)

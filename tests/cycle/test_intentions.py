@@ -3,7 +3,7 @@
 import pytest
 
 from cocarry.errors import UnreachableGoalError
-from cocarry.experiments.episode import run_episode
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.planning import ObstacleMap, box
 from cocarry.scenarios.loader import parse_scenario

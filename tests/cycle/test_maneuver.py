@@ -118,7 +118,7 @@ def test_a_tangled_pair_works_the_bar_out_and_arrives():
     gives up at 38 s ("stuck at (6.10, 3.87)", one collision); with it, 0.1 m straight
     back gets the pair clear, and it arrives."""
 
-    from cocarry.experiments.episode import run_episode
+    from cocarry.experiments.episode.loop import run_episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import parse_scenario
 

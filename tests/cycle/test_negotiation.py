@@ -5,8 +5,8 @@ import shapely
 
 from cocarry import PIACycle
 from cocarry.events import EventKind
-from cocarry.experiments.episode import run_episode
-from cocarry.experiments.stress import draw_buildings
+from cocarry.experiments.batches.stress import draw_buildings
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.model.roles import RolePair
 from cocarry.planning import ObstacleMap, box

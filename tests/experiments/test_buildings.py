@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 import shapely
 
-from cocarry.experiments.buildings import (
+from cocarry.experiments.batches.buildings import (
     BUILDING_KINDS,
     SIGNED_KINDS,
     _way_round,
     generate_buildings,
 )
-from cocarry.experiments.metrics import forbidden_ticks
-from cocarry.experiments.stress import signed_effect, signed_lines
+from cocarry.experiments.batches.stress import signed_effect, signed_lines
+from cocarry.experiments.episode.metrics import forbidden_ticks
 from cocarry.humans.knowledge import Sign
 from cocarry.scenarios import load_scenario
 from cocarry.types import Formation

@@ -3,8 +3,8 @@ where."""
 
 import pytest
 
-from cocarry.experiments.charts import Chart, nice_ticks
-from cocarry.experiments.drawing import SUPERSAMPLE, rgba, sheet
+from cocarry.experiments.reports.charts import Chart, nice_ticks
+from cocarry.experiments.reports.drawing import SUPERSAMPLE, rgba, sheet
 
 
 @pytest.mark.parametrize(

@@ -7,8 +7,8 @@ import pytest
 from typer.testing import CliRunner
 
 from cocarry.cli import app
-from cocarry.experiments.episode import run_episode
-from cocarry.experiments.outputs import episode_json
+from cocarry.experiments.episode.loop import run_episode
+from cocarry.experiments.reports.outputs import episode_json
 from cocarry.humans import get_profile
 from cocarry.scenarios import load_scenario
 

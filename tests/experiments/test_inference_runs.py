@@ -10,9 +10,9 @@ import sys
 import pytest
 
 from cocarry.errors import CocarryError
-from cocarry.experiments.episode import run_episode
-from cocarry.experiments.inference_eval import HELDOUT, evaluate, inference_specs
-from cocarry.experiments.report import _markdown
+from cocarry.experiments.batches.inference import HELDOUT, evaluate, inference_specs
+from cocarry.experiments.episode.loop import run_episode
+from cocarry.experiments.reports.report import _markdown
 from cocarry.humans import get_profile
 from cocarry.model.inference import BeliefTracker, prior
 from cocarry.params import HYPOTHESES

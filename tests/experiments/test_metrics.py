@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cocarry.experiments.metrics import (
+from cocarry.experiments.episode.metrics import (
     along_bar,
     effort,
     press_latencies,
@@ -68,7 +68,7 @@ def test_latency_from_a_press_to_the_replan():
 
 
 def test_the_metrics_say_how_long_the_collision_monitor_held_the_robot():
-    from cocarry.experiments.episode import monitor_of, run_episode
+    from cocarry.experiments.episode.loop import monitor_of, run_episode
     from cocarry.humans.profiles import get_profile
     from cocarry.scenarios.loader import load_scenario
 
@@ -85,7 +85,7 @@ def test_the_metrics_say_how_long_the_collision_monitor_held_the_robot():
 
 
 def test_an_arrival_with_a_contact_is_told_as_such():
-    from cocarry.experiments.metrics import count, outcome, touched
+    from cocarry.experiments.episode.metrics import count, outcome, touched
 
     one = [{"t": 27.64, "body": "bar", "x": 11.2, "y": 4.0}]
     assert touched(one) == "arrived, but the bar touched an obstacle at (11.20, 4.00) at 27.6 s"

@@ -6,7 +6,8 @@ import functools
 import numpy as np
 import pytest
 
-from cocarry.experiments.episode import EpisodeResult, run_episode
+from cocarry.experiments.episode.loop import run_episode
+from cocarry.experiments.episode.result import EpisodeResult
 from cocarry.humans import get_profile
 from cocarry.scenarios import BUILTIN, load_scenario
 

@@ -3,8 +3,8 @@
 import numpy as np
 from PIL import Image
 
-from cocarry.experiments.episode import run_episode
-from cocarry.experiments.picture import ROLE_COLOURS, rgba, role_runs, trajectory_picture
+from cocarry.experiments.episode.loop import run_episode
+from cocarry.experiments.reports.picture import ROLE_COLOURS, rgba, role_runs, trajectory_picture
 from cocarry.humans.profiles import get_profile
 from cocarry.scenarios.loader import load_scenario
 
@@ -40,7 +40,7 @@ def test_the_picture_shows_the_roles_that_occur_and_no_other(tmp_path):
 
 
 def test_a_title_names_the_scenario_by_its_name():
-    from cocarry.experiments.picture import title_name
+    from cocarry.experiments.reports.picture import title_name
 
     assert title_name("paper3", "paper3") == "paper3"
     assert title_name("runs/lab-3.yaml", "corridor test") == "corridor test (lab-3.yaml)"

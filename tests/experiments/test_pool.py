@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from cocarry.experiments.pool import WorkerCrashed, _answer, _Inbox, _Outbox
+from cocarry.experiments.batches.pool import WorkerCrashed, _answer, _Inbox, _Outbox
 
 
 def test_answers_that_come_in_one_read_are_all_taken():

@@ -8,8 +8,9 @@ from typer.testing import CliRunner
 
 from cocarry import files
 from cocarry.cli import app
-from cocarry.experiments import protocol
-from cocarry.experiments.protocol import EpisodeSpec, ProtocolError, run_specs
+from cocarry.experiments.batches import protocol
+from cocarry.experiments.batches.protocol import run_specs
+from cocarry.experiments.batches.specs import EpisodeSpec, ProtocolError
 from cocarry.files import OutputRefused
 
 SPECS = [
@@ -176,7 +177,7 @@ def test_bad_arguments_exit_2_with_a_clear_message(args, message, tmp_path):
 
 
 def test_set_reads_numbers_as_the_scenario_files_do():
-    from cocarry.experiments.sweep import parse_set
+    from cocarry.experiments.batches.sweep import parse_set
 
     assert parse_set("force.f_max_N=6e1,1.5E+1,7") == ("force.f_max_N", [60.0, 15.0, 7])
     _, (tiny,) = parse_set("planner.resolution_m=1e-300")
@@ -204,7 +205,7 @@ def test_episode_folders_never_leave_the_output_folder(tmp_path):
 
 
 def test_a_killed_and_resumed_run_gives_the_uninterrupted_summary(tmp_path):
-    from cocarry.experiments.protocol import run_protocol
+    from cocarry.experiments.batches.protocol import run_protocol
 
     whole = run_protocol(tmp_path / "whole", seeds=1, jobs=2)
     calls = []
@@ -234,7 +235,8 @@ def test_a_run_on_workers_leaves_no_process_behind(tmp_path):
 
     code = (
         "from pathlib import Path\n"
-        "from cocarry.experiments.protocol import EpisodeSpec, run_specs\n"
+        "from cocarry.experiments.batches.specs import EpisodeSpec\n"
+        "from cocarry.experiments.batches.protocol import run_specs\n"
         "specs = [EpisodeSpec('paper2', 'volunteer1', k) for k in range(3)]\n"
         f"run_specs(specs, Path({str(tmp_path / 'out')!r}), jobs=3, pictures='none')\n"
     )
@@ -246,7 +248,7 @@ def test_a_run_on_workers_leaves_no_process_behind(tmp_path):
 
 
 def test_a_workers_bad_input_is_said_in_the_command(tmp_path):
-    from cocarry.experiments.pool import WorkerFailed
+    from cocarry.experiments.batches.pool import WorkerFailed
 
     specs = [EpisodeSpec("paper2", "volunteer9", 0), EpisodeSpec("paper2", "volunteer1", 0)]
     with pytest.raises(WorkerFailed, match="volunteer9"):

@@ -1,6 +1,6 @@
 """The report names what failed and why, says what its numbers are, and reads as prose."""
 
-from cocarry.experiments.report import _html, _markdown
+from cocarry.experiments.reports.report import _html, _markdown
 
 
 def summary(failed: bool, disagree: int) -> dict:
@@ -69,7 +69,7 @@ _MEASURES = (
 def test_terminal_report_and_summary_say_the_same_on_every_claim_and_failure(tmp_path):
     import json
 
-    from cocarry.experiments.verdicts import terminal_lines, verdicts
+    from cocarry.experiments.reports.verdicts import terminal_lines, verdicts
 
     run = _with_inference(summary(True, 0))
     # the summary as summary.json holds it: the verdicts come from it alone
@@ -100,7 +100,7 @@ def test_terminal_report_and_summary_say_the_same_on_every_claim_and_failure(tmp
 
 
 def test_a_clean_run_says_so_everywhere(tmp_path):
-    from cocarry.experiments.verdicts import terminal_lines, verdicts
+    from cocarry.experiments.reports.verdicts import terminal_lines, verdicts
 
     run = summary(False, 0)
     terminal = "\n".join(terminal_lines(verdicts(run)))

@@ -6,16 +6,16 @@ import csv
 import numpy as np
 from PIL import Image
 
-from cocarry.experiments.drawing import rgba
-from cocarry.experiments.picture import ROLE_COLOURS
-from cocarry.experiments.run_figures import (
+from cocarry.experiments.reports.drawing import rgba
+from cocarry.experiments.reports.picture import ROLE_COLOURS
+from cocarry.experiments.reports.run_figures import (
     VOLUNTEER_COLOURS,
     force_figure,
     role_timelines,
     roles_figure,
     trajectories_figure,
 )
-from cocarry.experiments.summary import ROLES
+from cocarry.experiments.reports.summary import ROLES
 
 
 def shares(**given):

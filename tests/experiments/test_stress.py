@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from cocarry.experiments.episode import run_episode
-from cocarry.experiments.stress import KINDS, cause, draw_buildings, generate, run_stress
+from cocarry.experiments.batches.stress import KINDS, cause, draw_buildings, generate, run_stress
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.scenarios import load_scenario, parse_scenario
 
@@ -111,7 +111,7 @@ def test_a_pair_that_stands_still_away_from_the_goal_is_given_up_as_stuck():
 
 
 def test_the_progress_watch_moves_its_circle_with_the_pair():
-    from cocarry.experiments.progress import ProgressWatch
+    from cocarry.experiments.episode.progress import ProgressWatch
     from cocarry.params import CycleParams
 
     watch = ProgressWatch(CycleParams(stuck_give_up_s=2.0, stuck_radius_m=0.3), (10.0, 0.0))
@@ -665,7 +665,7 @@ def test_the_stress_terminal_names_every_failed_episode(tmp_path, monkeypatch):
     from typer.testing import CliRunner
 
     from cocarry.cli import app
-    from cocarry.experiments import stress
+    from cocarry.experiments.batches import stress
 
     failures = [
         {"layout": "layout132-boxes", "human": h, "cause": "stuck: tried back off",

@@ -5,9 +5,9 @@ import io
 
 import pytest
 
-from cocarry.experiments.episode import TRACE_COLUMNS, Episode, _row, _row_values
-from cocarry.experiments.outputs import trace_csv
-from cocarry.experiments.trace import Trace
+from cocarry.experiments.episode.loop import TRACE_COLUMNS, Episode, _row, _row_values
+from cocarry.experiments.episode.trace import Trace
+from cocarry.experiments.reports.outputs import trace_csv
 from cocarry.humans import get_profile
 from cocarry.scenarios import load_scenario
 

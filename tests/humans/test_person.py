@@ -242,7 +242,7 @@ def test_the_tick_compiled_and_plain():
 
 def test_heading_into_a_forbidden_region_as_geos_says_of_a_new_line():
     # the person moves their own look-ahead line to each tick's pair and heading
-    from cocarry.experiments.episode import Episode
+    from cocarry.experiments.episode.loop import Episode
     from cocarry.humans import get_profile
     from cocarry.humans.person import _LOOK_AHEAD_M
     from cocarry.scenarios import load_scenario

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cocarry.cli import app
-from cocarry.experiments.episode import run_episode
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.io.record import BagRecorder, stamp_ns
 from cocarry.io.replay import BagError, replay

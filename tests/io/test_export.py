@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from cocarry.experiments.episode import run_episode
-from cocarry.experiments.outputs import write_episode
+from cocarry.experiments.episode.loop import run_episode
+from cocarry.experiments.reports.outputs import write_episode
 from cocarry.humans import get_profile
 from cocarry.io.export import COLUMNS, ExportError, export_runs
 from cocarry.scenarios import load_scenario

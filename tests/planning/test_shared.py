@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from shapely.geometry import box
 
-from cocarry.experiments.episode import run_episode
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.planning import ObstacleMap, rasterise, shared
 from cocarry.planning.route import Route

@@ -115,7 +115,7 @@ def test_observation_fields_are_named_and_in_si_units():
 
 
 def test_render_returns_a_frame_and_step_draws_nothing(monkeypatch):
-    import cocarry.experiments.figures as figures
+    import cocarry.experiments.reports.figures as figures
 
     env = CoCarryEnv("paper1", render_mode="rgb_array", frame_size=(320, 240))
     env.reset(seed=0)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from cocarry.experiments.episode import run_episode
+from cocarry.experiments.episode.loop import run_episode
 from cocarry.humans import get_profile
 from cocarry.params import LimitParams
 from cocarry.scenarios import BUILTIN, parse_scenario

@@ -182,7 +182,7 @@ def _time_episode(scenario: str) -> dict[str, Any]:
     """One episode (volunteer1, seed 0) as ``run_episode`` runs it, timed part by part,
     and block by block (``block_s``: the ticks' time in each block of
     :data:`BLOCK_TICKS`, the last one shorter)."""
-    from cocarry.experiments.episode import Episode
+    from cocarry.experiments.episode.loop import Episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
 
@@ -245,7 +245,7 @@ def _warm_up() -> None:
     """Run the start of an episode untimed: numba compiles (or loads from its cache) on
     the first call, so no scenario is timed with the compiler in it. Then settle the
     process (:func:`cocarry.jit.settle`), as the episode workers of ``cocarry run`` do."""
-    from cocarry.experiments.episode import Episode
+    from cocarry.experiments.episode.loop import Episode
     from cocarry.humans import get_profile
     from cocarry.scenarios import load_scenario
 

@@ -11,42 +11,10 @@ import sys
 
 import typer
 
-from cocarry import __version__
+from cocarry.cli.app import app
 from cocarry.errors import CocarryError
 
 _DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
-
-app = typer.Typer(
-    name="cocarry",
-    help="Human-robot collaborative transport with the Perception-Intention-Action cycle.",
-    no_args_is_help=True,
-    add_completion=True,  # --install-completion / --show-completion for bash, zsh, fish
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,  # plain help: "[default: …]" in a help text stays as written
-)
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"cocarry {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def root(
-    version: bool = typer.Option(
-        False,
-        "--version",
-        "-V",
-        callback=_version,
-        is_eager=True,
-        help="Print the version and exit.",
-    ),
-) -> None:
-    """Human-robot collaborative transport with the Perception-Intention-Action cycle."""
-    from cocarry.files import begin_run
-
-    begin_run()  # each command is a run of its own: it replaces only what it wrote itself
 
 
 def _say_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -110,5 +78,5 @@ def main() -> None:
         gc.freeze()
 
 
-# the verbs, each module registering its own on ``app``
+# the verbs, each module registering its own on ``app`` (:mod:`cocarry.cli.app`)
 from cocarry.cli import episodes, batch, live  # noqa: E402, F401, I001 (the verbs in --help order)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from cocarry.cli import app
+from cocarry.cli.app import app
 from cocarry.cli.common import (
     HUMAN_HELP,
     check_numbers,
@@ -61,7 +61,7 @@ def run(
     import os
 
     from cocarry import files
-    from cocarry.experiments.protocol import run_protocol
+    from cocarry.experiments.batches.protocol import run_protocol
 
     if out is None:
         base = Path("cocarry-results")
@@ -106,7 +106,7 @@ def run(
         except CocarryError as err:
             bar.stop()
             fail(str(err), 2)
-    from cocarry.experiments.verdicts import terminal_lines, verdicts
+    from cocarry.experiments.reports.verdicts import terminal_lines, verdicts
 
     for line in terminal_lines(verdicts(summary)):
         typer.echo(line)
@@ -131,7 +131,7 @@ def stress(
     import os
 
     from cocarry import files
-    from cocarry.experiments.stress import run_stress, signed_lines
+    from cocarry.experiments.batches.stress import run_stress, signed_lines
 
     out = out or files.fresh(Path("cocarry-stress"))
     if layouts < 1:
@@ -193,7 +193,7 @@ def sweep(
     import os
 
     from cocarry import files
-    from cocarry.experiments.sweep import parse_set, run_sweep
+    from cocarry.experiments.batches.sweep import parse_set, run_sweep
     from cocarry.humans.profiles import get_profile
 
     out = out or files.fresh(Path("cocarry-sweep"))
@@ -230,7 +230,7 @@ def params(
 ) -> None:
     """List every parameter and its default: set one with --set PATH=VALUE (simulate, sweep)
     or in a scenario file's params: / sim: (docs/parameters.md)."""
-    from cocarry.experiments.parameters import listing
+    from cocarry.experiments.batches.parameters import listing
 
     lines = listing(prefix)
     if not lines:

@@ -48,7 +48,7 @@ def claim_outputs(
 ) -> None:
     """Refuse (exit 2) before any work an output that would replace what cocarry did not
     write: an episode folder's files, a bag, single files."""
-    from cocarry.experiments.outputs import EPISODE_FILES
+    from cocarry.experiments.reports.outputs import EPISODE_FILES
 
     try:
         if episode is not None:

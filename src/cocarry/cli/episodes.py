@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from cocarry.cli import app
+from cocarry.cli.app import app
 from cocarry.cli.common import (
     HUMAN_HELP,
     PROFILE_NAMES,
@@ -115,7 +115,7 @@ def _check_scenario(source: str, preview: Path | None) -> None:
             lines.append(f"  route {name} ({inflation:.2f} m clearance): none")
     typer.echo("\n".join(lines))
     if preview is not None:
-        from cocarry.experiments.figures import layout_figure
+        from cocarry.experiments.reports.figures import layout_figure
         from cocarry.files import staged
 
         with staged(preview, suffix=".png") as tmp:
@@ -194,8 +194,9 @@ def simulate(
 
     # plain: numba is not even imported, nor scipy's graph search (performance.md)
     with jit.compiled_only(compiled), plain_search():
-        from cocarry.experiments.episode import run_episode
-        from cocarry.experiments.outputs import folder_name, write_episode
+        from cocarry.experiments.episode.folders import folder_name
+        from cocarry.experiments.episode.loop import run_episode
+        from cocarry.experiments.reports.outputs import write_episode
         from cocarry.humans.profiles import get_profile
         from cocarry.scenarios.loader import load_scenario
 
@@ -246,7 +247,7 @@ def simulate(
                 write_episode(result, loaded, out, gif=gif)
             except OSError as err:
                 fail(f"{out}: cannot write results: {err.strerror}", 2)
-            from cocarry.experiments.metrics import count, outcome
+            from cocarry.experiments.episode.metrics import count, outcome
 
             m = result.metrics
             typer.echo(
@@ -335,7 +336,7 @@ def play(
     ),
 ) -> None:
     """Be the person at the bar's end: mouse pulls, keys walk and press the buttons."""
-    from cocarry.experiments.outputs import write_episode
+    from cocarry.experiments.reports.outputs import write_episode
     from cocarry.humans.profiles import get_profile
     from cocarry.play.display import headless, no_display_message, pygame_ce, why_no_display
     from cocarry.play.script import load_script
@@ -398,7 +399,7 @@ def play(
                 err=True,
             )
             raise typer.Exit(130)
-        from cocarry.experiments.metrics import count, outcome
+        from cocarry.experiments.episode.metrics import count, outcome
 
         typer.echo(
             f"{name} · player: {outcome(m)} in {m['time_s']:.1f} s, "
@@ -413,7 +414,7 @@ def play(
 def _with_sets(loaded, texts: list[str]):
     """``loaded`` with each ``PATH=VALUE`` of ``--set`` (one value each), checked as the
     same key in a scenario file would be."""
-    from cocarry.experiments.sweep import parse_set
+    from cocarry.experiments.batches.sweep import parse_set
     from cocarry.scenarios.loader import with_overrides
 
     try:
@@ -448,7 +449,7 @@ def replay(
 ) -> None:
     """Feed a bag through the PIA cycle offline; write episode.json, trace.csv (with the
     commands the cycle would have sent beside the recorded ones) and trajectory.png."""
-    from cocarry.experiments.outputs import write_episode
+    from cocarry.experiments.reports.outputs import write_episode
     from cocarry.io.replay import replay as run_replay
     from cocarry.io.topics import Topics, load_topics
 

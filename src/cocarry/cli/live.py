@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from cocarry.cli import app
+from cocarry.cli.app import app
 from cocarry.cli.common import HUMAN_HELP, check_numbers, claim_outputs, fail
 from cocarry.errors import CocarryError
 
@@ -117,7 +117,7 @@ def live_rig(
         fail(str(err), 2)
     finally:
         rig.close()
-    from cocarry.experiments.metrics import outcome
+    from cocarry.experiments.episode.metrics import outcome
 
     m, latency = result.metrics, rig.latency()
     typer.echo(

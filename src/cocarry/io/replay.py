@@ -21,8 +21,9 @@ from typing import Any
 from cocarry.cycle import PIACycle
 from cocarry.errors import InvalidInputError
 from cocarry.events import EventKind, any_of, event, logged
-from cocarry.experiments.episode import EpisodeResult, monitor_of
-from cocarry.experiments.metrics import episode_metrics
+from cocarry.experiments.episode.loop import monitor_of
+from cocarry.experiments.episode.metrics import episode_metrics
+from cocarry.experiments.episode.result import EpisodeResult
 from cocarry.io.topics import MESSAGE_TYPES, Topics, same_type
 from cocarry.model.intention import rotate_xy
 from cocarry.types import Perception, Pose2D, Twist2D, Wrench2D

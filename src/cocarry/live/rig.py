@@ -29,8 +29,9 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from cocarry.events import parse
-from cocarry.experiments.episode import Episode, EpisodeResult
-from cocarry.experiments.outputs import write_episode
+from cocarry.experiments.episode.loop import Episode
+from cocarry.experiments.episode.result import EpisodeResult
+from cocarry.experiments.reports.outputs import write_episode
 from cocarry.files import write_atomic
 from cocarry.humans.profiles import HumanProfile
 from cocarry.live import messages

@@ -1,7 +1,7 @@
 """``cocarry play``: the window, the input and the loop around the unchanged episode.
 
 Nothing here changes the simulation: the world, the sensor, the faults and the
-``PIACycle`` are those of ``cocarry simulate`` (:class:`cocarry.experiments.episode.Episode`);
+``PIACycle`` are those of ``cocarry simulate`` (:class:`cocarry.experiments.episode.loop.Episode`);
 only the person is the player (:class:`cocarry.play.person.PlayedPerson`). pygame-ce is
 imported when a game starts, so the rest of cocarry never needs it.
 """
@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cocarry.experiments.episode import Episode, EpisodeResult
+from cocarry.experiments.episode.loop import Episode
+from cocarry.experiments.episode.result import EpisodeResult
 from cocarry.files import staged, write_atomic
 from cocarry.humans.profiles import HumanProfile
 from cocarry.play.display import (

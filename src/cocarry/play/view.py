@@ -45,7 +45,7 @@ class View:
     """Draws the map and the cycle's state, scaled to the window; logs what it drew."""
 
     def __init__(self, pg, loaded: LoadedScenario, size: tuple[int, int]) -> None:
-        from cocarry.experiments.picture import ROLE_COLOURS
+        from cocarry.experiments.reports.picture import ROLE_COLOURS
 
         self.pg = pg
         self.loaded = loaded

@@ -1,7 +1,7 @@
 """``cocarry/CoCarry-v0``: the robot's side of carrying the bar, as a Gymnasium environment.
 
 The same world, simulated person, sensor and ``PIACycle`` as ``cocarry simulate`` (one
-:class:`cocarry.experiments.episode.Episode`); a step is one control tick (10 ms by
+:class:`cocarry.experiments.episode.loop.Episode`); a step is one control tick (10 ms by
 default).
 
 **Actions** (``action_mode``):
@@ -49,7 +49,8 @@ from gymnasium import spaces
 
 from cocarry.control.limits import limit_twist
 from cocarry.errors import InvalidInputError
-from cocarry.experiments.episode import Episode, EpisodeResult
+from cocarry.experiments.episode.loop import Episode
+from cocarry.experiments.episode.result import EpisodeResult
 from cocarry.humans.profiles import HumanProfile, get_profile
 from cocarry.scenarios.loader import LoadedScenario, load_scenario, with_inference
 from cocarry.types import Command
@@ -278,7 +279,7 @@ class CoCarryEnv(gymnasium.Env):
     def render(self):
         if self.render_mode != "rgb_array" or self.episode is None:
             return None
-        from cocarry.experiments.figures import frame_rgb
+        from cocarry.experiments.reports.figures import frame_rgb
 
         ep = self.episode
         row = ep.result.trace[-1] if ep.result.trace else None
@@ -294,7 +295,7 @@ class CoCarryEnv(gymnasium.Env):
 
     def write(self, out: str | Path) -> Path:
         """Write the episode's ``episode.json``, ``trace.csv`` and figure into ``out``."""
-        from cocarry.experiments.outputs import write_episode
+        from cocarry.experiments.reports.outputs import write_episode
 
         out = Path(out)
         write_episode(self.result(), self.loaded, out)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from cocarry.experiments.protocol import VOLUNTEERS, EpisodeSpec
+from cocarry.experiments.batches.specs import VOLUNTEERS, EpisodeSpec
 from cocarry.scenarios.loader import BUILTIN
 
 HELDOUT = ("fine-route", "cluttered")
@@ -189,43 +189,3 @@ def failed_episodes(
                 entry["folder"] = folders[k]
             out.append(entry)
     return out
-
-
-def inference_figure(section: dict[str, Any], path: Path) -> None:
-    """Effort and time from the sign to the replan, per volunteer, in the three conditions."""
-    from cocarry.experiments.figures import plt, save_figure
-
-    labels = {
-        "map3_paper": "map 3 (paper: no buttons)",
-        "map3_inferred": "map 3, inferred",
-        "map4_buttons": "map 4, buttons",
-    }
-    colours = {"map3_paper": "#e31a1c", "map3_inferred": "#1f78b4", "map4_buttons": "#33a02c"}
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, measure, unit in (
-        (axes[0], "effort_sign_to_replan_Ns", "∫|f_h| dt from the sign to the replan (N·s)"),
-        (axes[1], "sign_to_replan_s", "time from the sign to the replan (s)"),
-    ):
-        x = np.arange(len(VOLUNTEERS))
-        for k, cond in enumerate(CONDITIONS):
-            means = [section["per_volunteer"][h][cond][measure] for h in VOLUNTEERS]
-            ax.bar(
-                x + (k - 1) * 0.27,
-                [m if m is not None else 0 for m in means],
-                0.25,
-                color=colours[cond],
-                label=labels[cond],
-            )
-            for i, h in enumerate(VOLUNTEERS):
-                values = [
-                    r[cond][measure]
-                    for r in section["rows"]
-                    if r["human"] == h and r[cond] is not None and r[cond][measure] is not None
-                ]
-                ax.plot([i + (k - 1) * 0.27] * len(values), values, "k.", ms=3)
-        ax.set_xticks(x, VOLUNTEERS)
-        ax.set_ylabel(unit)
-    axes[0].legend(fontsize=8)
-    fig.suptitle("Inferring the unpressed intention (bars: means; dots: seeds)")
-    fig.tight_layout()
-    save_figure(fig, path)

@@ -1,6 +1,6 @@
 """Pictures drawn with Pillow: the primitives that an episode's map
-(:class:`cocarry.experiments.picture.Canvas`) and the run's charts
-(:class:`cocarry.experiments.charts.Chart`) share.
+(:class:`cocarry.experiments.reports.picture.Canvas`) and the run's charts
+(:class:`cocarry.experiments.reports.charts.Chart`) share.
 
 Everything is drawn at :data:`SUPERSAMPLE` times the size and scaled down when saved:
 smooth lines without antialiasing. A :class:`Drawing` has a plot area (``plot``, in

@@ -1,7 +1,7 @@
 """Episode workers that start once and run many episodes.
 
-A worker is a ``python -m cocarry.experiments.worker`` process
-(:mod:`cocarry.experiments.worker`). It imports cocarry and loads
+A worker is a ``python -m cocarry.experiments.batches.worker`` process
+(:mod:`cocarry.experiments.batches.worker`). It imports cocarry and loads
 the compiled kernels once, then reads one job per line on its standard input (an
 :class:`EpisodeSpec` and where to write, or one of the run's figures, as JSON) and
 answers each with one line on its standard output: the episode's metrics, or the error
@@ -75,7 +75,7 @@ class WorkerPool:
         self.selector = selectors.DefaultSelector()
         for _ in range(workers):
             proc = subprocess.Popen(
-                [sys.executable, "-m", "cocarry.experiments.worker"],
+                [sys.executable, "-m", "cocarry.experiments.batches.worker"],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 bufsize=0,  # answers are read as they come (see _Inbox), nothing held back
@@ -121,6 +121,11 @@ class WorkerPool:
         proc = min(self.procs, key=lambda p: len(self.owed[p]))
         self.outbox[proc].put(line)
         self.owed[proc].append(tag)
+
+    def draw(self, name: str, episodes: Sequence[dict], folders: Sequence[str], path: str) -> None:
+        """Have a worker draw one of the run's figures (:func:`figure_line`); the
+        ``elsewhere`` of :func:`cocarry.experiments.reports.outputs.write_summary`."""
+        self.send(figure_line(name, episodes, folders, path))
 
     def settle(self) -> None:
         """Wait for every answer owed (the figures sent away, say)."""

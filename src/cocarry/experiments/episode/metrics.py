@@ -15,7 +15,7 @@ from cocarry.events import EventKind, any_of, parse_all
 from cocarry.types import Role
 
 if TYPE_CHECKING:
-    from cocarry.experiments.episode import EpisodeResult
+    from cocarry.experiments.episode.result import EpisodeResult
     from cocarry.scenarios.loader import LoadedScenario
 
 

@@ -13,55 +13,25 @@ import dataclasses
 import functools
 import hashlib
 import json
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cocarry import __version__, files, jit
-from cocarry.errors import CocarryError
-from cocarry.experiments.outputs import episode_folder
+from cocarry.experiments.batches.specs import (
+    DEFAULT_SEEDS,
+    PICTURES,
+    VOLUNTEERS,
+    EpisodeSpec,
+    Progress,
+    ProtocolError,
+    paper_specs,
+)
 from cocarry.files import RESUME_HINT, claim_file, claim_folder
 from cocarry.scenarios.loader import BUILTIN
 
 if TYPE_CHECKING:
-    from cocarry.experiments.pool import WorkerPool
-
-VOLUNTEERS = ("volunteer1", "volunteer2", "volunteer3")
-DEFAULT_SEEDS = 3
-# which episodes of a batch get their trajectory.png: every one, the failed ones, none
-PICTURES = ("all", "failed", "none")
-
-Progress = Callable[[int, int, dict[str, Any] | None], None]  # (done, total, finished episode)
-
-
-class ProtocolError(CocarryError, ValueError):
-    """Bad arguments to a protocol run (seeds, jobs, a cluster that cannot be reached)."""
-
-
-@dataclass(frozen=True)
-class EpisodeSpec:
-    """One episode to run: a scenario (id or YAML text), a person, a seed, overrides."""
-
-    scenario: str
-    human: str
-    seed: int
-    overrides: tuple[tuple[str, Any], ...] = ()  # (dotted parameter path, value)
-    label: str = ""  # where the episode goes under the output folder
-    infer: bool = False  # inference of unpressed intentions on
-
-    @property
-    def folder(self) -> str:
-        """Where the episode goes under the output folder: plain names only, so a scenario
-        given as a path (``../lab/run.yaml``) cannot lead outside it."""
-        return self.label or episode_folder(self.scenario, self.human, self.seed)
-
-
-def paper_specs(seeds: int) -> list[EpisodeSpec]:
-    """The default protocol: ``paper1`` … ``paper5`` × ``volunteer1..3`` × ``seeds``."""
-    if seeds < 1:
-        raise ProtocolError(f"--seeds must be at least 1, got {seeds}")
-    return [EpisodeSpec(s, h, k) for s in BUILTIN for h in VOLUNTEERS for k in range(seeds)]
+    from cocarry.experiments.batches.pool import WorkerPool
 
 
 @functools.cache
@@ -104,8 +74,8 @@ def run_spec(
     first episode the process settles (:func:`cocarry.jit.settle`).
     """
     from cocarry import files
-    from cocarry.experiments.episode import run_episode
-    from cocarry.experiments.outputs import write_episode
+    from cocarry.experiments.episode.loop import run_episode
+    from cocarry.experiments.reports.outputs import write_episode
     from cocarry.humans.profiles import get_profile
 
     if run is not None and run != files.current_run():
@@ -137,7 +107,7 @@ def bag_path(spec: EpisodeSpec, record: Path) -> Path:
 
 def claim_outputs(specs: Sequence[EpisodeSpec], out: Path, record: Path | None) -> None:
     """Before any episode runs: refuse if one would replace what cocarry did not write."""
-    from cocarry.experiments.outputs import EPISODE_FILES
+    from cocarry.experiments.reports.outputs import EPISODE_FILES
 
     claim_folder(out)
     if record is not None:
@@ -215,7 +185,7 @@ def run_specs(
         for i in todo:
             keep(i, run_spec(specs[i], str(out), pictures, bags, files.current_run()))
     else:
-        from cocarry.experiments.pool import WorkerPool, job_line
+        from cocarry.experiments.batches.pool import WorkerPool, job_line
 
         run = files.current_run()
         lines = [(i, job_line(specs[i], str(out), pictures, bags, run)) for i in todo]
@@ -272,7 +242,7 @@ def run_protocol(
     ``infer`` also runs every experiment with the inference of unpressed intentions on,
     and the held-out maps, and adds their comparison to the summary and the report.
     """
-    from cocarry.experiments.summary import SUMMARY_FILES, write_summary
+    from cocarry.experiments.reports.outputs import SUMMARY_FILES, write_summary
 
     if resume:
         files.adopt(out)
@@ -280,7 +250,7 @@ def run_protocol(
     specs = paper_specs(seeds)
     extra = []
     if infer:
-        from cocarry.experiments.inference_eval import inference_specs
+        from cocarry.experiments.batches.inference import inference_specs
 
         extra = inference_specs(seeds)
     if jobs < 1:
@@ -288,7 +258,7 @@ def run_protocol(
     with contextlib.ExitStack() as stack:
         workers = None
         if jobs > 1 and dask is None:  # kept for the run's figures too
-            from cocarry.experiments.pool import WorkerPool
+            from cocarry.experiments.batches.pool import WorkerPool
 
             workers = stack.enter_context(WorkerPool(jobs - 1))
         metrics = run_specs(
@@ -306,9 +276,16 @@ def run_protocol(
         protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}
         section = None
         if infer:
-            from cocarry.experiments.inference_eval import evaluate
+            from cocarry.experiments.batches.inference import evaluate
 
             section = evaluate(paper, inferred, extra)
             protocol["infer"] = True
         folders = [out / s.folder for s in specs]
-        return write_summary(out, paper, folders, protocol, inference=section, helper=workers)
+        return write_summary(
+            out,
+            paper,
+            folders,
+            protocol,
+            inference=section,
+            elsewhere=workers if workers is not None and workers.procs else None,
+        )

@@ -3,7 +3,7 @@ axis, for the run's figures (bars of role shares, forces over time, role timelin
 
 A :class:`Chart` is one panel: a title above, the plot area with ticks and a light grid,
 axis names, and room for a legend on the right when asked. Panels are put side by side
-with :func:`cocarry.experiments.drawing.sheet`.
+with :func:`cocarry.experiments.reports.drawing.sheet`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from cocarry.experiments.drawing import SUPERSAMPLE, Drawing
+from cocarry.experiments.reports.drawing import SUPERSAMPLE, Drawing
 
 GRID = (0, 0, 0, 40)
 

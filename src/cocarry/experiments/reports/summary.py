@@ -9,7 +9,6 @@ from __future__ import annotations
 import csv
 import functools
 import io
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,12 +16,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cocarry import __version__
-from cocarry.files import write_atomic
 from cocarry.types import Role
 
 if TYPE_CHECKING:
-    from cocarry.experiments.pool import WorkerPool
+    pass
 
 ROLES = [r.value for r in Role]
 NUMERIC = (
@@ -166,65 +163,3 @@ def _read_trace(folder: str) -> dict[str, np.ndarray]:
     for name, values in zip(wanted, columns, strict=True):
         out[name] = np.array(values) if name == "role_human" else np.array(values, dtype=float)
     return out
-
-
-SUMMARY_FILES = (
-    "summary.json",
-    "metrics.csv",
-    "report.md",
-    "report.html",
-    "roles_map3_vs_map4.png",
-    "force_map3_vs_map4.png",
-    "trajectories.png",
-    "role_timelines.png",
-    "inference_map3.png",
-)
-
-
-def write_summary(
-    out: Path,
-    episodes: Sequence[dict[str, Any]],
-    folders: Sequence[Path],
-    protocol: dict[str, Any],
-    inference: dict[str, Any] | None = None,
-    helper: WorkerPool | None = None,
-) -> dict[str, Any]:
-    """Write ``summary.json``, ``metrics.csv``, the figures and the report into ``out``;
-    ``inference`` (from ``cocarry run --infer``) adds its section and figure. With
-    ``helper`` (the run's warm workers), they draw the two slowest figures meanwhile."""
-    from cocarry.experiments.report import write_report
-    from cocarry.experiments.run_figures import FIGURES, traces_of
-
-    summary = {
-        "cocarry_version": __version__,
-        "protocol": protocol,
-        "episodes": list(episodes),
-        "by_scenario": aggregate(episodes, ("scenario",)),
-        "by_volunteer": aggregate(episodes, ("human",)),
-        "by_scenario_and_volunteer": aggregate(episodes, ("scenario", "human")),
-        "paper_checks": paper_checks(episodes),
-    }
-    if inference is not None:
-        summary["inference"] = inference
-    names = list(FIGURES)
-    away = ["trajectories.png", "role_timelines.png"] if helper and helper.procs else []
-    if away:
-        from cocarry.experiments.pool import figure_line
-
-        for name in away:
-            helper.send(figure_line(name, episodes, [str(f) for f in folders], str(out / name)))
-    write_atomic(out / "summary.json", (json.dumps(summary, indent=2) + "\n").encode("utf-8"))
-    write_atomic(out / "metrics.csv", metrics_csv(episodes))
-    traces = traces_of(episodes, folders)
-    for name in names:
-        if name not in away:
-            FIGURES[name](episodes, traces, out / name)
-    if inference is not None:
-        from cocarry.experiments.inference_eval import inference_figure
-
-        names.append("inference_map3.png")
-        inference_figure(inference, out / "inference_map3.png")
-    if away:
-        helper.settle()
-    write_report(out, summary, names)
-    return summary

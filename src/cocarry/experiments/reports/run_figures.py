@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from cocarry.experiments.charts import Chart
-from cocarry.experiments.drawing import SUPERSAMPLE, Drawing, sheet
-from cocarry.experiments.picture import ROLE_COLOURS, Canvas, draw_map
-from cocarry.experiments.summary import ROLES, read_trace
+from cocarry.experiments.reports.charts import Chart
+from cocarry.experiments.reports.drawing import SUPERSAMPLE, Drawing, sheet
+from cocarry.experiments.reports.picture import ROLE_COLOURS, Canvas, draw_map
+from cocarry.experiments.reports.summary import ROLES, read_trace
 from cocarry.files import staged
 
 Traces = Mapping[tuple[str, str, int], Path]

@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cocarry.experiments.protocol import EpisodeSpec, Progress, ProtocolError, run_specs
+from cocarry.experiments.batches.protocol import run_specs
+from cocarry.experiments.batches.specs import EpisodeSpec, Progress, ProtocolError
 from cocarry.files import claim_folder, write_atomic
 from cocarry.yamlfiles import StrictLoader
 
@@ -46,7 +47,7 @@ def sweep_specs(
     scenario: str, sets: Sequence[tuple[str, list[Any]]], human: str, seeds: int
 ) -> list[EpisodeSpec]:
     """Every combination of the swept values × seeds, each validated up front."""
-    from cocarry.experiments.protocol import _load
+    from cocarry.experiments.batches.protocol import _load
 
     if seeds < 1:
         raise ProtocolError(f"--seeds must be at least 1, got {seeds}")
@@ -127,8 +128,8 @@ def _plot(rows: list[dict[str, Any]], paths: list[str], path: Path, scenario: st
     """Each metric against the first swept parameter: the mean over seeds, and a band of
     one standard deviation across them. A numeric parameter is drawn to scale (a log
     axis when its values are all positive and span more than a factor of 4)."""
-    from cocarry.experiments.figures import plt
-    from cocarry.experiments.figures import save_figure as save
+    from cocarry.experiments.reports.figures import plt
+    from cocarry.experiments.reports.figures import save_figure as save
 
     first = paths[0]
     others = paths[1:]

@@ -7,7 +7,7 @@ import html
 from pathlib import Path
 from typing import Any
 
-from cocarry.experiments.verdicts import (
+from cocarry.experiments.reports.verdicts import (
     Verdicts,
     failure_line,
     failures_headline,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from cocarry.experiments.outputs import episode_folder
+from cocarry.experiments.episode.folders import episode_folder
 
 
 class Claim(NamedTuple):

@@ -6,7 +6,7 @@ It draws what one episode needs: the map, what only the person knows, the routes
 pair over time coloured by the person's role, the button presses and any contact, a
 legend of what occurs, and a title that says how it ended and why. The map
 (:class:`Canvas`, :func:`draw_map`) also serves the run's ``trajectories.png``
-(:mod:`cocarry.experiments.run_figures`).
+(:mod:`cocarry.experiments.reports.run_figures`).
 """
 
 from __future__ import annotations
@@ -19,11 +19,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cocarry.events import EventKind, parse_all
-from cocarry.experiments.drawing import SUPERSAMPLE, Drawing, rgba
+from cocarry.experiments.reports.drawing import SUPERSAMPLE, Drawing, rgba
 from cocarry.types import Role
 
 if TYPE_CHECKING:
-    from cocarry.experiments.episode import EpisodeResult
+    from cocarry.experiments.episode.result import EpisodeResult
     from cocarry.scenarios.loader import LoadedScenario
 
 ROLE_COLOURS = {

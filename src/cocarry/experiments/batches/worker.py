@@ -1,5 +1,5 @@
-"""The worker's side of :mod:`cocarry.experiments.pool`: ``python -m
-cocarry.experiments.worker`` imports cocarry once, then runs each job it reads (one JSON
+"""The worker's side of :mod:`cocarry.experiments.batches.pool`: ``python -m
+cocarry.experiments.batches.worker`` imports cocarry once, then runs each job it reads (one JSON
 line: an episode, or one of the run's figures) and answers each with one JSON line:
 ``{"metrics": …}``, or ``{"error": …}`` (with ``"internal": true`` for a bug, not bad
 input)."""
@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import IO, Any
 
 from cocarry.errors import CocarryError
-from cocarry.experiments.protocol import EpisodeSpec, _without_events, run_spec
+from cocarry.experiments.batches.protocol import _without_events, run_spec
+from cocarry.experiments.batches.specs import EpisodeSpec
 
 
 def _frozen(value: Any) -> Any:
@@ -36,7 +37,7 @@ def _episode(job: dict[str, Any]) -> dict[str, Any]:
 
 
 def _figure(job: dict[str, Any]) -> dict[str, Any]:
-    from cocarry.experiments.run_figures import FIGURES, traces_of
+    from cocarry.experiments.reports.run_figures import FIGURES, traces_of
 
     episodes = job["episodes"]
     traces = traces_of(episodes, [Path(f) for f in job["folders"]])

@@ -1,14 +1,14 @@
 """Figures with matplotlib, drawn from results only (never while stepping): an episode's
 animation (``--gif``), a scenario's layout, and the map they share; the sweep's and the
 inference's figures save through :func:`save_figure`. ``trajectory.png`` and the run's
-figures are drawn with Pillow (:mod:`cocarry.experiments.picture`,
-:mod:`cocarry.experiments.run_figures`)."""
+figures are drawn with Pillow (:mod:`cocarry.experiments.reports.picture`,
+:mod:`cocarry.experiments.reports.run_figures`)."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -19,7 +19,7 @@ from matplotlib.patches import Circle, Rectangle
 from matplotlib.patches import Polygon as PolygonPatch
 
 if TYPE_CHECKING:
-    from cocarry.experiments.episode import EpisodeResult
+    from cocarry.experiments.episode.result import EpisodeResult
     from cocarry.scenarios.loader import LoadedScenario
 
 
@@ -222,3 +222,43 @@ def layout_figure(loaded: LoadedScenario, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
+
+
+def inference_figure(section: dict[str, Any], path: Path) -> None:
+    """Effort and time from the sign to the replan, per volunteer, in the three conditions."""
+
+    labels = {
+        "map3_paper": "map 3 (paper: no buttons)",
+        "map3_inferred": "map 3, inferred",
+        "map4_buttons": "map 4, buttons",
+    }
+    colours = {"map3_paper": "#e31a1c", "map3_inferred": "#1f78b4", "map4_buttons": "#33a02c"}
+    volunteers = list(section["per_volunteer"])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, measure, unit in (
+        (axes[0], "effort_sign_to_replan_Ns", "∫|f_h| dt from the sign to the replan (N·s)"),
+        (axes[1], "sign_to_replan_s", "time from the sign to the replan (s)"),
+    ):
+        x = np.arange(len(volunteers))
+        for k, cond in enumerate(labels):
+            means = [section["per_volunteer"][h][cond][measure] for h in volunteers]
+            ax.bar(
+                x + (k - 1) * 0.27,
+                [m if m is not None else 0 for m in means],
+                0.25,
+                color=colours[cond],
+                label=labels[cond],
+            )
+            for i, h in enumerate(volunteers):
+                values = [
+                    r[cond][measure]
+                    for r in section["rows"]
+                    if r["human"] == h and r[cond] is not None and r[cond][measure] is not None
+                ]
+                ax.plot([i + (k - 1) * 0.27] * len(values), values, "k.", ms=3)
+        ax.set_xticks(x, volunteers)
+        ax.set_ylabel(unit)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Inferring the unpressed intention (bars: means; dots: seeds)")
+    fig.tight_layout()
+    save_figure(fig, path)

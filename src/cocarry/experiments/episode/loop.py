@@ -11,16 +11,16 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from cocarry.cycle import PIACycle
 from cocarry.events import EventKind, any_of, logged
-from cocarry.experiments.metrics import NUMBERS, episode_metrics
-from cocarry.experiments.progress import ProgressWatch
-from cocarry.experiments.trace import Trace
+from cocarry.experiments.episode.metrics import NUMBERS, episode_metrics
+from cocarry.experiments.episode.progress import ProgressWatch
+from cocarry.experiments.episode.result import EpisodeResult
+from cocarry.experiments.episode.trace import Trace
 from cocarry.humans.person import SimulatedPerson, Task
 from cocarry.humans.profiles import HumanProfile
 from cocarry.info import ROW_KEYS, CycleInfo
@@ -33,27 +33,6 @@ from cocarry.types import Command, Mode, Perception
 Progress = Callable[[float, float], None]  # (simulated seconds so far, time limit)
 
 _SETTLE_SPEED = 0.05  # m/s: the pair has stopped at the goal
-
-
-@dataclass
-class EpisodeResult:
-    """Everything one episode produced: metadata, per-tick trace, routes, events, metrics."""
-
-    scenario: str
-    human: str
-    seed: int
-    trace: Trace = field(default_factory=Trace)
-    routes: list[dict[str, Any]] = field(default_factory=list)  # {t, reason, points}
-    events: list[dict[str, Any]] = field(default_factory=list)  # {t, source, text}
-    contacts: list[dict[str, Any]] = field(default_factory=list)
-    end_reason: str = ""
-    end_detail: str = ""  # where and why, for an episode given up ("stuck", "no route")
-    time_stuck_s: float = 0.0  # standing still away from the goal (see experiments.progress)
-    metrics: dict[str, Any] = field(default_factory=dict)
-    loaded: LoadedScenario | None = field(default=None, repr=False, compare=False)  # as run
-
-    def column(self, name: str) -> np.ndarray:
-        return np.array(self.trace.column(name))
 
 
 @functools.lru_cache(maxsize=256)

@@ -26,7 +26,12 @@ from typing import Any
 import numpy as np
 
 from cocarry.errors import CocarryError
-from cocarry.experiments.buildings import box_line, draw_buildings, generate_buildings, wall_line
+from cocarry.experiments.batches.buildings import (
+    box_line,
+    draw_buildings,
+    generate_buildings,
+    wall_line,
+)
 from cocarry.files import claim_folder, write_atomic
 from cocarry.types import Formation
 
@@ -153,8 +158,9 @@ def run_stress(
     run them with every volunteer into ``out`` (``infer``: with the inference of unpressed
     intentions on), and write ``stress.json``, ``metrics.csv``, ``causes.csv`` and
     ``failures.html``. Returns the summary."""
-    from cocarry.experiments.protocol import VOLUNTEERS, EpisodeSpec, run_specs
-    from cocarry.experiments.summary import metrics_csv
+    from cocarry.experiments.batches.protocol import run_specs
+    from cocarry.experiments.batches.specs import VOLUNTEERS, EpisodeSpec
+    from cocarry.experiments.reports.summary import metrics_csv
 
     claim_folder(out, STRESS_FILES)
     paths = generate(layouts, seed, out / "layouts")
