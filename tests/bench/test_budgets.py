@@ -153,3 +153,22 @@ def test_the_calibration_workload_is_fixed():
     assert calibration_work() == calibration_work()  # the same work each time
     assert calibrate(units=3) > 0.0
     assert host_factor(150.0, 100.0) == 1.5
+
+
+def test_the_scaling_figure_names_its_axes_and_budgets(tmp_path):
+    from cocarry.bench import plot_scaling
+    from tests.experiments.test_figure_notes import check, notes_of
+
+    result = {
+        "cycle": [{"obstacles": n, "median_us": 8.0, "p99_us": 30.0} for n in (10, 1000)],
+        "planner": [
+            {"grid": g, "cells": c, "query_ms": 1.0, "field_ms": 2.0, "setup_s": 0.01}
+            for g, c in (("arena", 17784), ("1000x1000", 10**6))
+        ],
+        "simulation": [{"scenario": "paper1", "realtime_factor": 250.0}],
+    }
+    path = tmp_path / "scaling.png"
+    plot_scaling(result, path)
+    notes = notes_of(path)
+    check(notes, y_only=True)  # the third panel's x: the scenarios by name
+    assert "budget: 200× (on the reference host)" in notes["legend"]

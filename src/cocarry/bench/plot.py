@@ -8,10 +8,7 @@ from typing import Any
 
 def plot_scaling(result: dict[str, Any], path: Path) -> None:
     """Cycle time against obstacles, plan time against cells, real-time factor per scenario."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cocarry.experiments.reports.figures import plt, save_figure
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     ax = axes[0]
@@ -20,9 +17,11 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
     ax.plot(n, [c["p99_us"] for c in result["cycle"]], "s--", label="p99")
     ax.axhline(25, color="tab:blue", lw=0.8, ls=":", label="budget: median 25 µs")
     ax.axhline(150, color="tab:orange", lw=0.8, ls=":", label="budget: p99 150 µs")
-    ax.set(xscale="log", yscale="log", xlabel="polygon obstacles in the map", ylabel="µs")
+    ax.set(
+        xscale="log", yscale="log", xlabel="polygon obstacles in the map", ylabel="time a tick (µs)"
+    )
     ax.set_title("PIACycle.step (no replanning; quietest block)")
-    ax.legend(fontsize=7)
+    ax.legend()
     ax = axes[1]
     cells = [p["cells"] for p in result["planner"]]
     ax.plot(cells, [p["query_ms"] for p in result["planner"]], "o-", label="query (the route)")
@@ -41,22 +40,18 @@ def plot_scaling(result: dict[str, Any], path: Path) -> None:
             xytext=(3, -10),
             textcoords="offset points",
         )
-    ax.set(xscale="log", yscale="log", xlabel="grid cells (5 cm)", ylabel="ms")
+    ax.set(xscale="log", yscale="log", xlabel="grid cells (5 cm)", ylabel="time (ms)")
     ax.set_title("global plan (8-connected, from the goal)")
-    ax.legend(fontsize=7)
+    ax.legend()
     ax = axes[2]
     sims = result["simulation"]
-    ax.bar([m["scenario"] for m in sims], [m["realtime_factor"] for m in sims], color="tab:green")
+    ax.bar([m["scenario"] for m in sims], [m["realtime_factor"] for m in sims], color="tab:green",
+           label="fastest run, this host")  # fmt: skip
     ax.axhline(200, color="black", lw=0.8, ls=":", label="budget: 200× (on the reference host)")
     ax.set(ylim=(0, 1.15 * max([200.0, *(m["realtime_factor"] for m in sims)])))
-    ax.set(ylabel="simulated s per wall s (one core)")
+    ax.set(ylabel="real-time factor (simulated s per wall s)")
     ax.set_title("simulation, volunteer1")
-    ax.legend(fontsize=7)
+    ax.legend()
+    fig.suptitle("cocarry bench: how the costs grow")
     fig.tight_layout()
-    from cocarry.files import staged
-
-    try:
-        with staged(path, suffix=path.suffix) as tmp:
-            fig.savefig(tmp, dpi=120)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=120)

@@ -20,6 +20,13 @@ from cocarry.files import claim_folder, write_atomic
 from cocarry.yamlfiles import StrictLoader
 
 PLOTTED = ("success", "time_s", "mean_human_force_N", "human_effort_Ns")
+# each plotted metric's panel title and y axis (with its unit)
+LABELS = {
+    "success": ("success rate", "runs that succeeded (%)"),
+    "time_s": ("time to the goal", "time (s)"),
+    "mean_human_force_N": ("the person's mean force", "mean |f_h| (N)"),
+    "human_effort_Ns": ("the person's effort", "∫|f_h| dt (N·s)"),
+}
 
 
 def parse_set(text: str) -> tuple[str, list[Any]]:
@@ -144,7 +151,8 @@ def _plot(rows: list[dict[str, Any]], paths: list[str], path: Path, scenario: st
     for ax, metric in zip(axes[0], PLOTTED, strict=True):
         for key, members in groups.items():
             xs = sorted({m[first] for m in members}, key=lambda v: (str(type(v)), v))
-            samples = [[float(m[metric]) for m in members if m[first] == x] for x in xs]
+            scale = 100.0 if metric == "success" else 1.0  # a share, in per cent
+            samples = [[scale * float(m[metric]) for m in members if m[first] == x] for x in xs]
             means = np.array([np.mean(s) for s in samples])
             spread = np.array([np.std(s) for s in samples])
             at = xs if numeric else [str(x) for x in xs]
@@ -159,11 +167,15 @@ def _plot(rows: list[dict[str, Any]], paths: list[str], path: Path, scenario: st
             ax.set_xticks(sorted(values), [f"{v:g}" for v in sorted(values)])
             ax.minorticks_off()
         ax.set_xlabel(first)
-        ax.set_title("success rate" if metric == "success" else metric, fontsize=10)
+        title, y_name = LABELS[metric]
+        ax.set_title(title)
+        ax.set_ylabel(y_name)
+        if metric == "success":
+            ax.set_ylim(-5, 105)
         ax.grid(alpha=0.3)
     if others:
-        axes[0][-1].legend(fontsize=7)
+        axes[0][-1].legend()
     band = f"; mean of {seeds} seeds, band: ± one standard deviation" if seeds > 1 else ""
-    fig.suptitle(f"{scenario}: sweep of {', '.join(paths)}{band}", fontsize=11)
+    fig.suptitle(f"{scenario}: sweep of {', '.join(paths)}{band}")
     fig.tight_layout()
     save(fig, path)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from cocarry.experiments.reports.drawing import SUPERSAMPLE, Drawing
+from cocarry.experiments.reports.drawing import SUPERSAMPLE, TEXT_PX, Drawing
 
 GRID = (0, 0, 0, 40)
 
@@ -36,7 +36,8 @@ def tick_text(value: float) -> str:
 class Chart(Drawing):
     """One panel: ``x_range`` and ``y_range`` (data units; a reversed range turns the
     axis) drawn into a plot area of ``plot_size`` pixels, ``left`` pixels in from the
-    panel's edge (room for the tick labels), with ``legend_px`` on the right."""
+    panel's edge (room for the tick labels), with ``legend_px`` on the right and
+    ``bottom`` below (room for the x ticks and the axis name)."""
 
     def __init__(
         self,
@@ -46,6 +47,7 @@ class Chart(Drawing):
         title: str = "",
         left: int = 62,
         legend_px: int = 0,
+        bottom: int = 52,
     ):
         k = SUPERSAMPLE
         self.x_range, self.y_range = _widened(x_range), _widened(y_range)
@@ -53,10 +55,12 @@ class Chart(Drawing):
         self.left = k * left
         width, height = k * plot_size[0], k * plot_size[1]
         self.legend_x = self.left + width + k * 12
-        super().__init__((self.legend_x + k * legend_px, top + height + k * 52))
+        super().__init__((self.legend_x + k * legend_px, top + height + k * bottom))
         self.plot = (self.left, top, self.left + width, top + height)
         if title:
-            self.text(((self.plot[0] + self.plot[2]) / 2, k * 10), title, size=14, anchor="ma")
+            size = TEXT_PX["panel"]
+            self.text(((self.plot[0] + self.plot[2]) / 2, k * 10), title, size=size, anchor="ma")
+            self.notes["title"] = title
 
     def px(self, x: float, y: float) -> tuple[float, float]:
         x0, y0, x1, y1 = self.plot
@@ -84,18 +88,22 @@ class Chart(Drawing):
             if grid and x_ticks is None:
                 self.draw.line([(px, y0), (px, y1)], fill=GRID, width=1)
             self.draw.line([(px, y1), (px, y1 + k * 4)], fill="black", width=2)
-            self.text((px, y1 + k * 6), text, size=12, anchor="ma")
+            self.text((px, y1 + k * 6), text, size=TEXT_PX["tick"], anchor="ma")
         for value, text in ys:
             _, py = self.px(self.x_range[0], value)
             if grid and y_ticks is None:
                 self.draw.line([(x0, py), (x1, py)], fill=GRID, width=1)
             self.draw.line([(x0 - k * 4, py), (x0, py)], fill="black", width=2)
             if y_labels:
-                self.text((x0 - k * 6, py), text, size=12, anchor="rm")
+                self.text((x0 - k * 6, py), text, size=TEXT_PX["tick"], anchor="rm")
         if x_name:
-            self.text(((x0 + x1) / 2, y1 + k * 26), x_name, size=13, anchor="ma")
+            self.text(((x0 + x1) / 2, y1 + k * 26), x_name, size=TEXT_PX["axis"], anchor="ma")
         if y_name:
-            self.upright_text((k * 10, (y0 + y1) / 2), y_name, size=13)
+            self.upright_text((k * 10, (y0 + y1) / 2), y_name, size=TEXT_PX["axis"])
+        self.notes["axes"].append({
+            "x": x_name, "y": y_name, "x_categories": x_ticks is not None,
+            "y_categories": y_ticks is not None, "y_shared": not y_labels,
+        })  # fmt: skip
 
     def frame(self) -> None:
         """The plot area's frame, over what is drawn in it."""
@@ -121,13 +129,13 @@ class Chart(Drawing):
                inside: bool = False) -> None:  # fmt: skip
         """Rows of (kind, colour, text): right of the plot, or ``inside`` its top right
         corner on white."""
-        k = SUPERSAMPLE
+        k, size = SUPERSAMPLE, TEXT_PX["legend"]
         if not inside:
-            self.legend_at(entries, self.legend_x, self.plot[1], title, size=12)
+            self.legend_at(entries, self.legend_x, self.plot[1], title, size=size)
             return
-        wide = self.legend_width(entries, 12)
+        wide = self.legend_width(entries, size)
         x, y = self.plot[2] - wide - k * 6, self.plot[1] + k * 8
-        self.legend_at(entries, x, y, title, box=True, size=12)
+        self.legend_at(entries, x, y, title, box=True, size=size)
 
 
 def _widened(bounds: tuple[float, float]) -> tuple[float, float]:

@@ -6,6 +6,13 @@ Everything is drawn at :data:`SUPERSAMPLE` times the size and scaled down when s
 smooth lines without antialiasing. A :class:`Drawing` has a plot area (``plot``, in
 pixels) and a place for data in it (:meth:`Drawing.px`, given by each kind); sizes in
 the methods are in pixels of the saved picture.
+
+One style for every figure, these and matplotlib's (:func:`cocarry.experiments.reports.
+figures.use_style`): the font is DejaVu Sans (:data:`FONT_FILE`, the one matplotlib
+ships), in the sizes of :data:`TEXT_PX`. Each drawing notes what it says (its title, its
+axes' names, its legend) and which marks it drew (:attr:`Drawing.notes`), and the saved
+PNG carries the notes as a text chunk (:data:`NOTES_KEY`): a test reads them back from
+the file and checks that every mark drawn has its legend entry and every axis its unit.
 """
 
 from __future__ import annotations
@@ -17,6 +24,25 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 SUPERSAMPLE = 2
+NOTES_KEY = "cocarry:figure"  # the PNG text chunk with a figure's notes (JSON)
+# the text's sizes in pixels of the saved picture, for every figure
+TEXT_PX = {"title": 14, "panel": 13, "axis": 13, "tick": 12, "legend": 12, "label": 10}
+
+
+def _font_file() -> str | None:
+    """DejaVu Sans, as matplotlib ships it (found without importing matplotlib), or None
+    (Pillow's own font) where matplotlib is not installed."""
+    import importlib.util
+    import os
+
+    spec = importlib.util.find_spec("matplotlib")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    path = os.path.join(spec.submodule_search_locations[0], "mpl-data/fonts/ttf/DejaVuSans.ttf")
+    return path if os.path.exists(path) else None
+
+
+FONT_FILE = _font_file()
 
 
 def rgba(colour: str, alpha: float = 1.0) -> tuple[int, int, int, int]:
@@ -27,10 +53,20 @@ def rgba(colour: str, alpha: float = 1.0) -> tuple[int, int, int, int]:
 
 @functools.cache
 def font(size: int):
-    """Pillow's own scalable font at ``size`` pixels of the saved picture (made once)."""
+    """The figures' font (:data:`FONT_FILE`) at ``size`` pixels of the saved picture
+    (made once)."""
     from PIL import ImageFont
 
-    return ImageFont.load_default(size=SUPERSAMPLE * size)
+    if FONT_FILE is None:
+        return ImageFont.load_default(size=SUPERSAMPLE * size)
+    return ImageFont.truetype(FONT_FILE, SUPERSAMPLE * size)
+
+
+def empty_notes() -> dict:
+    """What a figure says and shows: its ``title``, each panel's ``axes`` (x and y
+    names), its ``legend`` texts, and the ``marks`` drawn (each named as its legend
+    entry names it)."""
+    return {"title": "", "axes": [], "legend": [], "marks": []}
 
 
 class Drawing:
@@ -43,6 +79,17 @@ class Drawing:
         self.image = Image.new("RGB", (round(size[0]), round(size[1])), "white")
         self.draw = ImageDraw.Draw(self.image, "RGBA")
         self.plot = (0, 0, self.image.width, self.image.height)
+        self.notes = empty_notes()
+
+    def mark(self, name: str) -> None:
+        """Note that a mark the legend calls ``name`` was drawn."""
+        if name not in self.notes["marks"]:
+            self.notes["marks"].append(name)
+
+    def _noted_legend(self, entries: Sequence[tuple[str, str, str]]) -> None:
+        for _, _, text in entries:
+            if text not in self.notes["legend"]:
+                self.notes["legend"].append(text)
 
     def px(self, x: float, y: float) -> tuple[float, float]:
         raise NotImplementedError
@@ -138,6 +185,7 @@ class Drawing:
             wide = self.legend_width(entries, size)
             self.draw.rectangle((x - k * 4, y - k * 3, x + wide, y + pitch * rows + k),
                                 fill="white", outline=(170, 170, 170, 255), width=1)  # fmt: skip
+        self._noted_legend(entries)
         if title is not None:
             self.text((x, y + pitch / 2), title, size=size + 1, anchor="lm")
             y += pitch
@@ -155,6 +203,7 @@ class Drawing:
                    y: float, size: int = 10) -> None:  # fmt: skip
         """The entries side by side, centred on ``centre_x`` (a legend under the panels)."""
         k = SUPERSAMPLE
+        self._noted_legend(entries)
         widths = [k * 30 + self.text_width(text, size) + k * 16 for _, _, text in entries]
         x = centre_x - sum(widths) / 2
         for (kind, colour, text), wide in zip(entries, widths, strict=True):
@@ -173,12 +222,34 @@ class Drawing:
         elif kind in ("line", "thick"):
             width = 3 if kind == "thick" else 1.2
             self.draw.line([(x, mid), (x + k * 22, mid)], fill=colour, width=self.w(width))
+        elif kind == "area":  # a region: filled lightly, edged dashed
+            box = (x, mid - k * 5, x + k * 22, mid + k * 5)
+            self.draw.rectangle(box, fill=rgba(colour, 0.15))
+            edge = [(x, mid - k * 5), (x + k * 22, mid - k * 5), (x + k * 22, mid + k * 5),
+                    (x, mid + k * 5), (x, mid - k * 5)]  # fmt: skip
+            self.line_px(edge, colour, 0.8, 3)
+        elif kind == "ring":  # a circle's outline
+            r = k * 6
+            self.draw.ellipse((x + k * 11 - r, mid - r, x + k * 11 + r, mid + r),
+                              outline=colour, width=self.w(0.8))  # fmt: skip
+        elif kind == "pair":  # the robot's and the person's bodies joined by the bar
+            r = k * 4
+            self.draw.line([(x + r, mid), (x + k * 22 - r, mid)], fill="#444444", width=self.w(2))
+            for cx, c in ((x + r, colour), (x + k * 22 - r, "#b15928")):
+                self.draw.ellipse((cx - r, mid - r, cx + r, mid + r), outline=c, width=self.w(0.8))
         else:  # a marker
             self.marker_px((x + 11 * k, mid), kind, colour, 10.0)
 
     def save(self, path: Path) -> None:
-        """Scaled down to its saved size and written as PNG to ``path``."""
-        self.image.reduce(SUPERSAMPLE).save(path, format="PNG", compress_level=3)
+        """Scaled down to its saved size and written as PNG to ``path``, its notes in the
+        file (:data:`NOTES_KEY`)."""
+        import json
+
+        from PIL.PngImagePlugin import PngInfo
+
+        info = PngInfo()
+        info.add_text(NOTES_KEY, json.dumps(self.notes, ensure_ascii=False))
+        self.image.reduce(SUPERSAMPLE).save(path, format="PNG", compress_level=3, pnginfo=info)
 
 
 def sheet(panels: Sequence[Drawing], cols: int, title: str,
@@ -199,6 +270,12 @@ def sheet(panels: Sequence[Drawing], cols: int, title: str,
             x += panel.image.width
         y += height
     page.text((width / 2, k * 8), title, size=size, anchor="ma")
+    page.notes["title"] = title
+    for panel in panels:
+        page.notes["axes"] += panel.notes["axes"]
+        for name in panel.notes["marks"]:
+            page.mark(name)
+        page._noted_legend([("", "", t) for t in panel.notes["legend"]])
     if legend:
         page.legend_row(legend, width / 2, page.image.height - k * 17, size=size - 2)
     return page

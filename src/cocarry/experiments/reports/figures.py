@@ -23,27 +23,89 @@ if TYPE_CHECKING:
     from cocarry.scenarios.loader import LoadedScenario
 
 
-def save_figure(fig: plt.Figure, path: Path, dpi: int = 110) -> None:
-    """Save through a temporary file, so a half-drawn figure never replaces a good one."""
+DPI = 110  # the figures' resolution: text sizes below are the Pillow figures' pixels
+
+
+def use_style(dpi: int = DPI) -> None:
+    """matplotlib's text as the Pillow figures' (:mod:`.drawing`): DejaVu Sans, in the
+    sizes of :data:`~cocarry.experiments.reports.drawing.TEXT_PX` at ``dpi``."""
+    from cocarry.experiments.reports.drawing import TEXT_PX
+
+    pt = 72.0 / dpi
+    plt.rcParams.update({
+        "font.family": "DejaVu Sans",
+        "font.size": TEXT_PX["tick"] * pt,
+        "axes.titlesize": TEXT_PX["panel"] * pt,
+        "axes.labelsize": TEXT_PX["axis"] * pt,
+        "xtick.labelsize": TEXT_PX["tick"] * pt,
+        "ytick.labelsize": TEXT_PX["tick"] * pt,
+        "legend.fontsize": TEXT_PX["legend"] * pt,
+        "legend.title_fontsize": TEXT_PX["legend"] * pt,
+        "figure.titlesize": TEXT_PX["title"] * pt,
+    })  # fmt: skip
+
+
+use_style()
+
+
+def figure_notes(fig: plt.Figure) -> dict:
+    """What a matplotlib figure says, as :attr:`.drawing.Drawing.notes` holds it: its
+    title, each axes' names, its legends' texts, and the marks its legends name (the
+    artists drawn with a label)."""
+    from cocarry.experiments.reports.drawing import empty_notes
+
+    notes = empty_notes()
+    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    notes["title"] = title or next((ax.get_title() for ax in fig.axes if ax.get_title()), "")
+    for ax in fig.axes:
+        notes["axes"].append({"x": ax.get_xlabel(), "y": ax.get_ylabel()})
+        legends = [ax.get_legend()] if ax.get_legend() is not None else []
+        for legend in legends:
+            notes["legend"] += [t.get_text() for t in legend.get_texts()]
+        for artist in [*ax.lines, *ax.patches, *ax.collections, *ax.containers]:
+            label = artist.get_label()
+            if label and not label.startswith("_") and label not in notes["marks"]:
+                notes["marks"].append(label)
+    for legend in fig.legends:
+        notes["legend"] += [t.get_text() for t in legend.get_texts()]
+    return notes
+
+
+def save_figure(fig: plt.Figure, path: Path, dpi: int = DPI) -> None:
+    """Save through a temporary file, so a half-drawn figure never replaces a good one;
+    the figure's notes (:func:`figure_notes`) go into the PNG as the Pillow figures' do."""
     from cocarry.files import staged
 
     try:
         with staged(path, suffix=path.suffix) as tmp:
-            fig.savefig(tmp, dpi=dpi)
+            write_png(fig, tmp, dpi)
     finally:
         plt.close(fig)
 
 
+def write_png(fig: plt.Figure, path: Path, dpi: int = DPI, tight: bool = False) -> None:
+    """``fig`` as a PNG at ``path`` (a path the caller stages), its notes in it; ``tight``:
+    cropped to what is drawn (a legend outside the axes included)."""
+    import json
+
+    from cocarry.experiments.reports.drawing import NOTES_KEY
+
+    notes = json.dumps(figure_notes(fig), ensure_ascii=False)
+    fig.savefig(path, dpi=dpi, format="png", metadata={NOTES_KEY: notes},
+                bbox_inches="tight" if tight else None)  # fmt: skip
+
+
 def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
-    """Arena, obstacles, signs with their forbidden regions, passages and the goal."""
+    """Arena, obstacles, signs with their forbidden regions, passages and the goal, each
+    kind labelled once for the legend as the Pillow pictures name it."""
     s = loaded.scenario
     x0, y0, x1, y1 = s.bounds()
     ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=2, ec="black"))
-    for poly in loaded.obstacles.polygons:
-        ax.add_patch(
-            PolygonPatch(np.asarray(poly.exterior.coords), fc="#5f5f5f", ec="black", lw=0.8)
-        )
+    for k, poly in enumerate(loaded.obstacles.polygons):
+        ax.add_patch(PolygonPatch(np.asarray(poly.exterior.coords), fc="#5f5f5f", ec="black",
+                                  lw=0.8, label="_" if k else "obstacle"))  # fmt: skip
     for i, sign in enumerate(loaded.signs):
+        first = i == 0
         ax.add_patch(
             PolygonPatch(
                 np.asarray(sign.forbidden.exterior.coords),
@@ -52,21 +114,22 @@ def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
                 lw=0.8,
                 ls="--",
                 hatch="//",
+                label="the region it closes" if first else "_",
             )
         )
-        ax.plot(*sign.position, marker="^", ms=11, color="#d00000", mec="black", zorder=6)
-        ax.add_patch(
-            Circle(sign.position, sign.sight_range_m, fill=False, ec="#d0000066", lw=0.7, ls=":")
-        )
+        ax.plot(*sign.position, marker="^", ms=11, color="#d00000", mec="black", zorder=6,
+                ls="none", label="sign (only the person reads it)" if first else "_")  # fmt: skip
+        sight = "where it can be read" if first else "_"
+        ax.add_patch(Circle(sign.position, sign.sight_range_m, fill=False, ec="#d0000066",
+                            lw=0.7, ls=":", label=sight))  # fmt: skip
         ax.annotate(
             f"sign {i + 1}",
             sign.position,
             textcoords="offset points",
             xytext=(6, 6),
-            fontsize=8,
             color="#a00000",
         )
-    for passage in loaded.passages:
+    for k, passage in enumerate(loaded.passages):
         ax.add_patch(
             PolygonPatch(
                 np.asarray(passage.region.exterior.coords),
@@ -74,9 +137,11 @@ def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
                 ec="#ff7f00",
                 lw=1.2,
                 ls="--",
+                label="_" if k else "narrow passage",
             )
         )
-    ax.plot(*s.goal, marker="*", ms=16, color="gold", mec="black", zorder=6)
+    ax.plot(*s.goal, marker="*", ms=16, color="gold", mec="black", zorder=6, ls="none",
+            label="goal")  # fmt: skip
     ax.set_xlim(x0 - 0.2, x1 + 0.2)
     ax.set_ylim(y0 - 0.2, y1 + 0.2)
     ax.set_aspect("equal")
@@ -93,7 +158,16 @@ def force_arrow(row: dict, name: str) -> tuple[float, float]:
 
 def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps: int = 8) -> None:
     """An animation of the episode with the force arrows F_E, f_h and F_Des (normalised)."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.animation import PillowWriter
+
+    fig, anim = animation_figure(result, loaded, fps)
+    anim.save(path, writer=PillowWriter(fps=fps), dpi=DPI)
+    plt.close(fig)
+
+
+def animation_figure(result: EpisodeResult, loaded: LoadedScenario, fps: int = 8):
+    """The animation's figure and its ``FuncAnimation`` (:func:`animation_gif` saves it)."""
+    from matplotlib.animation import FuncAnimation
 
     g = loaded.cycle_params.geometry
     f_max = loaded.cycle_params.force.f_max_N
@@ -101,11 +175,11 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.01
     step = max(1, round(1.0 / (fps * dt)))
     frames = list(range(0, len(result.trace), step))
-    fig, ax = plt.subplots(figsize=(7, 6.2))
+    fig, ax = plt.subplots(figsize=(6.8, 6.6))
     draw_map(ax, loaded)
-    (bar,) = ax.plot([], [], color="#444444", lw=3)
-    robot = Circle((0, 0), g.robot_radius_m, fc="#cccccc", ec="black")
-    human = Circle((0, 0), g.human_radius_m, fc="#f4c69a", ec="#b15928")
+    (bar,) = ax.plot([], [], color="#444444", lw=3, label="bar")
+    robot = Circle((0, 0), g.robot_radius_m, fc="#cccccc", ec="black", label="robot")
+    human = Circle((0, 0), g.human_radius_m, fc="#f4c69a", ec="#b15928", label="person")
     ax.add_patch(robot)
     ax.add_patch(human)
     scale = 1.0 / f_max  # an arrow of f_max is 1 m long
@@ -132,11 +206,9 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
         loc="upper center",
         bbox_to_anchor=(0.5, -0.1),
         ncols=3,
-        fontsize=7,
         title=f"arrow of 1 m = {f_max:.0f} N",
-        title_fontsize=7,
     )
-    fig.subplots_adjust(bottom=0.2)
+    fig.subplots_adjust(bottom=0.3)
     title = ax.set_title("")
 
     def update(i: int):
@@ -153,9 +225,7 @@ def animation_gif(result: EpisodeResult, loaded: LoadedScenario, path: Path, fps
         )
         return [bar, robot, human, title, *arrows.values()]
 
-    anim = FuncAnimation(fig, update, frames=frames, blit=False)
-    anim.save(path, writer=PillowWriter(fps=fps), dpi=70)
-    plt.close(fig)
+    return fig, FuncAnimation(fig, update, frames=frames, blit=False)
 
 
 def frame_rgb(
@@ -187,7 +257,7 @@ def frame_rgb(
                 width=0.02,
                 length_includes_head=True,
             )
-        ax.set_title(f"t = {row['t']:.2f} s · human {row['role_human']}", fontsize=9)
+        ax.set_title(f"t = {row['t']:.2f} s · human {row['role_human']}")
     fig.subplots_adjust(left=0.06, right=0.98, bottom=0.07, top=0.92)
     fig.canvas.draw()
     image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
@@ -199,15 +269,16 @@ def layout_figure(loaded: LoadedScenario, path: Path) -> None:
     """A scenario's layout: the map, what only the person knows, the pair at its start."""
     g = loaded.cycle_params.geometry
     s = loaded.scenario
-    fig, ax = plt.subplots(figsize=(6.5, 5))
+    fig, ax = plt.subplots(figsize=(8.5, 5))
     draw_map(ax, loaded)
     x, y, th = s.start.robot
     yaw = th + g.bar_yaw(loaded.formation)
     c, sn = math.cos(th), math.sin(th)
     gx, gy = x + c * g.grasp_x_m - sn * g.grasp_y_m, y + sn * g.grasp_x_m + c * g.grasp_y_m
     hx, hy = gx + g.bar_length_m * math.cos(yaw), gy + g.bar_length_m * math.sin(yaw)
-    ax.plot([gx, hx], [gy, hy], color="#444444", lw=3)
-    ax.add_patch(Circle((x, y), g.robot_radius_m, fc="#cccccc", ec="black"))
+    ax.plot([gx, hx], [gy, hy], color="#444444", lw=3, label="bar")
+    ax.add_patch(Circle((x, y), g.robot_radius_m, fc="#cccccc", ec="black",
+                        label="robot (the arrow: its heading)"))  # fmt: skip
     ax.arrow(x, y, 0.4 * c, 0.4 * sn, head_width=0.1, color="black")
     ax.add_patch(
         Circle(
@@ -215,13 +286,17 @@ def layout_figure(loaded: LoadedScenario, path: Path) -> None:
             g.human_radius_m,
             fc="#f4c69a",
             ec="#b15928",
+            label="person",
         )
     )
     buttons = "buttons enabled" if s.buttons_enabled else "buttons disabled"
-    ax.set_title(f"{s.name}: robot {s.robot_mode}, {buttons}", fontsize=10)
+    ax.set_title(f"{s.name}: robot {s.robot_mode}, {buttons}")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    try:
+        write_png(fig, path, dpi=80, tight=True)  # the caller stages the path
+    finally:
+        plt.close(fig)
 
 
 def inference_figure(section: dict[str, Any], path: Path) -> None:
@@ -255,10 +330,12 @@ def inference_figure(section: dict[str, Any], path: Path) -> None:
                     for r in section["rows"]
                     if r["human"] == h and r[cond] is not None and r[cond][measure] is not None
                 ]
-                ax.plot([i + (k - 1) * 0.27] * len(values), values, "k.", ms=3)
+                first = k == 0 and i == 0
+                ax.plot([i + (k - 1) * 0.27] * len(values), values, "k.", ms=3,
+                        label="one seed" if first else "_")  # fmt: skip
         ax.set_xticks(x, volunteers)
         ax.set_ylabel(unit)
-    axes[0].legend(fontsize=8)
+    axes[0].legend()
     fig.suptitle("Inferring the unpressed intention (bars: means; dots: seeds)")
     fig.tight_layout()
     save_figure(fig, path)

@@ -44,7 +44,7 @@ class Canvas(Drawing):
         self,
         bounds: tuple[float, float, float, float],
         plot_px: int = 760,
-        legend_px: int = 210,
+        legend_px: int = 240,
         title_lines: int = 2,
     ):
         x0, y0, x1, y1 = bounds
@@ -99,28 +99,48 @@ class Canvas(Drawing):
             self.text((x0 - SUPERSAMPLE * 7, py), f"{v:g}", size=10, anchor="rm")
         self.text(((x0 + x1) / 2, y1 + SUPERSAMPLE * 22), "x (m)", size=11, anchor="ma")
         self.text((SUPERSAMPLE * 6, (y0 + y1) / 2), "y (m)", size=11, anchor="lm")
+        self.notes["axes"].append({"x": "x (m)", "y": "y (m)"})
 
     def legend(self, entries: Sequence[tuple[str, str, str]]) -> None:
         """Rows of (kind, colour, text) right of the map (:meth:`Drawing.legend_at`)."""
         self.legend_at(entries, self.legend_x, self.top)
 
 
-def draw_map(canvas: Canvas, loaded: LoadedScenario) -> None:
-    """Arena, obstacles, signs with their forbidden regions, passages and the goal."""
+OBSTACLE, SIGN, PASSAGE, GOAL = "#5f5f5f", "#d00000", "#ff7f00", "#ffd700"
+
+
+def draw_map(canvas: Canvas, loaded: LoadedScenario) -> list[tuple[str, str, str]]:
+    """Arena, obstacles, signs with their forbidden regions, passages and the goal; the
+    legend entries of what it drew (each drawn mark noted under its entry's text)."""
     s = loaded.scenario
     x0, y0, x1, y1 = s.bounds()
     canvas.polygon([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], outline="black", width=2)
+    entries = []
     for poly in loaded.obstacles.polygons:
-        canvas.polygon(poly.exterior.coords, fill="#5f5f5f", outline="black", width=0.8)
+        canvas.polygon(poly.exterior.coords, fill=OBSTACLE, outline="black", width=0.8)
+    if loaded.obstacles.polygons:
+        entries.append(("bar", OBSTACLE, "obstacle"))
     for i, sign in enumerate(loaded.signs):
         canvas.polygon(sign.forbidden.exterior.coords, fill=rgba("#ff0000", 0.1))
-        canvas.line(sign.forbidden.exterior.coords, "#d00000", width=0.8, dash=5)
-        canvas.circle(sign.position, sign.sight_range_m, outline=rgba("#d00000", 0.4), width=0.7)
-        canvas.marker(sign.position, "^", "#d00000", size=12)
+        canvas.line(sign.forbidden.exterior.coords, SIGN, width=0.8, dash=5)
+        canvas.circle(sign.position, sign.sight_range_m, outline=rgba(SIGN, 0.4), width=0.7)
+        canvas.marker(sign.position, "^", SIGN, size=12)
         canvas.label(sign.position, f"sign {i + 1}", "#a00000", size=9)
+    if loaded.signs:
+        entries += [
+            ("^", SIGN, "sign (only the person reads it)"),
+            ("area", SIGN, "the region it closes"),
+            ("ring", SIGN, "where it can be read"),
+        ]
     for passage in loaded.passages:
-        canvas.line(passage.region.exterior.coords, "#ff7f00", width=1.2, dash=6)
-    canvas.marker(s.goal, "*", "#ffd700", size=18)
+        canvas.line(passage.region.exterior.coords, PASSAGE, width=1.2, dash=6)
+    if loaded.passages:
+        entries.append(("dash", PASSAGE, "narrow passage"))
+    canvas.marker(s.goal, "*", GOAL, size=18)
+    entries.append(("*", GOAL, "goal"))
+    for _, _, text in entries:
+        canvas.mark(text)
+    return entries
 
 
 def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path) -> None:
@@ -128,7 +148,7 @@ def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path
     person's role, the signs and where buttons were pressed; the title says how it ended."""
     canvas = Canvas(loaded.scenario.bounds())
     canvas.axes()
-    draw_map(canvas, loaded)
+    map_entries = draw_map(canvas, loaded)
     for k, route in enumerate(result.routes):
         canvas.line(route["points"], rgba(ROUTE, 0.55), width=1.0, dash=0 if k == 0 else 6)
     trace = result.trace
@@ -163,19 +183,25 @@ def trajectory_picture(result: EpisodeResult, loaded: LoadedScenario, path: Path
     for c in result.contacts:
         canvas.marker((c["x"], c["y"]), "X", CONTACT, size=11)
     occurring = [r for r in ROLE_COLOURS if r in set(roles)]
-    entries = [("thick", ROLE_COLOURS[r], f"person {r}") for r in occurring]
-    entries += [("line", ROUTE, "route"), ("dash", ROUTE, "replans")] if result.routes else []
+    entries = [("thick", ROLE_COLOURS[r], f"midpoint: person {r}") for r in occurring]
+    entries += [("line", ROUTE, "route")] if result.routes else []
+    entries += [("dash", ROUTE, "replans")] if len(result.routes) > 1 else []
     entries += [("line", ROBOT, "robot"), ("dash", PERSON, "person")]
+    entries += [("pair", ROBOT, "the pair every 2 s")]
     entries += [("P", PRESS, "button press")] if presses else []
     entries += [("X", CONTACT, "contact")] if result.contacts else []
-    canvas.legend(entries)
+    for _, _, text in entries:
+        canvas.mark(text)
+    canvas.legend(entries + map_entries)
     m = result.metrics
     # a failure's reason goes on its own line (an arrival with a contact is a failure)
     ended = f"success ({m.get('end_reason', '')})" if m.get("success") else "failed"
-    canvas.text((canvas.left, 6 * SUPERSAMPLE),
-                f"{title_name(result.scenario, loaded.scenario.name)} · {result.human} · seed "
-                f"{result.seed}: {ended} in "
-                f"{m.get('time_s', 0):.1f} s", size=13)  # fmt: skip
+    title = (
+        f"{title_name(result.scenario, loaded.scenario.name)} · {result.human} · seed "
+        f"{result.seed}: {ended} in {m.get('time_s', 0):.1f} s"
+    )
+    canvas.text((canvas.left, 6 * SUPERSAMPLE), title, size=13)
+    canvas.notes["title"] = title
     if m.get("failure"):
         canvas.text((canvas.left, 24 * SUPERSAMPLE), f"why: {m['failure']}"[:140], "#b00000", 10)
     canvas.save(path)

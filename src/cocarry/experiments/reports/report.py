@@ -96,10 +96,13 @@ _HEAD = [
 
 _CAPTIONS = {
     "roles_map3_vs_map4.png": "Roles of the person, map 3 beside map 4 (the paper's Fig. 4).",
-    "force_map3_vs_map4.png": "The person's force over time, map 3 and map 4, dashed when the "
-    "sign was seen (the paper's Fig. 5).",
-    "trajectories.png": "Paths of the bar's midpoint in each experiment.",
-    "role_timelines.png": "The person's role over time in each experiment.",
+    "force_map3_vs_map4.png": "The person's force over time, map 3 and map 4, each on its own "
+    "scale; a dashed line in a volunteer's colour marks when they saw the sign (the paper's "
+    "Fig. 5).",
+    "trajectories.png": "Paths of the bar's midpoint in each experiment (each volunteer's first "
+    "seed), with the map's marks in the legend.",
+    "role_timelines.png": "The person's role over time in each experiment (each volunteer's "
+    "first seed).",
     "inference_map3.png": "Inferring the unpressed intention: effort and time from the sign "
     "to the replan, map 3 without buttons (paper), map 3 with inference, map 4 with buttons.",
 }
