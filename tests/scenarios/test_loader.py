@@ -296,3 +296,22 @@ def test_an_own_key_given_twice_beside_a_merge_is_still_refused():
     )
     with pytest.raises(ScenarioError, match="'f_max_N' is given twice"):
         parse_scenario(text, "merged.yaml")
+
+
+def test_the_preview_shades_where_a_formation_without_a_route_has_no_room(tmp_path):
+    from tests.experiments.test_figure_notes import check, notes_of
+
+    path = tmp_path / "gap.yaml"  # a 1.2 m gap: the in-line pair passes, side by side not
+    path.write_text(
+        "name: gap\narena: {width: 7, height: 5}\nobstacles:\n"
+        "  - {type: rectangle, center: [3.5, 1.2], size: [0.6, 2.2]}\n"
+        "  - {type: rectangle, center: [3.5, 4.2], size: [0.6, 1.6]}\n"
+        "start: {robot: [1.5, 2.5, 0]}\ngoal: [5.5, 2.5]\n"
+    )
+    png = tmp_path / "gap.png"
+    checked = CliRunner().invoke(app, ["scenarios", "--check", str(path), "--preview", str(png)])
+    assert checked.exit_code == 0, checked.output
+    assert "route side by side (1.10 m clearance): none; shaded in the preview" in checked.output
+    notes = notes_of(png)
+    check(notes)
+    assert "under 1.10 m from an obstacle: no room" in notes["legend"]

@@ -104,6 +104,7 @@ def _check_scenario(source: str, preview: Path | None) -> None:
         "  " + _arrival_line(loaded),
     ]
     planner = GridPlanner(loaded.grid, loaded.cycle_params.planner)
+    no_room = None  # the clearance of the widest formation without a route, for the preview
     for name, inflation in (
         ("side by side", g.side_by_side_inflation_m),
         ("in line", g.in_line_inflation_m),
@@ -112,14 +113,16 @@ def _check_scenario(source: str, preview: Path | None) -> None:
             route = Route.from_points(planner.plan(s.goal, inflation).route_from(x, y))
             lines.append(f"  route {name} ({inflation:.2f} m clearance): {route.length_m:.1f} m")
         except PlanningError:
-            lines.append(f"  route {name} ({inflation:.2f} m clearance): none")
+            shaded = "; shaded in the preview where it has no room" if preview else ""
+            lines.append(f"  route {name} ({inflation:.2f} m clearance): none{shaded}")
+            no_room = inflation if no_room is None else no_room
     typer.echo("\n".join(lines))
     if preview is not None:
         from cocarry.experiments.reports.figures import layout_figure
         from cocarry.files import staged
 
         with staged(preview, suffix=".png") as tmp:
-            layout_figure(loaded, tmp)
+            layout_figure(loaded, tmp, no_room=no_room)
         typer.echo(f"  layout → {preview}")
 
 

@@ -265,12 +265,25 @@ def frame_rgb(
     return image
 
 
-def layout_figure(loaded: LoadedScenario, path: Path) -> None:
-    """A scenario's layout: the map, what only the person knows, the pair at its start."""
+def layout_figure(loaded: LoadedScenario, path: Path, no_room: float | None = None) -> None:
+    """A scenario's layout: the map, what only the person knows, the pair at its start;
+    with ``no_room`` (m), shaded where the planner's grid has less clearance than that
+    (where a pair needing it cannot be: what blocks a formation with no route)."""
     g = loaded.cycle_params.geometry
     s = loaded.scenario
     fig, ax = plt.subplots(figsize=(8.5, 5))
     draw_map(ax, loaded)
+    if no_room is not None:
+        grid = loaded.grid
+        rows, cols = grid.shape
+        res = grid.resolution_m
+        shade = np.where(grid.clearance_m < no_room, 1.0, np.nan)
+        extent = (grid.x0, grid.x0 + cols * res, grid.y0, grid.y0 + rows * res)
+        ax.imshow(shade, origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=2.5,
+                  alpha=0.45, interpolation="nearest", zorder=1)  # fmt: skip
+        label = f"under {no_room:.2f} m from an obstacle: no room"
+        ax.add_patch(Rectangle((0, 0), 0, 0, fc=plt.get_cmap("Blues")(0.4), alpha=0.45,
+                               label=label))  # fmt: skip
     x, y, th = s.start.robot
     yaw = th + g.bar_yaw(loaded.formation)
     c, sn = math.cos(th), math.sin(th)
