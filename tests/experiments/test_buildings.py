@@ -99,3 +99,25 @@ def test_the_signed_effect_and_its_claims_from_hand_made_rows():
     assert any("racks" in line and "1/2 arrived" in line and "700 N·s" in line for line in lines)
     assert any("[agrees] buttons cut the effort" in line for line in lines)
     assert any("[does not hold]" in line for line in signed_lines(worse))
+
+
+def test_a_refusal_in_a_passage_names_the_task_goal_not_the_sub_goal(tmp_path):
+    """Seed 1's building 15, side way with buttons, volunteer3: inside the side way the
+    person presses "route not allowed" again; no way is left, and the rejection says so
+    of the scenario's goal, naming the passage's sub-goal as what it is."""
+    from cocarry.experiments.batches.buildings import generate_buildings
+    from cocarry.experiments.episode.loop import run_episode
+    from cocarry.humans import get_profile
+    from cocarry.scenarios import load_scenario
+
+    paths = generate_buildings(16, 1, tmp_path)
+    path = next(p for p in paths if p.name == "building015-signed_narrow+buttons.yaml")
+    loaded = load_scenario(str(path))
+    result = run_episode(loaded, get_profile("volunteer3"), 0)
+    rejected = [e["text"] for e in result.events if e["kind"] == "rejected"]
+    gx, gy = loaded.scenario.goal
+    assert rejected, "the refusal in the side way is rejected"
+    for text in rejected:
+        if "no collision-free route" in text:
+            assert f"to goal ({gx:.2f}, {gy:.2f})" in text
+            assert "by way of the narrow passage asked for, its sub-goal" in text

@@ -247,7 +247,16 @@ class ExplicitIntentions:
             in_line = replace(env, formation=Formation.IN_LINE)
             self.navigator.field_for(in_line, own=True).route_from(cx, cy)
         except PlanningError as err:
-            return err
+            if env.goal == self.navigator.goal:
+                return err
+            # planned to a passage's sub-goal: said of the task's goal, the sub-goal named
+            (gx, gy), (ix, iy) = self.navigator.goal, env.goal
+            need = self.params.geometry.in_line_inflation_m
+            return type(err)(
+                f"no collision-free route from ({cx:.2f}, {cy:.2f}) to goal ({gx:.2f}, "
+                f"{gy:.2f}) for a pair needing {need:.2f} m of clearance (by way of the "
+                f"narrow passage asked for, its sub-goal ({ix:.2f}, {iy:.2f}))"
+            )
         return Formation.IN_LINE
 
     def candidate(self, kind: IntentionKind, t: float, cx: float, cy: float) -> Candidate:
