@@ -142,6 +142,12 @@ def test_stress_writes_the_summary_the_causes_and_the_gallery(tmp_path):
     assert len(rows) == 6
     episodes = [json.loads(p.read_text()) for p in (tmp_path / "episodes").glob("*/*/episode.json")]
     by_run = {(e["scenario"], e["human"]): e for e in episodes}
+    stalled = {(s["layout"], s["human"]) for s in summary["stalled_over_10_s"]}
+    assert stalled == {
+        (r["scenario"].rsplit("/", 1)[-1].removesuffix(".yaml"), r["human"])
+        for r in rows
+        if float(r["time_stuck_s"]) > 10.0
+    }
     for row in rows:  # the stress columns, as each episode has them
         e = by_run[row["scenario"], row["human"]]
         assert row["failure"] == e["failure"] and int(row["recoveries"]) == e["recoveries"]

@@ -169,6 +169,10 @@ def stress(
         typer.echo(f"  {count:4d}  {why}")
     for f in summary["failures"]:
         typer.echo(f"  failed: {f['layout']} · {f['human']}: {f['failure']} ({out / f['folder']})")
+    stalled = summary.get("stalled_over_10_s", [])
+    typer.echo(f"{len(stalled)} episodes stood still over 10 s away from the goal")
+    for s in stalled:
+        typer.echo(f"  stalled: {s['layout']} · {s['human']}: {s['time_stuck_s']:.1f} s")
     for line in signed_lines(summary["signed"]):
         typer.echo(line)
 

@@ -134,6 +134,9 @@ def generate(count: int, seed: int, folder: Path) -> list[Path]:
 # --- the run -------------------------------------------------------------------------------
 
 
+STALL_LIMIT_S = 10.0  # an episode standing still longer than this, in all, is a stall
+
+
 def cause(metrics: dict[str, Any]) -> str:
     """Why an episode failed, as a class (``""`` for a success): the metrics' ``failure``
     with the numbers and places that differ from episode to episode taken out."""
@@ -197,6 +200,11 @@ def run_stress(
         },
         "signed": signed_effect(rows, inferred=infer),
         "causes": dict(causes.most_common()),
+        "stalled_over_10_s": [  # stood still away from the goal over 10 s in all
+            {key: r.get(key) for key in ("layout", "human", "time_stuck_s", "folder")}
+            for r in rows
+            if (r.get("time_stuck_s") or 0.0) > STALL_LIMIT_S
+        ],
         "failures": [
             {
                 key: r.get(key)
