@@ -106,17 +106,10 @@ def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
                                   lw=0.8, label="_" if k else "obstacle"))  # fmt: skip
     for i, sign in enumerate(loaded.signs):
         first = i == 0
-        ax.add_patch(
-            PolygonPatch(
-                np.asarray(sign.forbidden.exterior.coords),
-                fc="#ff000018",
-                ec="#d00000",
-                lw=0.8,
-                ls="--",
-                hatch="//",
-                label="the region it closes" if first else "_",
-            )
-        )
+        closed = "the region it closes" if first else "_"
+        region = np.asarray(sign.forbidden.exterior.coords)
+        ax.add_patch(PolygonPatch(region, fc="#ff000018", ec="#d00000", lw=0.8, ls="--",
+                                  hatch="//", label=closed))  # fmt: skip
         ax.plot(*sign.position, marker="^", ms=11, color="#d00000", mec="black", zorder=6,
                 ls="none", label="sign (only the person reads it)" if first else "_")  # fmt: skip
         sight = "where it can be read" if first else "_"
@@ -130,16 +123,9 @@ def draw_map(ax: plt.Axes, loaded: LoadedScenario) -> None:
             color="#a00000",
         )
     for k, passage in enumerate(loaded.passages):
-        ax.add_patch(
-            PolygonPatch(
-                np.asarray(passage.region.exterior.coords),
-                fill=False,
-                ec="#ff7f00",
-                lw=1.2,
-                ls="--",
-                label="_" if k else "narrow passage",
-            )
-        )
+        ax.add_patch(PolygonPatch(np.asarray(passage.region.exterior.coords), fill=False,
+                                  ec="#ff7f00", lw=1.2, ls="--",
+                                  label="_" if k else "narrow passage"))  # fmt: skip
     ax.plot(*s.goal, marker="*", ms=16, color="gold", mec="black", zorder=6, ls="none",
             label="goal")  # fmt: skip
     ax.set_xlim(x0 - 0.2, x1 + 0.2)
