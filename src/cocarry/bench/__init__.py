@@ -57,7 +57,7 @@ from __future__ import annotations
 from typing import Any
 
 from cocarry.bench.budgets import BUDGETS, Budget, budgets
-from cocarry.bench.calibration import REFERENCE_US, calibrate
+from cocarry.bench.calibration import REFERENCE_US, calibrate, host_factor
 from cocarry.bench.plot import plot_scaling
 from cocarry.bench.timing import (
     _warm_up,
@@ -94,7 +94,7 @@ class _Stages:
         return {
             "reference_us": REFERENCE_US,
             "stages": {
-                stage: {"calibrations_us": times, "factor": min(times) / REFERENCE_US}
+                stage: {"calibrations_us": times, "factor": host_factor(min(times))}
                 for stage, times in self.calibrations.items()
             },
         }

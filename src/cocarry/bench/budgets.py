@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from cocarry.bench.calibration import REFERENCE_US
+from cocarry.bench.calibration import REFERENCE_US, host_factor
 
 
 class Budget(NamedTuple):
@@ -84,7 +84,7 @@ def stage_factor(result: dict[str, Any], stage: str) -> float | None:
     if not calibrations:
         return None
     reference = result["host"].get("reference_us", REFERENCE_US)
-    return min(calibrations) / reference
+    return host_factor(min(calibrations), reference)
 
 
 def budgets(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
