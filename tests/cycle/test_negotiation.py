@@ -60,6 +60,54 @@ def test_a_tick_not_opposed_takes_back_half_its_time_and_a_replan_starts_afresh(
     assert cycle.recovery.negotiation.opposed_s == pytest.approx(0.01)
 
 
+def test_half_the_count_is_a_long_opposition_a_stall_gives_way_to():
+    cycle = _cycle_with_a_route()
+    negotiation = cycle.recovery.negotiation
+    _count(cycle, RolePair.OPPOSED, 999)
+    assert not negotiation.long_opposed()  # 9.99 s of the 20
+    _count(cycle, RolePair.OPPOSED, 1)
+    assert negotiation.long_opposed()  # 10 s: half
+
+
+def _round(cycle, turn_rate, seconds, radius=0.5, roles=RolePair.TOGETHER, to_and_fro=False):
+    """The robot turning at ``turn_rate`` (rad/s; ``to_and_fro``: a quarter turn one way,
+    then back, over and over) with the midpoint on a circle of ``radius`` about
+    (2.5, 2.5), its tangent the robot's heading."""
+    import math
+
+    events = []
+    for k in range(round(seconds * 100)):
+        a = turn_rate * k * 0.01
+        if to_and_fro:
+            a = math.pi / 2 - abs(a % math.pi - math.pi / 2)
+        c = (2.5 + radius * math.cos(a), 2.5 + radius * math.sin(a))
+        heading = math.atan2(math.sin(a + math.pi / 2), math.cos(a + math.pi / 2))
+        cycle.recovery.negotiation.update(0.01, c, roles, k * 0.01, events, heading)
+    return events
+
+
+def test_a_pair_going_round_in_circles_makes_the_robot_give_way():
+    # the robot a whole turn round (0.7 rad/s: 9 s), the midpoint on a circle of 0.5 m,
+    # the roles never adversarial
+    cycle = _cycle_with_a_route()
+    assert _round(cycle, 0.7, 8.9) == []
+    cycle = _cycle_with_a_route()
+    events = _round(cycle, 0.7, 9.1)
+    assert [e.kind for e in events] == [EventKind.GAVE_WAY]
+    (refusal,) = cycle.intentions.active
+    assert refusal.kind is IntentionKind.ROUTE_NOT_ALLOWED
+    # turning to and fro for a minute (working a bar out), or held still: no
+    assert _round(_cycle_with_a_route(), 0.7, 60.0, to_and_fro=True) == []
+    assert _round(_cycle_with_a_route(), 0.0, 60.0) == []
+    # round a circle of 1.2 m the midpoint leaves the 1 m one: going somewhere
+    assert _round(_cycle_with_a_route(), 0.7, 60.0, radius=1.2) == []
+    # without the heading (NaN: not known) no watch
+    events = []
+    for k in range(3000):
+        cycle.recovery.negotiation.update(0.01, (2.5, 2.5), RolePair.TOGETHER, k * 0.01, events)
+    assert events == []
+
+
 def test_no_way_given_where_none_would_be_left_or_the_robot_is_no_partner():
     walled = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 6.3, 0.2, 3.4)])
     cycle = PIACycle(walled, goal=(10.0, 2.5))  # the lower gap is the only way

@@ -240,6 +240,35 @@ def test_the_tick_compiled_and_plain():
     assert sum(got, ()) == pytest.approx(sum(want, ()))  # noise, walk and hand, flat
 
 
+@pytest.mark.parametrize("arm_yaw, presses", [(1.57, True), (3.0, False)])
+def test_in_line_they_press_no_button_against_the_pair_unless_it_heads_for_the_closed_way(
+    arm_yaw, presses
+):
+    # paper4, the sign read: the pair goes back west, away from their way (and from the
+    # region the sign closes) for 3 s. Side by side they press "route not allowed"; in
+    # line the robot has taken up their way, as their push says: no button
+    from dataclasses import replace
+
+    from cocarry.events import EventKind
+    from cocarry.experiments.episode.loop import Episode
+    from cocarry.humans import get_profile
+    from cocarry.scenarios import load_scenario
+
+    episode = Episode(load_scenario("paper4"), get_profile("volunteer1"), 0)
+    person, start = episode.person, episode.state
+    person._seen.add(0)
+    person._planner.forbid(person.task.signs[0].forbidden)
+    for i in range(300):
+        back = -0.2 * i * 0.01  # 0.2 m/s west
+        person.act(replace(
+            start, t=i * 0.01, arm_yaw=arm_yaw,
+            grasp=(start.grasp[0] + back, start.grasp[1]),
+            handle=(start.handle[0] + back, start.handle[1]),
+        ))  # fmt: skip
+    pressed = [e.text for _, e in person.log if e.kind is EventKind.PRESSED]
+    assert any("route_not_allowed" in text for text in pressed) is presses, pressed
+
+
 def test_heading_into_a_forbidden_region_as_geos_says_of_a_new_line():
     # the person moves their own look-ahead line to each tick's pair and heading
     from cocarry.experiments.episode.loop import Episode

@@ -30,6 +30,7 @@ _MAX_FIELDS = 16  # the robot's own cost fields kept (one per environment seen)
 ON_ROUTE_M = 0.15  # this close to its route, the pair looks ahead from the route itself
 LEAD_MARGIN_M = 0.05  # the robot leading in line sees past what is this near its body
 _REFUSED_FROM_M = 1.0  # a refused way's narrowest place is looked for from this far ahead
+_ACROSS_REACH_M = 2.0  # ... in the middle of its corridor, at most this far off the route
 _MAX_HYPOTHESIS_FIELDS = 4
 
 
@@ -168,10 +169,11 @@ class Navigator:
 
     def narrowest_ahead(self, cx: float, cy: float) -> tuple[float, float, float] | None:
         """The narrowest place of the route within ``passage_search_m`` ahead of the pair,
-        as a disc ``(x, y, r)`` reaching its walls (at least the virtual obstacle's radius),
-        of those whose disc, as the planner grows it, leaves the pair where it stands free
-        (a disc over the pair closes nothing ahead and traps it). Where a way is closed
-        with the least: a corridor's mouth, a door."""
+        as a disc ``(x, y, r)`` reaching its walls on either side (its middle, at least
+        the virtual obstacle's radius: a route that keeps to one side of a corridor would
+        leave the other open), of those whose disc, as the planner grows it, leaves the
+        pair where it stands free (a disc over the pair closes nothing ahead and traps
+        it). Where a way is closed with the least: a corridor's mouth, a door."""
         route, grid = self.route, self.grid
         if route is None:
             return None
@@ -181,8 +183,9 @@ class Navigator:
         if s1 <= s0:
             return None
         along = np.arange(s0, s1, grid.resolution_m)
-        points = np.array([route.point_at(float(s)) for s in along])
-        radius = np.maximum(grid.clearance_along(points), ip.virtual_obstacle_radius_m)
+        on_route = np.array([route.point_at(float(s)) for s in along])
+        points, half_width = grid.across(on_route, _ACROSS_REACH_M)
+        radius = np.maximum(half_width, ip.virtual_obstacle_radius_m)
         grown = radius + self.planner.disc_margin_m
         clear = np.hypot(points[:, 0] - cx, points[:, 1] - cy) > grown
         if not clear.any():

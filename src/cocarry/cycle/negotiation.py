@@ -18,6 +18,17 @@ narrowest place of its route ahead, where a way is closed with the least (a corr
 mouth, a door), as wide as the way is there. It is announced (``gave way``), lasts as a
 pressed one does, and is made only when a way to the goal is left, in either formation.
 
+A pair that goes round in circles, the robot turning a whole turn one way while the
+bar's midpoint stays within :data:`_ROUND_M` of one place away from the goal (a pair
+held still, working its bar out of a tangle or dragged round as in map 3 turns to and
+fro), is a refusal too: the robot's
+route pulls one way, the person's force another, and the roles, read tick by tick as the
+pair turns, need not say adversarial for long (a rack hall's aisle, the way out behind
+the pair). Not in line
+through a passage the person asked for, where the pair creeps while they work the bar
+through. Where the robot had turned the pair into line itself, that switch is undone
+first (a ``recovery`` event, ``round in circles``), and the next round gives way.
+
 A stall with the person against the route, where the pair is held by walls or obstacles
 (a corridor's mouth the person will not enter), is the same refusal, plain: there the
 robot gives way at once, before any recovery behaviour
@@ -27,14 +38,18 @@ as in map 3, where dragging the pair round brings the replan by itself.
 
 from __future__ import annotations
 
+import math
+
 from cocarry.cycle.intentions import ExplicitIntentions
 from cocarry.cycle.navigator import Navigator
-from cocarry.events import Event
+from cocarry.events import Event, EventKind, event
 from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
-from cocarry.types import Mode
+from cocarry.types import IntentionKind, Mode
 
 _LEAK = 0.5  # a tick the person is not opposed takes back this share of its time
+_STALLED_SHARE = 0.5  # a stall with the count this share of give_way_after_s gives way
+_ROUND_M = 1.0  # the robot turning a whole turn with the midpoint this near one place
 
 
 class Negotiation:
@@ -54,15 +69,30 @@ class Negotiation:
         self.opposed_s = 0.0
         self.given = 0  # times the robot gave way this episode
         self._switches = 0  # the navigator's route switches, when last counted
+        # where the midpoint was when the watch began, the robot's turn since, its heading
+        self._round: tuple[float, float, float, float] = (math.inf, math.inf, 0.0, math.nan)
 
     def update(
-        self, dt: float, c: tuple[float, float], roles: int, t: float, events: list[Event]
+        self,
+        dt: float,
+        c: tuple[float, float],
+        roles: int,
+        t: float,
+        events: list[Event],
+        heading: float = math.nan,
     ) -> bool:
         """Count this tick's opposition (``roles``: the last tick's
-        :class:`~cocarry.model.roles.RolePair` number) and give way once it has lasted;
-        True when the robot gave way."""
+        :class:`~cocarry.model.roles.RolePair` number) and give way once it has lasted, or
+        once the robot (``heading``, rad; NaN: not known) has gone round in circles; True
+        when the robot gave way."""
         if self._after <= 0.0:
             return False
+        if self._round_in_circles(c, heading):
+            if self.intentions.own_in_line:  # its own switch to in line led round: undone
+                done = self.intentions.other_formation(t, c[0], c[1], events)
+                events.append(event(EventKind.RECOVERY, f"round in circles: {done}"))
+                return True
+            return self.give_way(c, t, events)
         switches = self.navigator.route_switches
         if switches != self._switches:  # the route went another way: what they wanted?
             self._switches, self.opposed_s = switches, 0.0
@@ -74,6 +104,35 @@ class Negotiation:
         if self.opposed_s < self._after - 1e-9:  # (a sum of ticks: 2000 of 0.01 s is 20 s)
             return False
         return self.give_way(c, t, events)
+
+    def _round_in_circles(self, c: tuple[float, float], heading: float) -> bool:
+        """Whether the robot has turned a whole turn one way since the midpoint was last
+        :data:`_ROUND_M` from where the watch began, away from the goal (see the module);
+        the watch then starts afresh."""
+        x, y, turned, last = self._round
+        far = (c[0] - x) ** 2 + (c[1] - y) ** 2 > _ROUND_M * _ROUND_M
+        if far or self.passing() or not (math.isfinite(last) and math.isfinite(heading)):
+            self._round = (c[0], c[1], 0.0, heading)
+            return False
+        turned += (heading - last + math.pi) % (2 * math.pi) - math.pi
+        if abs(turned) < 2 * math.pi:
+            self._round = (x, y, turned, heading)
+            return False
+        self._round = (c[0], c[1], 0.0, heading)
+        return math.dist(c, self.navigator.goal) > self.params.planner.settle_radius_m
+
+    def passing(self) -> bool:
+        """Whether the pair is in line through a passage the person asked for."""
+        mine = self.intentions
+        narrow = any(i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active)
+        return narrow and not mine.own_in_line
+
+    def long_opposed(self) -> bool:
+        """Whether the count has reached half of ``give_way_after_s``: a stall in the
+        open with a person this long against the route is their refusal (a formation
+        switch or a back-off there only puts off the way round), and the robot gives way
+        at the stall (:meth:`~cocarry.cycle.recovery.Recovery.steer`)."""
+        return self._after > 0.0 and self.opposed_s >= _STALLED_SHARE * self._after - 1e-9
 
     def give_way(self, c: tuple[float, float], t: float, events: list[Event]) -> bool:
         """Give way now (the count starts afresh): the robot's own "route not allowed"

@@ -206,7 +206,7 @@ class PIACycle:
         presses = self.intentions.presses
         self.intentions.handle(p, c[0], c[1], events)
         # 3. planning: the environment the intentions make, its route and waypoint
-        env = self._environment(t, dt, c, (pose[0], pose[1]), events)
+        env = self._environment(t, dt, c, pose, events)
         if isinstance(env, str):  # no route: why
             return self._stop(p, dt, env, events)
         at = (c, pose, s.role_numbers.current, p.human)
@@ -247,15 +247,17 @@ class PIACycle:
         return command, self._info(t, dt, "", env.formation, c, r, events)
 
     def _environment(
-        self, t: float, dt: float, c: XY, lead: XY, events: list[Event]
+        self, t: float, dt: float, c: XY, pose: tuple[float, float, float], events: list[Event]
     ) -> Environment | str:
         """The environment the intentions make, with its route and waypoint renewed (in
-        line by its own switch, the robot leads: the waypoint is picked from ``lead``, the
-        robot); where the side-by-side pair has no route, the robot's own switch to in line
-        first (``PlannerParams.formation_policy``); or why there is no route. First, a
-        person opposing the route for long refuses it (the robot gives way)."""
+        line by its own switch, the robot leads: the waypoint is picked from the robot's
+        place in ``pose``); where the side-by-side pair has no route, the robot's own switch
+        to in line first (``PlannerParams.formation_policy``); or why there is no route.
+        First, a person opposing the route for long refuses it (the robot gives way)."""
+        lead = (pose[0], pose[1])
         if not self._s.goal_reached:
-            self.recovery.negotiate(dt, c, self._s.role_numbers.current, t, events)
+            roles = self._s.role_numbers.current
+            self.recovery.negotiate(dt, c, roles, t, events, heading=pose[2])
         mine = self.intentions
         if mine.switch_at is not None and mine.reached_switch(c[0], c[1]):
             mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now

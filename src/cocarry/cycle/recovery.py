@@ -67,7 +67,7 @@ from cocarry.model.pair import PairAt, points_at
 from cocarry.model.roles import RolePair
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
-from cocarry.types import IntentionKind, Mode, Pose2D
+from cocarry.types import Mode, Pose2D
 
 XY = tuple[float, float]
 
@@ -138,10 +138,13 @@ class Recovery:
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
         self.negotiation.reset()
 
-    def negotiate(self, dt: float, c: XY, roles: int, t: float, events: list[Event]) -> None:
+    def negotiate(
+        self, dt: float, c: XY, roles: int, t: float, events: list[Event], heading: float
+    ) -> None:
         """Each running tick, before planning: the person's opposition counted, and the
-        robot giving way once it has lasted (:mod:`cocarry.cycle.negotiation`)."""
-        if self.negotiation.update(dt, c, roles, t, events):
+        robot giving way once it has lasted (:mod:`cocarry.cycle.negotiation`); ``heading``
+        is the robot's (rad)."""
+        if self.negotiation.update(dt, c, roles, t, events, heading):
             self._plan_afresh(c, t)
 
     def _plan_afresh(self, c: XY, t: float) -> None:
@@ -210,9 +213,11 @@ class Recovery:
         behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
             return self.give_up_reason()
-        opposed = behaviour in BEHAVIOURS and roles == RolePair.OPPOSED and not self.patient
-        if opposed and self.negotiation.give_way(c, t, events):
-            # held against walls by a person who will not go this way: given way, not tried
+        held = roles == RolePair.OPPOSED and not self.patient
+        refused = behaviour in BEHAVIOURS and (held or self.negotiation.long_opposed())
+        if refused and self.negotiation.give_way(c, t, events):
+            # held against walls by a person who will not go this way, or long against it
+            # in the open: given way, not tried
             self.count -= 1
             self._plan_afresh(c, t)
             return self.target
@@ -231,9 +236,7 @@ class Recovery:
 
     def _passing(self) -> bool:
         """Whether the pair is in line through a passage the person asked for."""
-        mine = self.intentions
-        narrow = any(i.kind is IntentionKind.NARROW_PASSAGE for i in mine.active)
-        return narrow and not mine.own_in_line
+        return self.negotiation.passing()
 
     def watch(
         self,

@@ -25,6 +25,7 @@ _WANTED_SPEED = 0.5  # m/s: the pace they would like the pair to go at
 _STALL_GRACE_S = 1.0  # s: a pair getting no further this long is not yet stuck, to them
 _LOOK_AHEAD_S = 0.15  # s: how far ahead they watch their step near walls
 _BAR_END_ROOM_M = 0.15  # m: nearer a wall than this, they push the bar's end along it only
+IN_LINE_YAW = 1.9  # rad: the arm's yaw beyond which the bar has turned in line, to the person
 
 # how a person's force follows from their archetype and the robot's mode (see _style)
 _ADVERSARY, _STILL, _LEADS, _VOLUNTEER = 0, 1, 2, 3
@@ -205,13 +206,15 @@ def move(
 ) -> PersonStep:
     """The tick's force (:func:`intent`, fading within 0.8 m of the goal from the pair's
     centre) and then :func:`hold_and_walk`'s hand and feet, in one call. Once the bar
-    turns in line (the arm's yaw beyond 1.9 rad) they agree: the robot has taken up their
-    intention, so they walk round behind it and only push gently along. ``draws`` are
-    this tick's standard normal samples for the tremor, ``grid`` the clearance (m, per
-    cell). Plain numbers, compiled with the extra ``fast``."""
+    turns in line (the arm's yaw beyond :data:`IN_LINE_YAW`) they agree: the robot has
+    taken up their intention, so they walk round behind it and only push gently along
+    (nor do they press a button against it: :class:`~cocarry.humans.person.
+    SimulatedPerson`). ``draws`` are this tick's standard normal samples for the tremor,
+    ``grid`` the clearance (m, per cell). Plain numbers, compiled with the extra
+    ``fast``."""
     goal, c = k.goal, grip.c
     taper = min(1.0, math.hypot(goal[0] - c[0], goal[1] - c[1]) / 0.8)
-    agree = seen.agree or abs(grip.arm_yaw) > 1.9
+    agree = seen.agree or abs(grip.arm_yaw) > IN_LINE_YAW
     force = intent(k.temper, seen, agree, taper)
     return hold_and_walk(force, k.body, grip, stride, draws, grid)
 

@@ -34,7 +34,15 @@ import shapely
 from cocarry import jit
 from cocarry.events import Event, EventKind, event
 from cocarry.humans.knowledge import Passage, PersonalPlanner, Sign, can_see, direction_along
-from cocarry.humans.motion import Grip, Judgement, Stride, compiled_twins, move, person_constants
+from cocarry.humans.motion import (
+    IN_LINE_YAW,
+    Grip,
+    Judgement,
+    Stride,
+    compiled_twins,
+    move,
+    person_constants,
+)
 from cocarry.humans.profiles import HumanProfile
 from cocarry.params import PairGeometry, PlannerParams
 from cocarry.planning.grid import OccupancyGrid
@@ -339,9 +347,12 @@ class SimulatedPerson:
         pair_dir = (vx / speed, vy / speed) if moving else (math.cos(heading), math.sin(heading))
         plan = self._plan_dir
         cos_agree = pair_dir[0] * plan[0] + pair_dir[1] * plan[1]
-        agree = self._agreement(
-            t, cos_agree, plan, moving, self._heading_into_forbidden(c, pair_dir)
-        )
+        into_forbidden = self._heading_into_forbidden(c, pair_dir)
+        agree = self._agreement(t, cos_agree, plan, moving, into_forbidden)
+        # once the bar has turned in line the robot has taken up their intention, as their
+        # push says (motion.move): no button against it, unless it heads for a region
+        # they know is closed
+        content = agree or (abs(s.arm_yaw) > IN_LINE_YAW and not into_forbidden)
         if agree:
             self._impatience_s = max(0.0, self._impatience_s - dt)
         elif t >= self._quiet_until:
@@ -349,7 +360,7 @@ class SimulatedPerson:
         further = vx * plan[0] + vy * plan[1] >= _GETTING_ON_MPS  # their way, as they see it
         self._stalled_s = 0.0 if further or plan == (0.0, 0.0) else self._stalled_s + dt
         bar_in_line = abs(s.arm_yaw) > 2.4
-        self._decide_buttons(t, c, agree, bar_in_line)
+        self._decide_buttons(t, c, content, bar_in_line)
         buttons = self._buttons(t)
 
         r0, r1 = self._noise_draws.next()

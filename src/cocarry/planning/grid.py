@@ -67,6 +67,42 @@ class OccupancyGrid:
         r = np.clip(((points[:, 1] - self.y0) / self.resolution_m).astype(np.int64), 0, rows - 1)
         return self.clearance_m[r, c]
 
+    @cached_property
+    def clearance_rise(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The clearance's gradient per cell (x and y parts, m per m): away from the
+        nearest obstacle or wall."""
+        gy, gx = np.gradient(self.clearance_m.astype(np.float64), self.resolution_m)
+        return gx, gy
+
+    def across(
+        self, points: NDArray[np.float64], reach_m: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float32]]:
+        """``points`` (k, 2) each moved up its clearance's rise, away from the nearest
+        obstacle, as long as the clearance grows (at most ``reach_m``), and the clearance
+        there: the middle of a corridor or door a point stands in, at its half-width from
+        the walls on either side."""
+        gx, gy = self.clearance_rise
+        rows, cols = self.shape
+        c = np.clip(((points[:, 0] - self.x0) / self.resolution_m).astype(np.int64), 0, cols - 1)
+        r = np.clip(((points[:, 1] - self.y0) / self.resolution_m).astype(np.int64), 0, rows - 1)
+        ux, uy = gx[r, c], gy[r, c]
+        n = np.hypot(ux, uy)
+        n[n == 0.0] = np.inf  # no rise: the point stays
+        step = np.column_stack((ux / n, uy / n)) * self.resolution_m
+        best, best_clear = points.copy(), self.clearance_along(points)
+        last = best_clear.copy()  # a step may stay in its cell: not rising, not falling
+        rising = np.ones(len(points), dtype=bool)
+        for k in range(1, int(reach_m / self.resolution_m) + 1):
+            moved = points + k * step
+            clear = self.clearance_along(moved)
+            rising &= clear >= last
+            if not rising.any():
+                break
+            higher = rising & (clear > best_clear)
+            best[higher], best_clear[higher] = moved[higher], clear[higher]
+            last = clear
+        return best, best_clear
+
     def centres(self, flat_index: NDArray[np.int64]) -> NDArray[np.float64]:
         """World coordinates (n, 2) of cells given by flat index."""
         rows, cols = np.divmod(flat_index, self.shape[1])
