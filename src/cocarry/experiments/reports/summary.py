@@ -12,14 +12,11 @@ import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from cocarry.types import Role
-
-if TYPE_CHECKING:
-    pass
 
 ROLES = [r.value for r in Role]
 NUMERIC = (
