@@ -46,6 +46,20 @@ def test_twenty_seconds_of_opposition_make_the_robot_give_way_at_the_routes_narr
     assert cycle.recovery.negotiation.opposed_s == 0.0 and cycle.recovery.negotiation.given == 1
 
 
+def test_a_route_to_where_the_bar_turns_into_line_is_searched_on_in_line():
+    # a wall across at x = 6 with one gap of 1.1 m (y 2.0-3.1), which only the pair in
+    # line passes; side by side the route ends 2 m on, at (4, 2.55), where the bar turns
+    narrow = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 5.55, 0.2, 4.9)])
+    cycle = PIACycle(narrow, goal=(10.0, 2.55))
+    cycle.navigator.follow((), 0.0, (2.0, 2.55), [], (4.0, 2.55))
+    assert cycle.navigator.route.length_m == pytest.approx(2.0, abs=0.1)
+    # from 1 m on to the route's end the place is open (its disc reaches the pair): none
+    assert cycle.navigator.narrowest_ahead(2.0, 2.55) is None
+    x, y, r = cycle.navigator.narrowest_ahead(2.0, 2.55, then_in_line=True)
+    assert x == pytest.approx(6.0, abs=0.15) and 2.0 < y < 3.1  # the gap, 4 m on
+    assert r == pytest.approx(0.55, abs=0.06)  # half its width (above the 0.3 m least)
+
+
 def test_a_tick_not_opposed_takes_back_half_its_time_and_a_replan_starts_afresh():
     cycle = _cycle_with_a_route()
     _count(cycle, RolePair.OPPOSED, 1000)  # 10 s
@@ -106,6 +120,26 @@ def test_a_pair_going_round_in_circles_makes_the_robot_give_way():
     for k in range(3000):
         cycle.recovery.negotiation.update(0.01, (2.5, 2.5), RolePair.TOGETHER, k * 0.01, events)
     assert events == []
+
+
+def test_round_in_circles_in_the_robots_own_line_is_undone_and_counts_half_a_refusal():
+    import math
+
+    from cocarry.model.explicit import ActiveIntention
+
+    cycle = _cycle_with_a_route()
+    own = ActiveIntention(IntentionKind.NARROW_PASSAGE, 0.0, math.inf, subgoal=(9.0, 2.5))
+    cycle.intentions.active = (own,)  # in line by the robot's own switch (until its sub-goal)
+    events = _round(cycle, 0.7, 8.99)  # the whole turn is done on the last tick
+    assert [e.kind for e in events] == [EventKind.RECOVERY]
+    assert "round in circles: side by side" in events[0].text
+    assert cycle.intentions.active == ()  # its switch undone, no way given yet
+    negotiation = cycle.recovery.negotiation
+    # the turns were no agreement: the count stands at half, a stall gives way at once
+    assert negotiation.opposed_s == 10.0 and negotiation.long_opposed()
+    # and 10 s more of opposition give way (20 s in all)
+    assert _count(cycle, RolePair.OPPOSED, 999, t0=9.0) == []
+    assert [e.kind for e in _count(cycle, RolePair.OPPOSED, 1, t0=19.0)] == [EventKind.GAVE_WAY]
 
 
 def test_no_way_given_where_none_would_be_left_or_the_robot_is_no_partner():

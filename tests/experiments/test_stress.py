@@ -649,18 +649,18 @@ def test_in_the_signed_building_the_bar_never_enters_the_closed_corridor(tmp_pat
     assert r.metrics["success"], r.metrics["failure"]
 
 
-def test_a_pair_held_in_a_passage_is_worked_out_once_after_10_s():
+def test_a_pair_held_in_a_passage_is_worked_out_once_after_7_s():
     """In line through a narrow passage the pair creeps as the person works the bar
-    through, and no behaviour starts; held there 10 s (the bar jammed at the side way's
+    through, and no behaviour starts; held there 7 s (the bar jammed at the side way's
     mouth, `signed_narrow` with buttons), the robot works the bar out, once a stall."""
     from cocarry.params import CycleParams
     from cocarry.planning import ObstacleMap, rasterise
 
     grid = rasterise(ObstacleMap((0.0, 0.0, 6.0, 4.0), []), 0.05)
-    rec = _recovery(CycleParams(recovery_after_s=2.0), grid, (5.5, 2.0))
+    rec = _recovery(CycleParams(recovery_after_s=1.0), grid, (5.5, 2.0))
     held = (1.0, 2.0)
     said = [(t, rec.watch(t, held, in_passage=lambda: True)) for t in np.arange(0.0, 25.0, 0.5)]
-    assert [(t, w) for t, w in said if w] == [(10.0, "work the bar out")]
+    assert [(t, w) for t, w in said if w] == [(7.0, "work the bar out")]
     moved = (2.0, 2.0)  # out of the stall's circle: the next stall may be worked out again
     assert rec.watch(25.0, moved, in_passage=lambda: True) == ""
     again = [w for t in np.arange(25.5, 40.0, 0.5) if (w := rec.watch(t, moved, lambda: True))]

@@ -167,24 +167,32 @@ class Navigator:
         k = 0.5 * aside
         return waypoint[0] - k * math.sin(heading), waypoint[1] + k * math.cos(heading)
 
-    def narrowest_ahead(self, cx: float, cy: float) -> tuple[float, float, float] | None:
+    def narrowest_ahead(
+        self, cx: float, cy: float, then_in_line: bool = False
+    ) -> tuple[float, float, float] | None:
         """The narrowest place of the route within ``passage_search_m`` ahead of the pair,
         as a disc ``(x, y, r)`` reaching its walls on either side (its middle, at least
         the virtual obstacle's radius: a route that keeps to one side of a corridor would
         leave the other open), of those whose disc, as the planner grows it, leaves the
         pair where it stands free (a disc over the pair closes nothing ahead and traps
-        it). Where a way is closed with the least: a corridor's mouth, a door."""
+        it). Where a way is closed with the least: a corridor's mouth, a door.
+
+        ``then_in_line``: the route ends where the pair turns into line (a switch ahead),
+        and the way goes on from there in line to the goal: the search goes on along it
+        (the route to the turning place alone may be too short to close anything)."""
         route, grid = self.route, self.grid
         if route is None:
             return None
         ip = self.params.intention
         s0 = route.progress(cx, cy) + _REFUSED_FROM_M
-        s1 = min(route.length_m, s0 + ip.passage_search_m)
-        if s1 <= s0:
+        s1 = s0 + ip.passage_search_m
+        step = grid.resolution_m
+        ahead = [route.point_at(float(s)) for s in np.arange(s0, min(route.length_m, s1), step)]
+        if then_in_line and s1 > route.length_m:
+            ahead += self._in_line_beyond(route, s0 - route.length_m, s1 - route.length_m)
+        if not ahead:
             return None
-        along = np.arange(s0, s1, grid.resolution_m)
-        on_route = np.array([route.point_at(float(s)) for s in along])
-        points, half_width = grid.across(on_route, _ACROSS_REACH_M)
+        points, half_width = grid.across(np.array(ahead), _ACROSS_REACH_M)
         radius = np.maximum(half_width, ip.virtual_obstacle_radius_m)
         grown = radius + self.planner.disc_margin_m
         clear = np.hypot(points[:, 0] - cx, points[:, 1] - cy) > grown
@@ -192,6 +200,19 @@ class Navigator:
             return None
         k = int(np.argmin(np.where(clear, radius, np.inf)))
         return float(points[k, 0]), float(points[k, 1]), float(radius[k])
+
+    def _in_line_beyond(self, route: Route, s0: float, s1: float) -> list[np.ndarray]:
+        """Points every cell along the in-line route from ``route``'s end to the task's goal,
+        from ``s0`` (at least 0) to ``s1`` along it; none without one."""
+        assert self.env is not None
+        in_line = replace(self.env, formation=Formation.IN_LINE, goal=self.goal)
+        x, y = route.points[-1]
+        try:
+            on = self.field_for(in_line, own=True).route(float(x), float(y))
+        except PlanningError:
+            return []
+        along = np.arange(max(0.0, s0), min(on.length_m, s1), self.grid.resolution_m)
+        return [on.point_at(float(s)) for s in along]
 
     def warm_up(self) -> None:
         """Plan from the goal once, so that the route's compiled look-ups are ready; the

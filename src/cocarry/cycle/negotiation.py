@@ -27,7 +27,14 @@ pair turns, need not say adversarial for long (a rack hall's aisle, the way out 
 the pair). Not in line
 through a passage the person asked for, where the pair creeps while they work the bar
 through. Where the robot had turned the pair into line itself, that switch is undone
-first (a ``recovery`` event, ``round in circles``), and the next round gives way.
+first (a ``recovery`` event, ``round in circles``), and the next round gives way; the
+turns were no agreement, so the count stands at half of ``give_way_after_s`` at least (a
+stall with the person still against gives way at once, and 10 s more of opposition do).
+
+A route that ends where the pair turns into line (the robot's switch ahead) is searched
+on along the in-line way beyond it for the narrowest place: the leg to the turning place
+alone may be too short to close anything (the give-way found nothing, and the struggle
+went on for another 20 s).
 
 A stall with the person against the route, where the pair is held by walls or obstacles
 (a corridor's mouth the person will not enter), is the same refusal, plain: there the
@@ -91,6 +98,8 @@ class Negotiation:
             if self.intentions.own_in_line:  # its own switch to in line led round: undone
                 done = self.intentions.other_formation(t, c[0], c[1], events)
                 events.append(event(EventKind.RECOVERY, f"round in circles: {done}"))
+                # the turns were no agreement: half a refusal is counted already
+                self.opposed_s = max(self.opposed_s, _STALLED_SHARE * self._after)
                 return True
             return self.give_way(c, t, events)
         switches = self.navigator.route_switches
@@ -138,7 +147,8 @@ class Negotiation:
         """Give way now (the count starts afresh): the robot's own "route not allowed"
         across the narrowest place ahead, where a way is left. True when it gave way."""
         self.opposed_s = 0.0
-        where = self.navigator.narrowest_ahead(c[0], c[1])
+        then_in_line = self.intentions.switch_at is not None  # the route ends where it turns
+        where = self.navigator.narrowest_ahead(c[0], c[1], then_in_line)
         if where is None or not self.intentions.give_way(t, c[0], c[1], where, events):
             return False
         self.given += 1

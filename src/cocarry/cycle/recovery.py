@@ -82,7 +82,7 @@ _PROBE_S, _PROBE_M = 1.0, 0.05  # a back-off that has not moved the bar this far
 _OPEN_M = 0.3  # every body this far from obstacles: the pair is in the open
 _PATIENT = 1.5  # a person pushing against the robot: each behaviour this many times later
 _MOVE_S = 2.0  # working the bar out: each move's share of the back-off's time
-_HELD_IN_PASSAGE_S = 10.0  # held this long in a passage, the bar is worked out once ...
+_HELD_IN_PASSAGE_S = 7.0  # held this long in a passage, the bar is worked out once ...
 _THROUGH_M = 0.6  # ... until it is this much further along its route
 BEHAVIOURS = ("back off", "other formation", "back off further")
 
