@@ -240,6 +240,42 @@ def test_the_tick_compiled_and_plain():
     assert sum(got, ()) == pytest.approx(sum(want, ()))  # noise, walk and hand, flat
 
 
+@pytest.mark.parametrize(
+    ("arm_yaw", "asked", "firmer"),
+    [(3.0, False, False), (3.0, True, True), (1.57, False, True)],
+)
+def test_in_line_by_the_robots_doing_they_push_no_harder_on_a_pair_that_gets_no_further(
+    arm_yaw, asked, firmer
+):
+    """paper4's start, the robot turned to face away from their way, the pair standing
+    still for 3 s: it gets no further their way. In line by the robot's doing they pass
+    their force no stall (the gentle push, :func:`intent`); in line at their asking
+    ("narrow passage" pressed) or side by side, the 3 s stall (a firmer push)."""
+    from dataclasses import replace
+
+    from cocarry.experiments.episode.loop import Episode
+    from cocarry.humans import get_profile
+    from cocarry.scenarios import load_scenario
+    from cocarry.types import Pose2D
+
+    episode = Episode(load_scenario("paper4"), get_profile("volunteer1"), 0)
+    person, start = episode.person, episode.state
+    person._asked_in_line = asked
+    seen_stalls = []
+    move_ = person._move
+
+    def watched(constants, seen, *rest):
+        seen_stalls.append(seen.stalled)
+        return move_(constants, seen, *rest)
+
+    person._move = watched
+    away = replace(start, robot=Pose2D(start.robot.x, start.robot.y, math.pi), arm_yaw=arm_yaw)
+    for i in range(300):
+        person.act(replace(away, t=i * 0.01))
+    assert person._stalled_s == pytest.approx(3.0)  # their own count, either way
+    assert seen_stalls[-1] == (pytest.approx(3.0) if firmer else 0.0)
+
+
 @pytest.mark.parametrize("arm_yaw, presses", [(1.57, True), (3.0, False)])
 def test_in_line_they_press_no_button_against_the_pair_unless_it_heads_for_the_closed_way(
     arm_yaw, presses

@@ -208,7 +208,8 @@ def move(
     centre) and then :func:`hold_and_walk`'s hand and feet, in one call. Once the bar
     turns in line (the arm's yaw beyond :data:`IN_LINE_YAW`) they agree: the robot has
     taken up their intention, so they walk round behind it and only push gently along
-    (nor do they press a button against it: :class:`~cocarry.humans.person.
+    (unless they asked for the bar in line, they pass no stall then, nor do they press a
+    button against it: :class:`~cocarry.humans.person.
     SimulatedPerson`). ``draws`` are this tick's standard normal samples for the tremor,
     ``grid`` the clearance (m, per cell). Plain numbers, compiled with the extra
     ``fast``."""

@@ -149,6 +149,8 @@ class SimulatedPerson:
             name: i for i, name in reversed(list(enumerate(task.buttons))) if name is not None
         }
         self._passage_pressed = False
+        self._asked_in_line = False  # the bar in line at their asking ("narrow passage") ...
+        self._asked_turned = False  # ... and it has turned in line since
         self._way_in_line = False  # their way is one only the pair in line takes
         self._was_in_line = False
         self._passage_done = False
@@ -277,6 +279,8 @@ class SimulatedPerson:
                 self._quiet_until = t + 1.5  # give the robot time to act on it
                 self._impatience_s = 0.0
                 self.log.append((t, event(EventKind.PRESSED, index + 1, self.task.buttons[index])))
+                if self.task.buttons[index] == "narrow_passage":
+                    self._asked_in_line, self._asked_turned = True, False
         for index, since in self._holding.items():
             if t - since < _HOLD_BUTTON_S:
                 pressed[index] = True
@@ -352,7 +356,8 @@ class SimulatedPerson:
         # once the bar has turned in line the robot has taken up their intention, as their
         # push says (motion.move): no button against it, unless it heads for a region
         # they know is closed
-        content = agree or (abs(s.arm_yaw) > IN_LINE_YAW and not into_forbidden)
+        in_line = abs(s.arm_yaw) > IN_LINE_YAW
+        content = agree or (in_line and not into_forbidden)
         if agree:
             self._impatience_s = max(0.0, self._impatience_s - dt)
         elif t >= self._quiet_until:
@@ -362,11 +367,21 @@ class SimulatedPerson:
         bar_in_line = abs(s.arm_yaw) > 2.4
         self._decide_buttons(t, c, content, bar_in_line)
         buttons = self._buttons(t)
+        if self._asked_in_line:  # until the bar, turned in line, is side by side again
+            if in_line:
+                self._asked_turned = True
+            elif self._asked_turned:
+                self._asked_in_line = False
+        # in line by the robot's doing, not at their asking, they are content and push
+        # gently (motion.move), never firmer on a pair that gets no further: the firm push
+        # shoved pairs turning into line in a corner into the boxes beside them
+        gentle = in_line and not agree and not self._asked_in_line
+        stalled = 0.0 if gentle else self._stalled_s
 
         r0, r1 = self._noise_draws.next()
         # tuple.__new__: the named tuples without their Python-level __new__ (per tick)
         seen = (
-            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity, self._stalled_s
+            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity, stalled
         )  # fmt: skip
         judgement = _new(Judgement, seen)
         grip = _new(Grip, (s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw))
