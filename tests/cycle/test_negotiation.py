@@ -142,6 +142,32 @@ def test_round_in_circles_in_the_robots_own_line_is_undone_and_counts_half_a_ref
     assert [e.kind for e in _count(cycle, RolePair.OPPOSED, 1, t0=19.0)] == [EventKind.GAVE_WAY]
 
 
+def test_out_of_behaviours_with_the_person_against_the_robot_gives_way_instead_of_up():
+    """A stall 20 s long, every behaviour tried: with the person read adversarial the
+    robot gives way across the route's narrowest place (the lower gap) and goes on, its
+    behaviours afresh; read collaborative, it gives up, saying what it tried."""
+    from cocarry.types import Pose2D
+
+    for roles, gives_way in ((RolePair.OPPOSED, True), (RolePair.TOGETHER, False)):
+        cycle = _cycle_with_a_route()
+        recovery = cycle.recovery
+        c, pose = (2.0, 2.5), (2.0, 1.78, 0.0)  # in the open, side by side
+        recovery.anchor, recovery.since, recovery.tried = c, 0.0, 3
+        events = []
+        said = recovery.steer(20.0, (c, pose, roles, Pose2D(2.0, 3.22, 0.0)), False, events)
+        assert recovery.gave_up is not gives_way
+        if gives_way:
+            assert [e.kind for e in events] == [EventKind.GAVE_WAY]
+            assert said == cycle.navigator.waypoint and recovery.tried == 0
+            (refusal,) = cycle.intentions.active
+            assert refusal.disc[0] == pytest.approx(6.0, abs=0.15)
+        else:
+            assert events == []
+            assert (
+                said == "stuck at (2.00, 2.50): tried back off, other formation, back off further"
+            )
+
+
 def test_no_way_given_where_none_would_be_left_or_the_robot_is_no_partner():
     walled = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 6.3, 0.2, 3.4)])
     cycle = PIACycle(walled, goal=(10.0, 2.5))  # the lower gap is the only way

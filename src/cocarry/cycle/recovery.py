@@ -147,6 +147,16 @@ class Recovery:
         if self.negotiation.update(dt, c, roles, t, events, heading):
             self._plan_afresh(c, t)
 
+    def _give_way_instead(self, c: XY, t: float, events: list[Event]) -> bool:
+        """Out of behaviours (or of time) with the person pushing against the route: that
+        is their refusal, not a deadlock, and the robot gives way (where a way is left)
+        instead of giving up, and starts afresh. True when it gave way."""
+        if not self.negotiation.give_way(c, t, events):
+            return False
+        self.gave_up = False
+        self._plan_afresh(c, t)
+        return True
+
     def _plan_afresh(self, c: XY, t: float) -> None:
         """The robot gave way: a back-off on ends, and a stall of the new plan starts from
         the first behaviour."""
@@ -212,6 +222,9 @@ class Recovery:
         mine = self.intentions
         behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
+            against = self.patient or roles == RolePair.OPPOSED or self.negotiation.long_opposed()
+            if against and self._give_way_instead(c, t, events):
+                return self.target
             return self.give_up_reason()
         held = roles == RolePair.OPPOSED and not self.patient
         refused = behaviour in BEHAVIOURS and (held or self.negotiation.long_opposed())
