@@ -168,6 +168,36 @@ def test_out_of_behaviours_with_the_person_against_the_robot_gives_way_instead_o
             )
 
 
+def test_out_of_behaviours_against_the_only_way_left_the_robot_says_it_is_refused(tmp_path):
+    """The same stall where the lower gap is the only way: the robot cannot give way, and
+    gives up saying why by name; an episode that ends so reads ``refused``."""
+    from cocarry.experiments.episode.progress import ProgressWatch
+    from cocarry.params import CycleParams
+    from cocarry.types import Pose2D
+
+    walled = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 6.3, 0.2, 3.4)])
+    cycle = PIACycle(walled, goal=(10.0, 2.5))
+    cycle.navigator.follow((), 0.0, (2.0, 2.5), [])
+    recovery = cycle.recovery
+    c, pose = (2.0, 2.5), (2.0, 1.78, 0.0)
+    recovery.anchor, recovery.since, recovery.tried = c, 0.0, 3
+    events = []
+    said = recovery.steer(20.0, (c, pose, RolePair.OPPOSED, Pose2D(2.0, 3.22, 0.0)), False, events)
+    tried = "tried back off, other formation, back off further"
+    assert said == f"refused at (2.00, 2.50): the person steers against the only way left; {tried}"
+    assert events == [] and recovery.gave_up and cycle.intentions.active == ()
+    # the episode's watch passes it on as it is, and the episode ends as "refused"
+    watch = ProgressWatch(CycleParams(), (10.0, 2.5))
+    assert watch.check(20.0, 0.01, c, said) == said
+    from cocarry.experiments.episode.loop import Episode
+
+    episode = Episode(load_scenario("paper1"), get_profile("volunteer1"), 0)
+    episode.watch.check = lambda *_: said
+    assert episode.step() and episode.reason == "refused"
+    result = episode.finish()
+    assert result.end_reason == "refused" and result.end_detail == said
+
+
 def test_no_way_given_where_none_would_be_left_or_the_robot_is_no_partner():
     walled = ObstacleMap((0, 0, 12, 8), [box(6.0, 1.0, 0.2, 2.0), box(6.0, 6.3, 0.2, 3.4)])
     cycle = PIACycle(walled, goal=(10.0, 2.5))  # the lower gap is the only way

@@ -39,7 +39,10 @@ Each behaviour follows the last as soon as that one has shown it did not get the
 of the stall's circle (:data:`_SHOWS_S` after a back-off, :data:`_SWITCH_SHOWS_S` after a
 switch). After ``CycleParams.recovery_give_up_s`` of the stall, or after the last
 behaviour, the robot gives up: it stops, saying where and what it tried
-(``"stuck at (x, y): tried …"``), and an episode ends as ``stuck``. A person pushing
+(``"stuck at (x, y): tried …"``), and an episode ends as ``stuck``; with the person
+against the route it gives way instead where a way is left, and where none is it says so
+(``"refused at (x, y): the person steers against the only way left; …"``, an episode's
+``end_reason`` ``refused``). A person pushing
 against the robot in the open (:meth:`Recovery.negotiating`) is a disagreement, not a
 deadlock: then each behaviour waits :data:`_PATIENT` times as long, each is a stall of
 its own, and there is no give-up bound but the episode's. Once the pair gets going again
@@ -134,6 +137,7 @@ class Recovery:
         )
         self.going_since: float | None = None
         self.gave_up = False
+        self.refused = False  # given up with the person against the only way left
         self._held_in_passage: float | None = None  # since when, in a passage (-inf: tried)
         self._lead_out = (math.nan, False)  # a back-off's end, and whether the robot leads it
         self.negotiation.reset()
@@ -223,8 +227,10 @@ class Recovery:
         behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
             against = self.patient or roles == RolePair.OPPOSED or self.negotiation.long_opposed()
-            if against and self._give_way_instead(c, t, events):
-                return self.target
+            if against:
+                if self._give_way_instead(c, t, events):
+                    return self.target
+                self.refused = True  # no way left that avoids where they will not go
             return self.give_up_reason()
         held = roles == RolePair.OPPOSED and not self.patient
         refused = behaviour in BEHAVIOURS and (held or self.negotiation.long_opposed())
@@ -350,9 +356,14 @@ class Recovery:
         return self.tried > 0 and not self.patient and long
 
     def give_up_reason(self) -> str:
-        """Why the robot stopped for good: where, and what it tried."""
+        """Why the robot stopped for good: where, and what it tried; ``refused at`` where
+        the person steers against the only way the robot has left (negotiation cannot
+        solve it), else ``stuck at``."""
         where = f"({self.anchor[0]:.2f}, {self.anchor[1]:.2f})"
-        return f"stuck at {where}: tried " + (", ".join(BEHAVIOURS[: self.tried]) or "nothing")
+        tried = ", ".join(BEHAVIOURS[: self.tried]) or "nothing"
+        if self.refused:
+            return f"refused at {where}: the person steers against the only way left; tried {tried}"
+        return f"stuck at {where}: tried {tried}"
 
     def back_off(
         self,

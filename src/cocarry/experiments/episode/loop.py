@@ -275,7 +275,10 @@ class Episode:
         give_up = self.watch.check(state.t, self._dt, (cx, cy), getattr(info, "fault", ""))
         if give_up:  # bounded: no route, or stuck, for too long
             result.end_detail = give_up
-            return self._end("no route" if give_up.startswith("no route") else "stuck")
+            refused = give_up.startswith("refused at")  # against the only way left
+            return self._end(
+                "no route" if give_up.startswith("no route") else "refused" if refused else "stuck"
+            )
         if self.tick == self.n_ticks:
             return self._end("time limit")
         self.state = self.world.step(command, action)

@@ -36,7 +36,7 @@ class ProgressWatch:
         ``"no route …"``), for the bar's midpoint ``c`` and the cycle's ``fault``. (Every
         tick: the usual one costs a subtraction or two.)"""
         p = self.params
-        if fault.startswith("stuck at "):  # the robot tried its recoveries, and stopped
+        if fault.startswith(("stuck at ", "refused at ")):  # the robot tried its recoveries
             return fault
         if fault:
             if not fault.startswith("no route"):
