@@ -168,6 +168,25 @@ def test_out_of_behaviours_with_the_person_against_the_robot_gives_way_instead_o
             )
 
 
+def test_with_nothing_left_to_try_a_long_opposition_gives_way_without_waiting():
+    """Every behaviour tried, a stall due (4.1 s old: patient with the person, the give-up
+    would wait until 6 s), and the person against the route for half the count (10 s): the
+    robot gives way now. With less of the count it waits, patient with them."""
+    from cocarry.types import Pose2D
+
+    c, pose, person = (2.0, 2.5), (2.0, 1.78, 0.0), Pose2D(2.0, 3.22, 0.0)
+    for opposed_s, gives_way in ((10.0, True), (9.9, False)):
+        cycle = _cycle_with_a_route()
+        recovery = cycle.recovery
+        recovery.anchor, recovery.since, recovery.tried, recovery.patient = c, 15.9, 3, True
+        recovery.negotiation.opposed_s = opposed_s
+        events = []
+        said = recovery.steer(20.0, (c, pose, RolePair.OPPOSED, person), False, events)
+        assert [e.kind for e in events] == ([EventKind.GAVE_WAY] if gives_way else [])
+        assert said == cycle.navigator.waypoint and not recovery.gave_up
+        assert recovery.tried == (0 if gives_way else 3)
+
+
 def test_out_of_behaviours_against_the_only_way_left_the_robot_says_it_is_refused(tmp_path):
     """The same stall where the lower gap is the only way: the robot cannot give way, and
     gives up saying why by name; an episode that ends so reads ``refused``."""

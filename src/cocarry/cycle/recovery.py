@@ -41,11 +41,11 @@ switch). After ``CycleParams.recovery_give_up_s`` of the stall, or after the las
 behaviour, the robot gives up: it stops, saying where and what it tried
 (``"stuck at (x, y): tried …"``), and an episode ends as ``stuck``; with the person
 against the route it gives way instead where a way is left, and where none is it says so
-(``"refused at (x, y): the person steers against the only way left; …"``, an episode's
-``end_reason`` ``refused``). A person pushing
-against the robot in the open (:meth:`Recovery.negotiating`) is a disagreement, not a
-deadlock: then each behaviour waits :data:`_PATIENT` times as long, each is a stall of
-its own, and there is no give-up bound but the episode's. Once the pair gets going again
+(``"refused at …"``, an episode's ``end_reason`` ``refused``). A person pushing against
+the robot in the open (:meth:`Recovery.negotiating`) is a disagreement, not a deadlock:
+then each behaviour waits :data:`_PATIENT` times as long, each is a stall of its own, and
+there is no give-up bound but the episode's (with every behaviour tried, a long
+opposition gives way as soon as a stall is due). Once the pair gets going again
 (it leaves the stall's circle and keeps moving for :data:`_GOING_AGAIN_S`), the next
 stall starts from the first behaviour.
 """
@@ -145,16 +145,14 @@ class Recovery:
     def negotiate(
         self, dt: float, c: XY, roles: int, t: float, events: list[Event], heading: float
     ) -> None:
-        """Each running tick, before planning: the person's opposition counted, and the
-        robot giving way once it has lasted (:mod:`cocarry.cycle.negotiation`); ``heading``
-        is the robot's (rad)."""
+        """Each running tick, before planning: the person's opposition counted, and given
+        way to once it has lasted (:mod:`cocarry.cycle.negotiation`); the robot's ``heading``."""
         if self.negotiation.update(dt, c, roles, t, events, heading):
             self._plan_afresh(c, t)
 
     def _give_way_instead(self, c: XY, t: float, events: list[Event]) -> bool:
-        """Out of behaviours (or of time) with the person pushing against the route: that
-        is their refusal, not a deadlock, and the robot gives way (where a way is left)
-        instead of giving up, and starts afresh. True when it gave way."""
+        """Out of behaviours (or of time) with the person against the route: their refusal,
+        and the robot gives way (where a way is left) and starts afresh. True if it did."""
         if not self.negotiation.give_way(c, t, events):
             return False
         self.gave_up = False
@@ -162,8 +160,7 @@ class Recovery:
         return True
 
     def _plan_afresh(self, c: XY, t: float) -> None:
-        """The robot gave way: a back-off on ends, and a stall of the new plan starts from
-        the first behaviour."""
+        """Given way: a back-off on ends, and a stall of the new plan starts afresh."""
         self.waypoint, self.tried, self.going_since = None, 0, None
         self._restart(c, t)
 
@@ -224,13 +221,17 @@ class Recovery:
         if goal_reached:
             return self.navigator.waypoint
         mine = self.intentions
+        opposed = roles == RolePair.OPPOSED
+        # nothing left to try, the person long against the route: no waiting for the give-up
+        long_against = opposed and self.negotiation.long_opposed()
+        if self.tried >= len(BEHAVIOURS) and long_against and self._give_way_instead(c, t, events):
+            return self.target
         behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
-            against = self.patient or roles == RolePair.OPPOSED or self.negotiation.long_opposed()
-            if against:
-                if self._give_way_instead(c, t, events):
-                    return self.target
-                self.refused = True  # no way left that avoids where they will not go
+            against = self.patient or opposed or self.negotiation.long_opposed()
+            if against and self._give_way_instead(c, t, events):
+                return self.target
+            self.refused = against  # no way left that avoids where they will not go
             return self.give_up_reason()
         held = roles == RolePair.OPPOSED and not self.patient
         refused = behaviour in BEHAVIOURS and (held or self.negotiation.long_opposed())
@@ -356,14 +357,13 @@ class Recovery:
         return self.tried > 0 and not self.patient and long
 
     def give_up_reason(self) -> str:
-        """Why the robot stopped for good: where, and what it tried; ``refused at`` where
-        the person steers against the only way the robot has left (negotiation cannot
-        solve it), else ``stuck at``."""
+        """Why the robot stopped for good, where, and what it tried: ``refused at`` with the
+        person against the only way left (negotiation cannot solve it), else ``stuck at``."""
         where = f"({self.anchor[0]:.2f}, {self.anchor[1]:.2f})"
-        tried = ", ".join(BEHAVIOURS[: self.tried]) or "nothing"
+        tried = "tried " + (", ".join(BEHAVIOURS[: self.tried]) or "nothing")
         if self.refused:
-            return f"refused at {where}: the person steers against the only way left; tried {tried}"
-        return f"stuck at {where}: tried {tried}"
+            return f"refused at {where}: the person steers against the only way left; {tried}"
+        return f"stuck at {where}: {tried}"
 
     def back_off(
         self,
