@@ -52,6 +52,14 @@ WORLD_COLUMNS = (
 TRACE_COLUMNS = ("t", *WORLD_COLUMNS, *ROW_KEYS[1:])
 
 
+def end_reason_of(give_up: str) -> str:
+    """An episode's ``end_reason`` when it is given up: ``no route``, ``refused`` (the robot
+    stopped with the person against the only way left) or ``stuck``."""
+    if give_up.startswith("no route"):
+        return "no route"
+    return "refused" if give_up.startswith("refused at") else "stuck"
+
+
 def monitor_of(reason: str) -> str:
     """What the collision monitor did to the command: ``slow``, ``slide``, ``stop`` or ``""``."""
     return reason[_MONITOR_AT:] if reason.startswith("collision monitor: ") else ""
@@ -275,10 +283,7 @@ class Episode:
         give_up = self.watch.check(state.t, self._dt, (cx, cy), getattr(info, "fault", ""))
         if give_up:  # bounded: no route, or stuck, for too long
             result.end_detail = give_up
-            refused = give_up.startswith("refused at")  # against the only way left
-            return self._end(
-                "no route" if give_up.startswith("no route") else "refused" if refused else "stuck"
-            )
+            return self._end(end_reason_of(give_up))
         if self.tick == self.n_ticks:
             return self._end("time limit")
         self.state = self.world.step(command, action)
