@@ -151,8 +151,8 @@ class Recovery:
             self._plan_afresh(c, t)
 
     def _give_way_instead(self, c: XY, t: float, events: list[Event]) -> bool:
-        """Out of behaviours (or of time) with the person against the route: their refusal,
-        and the robot gives way (where a way is left) and starts afresh. True if it did."""
+        """The person's refusal (at a stall, or out of behaviours or time): the robot gives
+        way (where a way is left) and starts afresh, no give-up standing. True if it did."""
         if not self.negotiation.give_way(c, t, events):
             return False
         self.gave_up = False
@@ -223,8 +223,8 @@ class Recovery:
         mine = self.intentions
         opposed = roles == RolePair.OPPOSED
         # nothing left to try, the person long against the route: no waiting for the give-up
-        long_against = opposed and self.negotiation.long_opposed()
-        if self.tried >= len(BEHAVIOURS) and long_against and self._give_way_instead(c, t, events):
+        done_trying = self.tried >= len(BEHAVIOURS) and opposed
+        if done_trying and self.negotiation.long_opposed() and self._give_way_instead(c, t, events):
             return self.target
         behaviour = self.watch(t, c, self._passing, lambda: self.negotiating(c, base, roles))
         if behaviour == "give up":
@@ -233,13 +233,12 @@ class Recovery:
                 return self.target
             self.refused = against  # no way left that avoids where they will not go
             return self.give_up_reason()
-        held = roles == RolePair.OPPOSED and not self.patient
+        held = opposed and not self.patient
         refused = behaviour in BEHAVIOURS and (held or self.negotiation.long_opposed())
-        if refused and self.negotiation.give_way(c, t, events):
+        if refused and self._give_way_instead(c, t, events):
             # held against walls by a person who will not go this way, or long against it
             # in the open: given way, not tried
             self.count -= 1
-            self._plan_afresh(c, t)
             return self.target
         if behaviour == "work the bar out":  # held in a passage: only moves that fit
             self._work_out(t, c, pose, False, events, through_m=_THROUGH_M)
