@@ -377,11 +377,18 @@ def settle() -> None:
     episodes, which is a tick's worth of time spread over each. The processes that run
     episodes call this after their first (the episode workers, the bench). What stays
     alive is never collected afterwards, so call it when the process holds only what it
-    keeps; later garbage is collected as usual.
+    keeps; later garbage is collected as usual. (Whether it was done is kept in a flag:
+    ``gc.get_freeze_count`` walks every frozen object, 8 ms a call here.)
     """
+    if _settled:
+        return
     if gc.get_freeze_count() == 0:
         gc.collect()
         gc.freeze()
+    _settled.append(True)
+
+
+_settled: list[bool] = []  # non-empty once settle() has run in this process
 
 
 def _callees(plain: Callable, swaps: dict[str, Callable]) -> list[tuple[str, Callable]]:
