@@ -68,9 +68,9 @@ def test_resume_redoes_only_what_is_missing(serial, tmp_path, monkeypatch):
     ran = []
     real = protocol.run_spec
 
-    def counting(spec, out, pictures="all", record=None, run=None):
+    def counting(spec, out, pictures="all", record=None, run=None, traces="npz"):
         ran.append(spec)
-        return real(spec, out, pictures, record, run)
+        return real(spec, out, pictures, record, run, traces)
 
     monkeypatch.setattr(protocol, "run_spec", counting)
     again = run_specs(SPECS, tmp_path, resume=True, pictures="none")
@@ -124,6 +124,10 @@ def test_the_default_run_shows_the_papers_effect(tmp_path):
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") == 4 and "agrees" in html
     assert len((out / "metrics.csv").read_text().splitlines()) == 46
+    # each episode's trace is its archive, by default (--traces csv or both for the text)
+    folders = [p.parent for p in out.rglob("run.json")]
+    assert len(folders) == 45
+    assert all((f / "trace.npz").is_file() and not (f / "trace.csv").exists() for f in folders)
 
 
 def test_sweep_writes_a_table_and_a_plot(tmp_path):
@@ -168,6 +172,8 @@ def test_a_sweep_names_its_failed_runs_on_the_terminal_and_in_its_table(tmp_path
         (["sweep", "paper2", "--set", "awareness.w_h=-1"], "must be a finite number > 0"),
         (["sweep", "paper2", "--set", "w_h"], "expected PATH=V1,V2"),
         (["run", "--seeds", "0"], "--seeds must be at least 1"),
+        (["run", "--traces", "xml"], "--traces must be one of csv, npz, both, got 'xml'"),
+        (["sweep", "paper2", "--set", "awareness.w_h=1", "--traces", "txt"], "--traces must be"),
     ],
 )
 def test_bad_arguments_exit_2_with_a_clear_message(args, message, tmp_path):

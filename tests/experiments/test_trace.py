@@ -88,3 +88,101 @@ def test_number_columns_are_kept_as_doubles_and_read_as_numpy_reads_them():
     assert all(np.array_equal(a, b) for a, b in zip(plain.numbers("t", "v"), (t, v), strict=True))
     with pytest.raises(ValueError, match="only when its columns are given"):
         Trace(numbers=("t",))
+
+
+def test_the_archive_keeps_each_column_by_its_kind_and_in_order(tmp_path):
+    import numpy as np
+
+    from cocarry.experiments.episode.trace import npz_bytes, read_npz
+
+    trace = Trace(("t", "contacts", "stopping", "role", "mixed", "fault"))
+    rows = [
+        (0.1 * k, k // 2, k % 2 == 1, "master" if k else "neutral", k if k % 2 else 0.5, None)
+        for k in range(6)
+    ]
+    for row in rows:
+        trace.append_values(row)
+    path = tmp_path / "trace.npz"
+    path.write_bytes(npz_bytes(trace))
+    columns = read_npz(path)
+    assert list(columns) == list(trace.columns)  # the trace's order
+    assert columns["t"].dtype == np.float64 and columns["t"].tolist() == [r[0] for r in rows]
+    assert columns["contacts"].dtype == np.int64 and columns["contacts"].tolist() == [
+        0, 0, 1, 1, 2, 2
+    ]  # fmt: skip
+    assert columns["stopping"].dtype == bool
+    assert columns["role"].tolist() == ["neutral"] + ["master"] * 5
+    assert columns["mixed"].dtype == np.float64  # ints among doubles: doubles
+    assert columns["fault"].tolist() == [""] * 6  # None as trace.csv has it: empty
+    assert list(read_npz(path, ["role", "t"])) == ["role", "t"]
+    empty = Trace(("t", "v"))
+    path.write_bytes(npz_bytes(empty))
+    assert {n: len(v) for n, v in read_npz(path).items()} == {"t": 0, "v": 0}
+
+
+def test_an_archive_cut_short_or_not_a_traces_is_named(tmp_path):
+    import numpy as np
+
+    from cocarry.errors import InvalidInputError
+    from cocarry.experiments.episode.trace import npz_bytes, read_npz
+
+    trace = Trace(("t", "v"))
+    for k in range(200):
+        trace.append_values((0.01 * k, float(k)))
+    data = npz_bytes(trace)
+    cut = tmp_path / "cut" / "trace.npz"
+    cut.parent.mkdir()
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(InvalidInputError, match=r"cut/trace\.npz: not a readable trace\.npz"):
+        read_npz(cut)
+    with pytest.raises(InvalidInputError, match="no column speed"):
+        (tmp_path / "whole.npz").write_bytes(data)
+        read_npz(tmp_path / "whole.npz", ["t", "speed"])
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, t=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(InvalidInputError, match=r"pickled\.npz: not a readable"):
+        read_npz(pickled)  # an object column would need pickle: never loaded
+    single = tmp_path / "single.npz"
+    with single.open("wb") as f:
+        np.save(f, np.zeros(3))
+    with pytest.raises(InvalidInputError, match="one array, not an archive"):
+        read_npz(single)
+
+
+def test_an_episodes_archive_holds_its_csvs_values_to_the_bit(tmp_path):
+    from cocarry.experiments.episode.loop import run_episode
+    from cocarry.experiments.episode.trace import read_npz
+    from cocarry.experiments.reports.outputs import write_episode
+    from cocarry.experiments.reports.summary import _read_trace
+
+    loaded = load_scenario("paper4")
+    result = run_episode(loaded, get_profile("volunteer2"), 1)
+    paths = write_episode(result, loaded, tmp_path / "e", figure=False, traces="both")
+    assert {p.name for p in paths} >= {"trace.csv", "trace.npz"}
+    columns = read_npz(tmp_path / "e" / "trace.npz")
+    with (tmp_path / "e" / "trace.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert list(columns) == list(rows[0]) and len(columns["t"]) == len(rows)
+    for name, values in columns.items():  # each value's text is the csv's, double for double
+        assert list(map(str, values.tolist())) == [r[name] for r in rows], name
+    assert any(r["events"] for r in rows) and any(r["intentions"] for r in rows)
+    from_archive = _read_trace(str(tmp_path / "e"))
+    (tmp_path / "e" / "trace.npz").unlink()
+    from_text = _read_trace(str(tmp_path / "e"))
+    for name, values in from_text.items():  # the figures read the same either way
+        assert from_archive[name].dtype == values.dtype
+        assert from_archive[name].tolist() == values.tolist(), name
+
+
+def test_an_episode_written_again_keeps_only_the_trace_asked_for(tmp_path):
+    from cocarry.experiments.episode.loop import run_episode
+    from cocarry.experiments.reports.outputs import write_episode
+
+    loaded = load_scenario("paper1")
+    result = run_episode(loaded, get_profile("volunteer1"), 0)
+    folder = tmp_path / "e"
+    write_episode(result, loaded, folder, figure=False, traces="both")
+    write_episode(result, loaded, folder, figure=False, traces="npz")
+    assert (folder / "trace.npz").is_file() and not (folder / "trace.csv").exists()
+    with pytest.raises(ValueError, match="traces must be one of csv, npz, both"):
+        write_episode(result, loaded, folder, figure=False, traces="parquet")

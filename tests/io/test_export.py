@@ -254,3 +254,30 @@ def test_cli_export_counts_what_it_skipped(runs, tmp_path):
     assert "warning: skipped:" in r.stderr and "junk/episode.json: seed is 'abc'" in r.stderr
     assert "exported 2 of 3 episodes; 1 skipped" in r.stderr
     assert "2 episodes" in r.stdout
+
+
+def test_an_archived_trace_exports_as_its_text_does(tmp_path):
+    """A run's trace.npz (the batch runs' default) and the same episode's trace.csv give
+    the same table, value for value."""
+    loaded = load_scenario("paper4")
+    result = run_episode(loaded, get_profile("volunteer3"), 2)
+    for traces in ("csv", "npz"):
+        write_episode(result, loaded, tmp_path / traces / "e", figure=False, traces=traces)
+    assert not (tmp_path / "npz" / "e" / "trace.csv").exists()
+    tables = {}
+    for traces in ("csv", "npz"):
+        path, episodes, rows = export_runs(tmp_path / traces, "npz")
+        assert (episodes, rows) == (1, len(result.trace))
+        with np.load(path, allow_pickle=False) as archive:
+            tables[traces] = {n: archive[n] for n in archive.files}
+    assert list(tables["csv"]) == list(tables["npz"]) == NAMES
+    for name in NAMES:
+        np.testing.assert_array_equal(tables["npz"][name], tables["csv"][name], err_msg=name)
+    cut = tmp_path / "cut"
+    write_episode(result, loaded, cut / "e", figure=False, traces="npz")
+    data = (cut / "e" / "trace.npz").read_bytes()
+    (cut / "e" / "trace.npz").write_bytes(data[: len(data) // 3])
+    warnings = []
+    with pytest.raises(ExportError, match="none of the 1 episodes could be read"):
+        export_runs(cut, "csv", warn=warnings.append)
+    assert len(warnings) == 1 and "trace.npz: not a readable trace.npz" in warnings[0]

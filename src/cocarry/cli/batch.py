@@ -14,6 +14,7 @@ from cocarry.cli.common import (
     fail,
     jobs_option,
     progress_bar,
+    traces_option,
 )
 from cocarry.errors import CocarryError
 
@@ -55,6 +56,7 @@ def run(
         help="Which episodes get a trajectory.png of their own: all, failed or none "
         "(the run's figures are always drawn).",
     ),
+    traces: str = traces_option(),
 ) -> None:
     """Run the paper's experiments (paper1 … paper5 × volunteer1..3 × seeds) and write
     summary.json, metrics.csv, the figures and report.md / report.html."""
@@ -94,6 +96,7 @@ def run(
                     record=record,
                     infer=infer,
                     pictures=pictures,
+                    traces=traces,
                 )
         except KeyboardInterrupt:
             bar.stop()
@@ -124,6 +127,7 @@ def stress(
     infer: bool = typer.Option(
         False, "--infer", help="Infer the intentions the person does not press (beyond the paper)."
     ),
+    traces: str = traces_option(),
 ) -> None:
     """Run the pair beyond the paper's rooms: seeded generated layouts (boxes, corridors,
     doors, L-turns, dead ends, clutter), building-like maps and buildings with signs, with
@@ -151,7 +155,13 @@ def stress(
         try:
             with files.hold(out, "cocarry stress"):
                 summary = run_stress(
-                    out, layouts=layouts, seed=seed, jobs=jobs, progress=progress, infer=infer
+                    out,
+                    layouts=layouts,
+                    seed=seed,
+                    jobs=jobs,
+                    progress=progress,
+                    infer=infer,
+                    traces=traces,
                 )
         except KeyboardInterrupt:
             bar.stop()
@@ -192,6 +202,7 @@ def sweep(
     out: Path = typer.Option(
         None, "--out", help="Output folder [default: cocarry-sweep, or cocarry-sweep-2, …]."
     ),
+    traces: str = traces_option(),
 ) -> None:
     """Run SCENARIO over a grid of parameter values; write sweep.csv, sweep.json, sweep.png."""
     import os
@@ -215,6 +226,7 @@ def sweep(
                 seeds=seeds,
                 jobs=jobs or os.cpu_count() or 1,
                 progress=lambda d, t, e: bar.update(task, completed=d, total=t),
+                traces=traces,
             )
     except CocarryError as err:
         fail(str(err), 2)

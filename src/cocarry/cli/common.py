@@ -33,6 +33,16 @@ def jobs_option():
     )
 
 
+def traces_option():
+    """The ``--traces`` option of the verbs that run many episodes."""
+    return typer.Option(
+        "npz",
+        "--traces",
+        help="Each episode's trace: npz (trace.npz, numpy's archive, five times quicker to "
+        "write), csv (trace.csv, for a spreadsheet) or both; `cocarry export` reads either.",
+    )
+
+
 def check_numbers(seed: int | None = None, jobs: int | None = None) -> None:
     """Refuse (exit 2, one line) a negative ``--seed`` or ``--jobs``."""
     if seed is not None and seed < 0:

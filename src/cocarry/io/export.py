@@ -1,9 +1,9 @@
 """``cocarry export``: episodes (simulated, played, replayed) as one tidy table.
 
 One row per control tick of every episode found under a folder (any ``episode.json``
-with a ``trace.csv`` beside it: what ``simulate``, ``run``, ``play``, ``replay`` and the
-Gymnasium env's ``write`` leave), with the columns of :data:`COLUMNS` — SI units, map
-frame unless the description says otherwise. ``human_fx_ahead`` and
+with a ``trace.npz`` or a ``trace.csv`` beside it: what ``simulate``, ``run``,
+``play``, ``replay`` and the Gymnasium env's ``write`` leave), with the columns of
+:data:`COLUMNS` — SI units, map frame unless the description says otherwise. ``human_fx_ahead`` and
 ``human_fy_ahead`` are the person's force ``horizon_s`` later in the same episode (empty
 where the episode has ended), the target of force predictors like the authors' (predict
 f_h 1 s ahead). Formats: ``parquet`` (pyarrow, extra ``export``; units in the field
@@ -127,11 +127,54 @@ def _identity(metrics: dict, where: Path) -> None:
             raise ExportError(f"{where}: {key} is {shown}, not a name")
 
 
+TRACE_FILES = ("trace.npz", "trace.csv")  # an episode's trace, the archive read first
+
+
 def find_episodes(root: Path) -> list[Path]:
-    """Episode folders under ``root`` (each with an ``episode.json`` and a ``trace.csv``)."""
+    """Episode folders under ``root`` (each with an ``episode.json`` and a trace:
+    ``trace.npz`` or ``trace.csv``)."""
     return sorted(
-        p.parent for p in root.rglob("episode.json") if (p.parent / "trace.csv").is_file()
+        p.parent
+        for p in root.rglob("episode.json")
+        if any((p.parent / name).is_file() for name in TRACE_FILES)
     )
+
+
+def _trace_rows(
+    folder: Path, warn: Callable[[str], None] | None
+) -> tuple[Path, list[dict[str, str]], list[str]]:
+    """An episode's trace file, its rows (each value as ``trace.csv`` has it: an archive's
+    doubles as their shortest text, which reads back as the same double) and its columns.
+    A last row of ``trace.csv`` cut short is left out, and ``warn`` told."""
+    archive = folder / "trace.npz"
+    if archive.is_file():
+        from cocarry.experiments.episode.trace import read_npz
+
+        try:
+            columns = read_npz(archive)
+        except CocarryError as err:
+            raise ExportError(str(err)) from None
+        names = list(columns)
+        if len({len(v) for v in columns.values()}) > 1:
+            raise ExportError(f"{archive}: columns of different lengths")
+        texts = [list(map(str, v.tolist())) for v in columns.values()]
+        rows = [dict(zip(names, row, strict=True)) for row in zip(*texts, strict=True)]
+        return archive, rows, names
+    path = folder / "trace.csv"
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            names = list(reader.fieldnames or [])
+    except (OSError, csv.Error, UnicodeDecodeError) as err:
+        raise ExportError(f"{path}: unreadable: {err}") from None
+    if rows and (None in rows[-1] or any(v is None for v in rows[-1].values())):
+        rows.pop()  # the last row cut short: the rest are whole
+        if warn is not None:
+            warn(f"{path}: the last row is cut short (truncated file); left out")
+    if any(None in r or any(v is None for v in r.values()) for r in rows):
+        raise ExportError(f"{path}: rows of the wrong length ({len(names)} columns)")
+    return path, rows, names
 
 
 def read_episode(
@@ -147,28 +190,12 @@ def read_episode(
         raise ExportError(f"{folder / 'episode.json'}: not an episode (a JSON object)")
     _identity(metrics, folder / "episode.json")
     seed = _seed(metrics, folder / "episode.json")
-    try:
-        with (folder / "trace.csv").open(newline="", encoding="utf-8") as f:
-            reader = csv.DictReader(f)
-            rows = list(reader)
-            names_read = reader.fieldnames or []
-    except (OSError, csv.Error, UnicodeDecodeError) as err:
-        raise ExportError(f"{folder / 'trace.csv'}: unreadable: {err}") from None
-    if rows and (None in rows[-1] or any(v is None for v in rows[-1].values())):
-        rows.pop()  # the last row cut short: the rest are whole
-        if warn is not None:
-            warn(f"{folder / 'trace.csv'}: the last row is cut short (truncated file); left out")
-    if any(None in r or any(v is None for v in r.values()) for r in rows):
-        raise ExportError(
-            f"{folder / 'trace.csv'}: rows of the wrong length ({len(names_read)} columns)"
-        )
+    where, rows, names_read = _trace_rows(folder, warn)
     lacking = [name for name in CORE_COLUMNS if name not in names_read]
     if lacking:
-        raise ExportError(
-            f"{folder / 'trace.csv'}: not an episode's trace: no {', '.join(lacking)}"
-        )
+        raise ExportError(f"{where}: not an episode's trace: no {', '.join(lacking)}")
     if not rows:
-        raise ExportError(f"{folder / 'trace.csv'}: no ticks")
+        raise ExportError(f"{where}: no ticks")
     names = [c[0] for c in COLUMNS]
     out: dict[str, list] = {n: [] for n in names}
     relative = folder.relative_to(root).as_posix() if folder != root else "."
@@ -177,7 +204,7 @@ def read_episode(
         fx = [_float(r.get("human_fx", "")) for r in rows]
         fy = [_float(r.get("human_fy", "")) for r in rows]
     except (KeyError, ValueError) as err:
-        raise ExportError(f"{folder / 'trace.csv'}: a tick lacks a time or force ({err})") from None
+        raise ExportError(f"{where}: a tick lacks a time or force ({err})") from None
     dt = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else 0.01
     ahead = max(1, round(horizon_s / dt)) if dt > 0 else 1
     for k, r in enumerate(rows):
@@ -207,7 +234,7 @@ def read_episode(
                     value = _float(r.get(name, ""))
                 except ValueError:
                     raise ExportError(
-                        f"{folder / 'trace.csv'}: tick {k}: {name} is not a number: {r.get(name)!r}"
+                        f"{where}: tick {k}: {name} is not a number: {r.get(name)!r}"
                     ) from None
             else:
                 value = r.get(name, "") or ""
@@ -248,7 +275,9 @@ def export_runs(
     claim_file(out.with_name(out.name + ".columns.json"))
     folders = find_episodes(root)
     if not folders:
-        raise ExportError(f"{root}: no episodes (folders with episode.json and trace.csv)")
+        raise ExportError(
+            f"{root}: no episodes (folders with episode.json and trace.npz or trace.csv)"
+        )
     if say is not None:
         say(f"reading {len(folders)} episodes under {root}…")
     table: dict[str, list] = {c[0]: [] for c in COLUMNS}

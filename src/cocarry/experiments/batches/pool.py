@@ -40,8 +40,10 @@ class WorkerCrashed(RuntimeError):
     """A worker died, or hit an internal error (the command exits 1)."""
 
 
-def job_line(spec, out: str, pictures: str, record: str | None, run: str) -> bytes:
-    """One episode for a worker, as a JSON line."""
+def job_line(spec, out: str, files_of: tuple[str, str], record: str | None, run: str) -> bytes:
+    """One episode for a worker, as a JSON line; ``files_of``: its pictures and traces
+    (:func:`cocarry.experiments.batches.protocol.run_spec`)."""
+    pictures, traces = files_of
     job = {
         "kind": "episode",
         "scenario": spec.scenario,
@@ -52,6 +54,7 @@ def job_line(spec, out: str, pictures: str, record: str | None, run: str) -> byt
         "infer": spec.infer,
         "out": out,
         "pictures": pictures,
+        "traces": traces,
         "record": record,
         "run": run,
     }

@@ -63,9 +63,11 @@ def run_spec(
     pictures: str = "all",
     record: str | None = None,
     run: str | None = None,
+    traces: str = "npz",
 ) -> dict[str, Any]:
     """Run one episode and write its files under ``out``; return its metrics.
-    ``pictures`` says whether it gets a ``trajectory.png`` (:data:`PICTURES`). With
+    ``pictures`` says whether it gets a ``trajectory.png`` (:data:`PICTURES`), ``traces``
+    which trace files it gets (:data:`~cocarry.experiments.reports.outputs.TRACES`). With
     ``record`` (a folder), also write the episode's ROS 2 bag there. ``run`` is the run
     the episode belongs to (:func:`cocarry.files.begin_run`; a Dask worker does not
     inherit it).
@@ -95,6 +97,7 @@ def run_spec(
         folder,
         figure=pictures == "all" or (pictures == "failed" and not result.metrics["success"]),
         extra_run={"inputs_hash": inputs_hash(spec), "overrides": list(spec.overrides)},
+        traces=traces,
     )
     jit.settle()
     return result.metrics
@@ -144,9 +147,11 @@ def run_specs(
     pictures: str = "all",
     record: Path | None = None,
     workers: WorkerPool | None = None,
+    traces: str = "npz",
 ) -> list[dict[str, Any]]:
     """Run ``specs`` (skipping finished ones with ``resume``); metrics in ``specs`` order.
-    ``pictures``: which episodes get a ``trajectory.png`` (:data:`PICTURES`). With
+    ``pictures``: which episodes get a ``trajectory.png`` (:data:`PICTURES`); ``traces``:
+    which trace files each gets (:data:`~cocarry.experiments.reports.outputs.TRACES`). With
     ``record`` (a folder), each episode also writes a ROS 2 bag there. ``jobs`` processes
     run them: this one and ``jobs - 1`` warm workers (``workers``, when the caller keeps
     them for more work, else started here).
@@ -157,6 +162,10 @@ def run_specs(
         raise ProtocolError(f"--jobs must be at least 1, got {jobs}")
     if pictures not in PICTURES:
         raise ProtocolError(f"--pictures must be one of {', '.join(PICTURES)}, got {pictures!r}")
+    from cocarry.experiments.reports.outputs import TRACES
+
+    if traces not in TRACES:
+        raise ProtocolError(f"--traces must be one of {', '.join(TRACES)}, got {traces!r}")
     results: dict[int, dict[str, Any]] = {}
     todo = []
     for i, spec in enumerate(specs):
@@ -180,18 +189,18 @@ def run_specs(
 
     bags = None if record is None else str(record)
     if dask is not None:
-        _run_dask(specs, todo, out, dask, keep, pictures, bags)
+        _run_dask(specs, todo, out, dask, keep, (pictures, traces), bags)
     elif jobs == 1 or len(todo) <= 1 or (workers is not None and not workers.procs):
         for i in todo:
-            keep(i, run_spec(specs[i], str(out), pictures, bags, files.current_run()))
+            keep(i, run_spec(specs[i], str(out), pictures, bags, files.current_run(), traces))
     else:
         from cocarry.experiments.batches.pool import WorkerPool, job_line
 
         run = files.current_run()
-        lines = [(i, job_line(specs[i], str(out), pictures, bags, run)) for i in todo]
+        lines = [(i, job_line(specs[i], str(out), (pictures, traces), bags, run)) for i in todo]
 
         def here(i: int) -> dict[str, Any]:
-            return run_spec(specs[i], str(out), pictures, bags, run)
+            return run_spec(specs[i], str(out), pictures, bags, run, traces)
 
         with contextlib.ExitStack() as stack:
             if workers is None:
@@ -201,8 +210,16 @@ def run_specs(
 
 
 def _run_dask(
-    specs, todo: Sequence[int], out: Path, address: str, record, pictures: str, bags: str | None
+    specs,
+    todo: Sequence[int],
+    out: Path,
+    address: str,
+    record,
+    files_of: tuple[str, str],
+    bags: str | None,
 ) -> None:
+    """The episodes ``todo`` on a Dask cluster; ``files_of``: their pictures and traces."""
+    pictures, traces = files_of
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -214,7 +231,14 @@ def _run_dask(
     try:
         futures = {
             client.submit(
-                run_spec, specs[i], str(out), pictures, bags, files.current_run(), pure=False
+                run_spec,
+                specs[i],
+                str(out),
+                pictures,
+                bags,
+                files.current_run(),
+                traces,
+                pure=False,
             ): i
             for i in todo
         }
@@ -234,10 +258,12 @@ def run_protocol(
     record: Path | None = None,
     infer: bool = False,
     pictures: str = "failed",
+    traces: str = "npz",
 ) -> dict[str, Any]:
     """Run the paper's protocol into ``out`` and write the summary, figures and report.
     ``pictures``: which episodes get a ``trajectory.png`` of their own (:data:`PICTURES`;
-    the run's figures are always drawn).
+    the run's figures are always drawn); ``traces``: which trace files each episode gets
+    (:data:`~cocarry.experiments.reports.outputs.TRACES`).
 
     ``infer`` also runs every experiment with the inference of unpressed intentions on,
     and the held-out maps, and adds their comparison to the summary and the report.
@@ -271,6 +297,7 @@ def run_protocol(
             record=record,
             pictures=pictures,
             workers=workers,
+            traces=traces,
         )
         paper, inferred = metrics[: len(specs)], metrics[len(specs) :]
         protocol = {"scenarios": list(BUILTIN), "volunteers": list(VOLUNTEERS), "seeds": seeds}

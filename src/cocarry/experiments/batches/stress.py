@@ -156,11 +156,13 @@ def run_stress(
     progress: Any = None,
     buildings: bool = True,
     infer: bool = False,
+    traces: str = "npz",
 ) -> dict[str, Any]:
     """Generate the layouts (and the buildings: ``layouts // 10`` of each generated kind),
     run them with every volunteer into ``out`` (``infer``: with the inference of unpressed
     intentions on), and write ``stress.json``, ``metrics.csv``, ``causes.csv`` and
-    ``failures.html``. Returns the summary."""
+    ``failures.html``; ``traces``: each episode's trace files (``--traces``). Returns the
+    summary."""
     from cocarry.experiments.batches.protocol import run_specs
     from cocarry.experiments.batches.specs import VOLUNTEERS, EpisodeSpec
     from cocarry.experiments.reports.summary import metrics_csv
@@ -175,7 +177,7 @@ def run_stress(
         for p in paths
         for human in VOLUNTEERS
     ]
-    metrics = run_specs(specs, out, jobs=jobs, progress=progress, pictures="failed")
+    metrics = run_specs(specs, out, jobs=jobs, progress=progress, pictures="failed", traces=traces)
     rows = []
     for spec, m in zip(specs, metrics, strict=True):
         kind = Path(spec.scenario).stem.split("-", 1)[1] if "-" in Path(spec.scenario).stem else ""

@@ -81,11 +81,13 @@ def run_sweep(
     seeds: int = 1,
     jobs: int = 1,
     progress: Progress | None = None,
+    traces: str = "npz",
 ) -> list[dict[str, Any]]:
-    """Run the sweep and write ``sweep.csv``, ``sweep.json`` and ``sweep.png`` into ``out``."""
+    """Run the sweep and write ``sweep.csv``, ``sweep.json`` and ``sweep.png`` into ``out``
+    (``traces``: each episode's trace files, ``--traces``)."""
     specs = sweep_specs(scenario, sets, human, seeds)
     claim_folder(out, ("sweep.csv", "sweep.json", "sweep.png"))
-    metrics = run_specs(specs, out, jobs=jobs, progress=progress, pictures="none")
+    metrics = run_specs(specs, out, jobs=jobs, progress=progress, pictures="none", traces=traces)
     paths = [p for p, _ in sets]
     rows = []
     for spec, m in zip(specs, metrics, strict=True):

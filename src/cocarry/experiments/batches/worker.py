@@ -32,7 +32,7 @@ def _episode(job: dict[str, Any]) -> dict[str, Any]:
         job["label"],
         job["infer"],
     )
-    metrics = run_spec(spec, job["out"], job["pictures"], job["record"], job["run"])
+    metrics = run_spec(spec, job["out"], job["pictures"], job["record"], job["run"], job["traces"])
     return _without_events(metrics)
 
 

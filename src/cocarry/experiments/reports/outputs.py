@@ -38,11 +38,18 @@ def episode_json(result: EpisodeResult) -> bytes:
 EPISODE_FILES = (
     "episode.json",
     "trace.csv",
+    "trace.npz",
     "scenario.yaml",
     "trajectory.png",
     "episode.gif",
     "run.json",
 )
+
+
+TRACES = ("csv", "npz", "both")
+"""Which trace files an episode folder gets: ``trace.csv`` (text, for a spreadsheet; what
+``simulate`` writes), ``trace.npz`` (numpy's archive, five times quicker to write: the
+batch runs' default) or both."""
 
 
 def write_episode(
@@ -52,22 +59,28 @@ def write_episode(
     gif: bool = False,
     figure: bool = True,
     extra_run: dict | None = None,
+    traces: str = "csv",
 ) -> list[Path]:
-    """Write ``episode.json``, ``trace.csv``, ``trajectory.png`` (unless not ``figure``),
-    the scenario as run and, with ``gif``, ``episode.gif`` into ``out``; return the paths.
+    """Write ``episode.json``, the trace (``traces``: ``trace.csv``, ``trace.npz`` or
+    ``both``, see :data:`TRACES`), ``trajectory.png`` (unless not ``figure``), the
+    scenario as run and, with ``gif``, ``episode.gif`` into ``out``; return the paths.
 
     ``run.json``, which says what reproduces the episode, is written last, so a folder
     with a ``run.json`` holds a finished episode; the folder is all old or all new
     (:func:`cocarry.files.write_group`), and nothing in it that cocarry did not write is
     replaced.
     """
+    from cocarry.experiments.episode.trace import npz_bytes
     from cocarry.experiments.reports.picture import trajectory_picture
 
-    contents: dict = {
-        "episode.json": episode_json(result),
-        "trace.csv": trace_csv(result),
-        "scenario.yaml": loaded.text.encode("utf-8"),
-    }
+    if traces not in TRACES:
+        raise ValueError(f"traces must be one of {', '.join(TRACES)}, got {traces!r}")
+    contents: dict = {"episode.json": episode_json(result)}
+    if traces in ("csv", "both"):
+        contents["trace.csv"] = trace_csv(result)
+    if traces in ("npz", "both"):
+        contents["trace.npz"] = npz_bytes(result.trace)
+    contents["scenario.yaml"] = loaded.text.encode("utf-8")
     if figure:
         contents["trajectory.png"] = lambda path: trajectory_picture(result, loaded, path)
     if gif:

@@ -1,6 +1,6 @@
 """What a protocol run adds up to: aggregates, the paper's figures, and the report.
 
-Everything here reads the results on disk (``episode.json`` and ``trace.csv`` of each
+Everything here reads the results on disk (``episode.json`` and the trace of each
 episode), never the running simulation.
 """
 
@@ -143,14 +143,24 @@ def metrics_csv(episodes: Sequence[dict[str, Any]]) -> bytes:
 
 
 def read_trace(folder: Path) -> dict[str, np.ndarray]:
-    """The columns of an episode's ``trace.csv`` that the figures need (read once per
-    folder: several figures draw the same episode)."""
+    """The columns of an episode's trace that the figures need, from its ``trace.npz``
+    or else its ``trace.csv`` (read once per folder: several figures draw the same
+    episode)."""
     return _read_trace(str(folder))
+
+
+_FIGURE_COLUMNS = ("t", "c_x", "c_y", "human_force_N", "role_human")
 
 
 @functools.lru_cache(maxsize=64)
 def _read_trace(folder: str) -> dict[str, np.ndarray]:
-    wanted = ("t", "c_x", "c_y", "human_force_N", "role_human")
+    from cocarry.experiments.episode.trace import read_npz
+
+    wanted = _FIGURE_COLUMNS
+    archive = Path(folder) / "trace.npz"
+    if archive.is_file():
+        columns = read_npz(archive, wanted)
+        return {n: v if n == "role_human" else v.astype(float) for n, v in columns.items()}
     with (Path(folder) / "trace.csv").open() as f:
         reader = csv.reader(f)
         header = next(reader)
