@@ -327,3 +327,42 @@ def test_heading_into_a_forbidden_region_as_geos_says_of_a_new_line():
         assert person._heading_into_forbidden(c, d) == want
         answers.append(want)
     assert 300 < sum(answers) < 2700
+
+
+def test_they_decide_ten_times_a_second_and_push_on_the_bar_every_tick():
+    """Their decisions (their way, whether they agree, impatience, buttons) every 0.1 s,
+    held in between; their force and walk each tick, against each tick's pair velocity."""
+    from dataclasses import replace
+
+    from cocarry.experiments.episode.loop import Episode
+    from cocarry.humans import get_profile
+    from cocarry.humans.person import DECIDE_PERIOD_S
+    from cocarry.scenarios import load_scenario
+
+    episode = Episode(load_scenario("paper4"), get_profile("volunteer1"), 0)
+    person, start = episode.person, episode.state
+    decided, seen = [], []
+    decide, move_ = person._decide, person._move
+
+    def watched_decide(state, *rest):
+        decided.append(state.t)
+        return decide(state, *rest)
+
+    def watched_move(constants, judgement, *rest):
+        seen.append(judgement)
+        return move_(constants, judgement, *rest)
+
+    person._decide, person._move = watched_decide, watched_move
+    for i in range(100):
+        back = -0.2 * i * 0.01  # the pair pulled west at 0.2 m/s
+        person.act(replace(
+            start, t=i * 0.01,
+            grasp=(start.grasp[0] + back, start.grasp[1]),
+            handle=(start.handle[0] + back, start.handle[1]),
+        ))  # fmt: skip
+    assert DECIDE_PERIOD_S == 0.1
+    assert decided == pytest.approx([0.1 * k for k in range(10)])
+    assert len(seen) == 100  # a force and a step every tick
+    between = seen[10:20]  # one decision's ticks
+    assert len({j.pair_velocity for j in between}) == 10  # the bar's motion, tick by tick
+    assert len({(j.plan, j.pair_dir, j.agree, j.moving, j.stalled) for j in between}) == 1
