@@ -184,3 +184,28 @@ def test_in_line_the_waypoint_moves_so_that_robot_and_person_straddle_the_route(
     assert nav.between_the_bodies((6.0, 2.0), (3.0, 2.0), (3.35, 1.85)) == pytest.approx(
         (6.0, 2.075)
     )
+
+
+@pytest.mark.parametrize("human", ["volunteer1", "volunteer3"])
+def test_through_the_persons_passage_the_robot_at_the_front_picks_the_waypoint(human):
+    # in line at the person's asking, the waypoint is picked from the robot, as on its own
+    # switch: from the bar's midpoint, half a bar behind it, the waypoint came to 0.9 m
+    # ahead of the robot on average, at times behind it, and the pair dithered in
+    # pressed passages of the stress suite's buildings (stalls of 13-17 s)
+    import math
+
+    from cocarry.experiments.episode.loop import Episode
+    from cocarry.types import Formation, IntentionKind
+
+    episode = Episode(parse_scenario(CLOSED_ABOVE, "closed-above"), get_profile(human), 0)
+    ahead = []
+    while not episode.step():
+        info, robot = episode.info, episode.state.robot
+        pressed = any(a.kind is IntentionKind.NARROW_PASSAGE for a in info.intentions)
+        if pressed and info.formation is Formation.IN_LINE:
+            wx, wy = info.waypoint
+            dx, dy = wx - robot.x, wy - robot.y
+            ahead.append(dx * math.cos(robot.theta) + dy * math.sin(robot.theta))
+    assert episode.reason == "goal reached"
+    assert len(ahead) > 300  # through the gap in line
+    assert min(ahead) > 0.1 and sum(ahead) / len(ahead) > 1.1

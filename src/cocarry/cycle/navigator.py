@@ -240,11 +240,10 @@ class Navigator:
         waypoint from ``c`` renewed when due (or when anything happened this tick);
         ``goal``: another goal than the task's for now (where the pair will change its
         formation). In line, the waypoint is picked from ``lead`` when given: the robot at
-        the front, when it leads the pair through on its own switch (the bar's midpoint
-        trails it by half the bar: a waypoint ahead of the midpoint can be beside the
-        robot, and pull it nowhere). Through a passage the person asked for, the waypoint
-        stays the midpoint's, as the paper has it. ``own``: in line by the robot's own
-        switch (its routes keep further off, :meth:`field_for`). Raises
+        the front, leading the pair through (the bar's midpoint trails it by half the bar:
+        a waypoint ahead of the midpoint can be beside the robot, and pull it nowhere).
+        ``own``: in line by the robot's own switch (its routes keep further off,
+        :meth:`field_for`). Raises
         :class:`~cocarry.errors.PlanningError` when there is no route."""
         env = self.env
         if (

@@ -250,8 +250,9 @@ class PIACycle:
         self, t: float, dt: float, c: XY, pose: tuple[float, float, float], events: list[Event]
     ) -> Environment | str:
         """The environment the intentions make, with its route and waypoint renewed (in
-        line by its own switch, the robot leads: the waypoint is picked from the robot's
-        place in ``pose``); where the side-by-side pair has no route, the robot's own switch
+        line, the robot at the front leads: the waypoint is picked from the robot's place
+        in ``pose``, through the person's passage as on its own switch); where the
+        side-by-side pair has no route, the robot's own switch
         to in line first (``PlannerParams.formation_policy``); or why there is no route.
         First, a person opposing the route for long refuses it (the robot gives way)."""
         lead = (pose[0], pose[1])
@@ -263,9 +264,8 @@ class PIACycle:
             mine.go_in_line(t, c[0], c[1], events)  # where the pair turns into line: now
         for attempt in range(3):
             own = mine.own_in_line
-            front = lead if own else None
             try:
-                env = self.navigator.follow(mine.active, t, c, events, mine.switch_at, front, own)
+                env = self.navigator.follow(mine.active, t, c, events, mine.switch_at, lead, own)
             except PlanningError as err:
                 if attempt == 2 or not mine.go_in_line(t, c[0], c[1], events):
                     return f"no route: {err}"
