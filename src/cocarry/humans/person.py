@@ -2,10 +2,7 @@
 
 The person sees what a person would — their own body, the bar, the robot and how it moves,
 signs within sight — and wants to get the bar to the shared goal by the way they think
-right. They never see the robot's roles, forces or plans. Ten times a second
-(:data:`DECIDE_PERIOD_S`) they take in the scene and decide 1, 2 and 4 below; each tick
-they push and walk (3 and 5) on what they last decided, against the bar as it moves then
-(a person's reactions are slower than 0.1 s; their arm's grip on the bar is not):
+right. They never see the robot's roles, forces or plans. Each tick they:
 
 1. plan their own route (which avoids every forbidden region they have read a sign for,
    and goes through a narrow passage in line if they prefer one) and take the direction
@@ -56,7 +53,6 @@ from cocarry.sim.world import HumanAction, WorldState, move_geometries
 from cocarry.types import Mode
 
 _new = tuple.__new__
-DECIDE_PERIOD_S = 0.1  # how often they take in the scene and decide (their reaction is slower)
 _PLAN_PERIOD_S = 0.2
 _HOLD_BUTTON_S = 0.15
 _AGREE_COS = 0.0  # they put up with the robot's manoeuvres up to 90° off their way
@@ -159,10 +155,6 @@ class SimulatedPerson:
         self._was_in_line = False
         self._passage_done = False
         self.log: list[tuple[float, Event]] = []
-        # they decide every DECIDE_PERIOD_S (their first tick included), and act on it
-        self._decide_every = max(1, round(DECIDE_PERIOD_S / dt))
-        self._ticks_to_decide = 0
-        self._decided = ((0.0, 0.0), (1.0, 0.0), True, False, 0.0)
 
     # --- what they know and want --------------------------------------------------------
 
@@ -342,50 +334,16 @@ class SimulatedPerson:
     # --- the tick -----------------------------------------------------------------------
 
     def act(self, s: WorldState) -> HumanAction:
-        """This tick's walking, hand position and buttons from the visible world: their
-        force and walk follow the bar each tick, on what they last decided (every
-        :data:`DECIDE_PERIOD_S`, :meth:`_decide`)."""
+        """Decide this tick's walking, hand position and buttons from the visible world."""
         t = s.t
+        dt = self._dt
         (ax, ay), (bx, by) = s.grasp, s.handle
         c = ((ax + bx) / 2, (ay + by) / 2)
         body = (s.human.x, s.human.y)
         heading = s.robot.theta
-        self._watch_pair(c)
-        if self._ticks_to_decide == 0:
-            self._decide(s, c, body, heading)
-            self._ticks_to_decide = self._decide_every
-        self._ticks_to_decide -= 1
-        buttons = self._buttons(t)
-        plan, pair_dir, agree, moving, stalled = self._decided
-
-        r0, r1 = self._noise_draws.next()
-        # tuple.__new__: the named tuples without their Python-level __new__ (per tick)
-        seen = (
-            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity, stalled
-        )  # fmt: skip
-        judgement = _new(Judgement, seen)
-        grip = _new(Grip, (s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw))
-        stride = _new(Stride, (self._noise, self._walk))
-        self._noise, self._walk, hand = self._move(
-            self._constants, judgement, grip, stride, (r0, r1), self._grid.clearance_m
-        )
-        return HumanAction(  # positional, in its fields' order
-            self._walk,  # walk_velocity
-            hand,  # hand_offset
-            buttons,  # buttons
-            s.handle_velocity,  # hand_velocity: the arm moves the hand along with the bar
-        )
-
-    def _decide(
-        self, s: WorldState, c: tuple[float, float], body: tuple[float, float], heading: float
-    ) -> None:
-        """What they make of the scene now: the signs in sight, their way, whether they
-        agree with the pair's, their impatience, and the buttons they mean to press; held
-        in ``_decided`` until they next decide."""
-        t = s.t
-        dt = self._decide_every * self._dt  # since they last decided
         self._look(t, body)
         self._plan(t, c)
+        self._watch_pair(c)
         vx, vy = self._pair_velocity
         speed = math.hypot(vx, vy)
         moving = speed >= 0.08
@@ -408,6 +366,7 @@ class SimulatedPerson:
         self._stalled_s = 0.0 if further or plan == (0.0, 0.0) else self._stalled_s + dt
         bar_in_line = abs(s.arm_yaw) > 2.4
         self._decide_buttons(t, c, content, bar_in_line)
+        buttons = self._buttons(t)
         if self._asked_in_line:  # until the bar, turned in line, is side by side again
             if in_line:
                 self._asked_turned = True
@@ -418,7 +377,24 @@ class SimulatedPerson:
         # shoved pairs turning into line in a corner into the boxes beside them
         gentle = in_line and not agree and not self._asked_in_line
         stalled = 0.0 if gentle else self._stalled_s
-        self._decided = (plan, pair_dir, agree, moving, stalled)
+
+        r0, r1 = self._noise_draws.next()
+        # tuple.__new__: the named tuples without their Python-level __new__ (per tick)
+        seen = (
+            plan, pair_dir, agree, moving, self._impatience_s, self._pair_velocity, stalled
+        )  # fmt: skip
+        judgement = _new(Judgement, seen)
+        grip = _new(Grip, (s.handle, s.bar_angle, heading, s.handle_velocity, body, c, s.arm_yaw))
+        stride = _new(Stride, (self._noise, self._walk))
+        self._noise, self._walk, hand = self._move(
+            self._constants, judgement, grip, stride, (r0, r1), self._grid.clearance_m
+        )
+        return HumanAction(  # positional, in its fields' order
+            self._walk,  # walk_velocity
+            hand,  # hand_offset
+            buttons,  # buttons
+            s.handle_velocity,  # hand_velocity: the arm moves the hand along with the bar
+        )
 
 
 def _nearer_than(
