@@ -27,9 +27,12 @@ import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cocarry.errors import CocarryError
+
+if TYPE_CHECKING:
+    from cocarry.experiments.batches.specs import EpisodeFiles
 
 
 class WorkerFailed(CocarryError):
@@ -40,10 +43,8 @@ class WorkerCrashed(RuntimeError):
     """A worker died, or hit an internal error (the command exits 1)."""
 
 
-def job_line(spec, out: str, files_of: tuple[str, str], record: str | None, run: str) -> bytes:
-    """One episode for a worker, as a JSON line; ``files_of``: its pictures and traces
-    (:func:`cocarry.experiments.batches.protocol.run_spec`)."""
-    pictures, traces = files_of
+def job_line(spec, out: str, files: EpisodeFiles, record: str | None, run: str) -> bytes:
+    """One episode for a worker, as a JSON line."""
     job = {
         "kind": "episode",
         "scenario": spec.scenario,
@@ -53,8 +54,8 @@ def job_line(spec, out: str, files_of: tuple[str, str], record: str | None, run:
         "label": spec.label,
         "infer": spec.infer,
         "out": out,
-        "pictures": pictures,
-        "traces": traces,
+        "pictures": files.pictures,
+        "traces": files.traces,
         "record": record,
         "run": run,
     }

@@ -22,6 +22,7 @@ from cocarry.experiments.batches.specs import (
     DEFAULT_SEEDS,
     PICTURES,
     VOLUNTEERS,
+    EpisodeFiles,
     EpisodeSpec,
     Progress,
     ProtocolError,
@@ -189,7 +190,7 @@ def run_specs(
 
     bags = None if record is None else str(record)
     if dask is not None:
-        _run_dask(specs, todo, out, dask, keep, (pictures, traces), bags)
+        _run_dask(specs, todo, out, dask, keep, EpisodeFiles(pictures, traces), bags)
     elif jobs == 1 or len(todo) <= 1 or (workers is not None and not workers.procs):
         for i in todo:
             keep(i, run_spec(specs[i], str(out), pictures, bags, files.current_run(), traces))
@@ -197,7 +198,8 @@ def run_specs(
         from cocarry.experiments.batches.pool import WorkerPool, job_line
 
         run = files.current_run()
-        lines = [(i, job_line(specs[i], str(out), (pictures, traces), bags, run)) for i in todo]
+        files_of = EpisodeFiles(pictures, traces)
+        lines = [(i, job_line(specs[i], str(out), files_of, bags, run)) for i in todo]
 
         def here(i: int) -> dict[str, Any]:
             return run_spec(specs[i], str(out), pictures, bags, run, traces)
@@ -215,10 +217,10 @@ def _run_dask(
     out: Path,
     address: str,
     record,
-    files_of: tuple[str, str],
+    files_of: EpisodeFiles,
     bags: str | None,
 ) -> None:
-    """The episodes ``todo`` on a Dask cluster; ``files_of``: their pictures and traces."""
+    """The episodes ``todo`` on a Dask cluster, each writing ``files_of``."""
     pictures, traces = files_of
     try:
         from distributed import Client, as_completed

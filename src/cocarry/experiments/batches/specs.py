@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from cocarry.errors import CocarryError
 from cocarry.experiments.episode.folders import episode_folder
@@ -14,6 +14,16 @@ VOLUNTEERS = ("volunteer1", "volunteer2", "volunteer3")
 DEFAULT_SEEDS = 3
 # which episodes of a batch get their trajectory.png: every one, the failed ones, none
 PICTURES = ("all", "failed", "none")
+
+
+class EpisodeFiles(NamedTuple):
+    """What each episode of a batch writes beside its ``episode.json``: whether it gets a
+    ``trajectory.png`` of its own (:data:`PICTURES`) and which trace files
+    (:data:`cocarry.experiments.reports.outputs.TRACES`)."""
+
+    pictures: str
+    traces: str
+
 
 Progress = Callable[[int, int, dict[str, Any] | None], None]  # (done, total, finished episode)
 
