@@ -74,6 +74,30 @@ def test_a_tick_not_opposed_takes_back_half_its_time_and_a_replan_starts_afresh(
     assert cycle.recovery.negotiation.opposed_s == pytest.approx(0.01)
 
 
+def test_while_the_robot_backs_off_nothing_is_taken_back():
+    """A back-off between bouts of opposition: the person going along with it takes
+    nothing back from the count, their opposition to it still counts; after it, ticks
+    not opposed take back half their time again."""
+    cycle = _cycle_with_a_route()
+    recovery, negotiation = cycle.recovery, cycle.recovery.negotiation
+
+    def ticks(roles, n, t0):
+        for k in range(n):
+            recovery.negotiate(0.01, (2.0, 2.5), roles, t0 + k * 0.01, [], heading=0.0)
+
+    ticks(RolePair.OPPOSED, 800, 0.0)  # 8 s
+    recovery.waypoint = (1.2, 2.5)  # a back-off is on
+    ticks(RolePair.TOGETHER, 300, 8.0)
+    assert negotiation.opposed_s == pytest.approx(8.0)
+    ticks(RolePair.OPPOSED, 100, 11.0)
+    assert negotiation.opposed_s == pytest.approx(9.0)
+    recovery.waypoint = None  # over: the route again
+    ticks(RolePair.TOGETHER, 200, 12.0)  # takes back 1 s
+    assert negotiation.opposed_s == pytest.approx(8.0)
+    ticks(RolePair.OPPOSED, 200, 14.0)
+    assert negotiation.long_opposed() and negotiation.opposed_s == pytest.approx(10.0)
+
+
 def test_half_the_count_is_a_long_opposition_a_stall_gives_way_to():
     cycle = _cycle_with_a_route()
     negotiation = cycle.recovery.negotiation

@@ -10,7 +10,12 @@ behind the pair, and the person fights the robot until its recovery gives up.
 So the robot keeps count of the person's opposition: every tick the roles read them
 adversarial (:attr:`~cocarry.model.roles.RolePair.OPPOSED`, the paper's situation D)
 adds its time, every other tick takes back half of its time, and a route switch (the
-route now goes another way: what the person wanted) starts the count afresh. Once the count reaches
+route now goes another way: what the person wanted) starts the count afresh. While the
+robot backs off out of a stall nothing is taken back: a back-off's waypoint is no route,
+and a person who goes along with it has not agreed to the route it leads back to (a rack
+hall's aisle, the person pulling back out of it: a back-off between bouts of opposition
+took back what they had shown, and the robot gave way 33 s later than it would have).
+Their opposition to a back-off still counts. Once the count reaches
 ``CycleParams.give_way_after_s`` (20 s: longer than any of the paper's map-3 episodes
 takes to replan on its own, 10–16 s), the robot takes the opposition for what it is, a
 "route not allowed" the person cannot press: a virtual obstacle (eq 12) across the
@@ -87,9 +92,11 @@ class Negotiation:
         t: float,
         events: list[Event],
         heading: float = math.nan,
+        backing_off: bool = False,
     ) -> bool:
         """Count this tick's opposition (``roles``: the last tick's
-        :class:`~cocarry.model.roles.RolePair` number) and give way once it has lasted, or
+        :class:`~cocarry.model.roles.RolePair` number; ``backing_off``: the robot backs
+        off, nothing is taken back, see the module) and give way once it has lasted, or
         once the robot (``heading``, rad; NaN: not known) has gone round in circles; True
         when the robot gave way."""
         if self._after <= 0.0:
@@ -108,7 +115,8 @@ class Negotiation:
         if roles == RolePair.OPPOSED:
             self.opposed_s += dt
         elif self.opposed_s > 0.0:
-            self.opposed_s = max(0.0, self.opposed_s - _LEAK * dt)
+            if not backing_off:
+                self.opposed_s = max(0.0, self.opposed_s - _LEAK * dt)
             return False
         if self.opposed_s < self._after - 1e-9:  # (a sum of ticks: 2000 of 0.01 s is 20 s)
             return False

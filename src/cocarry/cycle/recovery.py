@@ -147,7 +147,8 @@ class Recovery:
     ) -> None:
         """Each running tick, before planning: the person's opposition counted, and given
         way to once it has lasted (:mod:`cocarry.cycle.negotiation`); the robot's ``heading``."""
-        if self.negotiation.update(dt, c, roles, t, events, heading):
+        backing_off = self.waypoint is not None
+        if self.negotiation.update(dt, c, roles, t, events, heading, backing_off):
             self._plan_afresh(c, t)
 
     def _give_way_instead(self, c: XY, t: float, events: list[Event]) -> bool:
