@@ -6,7 +6,7 @@ import math
 from typing import NamedTuple
 
 from cocarry.control.limits import limit_twist, limit_twist_xy
-from cocarry.control.monitor import GridClearance, monitor_scale
+from cocarry.control.monitor import GridClearance, monitor_scale, turn_away
 from cocarry.control.pd import PDState, effort_to_twist, effort_twist_xy, pd_step, pd_step_xy
 from cocarry.model.pair import XY, Body, PairAt, points_at
 from cocarry.params import ControllerNumbers, ControllerParams, LimitNumbers, LimitParams
@@ -77,6 +77,13 @@ def keep_to_curve(v: float, omega: float, omega_max: float, widest: float) -> fl
     return math.copysign(slowest, v)
 
 
+# How fast the stopped base turns away from the obstacle ahead of its drive at least
+# (:func:`~cocarry.control.monitor.turn_away`), when the controller's own turn does not
+# take it away: the controller's turn alone, held by the person's push on a corner, left
+# the base against it for 9 s (stress seed 1, building000-signed_wide, volunteer3).
+SLIDE_TURN_RADPS = 0.4
+
+
 class DriveState(NamedTuple):
     """What :func:`drive` takes of the last tick: the PD's state ``(e_x, e_y, de_x, de_y,
     started)``, the last command ``(v, ω)``, and the time since it (s)."""
@@ -128,9 +135,13 @@ def drive(
         obstacles, grid, pose, (v, omega), points, cc, body, rule.zones, limits.accel_max
     )
     slid = False
-    if scale == 0.0:  # slide along: the turn alone, or the drive alone, where that is clear
+    if scale == 0.0:  # slide along: a turn alone, or the drive alone, where that is clear
         z, a = rule.zones, limits.accel_max
-        for part in ((0.0, omega), (v, 0.0)):
+        turn = omega  # the base stopped by an obstacle ahead: first a turn away from it
+        away = turn_away(obstacles, pose, v, points[0], cc, z.slow)
+        if away != 0.0 and away * omega < SLIDE_TURN_RADPS:
+            turn = away * max(abs(omega), SLIDE_TURN_RADPS)
+        for part in ((0.0, turn), (0.0, omega), (v, 0.0)):
             if part[0] == 0.0 and part[1] == 0.0:
                 continue
             # as the limits let it come from the last command: what the base would do; a

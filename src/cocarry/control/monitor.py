@@ -100,6 +100,27 @@ def clearance(obstacles, points: Points, c: tuple[float, float], within: float) 
     return near if len(vectors) > 0 else within
 
 
+def turn_away(obstacles, pose: tuple[float, float, float], v: float, base, c, within) -> float:
+    """Which way the robot turns to take its drive ``v`` away from the obstacle its
+    ``base`` point is nearest: +1 (left), -1 (right), or 0 when nothing is within
+    ``within`` of the base or the nearest is not ahead of the drive. A driver stopped at a
+    wall's corner turns away from it and slides past; a disc's turn alone never closes in.
+    """
+    vectors = border_vectors(obstacles, [base], within, c)
+    near, dx, dy = math.inf, 0.0, 0.0
+    for vx, vy in vectors:
+        d = math.hypot(vx, vy)
+        if d < near:
+            near, dx, dy = d, vx, vy
+    if len(vectors) == 0 or v == 0.0:
+        return 0.0
+    ahead = 1.0 if v > 0.0 else -1.0  # the drive's direction
+    ux, uy = ahead * math.cos(pose[2]), ahead * math.sin(pose[2])
+    if ux * dx + uy * dy <= 0.0:
+        return 0.0  # the drive leaves it
+    return 1.0 if ux * dy - uy * dx < 0.0 else -1.0  # on the right: turn left
+
+
 def _allowed(near: float, stop_zone: float, speed: float, a: float) -> float:
     """The factor for a body ``near`` an obstacle closing in at ``speed``: braking at ``a``
     after the base's response time still ends ``stop_zone`` short of it."""
