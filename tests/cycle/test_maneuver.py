@@ -116,7 +116,8 @@ obstacles:
 def test_a_tangled_pair_works_the_bar_out_and_arrives():
     """Without working the bar out, the back-offs turn the bar into the box, and the robot
     gives up at 38 s ("stuck at (6.10, 3.87)", one collision); with it, 0.1 m straight
-    back gets the pair clear, and it arrives."""
+    back or ahead gets the pair clear, and it arrives. (Ahead since the stopped base
+    turns away from the box it faces: arrived at 19.3 s, not 31.9 s.)"""
 
     from cocarry.experiments.episode.loop import run_episode
     from cocarry.humans import get_profile
@@ -127,4 +128,4 @@ def test_a_tangled_pair_works_the_bar_out_and_arrives():
     assert r.metrics["success"], r.metrics["failure"]
     assert r.metrics["collisions"] == 0
     worked = [e["text"] for e in r.events if "work the bar out" in str(e["text"])]
-    assert worked == ["recovery: work the bar out: 0.1 m back, then replan"]
+    assert len(worked) == 1 and worked[0].startswith("recovery: work the bar out: 0.1 m ")
