@@ -141,9 +141,9 @@ def drive(
         away = turn_away(obstacles, pose, v, points[0], cc, z.slow)
         if away != 0.0 and away * omega < SLIDE_TURN_RADPS:
             turn = away * max(abs(omega), SLIDE_TURN_RADPS)
-        for part in ((0.0, turn), (0.0, omega), (v, 0.0)):
-            if part[0] == 0.0 and part[1] == 0.0:
-                continue
+        for k, part in enumerate(((0.0, turn), (0.0, omega), (v, 0.0))):
+            if (part[0] == 0.0 and part[1] == 0.0) or (k == 1 and turn == omega):
+                continue  # nothing to keep, or the turn just tried
             # as the limits let it come from the last command: what the base would do; a
             # turn alone once the base has stopped (braking, it would still close in)
             kept = limit_twist_xy(part[0], part[1], previous[0], previous[1], dt, limits, True)

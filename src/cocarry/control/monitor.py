@@ -106,14 +106,16 @@ def turn_away(obstacles, pose: tuple[float, float, float], v: float, base, c, wi
     ``within`` of the base or the nearest is not ahead of the drive. A driver stopped at a
     wall's corner turns away from it and slides past; a disc's turn alone never closes in.
     """
+    if v == 0.0:
+        return 0.0
     vectors = border_vectors(obstacles, [base], within, c)
+    if len(vectors) == 0:
+        return 0.0
     near, dx, dy = math.inf, 0.0, 0.0
     for vx, vy in vectors:
         d = math.hypot(vx, vy)
         if d < near:
             near, dx, dy = d, vx, vy
-    if len(vectors) == 0 or v == 0.0:
-        return 0.0
     ahead = 1.0 if v > 0.0 else -1.0  # the drive's direction
     ux, uy = ahead * math.cos(pose[2]), ahead * math.sin(pose[2])
     if ux * dx + uy * dy <= 0.0:
