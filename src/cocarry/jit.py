@@ -375,7 +375,10 @@ def settle() -> None:
     numba and LLVM hold some 130 000 objects that live as long as the process, and each
     full collection walks every one of them: about 50 ms here, one in every few
     episodes, which is a tick's worth of time spread over each. The processes that run
-    episodes call this after their first (the episode workers, the bench). What stays
+    episodes call this after their first (the episode workers, the bench), and the
+    real-time loops before their first tick (the live bridge, the rig, ``play``): there
+    one collection is a stall of some 100 ms inside the loop (the rig's, mid-episode, let
+    the bridge see its wrench go stale). What stays
     alive is never collected afterwards, so call it when the process holds only what it
     keeps; later garbage is collected as usual. (Whether it was done is kept in a flag:
     ``gc.get_freeze_count`` walks every frozen object, 8 ms a call here.)

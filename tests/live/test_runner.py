@@ -211,3 +211,16 @@ def test_a_goal_the_robot_cannot_take_now_is_named_and_the_old_one_kept(paper1, 
     kept, said = _at_rest_then(paper1, goal, moving)
     assert kept == (6.6, 4.1)
     assert len(said) == 1 and why in said[0]
+
+
+def test_the_loop_settles_the_garbage_collector_before_its_first_tick(paper1, monkeypatch):
+    """A full collection walks numba's and the set-up's objects, some 100 ms: inside the
+    loop that is ten ticks late and a stale wrench. The loop settles first (jit.settle)."""
+    from cocarry import jit
+
+    transport = FakeTransport(_fresh(paper1))
+    settled = []
+    monkeypatch.setattr(jit, "settle", lambda: settled.append(len(transport.commands)))
+    _runner(paper1, transport).run(duration_s=0.2)
+    assert settled == [0]  # once, before any command went out
+    assert len(transport.commands) > 10

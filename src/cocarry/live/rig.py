@@ -28,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
+from cocarry import jit
 from cocarry.events import parse
 from cocarry.experiments.episode.loop import Episode
 from cocarry.experiments.episode.result import EpisodeResult
@@ -202,6 +203,9 @@ class Rig:
         ep = self.episode
         s = self.loaded.scenario
         dt = self.loaded.sim_params.dt
+        # no full collection of the set-up's objects inside the loop (jit.settle); before
+        # the bridge is waited for, which starts its ticks at once
+        jit.settle()
         self.link.publish_map(self.loaded.grid)
         self.wait_for_bridge()
         start = time.monotonic()

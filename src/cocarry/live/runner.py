@@ -22,6 +22,7 @@ from typing import Protocol
 
 import numpy as np
 
+from cocarry import jit
 from cocarry.cycle import PIACycle
 from cocarry.errors import CocarryError
 from cocarry.info import CycleInfo
@@ -308,6 +309,7 @@ class LiveRunner:
         """Tick at the fixed rate until ``stop()``, the transport ends or ``duration_s``."""
         period = 1.0 / self.rate_hz
         t = self.transport
+        jit.settle()  # no full collection of the set-up's objects inside the loop (jit.settle)
         t.start(self.buffer)
         start = t.now()
         deadline, last, next_health = start, -math.inf, start + 1.0

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from cocarry import jit
 from cocarry.experiments.episode.loop import Episode
 from cocarry.experiments.episode.result import EpisodeResult
 from cocarry.files import staged, write_atomic
@@ -286,6 +287,7 @@ class Game:
         """Frames until the player quits, the script's episode ends or a signal comes."""
         pg = self.pg
         dt = self.loaded.sim_params.dt
+        jit.settle()  # no full collection of the set-up's objects inside the loop (jit.settle)
         wall0 = time.perf_counter()
         frames = 0
         while not self.quit and stop.received is None:
