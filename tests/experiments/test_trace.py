@@ -186,3 +186,32 @@ def test_an_episode_written_again_keeps_only_the_trace_asked_for(tmp_path):
     assert (folder / "trace.npz").is_file() and not (folder / "trace.csv").exists()
     with pytest.raises(ValueError, match="traces must be one of csv, npz, both"):
         write_episode(result, loaded, folder, figure=False, traces="parquet")
+
+
+def test_the_archive_deflates_its_text_and_is_the_same_bytes_each_time():
+    """numpy keeps text at its longest value's width, four bytes a character: an event
+    column of one long event and empty rows is deflated; numbers are stored as they are
+    (quick to write and to read). numpy.load reads the archive as numpy's own, and the
+    same trace gives the same bytes (no clock in it)."""
+    import io
+    import time
+    import zipfile
+
+    import numpy as np
+
+    from cocarry.experiments.episode.trace import npz_bytes
+
+    trace = Trace(("t", "events"))
+    for k in range(500):
+        trace.append_values((0.01 * k, "replanned: " + "x" * 90 if k == 7 else ""))
+    data = npz_bytes(trace)
+    with zipfile.ZipFile(io.BytesIO(data)) as archive:
+        assert archive.getinfo("events.npy").compress_type == zipfile.ZIP_DEFLATED
+        assert archive.getinfo("t.npy").compress_type == zipfile.ZIP_STORED
+    assert len(data) < 500 * 101 * 4 / 10  # the text column alone: 202 kB at full width
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        assert z.files == ["t", "events"]
+        assert z["events"].tolist() == [row["events"] for row in trace]
+        assert z["t"].tolist() == [0.01 * k for k in range(500)]
+    time.sleep(2.1)  # a zip's clock counts in 2 s
+    assert npz_bytes(trace) == data

@@ -8,7 +8,7 @@ episode makes one a tick.
 On disk a trace is ``trace.csv`` (text, every float the shortest that reads back as the
 same double) or ``trace.npz`` (:func:`npz_bytes`: numpy's archive of one array per
 column, in the trace's order; numbers as doubles, counts as integers, flags as booleans,
-text as unicode; :func:`read_npz` reads it back without pickle). Writing the archive
+text as unicode, deflated; :func:`read_npz` reads it back without pickle). Writing the archive
 takes a fifth of the text's time: Python's shortest repr of a double is most of the
 text's cost.
 """
@@ -174,7 +174,11 @@ def _kind(t: type) -> str:
 
 def npz_bytes(trace: Trace) -> bytes:
     """The trace as ``trace.npz``: one array per column (:func:`column_array`), in the
-    trace's order; a trace without rows keeps its columns, empty."""
+    trace's order; a trace without rows keeps its columns, empty. numpy's archive as
+    :func:`numpy.savez` writes it, except that the text columns are deflated: numpy keeps
+    text at the longest value's width, four bytes a character, and an event column of
+    empty rows was two thirds of the file (a stress run of 1029 episodes wrote 3.1 GB).
+    :func:`numpy.load` reads either."""
     names = trace.columns or ()
     rows = trace.values()
     if rows:
@@ -182,8 +186,28 @@ def npz_bytes(trace: Trace) -> bytes:
     else:
         arrays = {n: np.zeros(0) for n in names}
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for name, values in arrays.items():
+            array_bytes = io.BytesIO()
+            np.lib.format.write_array(array_bytes, values, allow_pickle=False)
+            text = values.dtype.kind == "U"  # fixed-width, mostly empty: deflated
+            archive.writestr(
+                zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE),
+                array_bytes.getvalue(),
+                compress_type=zipfile.ZIP_DEFLATED if text else zipfile.ZIP_STORED,
+                compresslevel=1 if text else None,
+            )
     return buffer.getvalue()
+
+
+_ZIP_DATE = (
+    1980,
+    1,
+    1,
+    0,
+    0,
+    0,
+)  # (numpy's own say when they were written): same trace, same bytes
 
 
 def read_npz(path: Path, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
