@@ -94,3 +94,26 @@ def test_a_turn_away_faster_than_the_slide_is_the_controllers_own():
     command = _drive(corner_at(-math.pi / 3), (0.0, 0.8), f_des=(40.0, 40.0))
     assert command.slid and command.v == 0.0
     assert command.omega > SLIDE_TURN_RADPS
+
+
+def test_the_monitor_sees_a_corner_poking_at_the_bar_between_its_ends():
+    """Side by side the bar runs from the grasp (5.25, 5.15) to its far end (5.25, 6.35).
+    A diamond's corner 5 cm from its axis at y = 5.9, 3 cm from its surface: a right
+    turn at 0.5 rad/s swings the bar into it. By hand: the far end moves at 0.6 m/s, so
+    braking needs 0.02 + 0.06 m and more; 0.03 m is none, and the turn is held. (Judged
+    by the bar's ends and midpoint alone, the nearest, 0.09 m from the midpoint's disc,
+    let the turn on at 0.23 of its speed.) Turning left swings the bar away."""
+    from cocarry.control.monitor import monitor_scale
+
+    half = 0.4 / math.sqrt(2)  # a 0.4 m square turned 45°: its corner to its centre
+    corner = (5.25 + 0.05, 5.9)
+    obstacles = ObstacleMap((0, 0, 10, 10), [box(corner[0] + half, 5.9, 0.4, 0.4, math.pi / 4)])
+    c, points = base_at(0.0)
+    assert (points[2][0], points[2][1]) == pytest.approx((5.25, 6.35))  # the far end's person
+    zones = Zones(0.02, 0.08)
+    turn = (0.0, -0.5)
+    assert monitor_scale(obstacles, NO_SHORTCUT, (5.0, 5.0, 0.0), turn, points, c, BODY,
+                         zones, 0.8) == 0.0  # fmt: skip
+    away = (0.0, 0.5)
+    assert monitor_scale(obstacles, NO_SHORTCUT, (5.0, 5.0, 0.0), away, points, c, BODY,
+                         zones, 0.8) == 1.0  # fmt: skip

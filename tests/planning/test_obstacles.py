@@ -121,3 +121,43 @@ def test_the_packed_look_up_gives_the_same_vectors(how):
             found += len(expected)
             inside += any(obstacles.contains(x, y) for x, y, _ in points)
     assert found > 100 and inside > 3  # the cases that matter were met
+
+
+def test_the_corner_nearest_a_segment_by_hand():
+    # a unit box with its lower-left corner at (2, 1); the segment from (0, 0.9) to (4,
+    # 0.9) passes 0.1 below that corner (at t = 0.5) and the lower-right one (t = 0.75)
+    obstacles = ObstacleMap((0.0, 0.0, 10.0, 8.0), [box(2.5, 1.5, 1.0, 1.0)])
+    t, d = obstacles.corner_near((0.0, 0.9), (4.0, 0.9), 0.3, (2.0, 0.9))
+    assert (t, d) == (pytest.approx(0.5), pytest.approx(0.1))  # the first of the two nearest
+    assert obstacles.corner_near((0.0, 0.9), (4.0, 0.9), 0.05, (2.0, 0.9)) == (-1.0, math.inf)
+    # beyond an end: the foot clamps to it, and the distance is to the end
+    t, d = obstacles.corner_near((0.0, 0.6), (1.7, 0.6), 0.6, (1.0, 0.6))
+    assert t == 1.0 and d == pytest.approx(math.hypot(0.3, 0.4))
+
+
+@pytest.mark.parametrize("how", ["plain", "compiled"])
+def test_the_packed_corner_look_up_gives_the_same_corner(how):
+    from cocarry import jit
+    from cocarry.planning.obstacles import corner_near_packed
+
+    look_up = corner_near_packed
+    if how == "compiled":
+        family = jit.compile_family([corner_near_packed])
+        if family is None:
+            pytest.skip("needs the fast extra (numba)")
+        look_up = family.corner_near_packed
+    rng = np.random.default_rng(4)
+    found = tried = 0
+    for n in (0, 3, 40):
+        obstacles = _random_map(n, rng)
+        tables = obstacles.packed()
+        for _ in range(300 if how == "compiled" else 60):
+            a = (float(rng.uniform(0, 10)), float(rng.uniform(0, 8)))
+            b = (a[0] + float(rng.uniform(-1, 1)), a[1] + float(rng.uniform(-1, 1)))
+            near = ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+            within = float(rng.uniform(0.05, 0.5))
+            expected = obstacles.corner_near(a, b, within, near)
+            assert look_up(tables, a, b, within, near) == expected
+            found += expected[0] >= 0.0
+            tried += 1
+    assert found > tried / 10  # corners were met

@@ -19,7 +19,7 @@ import numpy as np
 
 from cocarry.model.intention import rotate_xy
 from cocarry.model.pair import Body, body_points
-from cocarry.planning.obstacles import border_vectors
+from cocarry.planning.obstacles import border_vectors, corner_near
 
 Points = list[tuple[float, float, float]]
 _RESPONSE_S = 0.1  # s: how long the base takes to answer a command (its wheel controller)
@@ -45,6 +45,30 @@ def with_bar(points: Points, x: float, y: float, th: float, c: tuple[float, floa
     out.append((grasp[0], grasp[1], 0.02))
     out.append((far[0], far[1], 0.02))
     return out
+
+
+def bar_cover(grasp, far) -> Points:
+    """Four points along the bar from ``grasp`` to ``far``, at its odd eighths, each as
+    wide as the bar plus an eighth of its length: together they cover all of it, so when
+    the clearance grid shows them clear the bar is clear between its ends too."""
+    gx, gy, rad = grasp
+    fx, fy = far[0], far[1]
+    reach = rad + math.hypot(fx - gx, fy - gy) / 8
+    return [(gx + k / 8 * (fx - gx), gy + k / 8 * (fy - gy), reach) for k in (1, 3, 5, 7)]
+
+
+def bar_nearest(obstacles, grasp, far, c: tuple[float, float], within: float) -> float:
+    """Where along the bar (0 at ``grasp``, 1 at ``far``) an obstacle's corner within
+    ``within`` comes nearest it between its ends, or -1 when none does. A box's corner
+    poking at the bar between its ends is what a turn or a swing hits (its ends and
+    midpoint alone read a clearance that is not there)."""
+    t, _ = corner_near(obstacles, (grasp[0], grasp[1]), (far[0], far[1]), within, c)
+    return t if 0.0 < t < 1.0 else -1.0
+
+
+def along(grasp, far, t: float) -> tuple[float, float, float]:
+    """The bar's point at ``t`` of its way from ``grasp`` to ``far``, as wide as the bar."""
+    return (grasp[0] + t * (far[0] - grasp[0]), grasp[1] + t * (far[1] - grasp[1]), grasp[2])
 
 
 def moved_with(
@@ -156,8 +180,12 @@ def monitor_scale(
     speed = max(abs(v), abs(omega) * body.bar_length, 1e-9)
     reach = stop_zone + max(slow_zone, speed * speed / (2 * a) + speed * _RESPONSE_S + 0.05)
     here = with_bar(points, x, y, th, c, body)
-    if clear_on_grid(here, reach, grid):
+    if clear_on_grid(here, reach, grid) and clear_on_grid(bar_cover(here[3], here[4]), reach, grid):
         return 1.0
+    # the bar between its ends: its point nearest an obstacle, judged as a body too
+    t = bar_nearest(obstacles, here[3], here[4], c, reach + 0.02)
+    if t > 0.0:
+        here.append(along(here[3], here[4], t))
     near = clearance(obstacles, here, c, reach)
     if near >= reach:
         return 1.0
@@ -169,6 +197,8 @@ def monitor_scale(
     later = with_bar(moved, x1, y1, th1, c1, body)
     carried, _ = moved_with([here[2]], c, (x, y, th), (x1, y1, th1))
     later[2] = carried[0]  # the person: where they stand, carried along (not the slot)
+    if t > 0.0:
+        later.append(along(later[3], later[4], t))
     if near <= _TOUCHING_M:  # something touches: the robot's own body, first in the list?
         base = clearance(obstacles, [here[0]], c, reach)
         if base <= _TOUCHING_M and clearance(obstacles, [later[0]], c1, reach) <= base:

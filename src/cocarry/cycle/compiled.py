@@ -35,7 +35,7 @@ from cocarry.model.pair import Steering
 from cocarry.model.roles import ModeId, RolePair, RoleState, role_numbers
 from cocarry.params import CycleParams
 from cocarry.planning.grid import OccupancyGrid
-from cocarry.planning.obstacles import ObstacleMap, border_vectors_packed
+from cocarry.planning.obstacles import ObstacleMap, border_vectors_packed, corner_near_packed
 from cocarry.types import Formation, IntentionKind, Mode
 
 NOMINAL_DT = 0.01  # s: the first tick's period, and the warm-up's
@@ -50,7 +50,13 @@ def tick_functions() -> types.SimpleNamespace | None:
         return None
     if not _compiled:
         _compiled.append(
-            jit.compile_family([decide_as_tuple], replace={"border_vectors": border_vectors_packed})
+            jit.compile_family(
+                [decide_as_tuple],
+                replace={
+                    "border_vectors": border_vectors_packed,
+                    "corner_near": corner_near_packed,
+                },
+            )
         )
     return _compiled[0]
 

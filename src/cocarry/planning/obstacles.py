@@ -21,6 +21,7 @@ from shapely.geometry import Polygon
 from cocarry.errors import InvalidInputError
 
 Edge = tuple[float, float, float, float, float]  # ax, ay, dx, dy, 1/|d|²
+XY = tuple[float, float]
 
 
 def box(cx: float, cy: float, width: float, height: float, yaw: float = 0.0) -> Polygon:
@@ -230,6 +231,32 @@ class ObstacleMap:
                 out.append((vx / norm * length, vy / norm * length))
         return out
 
+    def corner_near(self, a: XY, b: XY, within_m: float, near: XY) -> tuple[float, float]:
+        """The obstacles' corner nearest the segment from ``a`` to ``b``: ``(t, distance)``,
+        ``t`` its foot's place along the segment (0 at ``a``, 1 at ``b``), or ``(-1, inf)``
+        when no corner is within ``within_m``. With the ends' distances this is the
+        segment's: a segment nears a polygon at an end or at a corner. ``near`` picks
+        the bucket, as in :meth:`border_vectors`."""
+        ax, ay = a
+        ex, ey = b[0] - ax, b[1] - ay
+        length2 = ex * ex + ey * ey
+        lo_x, hi_x = min(ax, b[0]) - within_m, max(ax, b[0]) + within_m
+        lo_y, hi_y = min(ay, b[1]) - within_m, max(ay, b[1]) + within_m
+        best, best_t = math.inf, -1.0
+        for k in self.candidates(near[0], near[1]):
+            bx0, by0, bx1, by1 = self._bboxes[k]
+            if bx0 > hi_x or bx1 < lo_x or by0 > hi_y or by1 < lo_y:
+                continue
+            ring = self._rings[k]
+            for m in range(len(ring) - 1):  # a ring's last point is its first
+                qx, qy = ring[m]
+                t = ((qx - ax) * ex + (qy - ay) * ey) / length2 if length2 > 0.0 else 0.0
+                t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+                d = math.hypot(qx - ax - t * ex, qy - ay - t * ey)
+                if d < best and d < within_m:
+                    best, best_t = d, t
+        return best_t, best
+
     def _nearest_on(self, k: int, px: float, py: float) -> tuple[float, float, float]:
         """Distance to obstacle ``k``'s border and the vector from the point to it."""
         best2 = math.inf
@@ -311,6 +338,46 @@ def border_vectors(
     """:meth:`ObstacleMap.border_vectors` as a function, the plain twin of
     :func:`border_vectors_packed` (compiled code calls that one instead)."""
     return obstacles.border_vectors(points, within_m, near=near)
+
+
+def corner_near(
+    obstacles: ObstacleMap, a: XY, b: XY, within_m: float, near: XY
+) -> tuple[float, float]:
+    """:meth:`ObstacleMap.corner_near` as a function, the plain twin of
+    :func:`corner_near_packed`."""
+    return obstacles.corner_near(a, b, within_m, near)
+
+
+def corner_near_packed(tables, a, b, within_m, near):  # pragma: no cover - compiled
+    """:meth:`ObstacleMap.corner_near` over ``tables = ObstacleMap.packed()``, step for step."""
+    fl, it = tables
+    nx, ny = it[1], it[2]
+    o_ring, o_bucket, o_ids = it[4], it[5], it[6]
+    o_bbox, o_rings = it[7], it[9]
+    x0, y0, size = fl[0], fl[1], fl[2]
+    ax, ay = a
+    ex, ey = b[0] - ax, b[1] - ay
+    length2 = ex * ex + ey * ey
+    lo_x, hi_x = min(ax, b[0]) - within_m, max(ax, b[0]) + within_m
+    lo_y, hi_y = min(ay, b[1]) - within_m, max(ay, b[1]) + within_m
+    best, best_t = math.inf, -1.0
+    i = min(nx - 1, max(0, int((near[0] - x0) // size)))
+    j = min(ny - 1, max(0, int((near[1] - y0) // size)))
+    cell = i * ny + j
+    for m in range(it[o_bucket + cell], it[o_bucket + cell + 1]):
+        k = it[o_ids + m]
+        q = o_bbox + 4 * k
+        if fl[q] > hi_x or fl[q + 2] < lo_x or fl[q + 1] > hi_y or fl[q + 3] < lo_y:
+            continue
+        r0, r1 = it[o_ring + k], it[o_ring + k + 1]
+        for r in range(o_rings + 2 * r0, o_rings + 2 * (r1 - 1), 2):
+            qx, qy = fl[r], fl[r + 1]
+            t = ((qx - ax) * ex + (qy - ay) * ey) / length2 if length2 > 0.0 else 0.0
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            d = math.hypot(qx - ax - t * ex, qy - ay - t * ey)
+            if d < best and d < within_m:
+                best, best_t = d, t
+    return best_t, best
 
 
 def border_vectors_packed(tables, points, within_m, near):  # pragma: no cover - compiled
