@@ -8,9 +8,9 @@ episode makes one a tick.
 On disk a trace is ``trace.csv`` (text, every float the shortest that reads back as the
 same double) or ``trace.npz`` (:func:`npz_bytes`: numpy's archive of one array per
 column, in the trace's order; numbers as doubles, counts as integers, flags as booleans,
-text as unicode, deflated; :func:`read_npz` reads it back without pickle). Writing the archive
-takes a fifth of the text's time: Python's shortest repr of a double is most of the
-text's cost.
+text as unicode, deflated; :func:`read_npz` reads it back without pickle). Writing the
+archive takes a fifth of the text's time: Python's shortest repr of a double is most of
+the text's cost.
 """
 
 from __future__ import annotations
@@ -200,14 +200,8 @@ def npz_bytes(trace: Trace) -> bytes:
     return buffer.getvalue()
 
 
-_ZIP_DATE = (
-    1980,
-    1,
-    1,
-    0,
-    0,
-    0,
-)  # (numpy's own say when they were written): same trace, same bytes
+# every member's date (numpy's own archives say when they were written): same trace, same bytes
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
 def read_npz(path: Path, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
