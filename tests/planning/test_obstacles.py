@@ -95,18 +95,24 @@ def _random_body(rng: np.random.Generator) -> list[tuple[float, float, float]]:
     ]
 
 
+def _as_run(packed, how: str):
+    """``packed`` as the plain code runs it, or compiled by numba (skipped without it)."""
+    if how == "plain":
+        return packed
+    from cocarry import jit
+
+    family = jit.compile_family([packed])
+    if family is None:
+        pytest.skip("needs the fast extra (numba)")
+    return getattr(family, packed.__name__)
+
+
 @pytest.mark.parametrize("how", ["plain", "compiled"])
 def test_the_packed_look_up_gives_the_same_vectors(how):
     # the compiled cycle's look-up against the method, to the last bit, inside obstacles too
-    from cocarry import jit
     from cocarry.planning.obstacles import border_vectors_packed
 
-    look_up = border_vectors_packed
-    if how == "compiled":
-        family = jit.compile_family([border_vectors_packed])
-        if family is None:
-            pytest.skip("needs the fast extra (numba)")
-        look_up = family.border_vectors_packed
+    look_up = _as_run(border_vectors_packed, how)
     rng = np.random.default_rng(3)
     found = inside = 0
     for n in (0, 3, 40):
@@ -137,15 +143,9 @@ def test_the_corner_nearest_a_segment_by_hand():
 
 @pytest.mark.parametrize("how", ["plain", "compiled"])
 def test_the_packed_corner_look_up_gives_the_same_corner(how):
-    from cocarry import jit
     from cocarry.planning.obstacles import corner_near_packed
 
-    look_up = corner_near_packed
-    if how == "compiled":
-        family = jit.compile_family([corner_near_packed])
-        if family is None:
-            pytest.skip("needs the fast extra (numba)")
-        look_up = family.corner_near_packed
+    look_up = _as_run(corner_near_packed, how)
     rng = np.random.default_rng(4)
     found = tried = 0
     for n in (0, 3, 40):
